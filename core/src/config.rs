@@ -1,0 +1,531 @@
+//! Every tunable parameter of the flight computer, with the dissertation's values as defaults.
+//!
+//! One [`Config`] holds them all, nested by the component that reads them. [`Config::validate`]
+//! rejects impossible values with an [`Error`] that names the field by its path in the
+//! scenario TOML (`cost.zone_weight_max`), so a user can find and fix it.
+//!
+//! | dissertation | field | default |
+//! | --- | --- | --- |
+//! | §3.4 α (eq 27–29) | `cost.alpha` | 0.9 |
+//! | §3.4 c (eq 35) | `cost.observed_reward` | 1 |
+//! | §3.4 ω (eq 36) | `cost.staleness_growth` | 0.8 |
+//! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
+//! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
+//! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
+//! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
+//! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s |
+//! | §2.4 ΔK, Δk, prediction span | `predictor.history_s`, `predictor.sample_interval_s`, `predictor.span_s` | 100, 10, 100 s |
+//! | §2.4 observation disturbance | `predictor.training_disturbance_m` | 0 (off; the dissertation's experiments use 200 m) |
+//! | §3.4 v, a, φ limits | `uav.limits` | [11, 26] m/s, [−5, 5] m/s², ±π/3 (§4.1.2 and §5.3: ±π/12, the default) |
+//! | §3.4 / §4.1.2 camera | `camera` | explicit 172.5273 × 363.3973 m (DJI Phantom 4 at 200 m) |
+//! | §3.4 obstacle reflex | `reflex` | a = −5 m/s², bank π/4 |
+//! | §5.3 reduction trigger | `reduce.trigger_points` | 300 |
+//! | §5.1 short lines S | `reduce.short_lines` | 100 |
+//!
+//! Parameters the dissertation leaves open have documented choices: the zone weights
+//! `w1 > wγ > w2` (eq 39; 1.5, 1.0, 0.5), the horizon `H` (10 steps of 1 s) and the solver's
+//! bounded iteration counts (the dissertation ran MATLAB's `fmincon` for up to 3000 steps).
+
+use crate::camera::FootprintSpec;
+use crate::uav::Limits;
+
+/// Most retraining times a schedule holds.
+pub const MAX_RETRAIN_TIMES: usize = 16;
+
+/// Longest planning horizon the planner's fixed buffers hold, steps.
+pub const MAX_HORIZON: usize = 32;
+
+/// Why a configuration value is impossible.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Problem {
+    /// NaN or infinite.
+    NotFinite,
+    /// Must be > 0.
+    MustBePositive,
+    /// Must be ≥ 0.
+    MustNotBeNegative,
+    /// Must be ≤ 0.
+    MustNotBePositive,
+    /// Must be ≥ the named field.
+    MustNotBeBelow(&'static str),
+    /// Must be > the named field.
+    MustExceed(&'static str),
+    /// Must lie in the stated range.
+    OutOfRange(&'static str),
+    /// Values must strictly increase.
+    NotIncreasing,
+    /// Must be a whole multiple of the named field.
+    NotAMultipleOf(&'static str),
+}
+
+/// A rejected configuration value: which field, and what is wrong with it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Error {
+    /// The field's path in the scenario file, e.g. `uav.limits.speed_min_m_s`.
+    pub field: &'static str,
+    /// What is wrong.
+    pub problem: Problem,
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "config field `{}` ", self.field)?;
+        match self.problem {
+            Problem::NotFinite => f.write_str("must be a finite number"),
+            Problem::MustBePositive => f.write_str("must be greater than 0"),
+            Problem::MustNotBeNegative => f.write_str("must not be negative"),
+            Problem::MustNotBePositive => f.write_str("must not be positive"),
+            Problem::MustNotBeBelow(other) => write!(f, "must not be below `{other}`"),
+            Problem::MustExceed(other) => write!(f, "must be greater than `{other}`"),
+            Problem::OutOfRange(range) => write!(f, "must lie in {range}"),
+            Problem::NotIncreasing => f.write_str("must strictly increase"),
+            Problem::NotAMultipleOf(other) => write!(f, "must be a whole multiple of `{other}`"),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// `Err` naming `field` when `value` is NaN or infinite.
+///
+/// # Errors
+/// [`Problem::NotFinite`].
+pub fn finite(field: &'static str, value: f32) -> Result<(), Error> {
+    require(field, value.is_finite(), Problem::NotFinite)
+}
+
+/// `Err(problem)` naming `field` unless `ok`.
+///
+/// # Errors
+/// `problem`, when `ok` is false.
+pub fn require(field: &'static str, ok: bool, problem: Problem) -> Result<(), Error> {
+    if ok { Ok(()) } else { Err(Error { field, problem }) }
+}
+
+fn positive(field: &'static str, value: f32) -> Result<(), Error> {
+    finite(field, value)?;
+    require(field, value > 0.0, Problem::MustBePositive)
+}
+
+fn non_negative(field: &'static str, value: f32) -> Result<(), Error> {
+    finite(field, value)?;
+    require(field, value >= 0.0, Problem::MustNotBeNegative)
+}
+
+/// The flight computer's whole configuration.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Config {
+    /// Airframe and integration step.
+    pub uav: UavConfig,
+    /// Camera footprint.
+    pub camera: FootprintSpec,
+    /// Fire belief map.
+    pub map: MapConfig,
+    /// Fire-spread predictor and its retraining.
+    pub predictor: PredictorConfig,
+    /// VFL-FE reduction.
+    pub reduce: ReduceConfig,
+    /// Tracking cost (eq 26–44).
+    pub cost: CostConfig,
+    /// Bounded-iteration planner.
+    pub planner: PlannerConfig,
+    /// Local obstacle reflex.
+    pub reflex: ReflexConfig,
+}
+
+impl Config {
+    /// The first impossible value, if any.
+    ///
+    /// # Errors
+    /// [`Error`] naming the field and the problem.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.uav.validate()?;
+        self.camera.footprint()?;
+        self.map.validate()?;
+        self.predictor.validate()?;
+        self.reduce.validate()?;
+        self.cost.validate()?;
+        self.planner.validate()?;
+        self.reflex.validate(&self.uav.limits)
+    }
+}
+
+/// Airframe envelope and the control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct UavConfig {
+    /// Speed and control limits.
+    pub limits: Limits,
+    /// Control and integration step, s (the dissertation replans every second).
+    pub dt_s: f32,
+}
+
+impl Default for UavConfig {
+    fn default() -> Self {
+        Self { limits: Limits::default(), dt_s: 1.0 }
+    }
+}
+
+impl UavConfig {
+    fn validate(&self) -> Result<(), Error> {
+        crate::uav::Model::new(self.limits, self.dt_s).map(|_| ())
+    }
+}
+
+/// Belief-map geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct MapConfig {
+    /// Adjacent points closer than this belong to one zone (eq 38's `D_f`), m.
+    pub zone_distance_m: f32,
+    /// Target spacing of points along a ring (about one 30 m fire-grid cell), m.
+    pub point_spacing_m: f32,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self { zone_distance_m: 500.0, point_spacing_m: 30.0 }
+    }
+}
+
+impl MapConfig {
+    fn validate(&self) -> Result<(), Error> {
+        positive("map.zone_distance_m", self.zone_distance_m)?;
+        positive("map.point_spacing_m", self.point_spacing_m)?;
+        require(
+            "map.zone_distance_m",
+            self.zone_distance_m > self.point_spacing_m,
+            Problem::MustExceed("map.point_spacing_m"),
+        )
+    }
+}
+
+/// Predictor timing and retraining schedule (§2.4, Table 1).
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct PredictorConfig {
+    /// How far ahead the network predicts (Δp), s.
+    pub span_s: u32,
+    /// How often the map is advanced and history is sampled (Δk), s.
+    pub sample_interval_s: u32,
+    /// Training history window (ΔK), s.
+    pub history_s: u32,
+    /// Times at which a retraining starts, s since ignition, strictly increasing.
+    pub retrain_at_s: heapless::Vec<u32, MAX_RETRAIN_TIMES>,
+    /// Uniform observation disturbance added to training inputs, up to this radius, m
+    /// (0 = off; the dissertation's experiments use 200 m).
+    pub training_disturbance_m: f32,
+}
+
+impl Default for PredictorConfig {
+    fn default() -> Self {
+        let mut retrain_at_s = heapless::Vec::new();
+        for t in [300, 1000, 2000, 6000, 10_000, 12_000, 16_000] {
+            // Seven entries always fit in MAX_RETRAIN_TIMES; a failed push cannot happen.
+            let _ = retrain_at_s.push(t);
+        }
+        Self { span_s: 100, sample_interval_s: 10, history_s: 100, retrain_at_s, training_disturbance_m: 0.0 }
+    }
+}
+
+impl PredictorConfig {
+    fn validate(&self) -> Result<(), Error> {
+        require("predictor.span_s", self.span_s > 0, Problem::MustBePositive)?;
+        require("predictor.sample_interval_s", self.sample_interval_s > 0, Problem::MustBePositive)?;
+        require(
+            "predictor.history_s",
+            self.history_s >= self.sample_interval_s,
+            Problem::MustNotBeBelow("predictor.sample_interval_s"),
+        )?;
+        require(
+            "predictor.history_s",
+            self.history_s.is_multiple_of(self.sample_interval_s),
+            Problem::NotAMultipleOf("predictor.sample_interval_s"),
+        )?;
+        require(
+            "predictor.span_s",
+            self.span_s.is_multiple_of(self.sample_interval_s),
+            Problem::NotAMultipleOf("predictor.sample_interval_s"),
+        )?;
+        require(
+            "predictor.retrain_at_s",
+            self.retrain_at_s.windows(2).all(|w| matches!(w, [a, b] if a < b)),
+            Problem::NotIncreasing,
+        )?;
+        non_negative("predictor.training_disturbance_m", self.training_disturbance_m)
+    }
+}
+
+/// VFL-FE reduction (chapter 5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct ReduceConfig {
+    /// Reduce when the map holds more points than this (§5.3).
+    pub trigger_points: u32,
+    /// Short lines per ring, S (§5.1).
+    pub short_lines: u32,
+}
+
+impl Default for ReduceConfig {
+    fn default() -> Self {
+        Self { trigger_points: 300, short_lines: 100 }
+    }
+}
+
+impl ReduceConfig {
+    fn validate(&self) -> Result<(), Error> {
+        require("reduce.trigger_points", self.trigger_points >= 3, Problem::OutOfRange("[3, ∞)"))?;
+        require("reduce.short_lines", self.short_lines >= 1, Problem::MustBePositive)
+    }
+}
+
+/// Literal equation forms, kept selectable to reproduce the dissertation's behaviour.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Form {
+    /// firetrack's corrected form (see DESIGN.md "Cost").
+    #[default]
+    Intended,
+    /// The equation as printed.
+    Literal,
+}
+
+/// Tracking-cost weights (eq 26–44).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct CostConfig {
+    /// Weight of stages 2..H against stage 1 (α, eq 27–29).
+    pub alpha: f32,
+    /// Reward constant for observed targets (c in `−c/r`, eq 35).
+    pub observed_reward: f32,
+    /// Growth per unit of staleness for unobserved targets (ω, eq 36).
+    pub staleness_growth: f32,
+    /// Cap on the staleness factor, so no weight overflows `f32`.
+    pub staleness_cap: f32,
+    /// Minimum separation from teammates (d_s, eq 41), m.
+    pub safe_distance_m: f32,
+    /// Collision penalty weight (μ, eq 42).
+    pub collision_weight: f32,
+    /// Obstacle penalty weight (λ, eq 43).
+    pub obstacle_weight: f32,
+    /// Weight of the zone with the most unobserved points (w1, eq 39).
+    pub zone_weight_max: f32,
+    /// Weight of the zones between (wγ, eq 39).
+    pub zone_weight_mid: f32,
+    /// Weight of the zone with the fewest unobserved points (w2, eq 39).
+    pub zone_weight_min: f32,
+    /// Fire-line attraction: per-edge excess with a smooth minimum, or eq 34's `2Σr − B_sum`.
+    pub fire_line: Form,
+    /// Staleness: by time unobserved, or eq 36's `(1+ω)^k` over the horizon index.
+    pub staleness: Form,
+    /// Obstacles: bounded repulsion, or eq 43's `−λ·Σ dist`.
+    pub obstacle: Form,
+}
+
+impl Default for CostConfig {
+    fn default() -> Self {
+        Self {
+            alpha: 0.9,
+            observed_reward: 1.0,
+            staleness_growth: 0.8,
+            staleness_cap: 1.0e6,
+            safe_distance_m: 200.0,
+            collision_weight: 10.0,
+            obstacle_weight: 50.0,
+            zone_weight_max: 1.5,
+            zone_weight_mid: 1.0,
+            zone_weight_min: 0.5,
+            fire_line: Form::Intended,
+            staleness: Form::Intended,
+            obstacle: Form::Intended,
+        }
+    }
+}
+
+impl CostConfig {
+    fn validate(&self) -> Result<(), Error> {
+        finite("cost.alpha", self.alpha)?;
+        require("cost.alpha", self.alpha > 0.0 && self.alpha <= 1.0, Problem::OutOfRange("(0, 1]"))?;
+        non_negative("cost.observed_reward", self.observed_reward)?;
+        non_negative("cost.staleness_growth", self.staleness_growth)?;
+        finite("cost.staleness_cap", self.staleness_cap)?;
+        require("cost.staleness_cap", self.staleness_cap >= 1.0, Problem::OutOfRange("[1, f32::MAX]"))?;
+        positive("cost.safe_distance_m", self.safe_distance_m)?;
+        non_negative("cost.collision_weight", self.collision_weight)?;
+        non_negative("cost.obstacle_weight", self.obstacle_weight)?;
+        non_negative("cost.zone_weight_min", self.zone_weight_min)?;
+        finite("cost.zone_weight_mid", self.zone_weight_mid)?;
+        finite("cost.zone_weight_max", self.zone_weight_max)?;
+        require(
+            "cost.zone_weight_mid",
+            self.zone_weight_mid > self.zone_weight_min,
+            Problem::MustExceed("cost.zone_weight_min"),
+        )?;
+        require(
+            "cost.zone_weight_max",
+            self.zone_weight_max > self.zone_weight_mid,
+            Problem::MustExceed("cost.zone_weight_mid"),
+        )
+    }
+}
+
+/// Receding-horizon planner bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct PlannerConfig {
+    /// Horizon H, steps of `uav.dt_s`.
+    pub horizon_steps: u32,
+    /// Solver iterations per tick (exactly this many in constant-work mode).
+    pub iterations: u32,
+    /// Line-search cost evaluations per iteration (exactly this many in constant-work mode).
+    pub line_search_evaluations: u32,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self { horizon_steps: 10, iterations: 20, line_search_evaluations: 4 }
+    }
+}
+
+impl PlannerConfig {
+    fn validate(&self) -> Result<(), Error> {
+        require(
+            "planner.horizon_steps",
+            self.horizon_steps >= 1 && self.horizon_steps as usize <= MAX_HORIZON,
+            Problem::OutOfRange("[1, 32]"),
+        )?;
+        require("planner.iterations", self.iterations >= 1, Problem::MustBePositive)?;
+        require("planner.line_search_evaluations", self.line_search_evaluations >= 1, Problem::MustBePositive)
+    }
+}
+
+/// The local controller that acts when an obstacle enters the footprint (§3.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct ReflexConfig {
+    /// Forward acceleration commanded (negative: slow down), m/s².
+    pub accel_m_s2: f32,
+    /// Bank angle magnitude, away from the obstacle's side, rad (clamped to the limits).
+    pub bank_rad: f32,
+}
+
+impl Default for ReflexConfig {
+    fn default() -> Self {
+        Self { accel_m_s2: -5.0, bank_rad: core::f32::consts::FRAC_PI_4 }
+    }
+}
+
+impl ReflexConfig {
+    fn validate(&self, limits: &Limits) -> Result<(), Error> {
+        finite("reflex.accel_m_s2", self.accel_m_s2)?;
+        require("reflex.accel_m_s2", self.accel_m_s2 <= 0.0, Problem::MustNotBePositive)?;
+        positive("reflex.bank_rad", self.bank_rad)?;
+        require(
+            "reflex.accel_m_s2",
+            self.accel_m_s2 >= limits.accel_min_m_s2,
+            Problem::MustNotBeBelow("uav.limits.accel_min_m_s2"),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+
+    #[test]
+    fn defaults_are_the_dissertations_and_valid() {
+        let c = Config::default();
+        c.validate().unwrap();
+        assert_eq!(c.cost.alpha, 0.9);
+        assert_eq!(c.cost.observed_reward, 1.0);
+        assert_eq!(c.cost.staleness_growth, 0.8);
+        assert_eq!(c.cost.safe_distance_m, 200.0);
+        assert_eq!(c.cost.collision_weight, 10.0);
+        assert_eq!(c.cost.obstacle_weight, 50.0);
+        assert_eq!(c.map.zone_distance_m, 500.0);
+        assert_eq!(c.predictor.retrain_at_s.as_slice(), &[300, 1000, 2000, 6000, 10_000, 12_000, 16_000]);
+        assert_eq!(
+            (c.predictor.history_s, c.predictor.sample_interval_s, c.predictor.span_s),
+            (100, 10, 100)
+        );
+        assert_eq!(c.reduce.trigger_points, 300);
+        assert_eq!(c.reduce.short_lines, 100);
+        assert_eq!(c.uav.limits, Limits::CHAPTERS_4_5);
+        assert_eq!(c.camera, FootprintSpec::DISSERTATION);
+        assert_eq!(c.reflex.accel_m_s2, -5.0);
+    }
+
+    fn rejects(mutate: impl FnOnce(&mut Config), field: &str, problem: Problem) {
+        let mut c = Config::default();
+        mutate(&mut c);
+        let e = c.validate().unwrap_err();
+        assert_eq!((e.field, e.problem), (field, problem));
+    }
+
+    #[test]
+    fn impossible_values_are_rejected_by_name() {
+        rejects(|c| c.uav.limits.speed_min_m_s = -1.0, "uav.limits.speed_min_m_s", Problem::MustBePositive);
+        rejects(
+            |c| c.uav.limits.accel_max_m_s2 = -1.0,
+            "uav.limits.accel_max_m_s2",
+            Problem::MustNotBeNegative,
+        );
+        rejects(|c| c.uav.dt_s = f32::NAN, "uav.dt_s", Problem::NotFinite);
+        rejects(
+            |c| c.cost.zone_weight_min = c.cost.zone_weight_max,
+            "cost.zone_weight_mid",
+            Problem::MustExceed("cost.zone_weight_min"),
+        );
+        rejects(
+            |c| c.cost.zone_weight_max = 0.9,
+            "cost.zone_weight_max",
+            Problem::MustExceed("cost.zone_weight_mid"),
+        );
+        rejects(|c| c.cost.alpha = 1.5, "cost.alpha", Problem::OutOfRange("(0, 1]"));
+        rejects(|c| c.cost.safe_distance_m = 0.0, "cost.safe_distance_m", Problem::MustBePositive);
+        rejects(|c| c.cost.collision_weight = -10.0, "cost.collision_weight", Problem::MustNotBeNegative);
+        rejects(|c| c.map.zone_distance_m = f32::INFINITY, "map.zone_distance_m", Problem::NotFinite);
+        rejects(
+            |c| c.predictor.history_s = 95,
+            "predictor.history_s",
+            Problem::NotAMultipleOf("predictor.sample_interval_s"),
+        );
+        rejects(
+            |c| {
+                c.predictor.retrain_at_s.clear();
+                c.predictor.retrain_at_s.extend([300, 300]);
+            },
+            "predictor.retrain_at_s",
+            Problem::NotIncreasing,
+        );
+        rejects(|c| c.planner.horizon_steps = 0, "planner.horizon_steps", Problem::OutOfRange("[1, 32]"));
+        rejects(|c| c.planner.horizon_steps = 33, "planner.horizon_steps", Problem::OutOfRange("[1, 32]"));
+        rejects(|c| c.reduce.trigger_points = 2, "reduce.trigger_points", Problem::OutOfRange("[3, ∞)"));
+        rejects(|c| c.reflex.accel_m_s2 = 1.0, "reflex.accel_m_s2", Problem::MustNotBePositive);
+        rejects(
+            |c| c.camera = FootprintSpec::Camera { camera: Camera::DJI_PHANTOM_4, altitude_m: -200.0 },
+            "camera.altitude_m",
+            Problem::MustBePositive,
+        );
+    }
+
+    #[test]
+    fn errors_read_as_sentences() {
+        let e = Error { field: "cost.zone_weight_max", problem: Problem::MustExceed("cost.zone_weight_mid") };
+        assert_eq!(
+            e.to_string(),
+            "config field `cost.zone_weight_max` must be greater than `cost.zone_weight_mid`"
+        );
+    }
+}

@@ -1,0 +1,69 @@
+//! The flight computer of a fixed-wing UAV that tracks a spreading wildfire front.
+//!
+//! `#![no_std]`, no allocator, no panics: every buffer has a capacity fixed at compile time,
+//! every failure is a typed [`Error`], and a rejected input leaves state untouched. There is no
+//! clock inside: callers pass the time, so a replay is deterministic and the firmware honest.
+//!
+//! The modules follow the data flow of one control tick:
+//!
+//! - [`math`]: single-precision kernels (`sqrt`, `sin_cos`, `tan`) that give the same bits on
+//!   the host and on a Cortex-M4F;
+//! - [`geometry`]: points and vectors in the local ENU ground frame;
+//! - [`camera`]: the camera footprint and the field-of-view test (eq 21–25);
+//! - [`uav`]: the UAV kinematics (eq 16–20);
+//! - [`config`]: every parameter, with the dissertation's values as defaults.
+//!
+//! # Panics
+//! Never, in non-test code: the crate denies `unwrap`, `expect`, `panic!` and slice indexing.
+#![cfg_attr(not(test), no_std)]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
+)]
+
+pub mod camera;
+pub mod config;
+pub mod geometry;
+pub mod math;
+pub mod uav;
+
+pub use geometry::Vec2;
+
+/// Every failure of the flight computer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// A configuration value is impossible.
+    Config(config::Error),
+    /// The UAV model refused its input.
+    Uav(uav::Error),
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Config(e) => e.fmt(f),
+            Self::Uav(e) => e.fmt(f),
+        }
+    }
+}
+
+impl core::error::Error for Error {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            Self::Config(e) => Some(e),
+            Self::Uav(e) => Some(e),
+        }
+    }
+}
+
+impl From<config::Error> for Error {
+    fn from(e: config::Error) -> Self {
+        Self::Config(e)
+    }
+}
+
+impl From<uav::Error> for Error {
+    fn from(e: uav::Error) -> Self {
+        Self::Uav(e)
+    }
+}

@@ -1,0 +1,185 @@
+//! Single-precision kernels that give the same bits on the host and on a Cortex-M4F.
+//!
+//! `libm`'s `sinf`/`tanf` compute in `f64`, which the M4F does in software (≈ 1800 instructions
+//! for `sqrt + atan2 + tan`), and `libm::sqrtf` is software on ARM. The hot paths (UAV model,
+//! footprint test, distances) use these kernels instead:
+//!
+//! - [`sqrt`] is IEEE-754 correctly rounded everywhere: `vsqrt.f32` on ARM with an FPU,
+//!   `libm::sqrtf` (SSE `sqrtss` on x86-64) elsewhere. Correct rounding makes both bit-identical.
+//! - [`sin_cos`] and [`tan`] use only `+ − × ÷` in `f32` in a fixed order (Cody–Waite reduction
+//!   by π/2, then Cephes' minimax polynomials on [−π/4, π/4]). Rust never contracts `a·b + c`
+//!   into a fused multiply-add, so every target rounds every operation the same way.
+//!
+//! Accuracy (measured by this module's tests against `f64` on the host): `sin`/`cos` absolute
+//! error ≤ 2.4e-7 for |x| ≤ 1000, `tan` relative error ≤ 5e-7 for |x| ≤ 1.45.
+
+/// π/2 split so that `q · PIO2_HI` and `q · PIO2_MID` are exact for |q| < 2¹⁵ (Cephes DP1–DP3 × 2).
+const PIO2_HI: f32 = 1.570_312_5;
+const PIO2_MID: f32 = 4.837_513e-4;
+const PIO2_LO: f32 = 7.549_79e-8;
+
+/// Inputs beyond this magnitude lose accuracy in the three-part reduction; no caller in the
+/// flight code comes near it (headings are wrapped to (−π, π]).
+pub const TRIG_ARG_MAX: f32 = 32_768.0;
+
+/// Square root, correctly rounded (IEEE-754), identical on host and target.
+#[inline]
+pub fn sqrt(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        hw::vsqrt(x)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+#[allow(unsafe_code)]
+mod hw {
+    /// The FPU's square root. Stable Rust refuses `asm!` operands in `s` registers on this
+    /// target, so this is a naked function: under the hard-float ABI the argument and the
+    /// result are both in `s0`, and the body is the one instruction.
+    #[unsafe(naked)]
+    pub extern "C" fn vsqrt(_x: f32) -> f32 {
+        // SAFETY: reads and writes only s0 (argument and return register of the ABI) and
+        // returns; it touches no memory and no callee-saved register.
+        core::arch::naked_asm!("vsqrt.f32 s0, s0", "bx lr")
+    }
+}
+
+/// `(sin x, cos x)` from one range reduction. NaN for a non-finite `x`.
+#[inline]
+pub fn sin_cos(x: f32) -> (f32, f32) {
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
+    }
+    // Nearest multiple of π/2 (round half away from zero; `as` saturates, never UB).
+    let k = x * core::f32::consts::FRAC_2_PI;
+    let q = if k >= 0.0 { (k + 0.5) as i32 } else { (k - 0.5) as i32 };
+    let qf = q as f32;
+    let r = ((x - qf * PIO2_HI) - qf * PIO2_MID) - qf * PIO2_LO;
+    let s = sin_poly(r);
+    let c = cos_poly(r);
+    match q & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// Sine; see [`sin_cos`].
+#[inline]
+pub fn sin(x: f32) -> f32 {
+    sin_cos(x).0
+}
+
+/// Cosine; see [`sin_cos`].
+#[inline]
+pub fn cos(x: f32) -> f32 {
+    sin_cos(x).1
+}
+
+/// Tangent as `sin / cos`. Bank angles stay within ±π/3, far from the pole.
+#[inline]
+pub fn tan(x: f32) -> f32 {
+    let (s, c) = sin_cos(x);
+    s / c
+}
+
+/// Wraps an angle into (−π, π]. NaN stays NaN.
+#[inline]
+pub fn wrap_pi(x: f32) -> f32 {
+    use core::f32::consts::PI;
+    const TAU: f32 = 2.0 * PI;
+    if x > -PI && x <= PI {
+        return x;
+    }
+    let turns = x / TAU;
+    let n = if turns >= 0.0 { (turns + 0.5) as i32 } else { (turns - 0.5) as i32 };
+    let mut y = x - n as f32 * TAU;
+    if y <= -PI {
+        y += TAU;
+    } else if y > PI {
+        y -= TAU;
+    }
+    y
+}
+
+/// Cephes `sinf` polynomial, valid on [−π/4, π/4].
+#[inline]
+fn sin_poly(r: f32) -> f32 {
+    let z = r * r;
+    r + r * z * ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1)
+}
+
+/// Cephes `cosf` polynomial, valid on [−π/4, π/4].
+#[inline]
+fn cos_poly(r: f32) -> f32 {
+    let z = r * r;
+    1.0 - 0.5 * z + z * z * ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(lo: f32, hi: f32, n: usize) -> impl Iterator<Item = f32> {
+        (0..=n).map(move |i| lo + (hi - lo) * (i as f32 / n as f32))
+    }
+
+    #[test]
+    fn sqrt_is_correctly_rounded() {
+        for x in grid(0.0, 1.0e6, 100_000) {
+            assert_eq!(sqrt(x).to_bits(), x.sqrt().to_bits(), "x = {x}");
+        }
+        assert!(sqrt(-1.0).is_nan());
+    }
+
+    #[test]
+    fn sin_cos_absolute_error_is_below_bound() {
+        let mut worst = 0.0f64;
+        for x in grid(-1000.0, 1000.0, 2_000_000) {
+            let (s, c) = sin_cos(x);
+            let xd = f64::from(x);
+            worst = worst.max((f64::from(s) - xd.sin()).abs());
+            worst = worst.max((f64::from(c) - xd.cos()).abs());
+        }
+        assert!(worst <= 2.4e-7, "worst absolute error {worst:e}");
+    }
+
+    #[test]
+    fn tan_relative_error_is_below_bound() {
+        let mut worst = 0.0f64;
+        for x in grid(-1.45, 1.45, 1_000_000) {
+            let exact = f64::from(x).tan();
+            if exact.abs() > 1e-6 {
+                worst = worst.max(((f64::from(tan(x)) - exact) / exact).abs());
+            }
+        }
+        assert!(worst <= 5e-7, "worst relative error {worst:e}");
+    }
+
+    #[test]
+    fn quadrant_values_are_exact_where_they_must_be() {
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let (s, c) = sin_cos(core::f32::consts::FRAC_PI_2);
+        assert!((s - 1.0).abs() < 1e-7 && c.abs() < 1e-7);
+        assert!(sin_cos(f32::INFINITY).0.is_nan());
+        assert!(sin_cos(f32::NAN).1.is_nan());
+    }
+
+    #[test]
+    fn wrap_pi_lands_in_half_open_interval() {
+        use core::f32::consts::PI;
+        for x in grid(-50.0, 50.0, 100_001) {
+            let y = wrap_pi(x);
+            assert!(y > -PI && y <= PI, "wrap_pi({x}) = {y}");
+            let (s0, c0) = (f64::from(x).sin(), f64::from(x).cos());
+            let (s1, c1) = (f64::from(y).sin(), f64::from(y).cos());
+            assert!((s0 - s1).abs() < 1e-5 && (c0 - c1).abs() < 1e-5, "x = {x}");
+        }
+    }
+}

@@ -1,0 +1,106 @@
+//! The flight-computer configuration as TOML: missing fields take the dissertation's defaults,
+//! unknown fields are errors, and every error names the file and the field.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use firetrack_core::config::Config;
+
+/// Why a configuration file could not be used.
+#[derive(Debug)]
+pub enum LoadError {
+    /// The file could not be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for a [`Config`] (the message names line and column).
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value is impossible.
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Which field, and why.
+        source: firetrack_core::config::Error,
+    },
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io { path, source } => write!(f, "{}: cannot read: {source}", path.display()),
+            Self::Parse { path, message } => write!(f, "{}: {}", path.display(), message.trim_end()),
+            Self::Invalid { path, source } => write!(f, "{}: {source}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// Parses and validates a configuration from TOML text; `path` is used in messages only.
+///
+/// # Errors
+/// [`LoadError::Parse`] or [`LoadError::Invalid`].
+pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
+    let config: Config = toml::from_str(text)
+        .map_err(|e| LoadError::Parse { path: path.to_owned(), message: e.to_string() })?;
+    config.validate().map_err(|source| LoadError::Invalid { path: path.to_owned(), source })?;
+    Ok(config)
+}
+
+/// Reads, parses and validates a configuration file.
+///
+/// # Errors
+/// [`LoadError`] naming the file and what is wrong.
+pub fn load(path: &Path) -> Result<Config, LoadError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| LoadError::Io { path: path.to_owned(), source })?;
+    parse(&text, path)
+}
+
+/// The configuration as TOML.
+///
+/// # Errors
+/// The serialiser's error (not expected for a [`Config`]).
+pub fn to_toml(config: &Config) -> Result<String, toml::ser::Error> {
+    toml::to_string(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let text = to_toml(&Config::default()).unwrap();
+        let back = parse(&text, Path::new("defaults.toml")).unwrap();
+        assert_eq!(back, Config::default());
+        assert!(text.contains("zone_weight_max"), "{text}");
+    }
+
+    #[test]
+    fn missing_fields_take_defaults() {
+        let c = parse("[cost]\nalpha = 0.5\n", Path::new("a.toml")).unwrap();
+        assert_eq!(c.cost.alpha, 0.5);
+        assert_eq!(c.cost.safe_distance_m, 200.0);
+    }
+
+    #[test]
+    fn errors_name_file_and_field() {
+        let e = parse("[cost]\nzone_weight_min = 2.0\n", Path::new("bad.toml")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("bad.toml: config field `cost.zone_weight_mid`"), "{msg}");
+        let e = parse("[cost]\nalpah = 0.5\n", Path::new("typo.toml")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("typo.toml") && msg.contains("alpah") && msg.contains("line 2"), "{msg}");
+        let e = load(Path::new("/nonexistent/firetrack.toml")).unwrap_err();
+        assert!(e.to_string().starts_with("/nonexistent/firetrack.toml: cannot read"), "{e}");
+    }
+}

@@ -1,0 +1,66 @@
+//! `firetrack`: the host simulator's command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use firetrack_core::config::Config;
+
+/// Host simulator for firetrack, the wildfire-tracking flight computer.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Flight-computer configuration: print the defaults, or check a file.
+    Config {
+        #[command(subcommand)]
+        action: ConfigAction,
+    },
+}
+
+#[derive(Subcommand)]
+enum ConfigAction {
+    /// Print the default configuration (the dissertation's values) as TOML.
+    Defaults,
+    /// Read a configuration TOML file and report the first impossible value.
+    Check {
+        /// The TOML file; missing fields take their defaults.
+        file: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("firetrack: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Config { action: ConfigAction::Defaults } => {
+            let text = firetrack_sim::config::to_toml(&Config::default()).map_err(|e| e.to_string())?;
+            print!("{text}");
+            Ok(())
+        }
+        Command::Config { action: ConfigAction::Check { file } } => {
+            let config = firetrack_sim::config::load(&file).map_err(|e| e.to_string())?;
+            let fp = config.camera.footprint().map_err(|e| format!("{}: {e}", file.display()))?;
+            println!(
+                "{}: valid; footprint {:.1} m along track x {:.1} m across",
+                file.display(),
+                fp.along_track_m(),
+                fp.across_track_m()
+            );
+            Ok(())
+        }
+    }
+}
