@@ -45,7 +45,7 @@ mod hw {
     pub extern "C" fn vsqrt(_x: f32) -> f32 {
         // SAFETY: reads and writes only s0 (argument and return register of the ABI) and
         // returns; it touches no memory and no callee-saved register.
-        core::arch::naked_asm!("vsqrt.f32 s0, s0", "bx lr")
+        core::arch::naked_asm!(".fpu fpv4-sp-d16", "vsqrt.f32 s0, s0", "bx lr")
     }
 }
 

@@ -35,10 +35,11 @@ impl Raster {
 
     /// Sets the arrival time at `(col, row)`; ignored outside the grid.
     pub fn set(&mut self, col: usize, row: usize, arrival_s: Option<f64>) {
-        if col < self.cols && row < self.rows {
-            if let Some(cell) = self.arrival_s.get_mut(row * self.cols + col) {
-                *cell = arrival_s;
-            }
+        if col < self.cols
+            && row < self.rows
+            && let Some(cell) = self.arrival_s.get_mut(row * self.cols + col)
+        {
+            *cell = arrival_s;
         }
     }
 

@@ -1,0 +1,199 @@
+//! firetrack's core on a Cortex-M4F (MPS2-AN386) under QEMU.
+//!
+//! Runs the fixed sequence of `firetrack_tests::parity` through `firetrack-core` and prints its
+//! results over semihosting, in the same text form the host produces, so the integration test
+//! can compare them bit for bit. Then prints the instruction count of one UAV-model step
+//! (SysTick under `-icount shift=0`: repeatable run after run), the flash and static RAM it
+//! occupies (from the linker's symbols) and the stack it used (painted window), and exits
+//! with status 0, or 1 when anything failed.
+#![no_std]
+#![no_main]
+
+use core::fmt::Write;
+use core::hint::black_box;
+
+use cortex_m::peripheral::{SYST, syst::SystClkSource};
+use cortex_m_rt::{ExceptionFrame, entry, exception};
+use cortex_m_semihosting::{debug, hio};
+
+/// With `-icount shift=0` a guest instruction takes 1 ns; SysTick runs at the 25 MHz SYSCLK.
+const INSTRUCTIONS_PER_TICK: u32 = 40;
+
+/// Timed repetitions of the single step: all must agree.
+const REPEATS: u32 = 5;
+
+/// Bytes below the stack pointer painted before the run and scanned after it.
+const STACK_WINDOW: usize = 64 * 1024;
+const PAINT: u32 = 0xdead_beef;
+
+/// Collects one line and hands it to the host in a single semihosting call.
+struct LineWriter {
+    host: hio::HostStream,
+    buf: [u8; 160],
+    len: usize,
+}
+
+impl LineWriter {
+    fn flush(&mut self) -> core::fmt::Result {
+        let line = self.buf.get(..self.len).ok_or(core::fmt::Error)?;
+        self.host.write_all(line).map_err(|()| core::fmt::Error)?;
+        self.len = 0;
+        Ok(())
+    }
+}
+
+impl Write for LineWriter {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        for &b in s.as_bytes() {
+            if self.len == self.buf.len() {
+                self.flush()?;
+            }
+            if let Some(slot) = self.buf.get_mut(self.len) {
+                *slot = b;
+                self.len += 1;
+            }
+            if b == b'\n' {
+                self.flush()?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let ok = paint_stack().is_some() && run().is_ok();
+    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    loop {
+        cortex_m::asm::nop();
+    }
+}
+
+fn run() -> Result<(), core::fmt::Error> {
+    let host = hio::hstdout().map_err(|()| core::fmt::Error)?;
+    let mut out = LineWriter { host, buf: [0; 160], len: 0 };
+    writeln!(out, "firetrack firmware-example: cortex-m4f mps2-an386")?;
+    firetrack_tests::parity::run(&mut out)?;
+
+    let mut syst = cortex_m::Peripherals::take().ok_or(core::fmt::Error)?.SYST;
+    syst.set_clock_source(SystClkSource::Core);
+    syst.set_reload(0x00ff_ffff);
+    syst.clear_current();
+    syst.enable_counter();
+
+    let (model, state, control) = firetrack_tests::parity::timed_step().map_err(|_| core::fmt::Error)?;
+    let overhead = ticks(|| ());
+    for _ in 0..REPEATS {
+        let t = ticks(|| {
+            let _ = black_box(model.step(black_box(&state), black_box(control)));
+        });
+        writeln!(out, "timing uav_step_instructions {}", t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK)?;
+    }
+    let t = ticks(|| {
+        let mut s = state;
+        for _ in 0..1000 {
+            if let Ok(next) = model.step(black_box(&s), black_box(control)) {
+                s = next;
+            }
+        }
+        black_box(s);
+    });
+    writeln!(
+        out,
+        "timing uav_1000_steps_instructions {}",
+        t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
+    )?;
+    syst.disable_counter();
+
+    let m = memory();
+    writeln!(
+        out,
+        "memory flash_bytes {} static_ram_bytes {} stack_bytes {}",
+        m.flash,
+        m.static_ram,
+        stack_used()
+    )?;
+    writeln!(out, "done")
+}
+
+/// SysTick ticks spent in `f` (the counter counts down from its 24-bit reload).
+#[inline(never)]
+fn ticks(f: impl FnOnce()) -> u32 {
+    let start = SYST::get_current();
+    f();
+    let end = SYST::get_current();
+    start.wrapping_sub(end) & 0x00ff_ffff
+}
+
+struct Memory {
+    flash: u32,
+    static_ram: u32,
+}
+
+#[allow(unsafe_code)]
+fn memory() -> Memory {
+    unsafe extern "C" {
+        static __sidata: u8;
+        static __sdata: u8;
+        static __edata: u8;
+        static __sheap: u8;
+    }
+    // Only the addresses of the linker's symbols are taken; nothing is read.
+    let (sidata, sdata, edata, sheap) = (
+        &raw const __sidata as u32,
+        &raw const __sdata as u32,
+        &raw const __edata as u32,
+        &raw const __sheap as u32,
+    );
+    // Flash starts at 0: vector table, text, rodata, then the .data image.
+    Memory { flash: sidata + (edata - sdata), static_ram: sheap - sdata }
+}
+
+/// Fills the window below the current stack pointer with a pattern.
+#[allow(unsafe_code)]
+fn paint_stack() -> Option<()> {
+    let sp = cortex_m::register::msp::read() as usize;
+    let bottom = sp.checked_sub(STACK_WINDOW)?;
+    // Leave 256 bytes below this frame alone: paint_stack's own frame and its callee.
+    let mut p = bottom;
+    while p < sp - 256 {
+        // SAFETY: [bottom, sp) is unused stack inside RAM (4 MiB, the stack at its top);
+        // writing it before anything lives there cannot corrupt state.
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+    Some(())
+}
+
+/// Deepest stack use since [`paint_stack`], bytes (from the top of the painted window).
+#[allow(unsafe_code)]
+fn stack_used() -> usize {
+    unsafe extern "C" {
+        static _stack_start: u32;
+    }
+    let top = &raw const _stack_start as usize;
+    let bottom = top - STACK_WINDOW;
+    let mut p = bottom;
+    // SAFETY: reads of words inside RAM, in the painted window below the stack's top.
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    top - p
+}
+
+#[exception]
+#[allow(unsafe_code)]
+unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::nop();
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::nop();
+    }
+}
