@@ -6,12 +6,13 @@
 //!
 //! - [`sqrt`] is IEEE-754 correctly rounded everywhere: `vsqrt.f32` on ARM with an FPU,
 //!   `libm::sqrtf` (SSE `sqrtss` on x86-64) elsewhere. Correct rounding makes both bit-identical.
-//! - [`sin_cos`] and [`tan`] use only `+ − × ÷` in `f32` in a fixed order (Cody–Waite reduction
+//! - [`sin_cos`], [`tan`] and [`exp`] use only `+ − × ÷` in `f32` in a fixed order (Cody–Waite reduction
 //!   by π/2, then Cephes' minimax polynomials on [−π/4, π/4]). Rust never contracts `a·b + c`
 //!   into a fused multiply-add, so every target rounds every operation the same way.
 //!
 //! Accuracy (measured by this module's tests against `f64` on the host): `sin`/`cos` absolute
-//! error ≤ 2.4e-7 for |x| ≤ 1000, `tan` relative error ≤ 5e-7 for |x| ≤ 1.45.
+//! error ≤ 2.4e-7 for |x| ≤ 1000, `tan` relative error ≤ 5e-7 for |x| ≤ 1.45, `exp` relative
+//! error ≤ 3e-7.
 
 /// π/2 split so that `q · PIO2_HI` and `q · PIO2_MID` are exact for |q| < 2¹⁵ (Cephes DP1–DP3 × 2).
 const PIO2_HI: f32 = 1.570_312_5;
@@ -87,6 +88,37 @@ pub fn cos(x: f32) -> f32 {
 pub fn tan(x: f32) -> f32 {
     let (s, c) = sin_cos(x);
     s / c
+}
+
+/// `e^x` in `f32` (Cephes `expf`): Cody–Waite reduction by ln 2, a degree-6 polynomial, and
+/// the power of two set in the exponent bits. Returns +∞ above 88.72 and 0 below −87.33
+/// (no subnormal results), NaN for NaN. Relative error ≤ 3e-7 (tested).
+#[inline]
+pub fn exp(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    if x.is_nan() {
+        return x;
+    }
+    if x > 88.72 {
+        return f32::INFINITY;
+    }
+    if x < -87.33 {
+        return 0.0;
+    }
+    let k = x * core::f32::consts::LOG2_E;
+    let n = if k >= 0.0 { (k + 0.5) as i32 } else { (k - 0.5) as i32 };
+    let nf = n as f32;
+    let r = (x - nf * LN2_HI) - nf * LN2_LO;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 5.000_000_1e-1;
+    let e_r = p * r * r + r + 1.0;
+    // n ∈ [−126, 128]; split 2^n in two factors so that n = 128 (x near 88.72) stays finite.
+    let half = n / 2;
+    let pow2 = |m: i32| f32::from_bits(((m + 127) as u32) << 23);
+    e_r * pow2(half) * pow2(n - half)
 }
 
 /// Wraps an angle into (−π, π]. NaN stays NaN.
@@ -169,6 +201,20 @@ mod tests {
         assert!((s - 1.0).abs() < 1e-7 && c.abs() < 1e-7);
         assert!(sin_cos(f32::INFINITY).0.is_nan());
         assert!(sin_cos(f32::NAN).1.is_nan());
+    }
+
+    #[test]
+    fn exp_relative_error_is_below_bound() {
+        let mut worst = 0.0f64;
+        for x in grid(-87.0, 88.5, 2_000_000) {
+            let exact = f64::from(x).exp();
+            worst = worst.max(((f64::from(exp(x)) - exact) / exact).abs());
+        }
+        assert!(worst <= 3e-7, "worst relative error {worst:e}");
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(100.0), f32::INFINITY);
+        assert_eq!(exp(-100.0), 0.0);
+        assert!(exp(f32::NAN).is_nan());
     }
 
     #[test]
