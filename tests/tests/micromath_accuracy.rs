@@ -1,5 +1,6 @@
 //! Why the hot paths use `firetrack_core::math` rather than `micromath`: both are `no_std`
-//! and `f32`-only, but `micromath`'s fast approximations are orders of magnitude coarser. A
+//! and `f32`-only, but `micromath`'s fast approximations (`sin`, `tan`, `sqrt`) are orders of
+//! magnitude coarser. A
 //! heading error of 1e-3 rad over the 18000 s mission is metres of position per step.
 //! This test measures both and fails if that stops being true.
 
@@ -17,11 +18,11 @@ fn firetrack_kernels_are_far_more_accurate_than_micromath() {
     use firetrack_core::math;
     let pi = std::f32::consts::PI;
     let ours_sin = worst(math::sin, f64::sin, -pi, pi);
-    let micro_sin = worst(|x| F32Ext::sin(x), f64::sin, -pi, pi);
+    let micro_sin = worst(<f32 as F32Ext>::sin, f64::sin, -pi, pi);
     let ours_tan = worst(math::tan, f64::tan, -pi / 3.0, pi / 3.0);
-    let micro_tan = worst(|x| F32Ext::tan(x), f64::tan, -pi / 3.0, pi / 3.0);
+    let micro_tan = worst(<f32 as F32Ext>::tan, f64::tan, -pi / 3.0, pi / 3.0);
     let ours_sqrt = worst(math::sqrt, f64::sqrt, 0.0, 1.0e6);
-    let micro_sqrt = worst(|x| F32Ext::sqrt(x), f64::sqrt, 0.0, 1.0e6);
+    let micro_sqrt = worst(<f32 as F32Ext>::sqrt, f64::sqrt, 0.0, 1.0e6);
     println!("max abs error on [-pi, pi]: sin firetrack {ours_sin:.2e}, micromath {micro_sin:.2e}");
     println!("max abs error on [-pi/3, pi/3]: tan firetrack {ours_tan:.2e}, micromath {micro_tan:.2e}");
     println!("max abs error on [0, 1e6]: sqrt firetrack {ours_sqrt:.2e}, micromath {micro_sqrt:.2e}");
