@@ -1,7 +1,7 @@
 //! Why the hot paths use `firetrack_core::math` rather than `micromath`: both are `no_std`
 //! and `f32`-only, but `micromath`'s fast approximations (`sin`, `tan`, `sqrt`) are orders of
-//! magnitude coarser. A
-//! heading error of 1e-3 rad over the 18000 s mission is metres of position per step.
+//! magnitude coarser. A heading error of 1e-3 rad over the 18000 s mission is metres of position
+//! per step.
 //! This test measures both and fails if that stops being true.
 
 use micromath::F32Ext;
