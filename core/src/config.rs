@@ -35,6 +35,12 @@ pub const MAX_RETRAIN_TIMES: usize = 16;
 /// Longest planning horizon the planner's fixed buffers hold, steps.
 pub const MAX_HORIZON: usize = 32;
 
+/// Most solver iterations per tick.
+pub const MAX_ITERATIONS: usize = 200;
+
+/// Most line-search trial steps per iteration.
+pub const MAX_LINE_SEARCH: usize = 8;
+
 /// Why a configuration value is impossible.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Problem {
@@ -308,8 +314,18 @@ pub struct CostConfig {
     pub observed_reward: f32,
     /// Growth per unit of staleness for unobserved targets (ω, eq 36).
     pub staleness_growth: f32,
+    /// Time over which the staleness factor grows by `1 + ω`, s.
+    pub staleness_unit_s: f32,
     /// Cap on the staleness factor, so no weight overflows `f32`.
     pub staleness_cap: f32,
+    /// Weight of the fire-line term against the mean distance to unobserved targets.
+    pub line_weight: f32,
+    /// Softness τ of the smooth minimum over fire-line edges, m.
+    pub line_softness_m: f32,
+    /// ε in the observed-target reward `−c/√(r² + ε²)`, m.
+    pub observed_reward_floor_m: f32,
+    /// Clearance d₀ kept from remembered obstacles, m.
+    pub obstacle_clearance_m: f32,
     /// Minimum separation from teammates (d_s, eq 41), m.
     pub safe_distance_m: f32,
     /// Collision penalty weight (μ, eq 42).
@@ -336,7 +352,12 @@ impl Default for CostConfig {
             alpha: 0.9,
             observed_reward: 1.0,
             staleness_growth: 0.8,
+            staleness_unit_s: 100.0,
             staleness_cap: 1.0e6,
+            line_weight: 2.0,
+            line_softness_m: 10.0,
+            observed_reward_floor_m: 10.0,
+            obstacle_clearance_m: 150.0,
             safe_distance_m: 200.0,
             collision_weight: 10.0,
             obstacle_weight: 50.0,
@@ -356,6 +377,11 @@ impl CostConfig {
         require("cost.alpha", self.alpha > 0.0 && self.alpha <= 1.0, Problem::OutOfRange("(0, 1]"))?;
         non_negative("cost.observed_reward", self.observed_reward)?;
         non_negative("cost.staleness_growth", self.staleness_growth)?;
+        positive("cost.staleness_unit_s", self.staleness_unit_s)?;
+        positive("cost.line_weight", self.line_weight)?;
+        positive("cost.line_softness_m", self.line_softness_m)?;
+        positive("cost.observed_reward_floor_m", self.observed_reward_floor_m)?;
+        positive("cost.obstacle_clearance_m", self.obstacle_clearance_m)?;
         finite("cost.staleness_cap", self.staleness_cap)?;
         require("cost.staleness_cap", self.staleness_cap >= 1.0, Problem::OutOfRange("[1, f32::MAX]"))?;
         positive("cost.safe_distance_m", self.safe_distance_m)?;
@@ -388,11 +414,34 @@ pub struct PlannerConfig {
     pub iterations: u32,
     /// Line-search cost evaluations per iteration (exactly this many in constant-work mode).
     pub line_search_evaluations: u32,
+    /// Constant work (flight) or early exit on convergence (host).
+    pub work: Work,
+    /// Early exit: stop when an iteration improves the cost by less than this fraction.
+    pub tolerance: f32,
+}
+
+/// How much work the planner does per tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Work {
+    /// Exactly `iterations` iterations of exactly `line_search_evaluations` trial steps:
+    /// the step's work depends only on the buffer sizes.
+    #[default]
+    Constant,
+    /// Stop early once converged; at most the constant-work amount.
+    EarlyExit,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        Self { horizon_steps: 10, iterations: 20, line_search_evaluations: 4 }
+        Self {
+            horizon_steps: 10,
+            iterations: 8,
+            line_search_evaluations: 2,
+            work: Work::Constant,
+            tolerance: 1e-4,
+        }
     }
 }
 
@@ -404,7 +453,17 @@ impl PlannerConfig {
             Problem::OutOfRange("[1, 32]"),
         )?;
         require("planner.iterations", self.iterations >= 1, Problem::MustBePositive)?;
-        require("planner.line_search_evaluations", self.line_search_evaluations >= 1, Problem::MustBePositive)
+        require(
+            "planner.line_search_evaluations",
+            (1..=MAX_LINE_SEARCH).contains(&(self.line_search_evaluations as usize)),
+            Problem::OutOfRange("[1, 8]"),
+        )?;
+        require(
+            "planner.iterations",
+            self.iterations as usize <= MAX_ITERATIONS,
+            Problem::OutOfRange("[1, 200]"),
+        )?;
+        non_negative("planner.tolerance", self.tolerance)
     }
 }
 

@@ -1,0 +1,712 @@
+//! The tracking cost of one planning stage (dissertation eq 26–44), its gradient with respect
+//! to the UAV's position, and the per-plan preparation that keeps its work bounded.
+//!
+//! [`Terms::prepare`] runs once per tick over all targets, teammates and obstacles, and
+//! reduces them to fixed-size tables; [`Terms::stage`] is then evaluated `H` times per cost
+//! evaluation, with work that depends only on the table sizes (constant work: padded slots are
+//! masked by a zero weight, never skipped).
+//!
+//! Terms, with what differs from the printed equations (see DESIGN.md "Cost"):
+//!
+//! - **Fire line** (eq 30–34, 37): per-edge excess `e_m = r_m + r_{m+1} − B_m` (zero exactly on
+//!   segment `m`), combined over the nearest edges by a softmax-weighted mean
+//!   `Σ π_m e_m`, `π ∝ exp(−e_m/τ)`: a smooth minimum that draws the UAV onto the line itself.
+//!   The printed `2Σr − B_sum` has the same minimiser as `Σr` (B_sum does not depend on the
+//!   UAV) and traps the UAV in the polygon's centre; it stays selectable ([`Form::Literal`]).
+//! - **Unobserved targets** (eq 36, 39–40): a weighted mean distance, the weight of target `m`
+//!   being its zone weight (eq 39) times a staleness factor `(1+ω)^(t_unobserved / unit)`,
+//!   capped. The printed `(1+ω)^k` indexes the horizon step instead; selectable.
+//!   Targets beyond the horizon's reach enter through the exact second-order expansion of their
+//!   summed distance about the UAV's position, so their cost is `O(1)` per stage.
+//! - **Observed targets** (eq 35): reward `−c / √(r² + ε²)` (ε keeps it finite at r = 0).
+//! - **Collision** (eq 41–42): `μ·min(0, d − d_s)²` *added* (the printed minus would reward
+//!   collisions), against each teammate's broadcast plan at the same stage.
+//! - **Obstacles** (eq 43): `λ·max(0, d₀ − d_signed)²` from each remembered polygon's signed
+//!   distance (negative inside): bounded below by 0 and growing into the polygon. The printed
+//!   `−λ·Σ dist(vertex)` is unbounded below; selectable.
+//! - **Nearest-target mode** (eq 44, Algorithm 2): `|p − b_near|` only, plus collision and
+//!   obstacle terms, which stay on for safety.
+
+use crate::camera::View;
+use crate::config::{CostConfig, Form, MAX_HORIZON};
+use crate::geometry::Vec2;
+use crate::math;
+
+/// Fire-line edges evaluated exactly per stage: those nearest to the UAV.
+pub const MAX_EDGES: usize = 16;
+/// Targets evaluated exactly per stage (observed ones and unobserved ones within reach).
+pub const MAX_NEAR: usize = 32;
+/// Teammates whose plans the collision term reads.
+pub const MAX_TEAMMATES: usize = 7;
+/// Obstacle polygons remembered at once.
+pub const MAX_OBSTACLES: usize = 4;
+/// Vertices of one obstacle polygon.
+pub const MAX_OBSTACLE_VERTICES: usize = 8;
+
+/// A predicted fire point as the planner sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    /// Predicted position, m.
+    pub position: Vec2,
+    /// Ring id: consecutive targets with the same ring id are neighbours on the fire line,
+    /// and each ring closes (its last point joins its first).
+    pub ring: u16,
+    /// Zone id (eq 38).
+    pub zone: u16,
+    /// Time since any UAV last saw this point, s (0 = just observed).
+    pub unobserved_s: f32,
+}
+
+/// A teammate's broadcast plan: its predicted positions at stages 1..=len.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Teammate {
+    /// Planned positions, m; stages beyond `len` hold the last one.
+    pub plan: [Vec2; MAX_HORIZON],
+    /// Valid stages (≥ 1).
+    pub len: u8,
+}
+
+/// A remembered obstacle polygon (counter-clockwise or clockwise, simple).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Vertices, m.
+    pub vertices: [Vec2; MAX_OBSTACLE_VERTICES],
+    /// Valid vertices (3..=MAX_OBSTACLE_VERTICES).
+    pub len: u8,
+}
+
+impl Obstacle {
+    /// The valid vertices.
+    pub fn vertices(&self) -> &[Vec2] {
+        self.vertices.get(..usize::from(self.len)).unwrap_or(&[])
+    }
+}
+
+/// What the planner is asked to do this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Objective {
+    /// Track the fire line and explore stale points (Algorithm 1).
+    Track,
+    /// No UAV of the team sees fire: fly to this point, the nearest predicted one (Algorithm 2).
+    Nearest(Vec2),
+}
+
+/// Why the cost could not be prepared. Nothing is changed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// No targets to track.
+    NoTargets,
+    /// A target, teammate or obstacle coordinate is NaN or infinite.
+    NonFinite,
+    /// A ring's targets are not contiguous in the slice.
+    RingNotContiguous,
+    /// A teammate plan is empty or an obstacle has fewer than 3 vertices.
+    Malformed,
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::NoTargets => "no fire targets to plan against",
+            Self::NonFinite => "a target, teammate or obstacle coordinate is not finite",
+            Self::RingNotContiguous => "a ring's targets are not contiguous",
+            Self::Malformed => "a teammate plan is empty or an obstacle has fewer than 3 vertices",
+        })
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// What preparation had to approximate; reported, never silent.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Coverage {
+    /// Targets evaluated exactly per stage.
+    pub near_targets: u16,
+    /// Targets within reach that did not fit the exact table (they went to the expansion).
+    pub near_overflow: u16,
+    /// Fire-line edges evaluated per stage.
+    pub edges: u16,
+    /// Observed targets dropped because the exact table was full.
+    pub observed_dropped: u16,
+}
+
+/// Zone weights of eq 39: the zones with the most unobserved points get `max`, those with the
+/// fewest get `min` (ties share), the rest `mid`. A single zone, or all zones tied, get `max`.
+/// `unobserved[z]` counts zone `z`'s unobserved points; `out[z]` receives its weight.
+pub fn zone_weights(cfg: &CostConfig, unobserved: &[u32], out: &mut [f32]) {
+    let most = unobserved.iter().copied().max().unwrap_or(0);
+    let fewest = unobserved.iter().copied().min().unwrap_or(0);
+    for (w, &n) in out.iter_mut().zip(unobserved) {
+        *w = if n == most {
+            cfg.zone_weight_max
+        } else if n == fewest {
+            cfg.zone_weight_min
+        } else {
+            cfg.zone_weight_mid
+        };
+    }
+}
+
+/// Staleness factor `min(cap, (1+ω)^(t / unit))` of unobserved targets (intended form),
+/// with its logarithms computed once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Staleness {
+    ln_growth_per_s: f32,
+    ln_cap: f32,
+}
+
+impl Staleness {
+    /// From the cost configuration.
+    pub fn new(cfg: &CostConfig) -> Self {
+        Self {
+            ln_growth_per_s: libm::logf(1.0 + cfg.staleness_growth) / cfg.staleness_unit_s,
+            ln_cap: libm::logf(cfg.staleness_cap),
+        }
+    }
+
+    /// The factor for a target unobserved for `unobserved_s`.
+    #[inline]
+    pub fn factor(&self, unobserved_s: f32) -> f32 {
+        math::exp((self.ln_growth_per_s * unobserved_s.max(0.0)).min(self.ln_cap))
+    }
+}
+
+/// The fixed-size tables one tick's cost is evaluated from.
+///
+/// # Memory
+/// `size_of::<Terms>()`: about 3.6 KiB (tables of `MAX_EDGES`, `MAX_NEAR`, `MAX_TEAMMATES ×
+/// MAX_HORIZON`, `MAX_OBSTACLES × MAX_OBSTACLE_VERTICES`).
+#[derive(Clone, Debug)]
+pub struct Terms {
+    form_line: Form,
+    form_staleness: Form,
+    form_obstacle: Form,
+    objective: Objective,
+    alpha: f32,
+    line_weight: f32,
+    softness_m: f32,
+    reward_floor_sq: f32,
+    staleness_growth: f32,
+    // Fire-line edges: end points and length; padding has weight 0.
+    edge_a: [Vec2; MAX_EDGES],
+    edge_b: [Vec2; MAX_EDGES],
+    edge_len: [f32; MAX_EDGES],
+    // Exact targets: distance weight (unobserved, normalised) and reward weight (observed).
+    near_pos: [Vec2; MAX_NEAR],
+    near_dist_w: [f32; MAX_NEAR],
+    near_reward_w: [f32; MAX_NEAR],
+    near: usize,
+    edges: usize,
+    // Second-order expansion of the far targets' weighted distance about `origin`.
+    origin: Vec2,
+    far_value: f32,
+    far_grad: Vec2,
+    far_hess: [f32; 3],
+    // Literal eq 34/37: B_sum (normalised), subtracted.
+    line_constant: f32,
+    mates: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
+    mates_len: usize,
+    safe_distance_m: f32,
+    collision_weight: f32,
+    obstacles: [Obstacle; MAX_OBSTACLES],
+    obstacles_len: usize,
+    obstacle_weight: f32,
+    clearance_m: f32,
+    coverage: Coverage,
+}
+
+/// Everything [`Terms::prepare`] reads.
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a> {
+    /// The UAV's footprint at its current pose (decides which targets count as observed).
+    pub view: &'a View,
+    /// The UAV's current position.
+    pub position: Vec2,
+    /// How far the UAV can get within the horizon, m (beyond it, targets are expanded).
+    pub reach_m: f32,
+    /// Predicted fire points, rings contiguous.
+    pub targets: &'a [Target],
+    /// Weight per zone id (eq 39), indexed by `Target::zone`; missing zones weigh `mid`.
+    pub zone_weight: &'a [f32],
+    /// Teammates' broadcast plans.
+    pub teammates: &'a [Teammate],
+    /// Remembered obstacles.
+    pub obstacles: &'a [Obstacle],
+    /// Track, or fly to the nearest target.
+    pub objective: Objective,
+}
+
+impl Terms {
+    /// Builds the tables for one tick. Work: `O(targets · MAX_EDGES)` once.
+    ///
+    /// # Errors
+    /// [`Error`] for empty, non-finite or malformed input.
+    pub fn prepare(cfg: &CostConfig, scene: &Scene<'_>) -> Result<Self, Error> {
+        validate(scene)?;
+        let mut t = Self::empty(cfg, scene);
+        t.prepare_edges(scene);
+        t.prepare_targets(cfg, scene);
+        for (dst, mate) in t.mates.iter_mut().zip(scene.teammates) {
+            let len = usize::from(mate.len).clamp(1, MAX_HORIZON);
+            let last = mate.plan.get(len - 1).copied().unwrap_or(Vec2::ZERO);
+            for (j, slot) in dst.iter_mut().enumerate() {
+                *slot = if j < len { mate.plan.get(j).copied().unwrap_or(last) } else { last };
+            }
+            t.mates_len += 1;
+        }
+        for (dst, ob) in t.obstacles.iter_mut().zip(scene.obstacles) {
+            *dst = *ob;
+            t.obstacles_len += 1;
+        }
+        Ok(t)
+    }
+
+    fn empty(cfg: &CostConfig, scene: &Scene<'_>) -> Self {
+        let pad = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 3 };
+        Self {
+            form_line: cfg.fire_line,
+            form_staleness: cfg.staleness,
+            form_obstacle: cfg.obstacle,
+            objective: scene.objective,
+            alpha: cfg.alpha,
+            line_weight: cfg.line_weight,
+            softness_m: cfg.line_softness_m,
+            reward_floor_sq: cfg.observed_reward_floor_m * cfg.observed_reward_floor_m,
+            staleness_growth: cfg.staleness_growth,
+            edge_a: [Vec2::ZERO; MAX_EDGES],
+            edge_b: [Vec2::ZERO; MAX_EDGES],
+            edge_len: [0.0; MAX_EDGES],
+            near_pos: [Vec2::ZERO; MAX_NEAR],
+            near_dist_w: [0.0; MAX_NEAR],
+            near_reward_w: [0.0; MAX_NEAR],
+            near: 0,
+            edges: 0,
+            origin: scene.position,
+            far_value: 0.0,
+            far_grad: Vec2::ZERO,
+            far_hess: [0.0; 3],
+            line_constant: 0.0,
+            mates: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
+            mates_len: 0,
+            safe_distance_m: cfg.safe_distance_m,
+            collision_weight: cfg.collision_weight,
+            obstacles: [pad; MAX_OBSTACLES],
+            obstacles_len: 0,
+            obstacle_weight: cfg.obstacle_weight,
+            clearance_m: cfg.obstacle_clearance_m,
+            coverage: Coverage::default(),
+        }
+    }
+
+    /// Keeps the `MAX_EDGES` edges nearest to the UAV (by their excess at its position).
+    fn prepare_edges(&mut self, scene: &Scene<'_>) {
+        let p = scene.position;
+        let mut excess = [0.0f32; MAX_EDGES];
+        let mut kept = 0usize;
+        let (mut worst, mut worst_excess) = (0usize, f32::NEG_INFINITY);
+        for (a, b) in edges(scene.targets) {
+            let e = p.distance(a) + p.distance(b) - a.distance(b);
+            let slot = if kept < MAX_EDGES {
+                kept += 1;
+                kept - 1
+            } else if e < worst_excess {
+                worst
+            } else {
+                continue;
+            };
+            if let (Some(ea), Some(eb), Some(len), Some(ex)) = (
+                self.edge_a.get_mut(slot),
+                self.edge_b.get_mut(slot),
+                self.edge_len.get_mut(slot),
+                excess.get_mut(slot),
+            ) {
+                (*ea, *eb, *len, *ex) = (a, b, a.distance(b), e);
+            }
+            if kept == MAX_EDGES || slot == worst {
+                (worst, worst_excess) = (0, f32::NEG_INFINITY);
+                for (k, &ek) in excess.iter().enumerate().take(kept) {
+                    if ek > worst_excess {
+                        (worst, worst_excess) = (k, ek);
+                    }
+                }
+            }
+        }
+        self.edges = kept;
+        self.coverage.edges = kept as u16;
+    }
+
+    fn prepare_targets(&mut self, cfg: &CostConfig, scene: &Scene<'_>) {
+        let p = scene.position;
+        if let Objective::Nearest(goal) = scene.objective {
+            // Eq 44: distance to one point, exactly.
+            if let (Some(pos), Some(w)) = (self.near_pos.get_mut(0), self.near_dist_w.get_mut(0)) {
+                *pos = goal;
+                *w = 1.0;
+            }
+            self.coverage.near_targets = 1;
+            self.near = 1;
+            return;
+        }
+        // Weights: zone × staleness (intended) or zone only (literal; staleness per stage).
+        let staleness = Staleness::new(cfg);
+        let weight = |t: &Target| {
+            let zone = scene.zone_weight.get(usize::from(t.zone)).copied().unwrap_or(cfg.zone_weight_mid);
+            match cfg.staleness {
+                Form::Intended => zone * staleness.factor(t.unobserved_s),
+                Form::Literal => zone,
+            }
+        };
+        let mut total = 0.0f32;
+        for t in scene.targets.iter().filter(|t| !scene.view.contains(t.position)) {
+            total += weight(t);
+        }
+        let norm = if total > 0.0 { 1.0 / total } else { 0.0 };
+
+        // The MAX_NEAR targets nearest to the UAV are evaluated exactly (so the table is full
+        // whenever the map holds that many: the per-stage work depends on sizes only).
+        let mut sel = [(usize::MAX, f32::INFINITY); MAX_NEAR];
+        let mut kept = 0usize;
+        let (mut worst, mut worst_d2) = (0usize, f32::INFINITY);
+        for (i, t) in scene.targets.iter().enumerate() {
+            let d2 = (p - t.position).norm_sq();
+            let slot = if kept < MAX_NEAR {
+                kept += 1;
+                kept - 1
+            } else if d2 < worst_d2 {
+                worst
+            } else {
+                continue;
+            };
+            if let Some(s) = sel.get_mut(slot) {
+                *s = (i, d2);
+            }
+            if kept == MAX_NEAR {
+                (worst, worst_d2) = (0, f32::NEG_INFINITY);
+                for (k, &(_, dk)) in sel.iter().enumerate() {
+                    if dk > worst_d2 {
+                        (worst, worst_d2) = (k, dk);
+                    }
+                }
+            }
+        }
+        let selected = sel.get_mut(..kept).unwrap_or(&mut []);
+        selected.sort_unstable_by_key(|&(i, _)| i);
+
+        let mut near = 0usize;
+        let (mut value, mut grad, mut hess) = (0.0f32, Vec2::ZERO, [0.0f32; 3]);
+        for (i, t) in scene.targets.iter().enumerate() {
+            let observed = scene.view.contains(t.position);
+            if selected.get(near).is_some_and(|&(k, _)| k == i) {
+                if let (Some(pos), Some(dw), Some(rw)) = (
+                    self.near_pos.get_mut(near),
+                    self.near_dist_w.get_mut(near),
+                    self.near_reward_w.get_mut(near),
+                ) {
+                    *pos = t.position;
+                    *dw = if observed { 0.0 } else { weight(t) * norm };
+                    *rw = if observed { cfg.observed_reward } else { 0.0 };
+                }
+                near += 1;
+                continue;
+            }
+            if observed {
+                self.coverage.observed_dropped += 1;
+                continue;
+            }
+            let d = p - t.position;
+            let r = d.norm();
+            if r <= scene.reach_m {
+                self.coverage.near_overflow += 1;
+            }
+            if r <= 0.0 {
+                continue;
+            }
+            // r(p0 + δ) ≈ r + u·δ + ½ δᵀ (I − u uᵀ)/r δ
+            let w = weight(t) * norm;
+            let u = d * (1.0 / r);
+            value += w * r;
+            grad = grad + u * w;
+            let wr = w / r;
+            hess[0] += wr * (1.0 - u.x * u.x);
+            hess[1] -= wr * u.x * u.y;
+            hess[2] += wr * (1.0 - u.y * u.y);
+        }
+        self.near = near;
+        self.far_value = value;
+        self.far_grad = grad;
+        self.far_hess = hess;
+        self.coverage.near_targets = near as u16;
+        if cfg.fire_line == Form::Literal {
+            let mut b_sum = 0.0;
+            for (a, b) in edges(scene.targets) {
+                b_sum += a.distance(b);
+            }
+            // Normalised like the distances it is subtracted from (eq 37's `2Σr − B_sum`).
+            let count = scene.targets.len().max(1) as f32;
+            self.line_constant = b_sum / count;
+        }
+    }
+
+    /// Weight α of stages 2..H (eq 27–29).
+    pub fn alpha(&self) -> f32 {
+        self.alpha
+    }
+
+    /// What preparation approximated.
+    pub fn coverage(&self) -> Coverage {
+        self.coverage
+    }
+
+    /// Cost of being at `p` at stage `j` (1-based), and its gradient with respect to `p`.
+    /// Work depends only on the table sizes.
+    pub fn stage(&self, p: Vec2, j: usize) -> (f32, Vec2) {
+        let (mut cost, mut grad) = (0.0f32, Vec2::ZERO);
+        let mut add = |c: f32, g: Vec2| {
+            cost += c;
+            grad = grad + g;
+        };
+        let (explore, explore_grad) = self.explore(p);
+        match self.objective {
+            Objective::Nearest(_) => add(explore, explore_grad),
+            Objective::Track => {
+                let factor = match self.form_staleness {
+                    Form::Intended => 1.0,
+                    Form::Literal => libm::powf(1.0 + self.staleness_growth, j as f32),
+                };
+                match self.form_line {
+                    Form::Intended => {
+                        let (line, line_grad) = self.fire_line(p);
+                        add(self.line_weight * line, line_grad * self.line_weight);
+                        add(factor * explore, explore_grad * factor);
+                    }
+                    Form::Literal => {
+                        add(2.0 * factor * explore - self.line_constant, explore_grad * (2.0 * factor))
+                    }
+                }
+                let (reward, reward_grad) = self.reward(p);
+                add(reward, reward_grad);
+            }
+        }
+        let (c, g) = self.collision(p, j);
+        add(c, g);
+        let (c, g) = self.obstacle(p);
+        add(c, g);
+        (cost, grad)
+    }
+
+    /// Softmax-weighted mean edge excess and its gradient.
+    fn fire_line(&self, p: Vec2) -> (f32, Vec2) {
+        let n = self.edges;
+        let mut e = [0.0f32; MAX_EDGES];
+        let mut ge = [Vec2::ZERO; MAX_EDGES];
+        let mut e_min = f32::INFINITY;
+        for k in 0..n {
+            let (a, b, len) = (
+                self.edge_a.get(k).copied().unwrap_or_default(),
+                self.edge_b.get(k).copied().unwrap_or_default(),
+                self.edge_len.get(k).copied().unwrap_or(0.0),
+            );
+            let (da, db) = (p - a, p - b);
+            let (ra, rb) = (da.norm(), db.norm());
+            let ua = if ra > 0.0 { da * (1.0 / ra) } else { Vec2::ZERO };
+            let ub = if rb > 0.0 { db * (1.0 / rb) } else { Vec2::ZERO };
+            let excess = (ra + rb - len).max(0.0);
+            if let (Some(ek), Some(gk)) = (e.get_mut(k), ge.get_mut(k)) {
+                *ek = excess;
+                *gk = ua + ub;
+            }
+            e_min = e_min.min(excess);
+        }
+        if n == 0 {
+            return (0.0, Vec2::ZERO);
+        }
+        let (e, ge) = (e.get(..n).unwrap_or(&[]), ge.get(..n).unwrap_or(&[]));
+        let inv_tau = 1.0 / self.softness_m;
+        let mut pi = [0.0f32; MAX_EDGES];
+        let mut z = 0.0f32;
+        for (w, ek) in pi.iter_mut().zip(e) {
+            *w = math::exp(-(ek - e_min) * inv_tau);
+            z += *w;
+        }
+        let inv_z = 1.0 / z;
+        let mut value = 0.0f32;
+        for (w, ek) in pi.iter_mut().zip(e) {
+            *w *= inv_z;
+            value += *w * ek;
+        }
+        // d/de_k Σ π e = π_k (1 − (e_k − value)/τ)
+        let mut grad = Vec2::ZERO;
+        for ((w, ek), gk) in pi.iter().zip(e).zip(ge) {
+            grad = grad + *gk * (w * (1.0 - (ek - value) * inv_tau));
+        }
+        (value, grad)
+    }
+
+    /// Weighted distance to the unobserved targets: exact near, expanded far.
+    fn explore(&self, p: Vec2) -> (f32, Vec2) {
+        let d = p - self.origin;
+        let h = &self.far_hess;
+        let hd = Vec2::new(h[0] * d.x + h[1] * d.y, h[1] * d.x + h[2] * d.y);
+        let mut value = self.far_value + self.far_grad.dot(d) + 0.5 * d.dot(hd);
+        let mut grad = self.far_grad + hd;
+        for (pos, w) in self.near_pos.iter().zip(&self.near_dist_w).take(self.near) {
+            let dp = p - *pos;
+            let r = dp.norm();
+            value += w * r;
+            if r > 0.0 {
+                grad = grad + dp * (w / r);
+            }
+        }
+        (value, grad)
+    }
+
+    /// Eq 35 with the floor ε: `−c / √(r² + ε²)`.
+    fn reward(&self, p: Vec2) -> (f32, Vec2) {
+        let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
+        for (pos, c) in self.near_pos.iter().zip(&self.near_reward_w).take(self.near) {
+            let dp = p - *pos;
+            let inv = 1.0 / math::sqrt(dp.norm_sq() + self.reward_floor_sq);
+            value -= c * inv;
+            grad = grad + dp * (c * inv * inv * inv);
+        }
+        (value, grad)
+    }
+
+    /// Eq 41–42 with the sign that penalises: `μ·min(0, d − d_s)²`.
+    fn collision(&self, p: Vec2, j: usize) -> (f32, Vec2) {
+        let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
+        let stage = j.saturating_sub(1).min(MAX_HORIZON - 1);
+        for plan in self.mates.iter().take(self.mates_len) {
+            let q = plan.get(stage).copied().unwrap_or_default();
+            let dq = p - q;
+            let d = dq.norm();
+            let short = (d - self.safe_distance_m).min(0.0);
+            let k = self.collision_weight;
+            value += k * short * short;
+            if d > 0.0 {
+                grad = grad + dq * (2.0 * k * short / d);
+            }
+        }
+        (value, grad)
+    }
+
+    fn obstacle(&self, p: Vec2) -> (f32, Vec2) {
+        let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
+        for ob in self.obstacles.iter().take(self.obstacles_len) {
+            let k = self.obstacle_weight;
+            match self.form_obstacle {
+                Form::Intended => {
+                    let (sd, g) = signed_distance(ob, p);
+                    let short = (self.clearance_m - sd).max(0.0);
+                    value += k * short * short;
+                    grad = grad - g * (2.0 * k * short);
+                }
+                Form::Literal => {
+                    for v in ob.vertices.iter().take(usize::from(ob.len)) {
+                        let dv = p - *v;
+                        let r = dv.norm();
+                        value -= k * r;
+                        if r > 0.0 {
+                            grad = grad - dv * (k / r);
+                        }
+                    }
+                }
+            }
+        }
+        (value, grad)
+    }
+}
+
+/// Signed distance from `p` to the polygon's boundary (negative inside) and its gradient.
+/// Work is fixed: every slot up to `MAX_OBSTACLE_VERTICES` is visited.
+pub fn signed_distance(ob: &Obstacle, p: Vec2) -> (f32, Vec2) {
+    let n = usize::from(ob.len).clamp(3, MAX_OBSTACLE_VERTICES);
+    let mut best = f32::INFINITY;
+    let mut best_dir = Vec2::ZERO;
+    let mut inside = false;
+    for i in 0..MAX_OBSTACLE_VERTICES {
+        let live = i < n;
+        let a = ob.vertices.get(i % n).copied().unwrap_or_default();
+        let b = ob.vertices.get((i + 1) % n).copied().unwrap_or_default();
+        let ab = b - a;
+        let len_sq = ab.norm_sq();
+        let s = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+        let closest = a + ab * s;
+        let d = p - closest;
+        let r = d.norm();
+        if live && r < best {
+            best = r;
+            best_dir = if r > 0.0 { d * (1.0 / r) } else { Vec2::ZERO };
+        }
+        // Crossing-number test on the ray toward +x.
+        if live && ((a.y > p.y) != (b.y > p.y)) {
+            let x_cross = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.x < x_cross {
+                inside = !inside;
+            }
+        }
+    }
+    if inside { (-best, -best_dir) } else { (best, best_dir) }
+}
+
+/// The fire-line edges: consecutive targets of a ring, and each ring's closing edge.
+pub fn edges(targets: &[Target]) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+    targets.iter().enumerate().map(move |(i, t)| {
+        let next = targets.get(i + 1).filter(|n| n.ring == t.ring);
+        let partner = match next {
+            Some(n) => n.position,
+            // Close the ring: back to its first point.
+            None => {
+                let start = targets
+                    .get(..i)
+                    .and_then(|before| before.iter().rposition(|b| b.ring != t.ring))
+                    .map_or(0, |k| k + 1);
+                targets.get(start).map_or(t.position, |s| s.position)
+            }
+        };
+        (t.position, partner)
+    })
+}
+
+fn validate(scene: &Scene<'_>) -> Result<(), Error> {
+    if scene.targets.is_empty() && matches!(scene.objective, Objective::Track) {
+        return Err(Error::NoTargets);
+    }
+    if !scene.position.is_finite() || !scene.reach_m.is_finite() {
+        return Err(Error::NonFinite);
+    }
+    if let Objective::Nearest(goal) = scene.objective
+        && !goal.is_finite()
+    {
+        return Err(Error::NonFinite);
+    }
+    for (i, t) in scene.targets.iter().enumerate() {
+        if !t.position.is_finite() || !t.unobserved_s.is_finite() {
+            return Err(Error::NonFinite);
+        }
+        // A ring id that reappears after another ring started is not contiguous.
+        let prev = i.checked_sub(1).and_then(|k| scene.targets.get(k));
+        if prev.is_some_and(|p| p.ring != t.ring)
+            && scene.targets.get(..i.saturating_sub(1)).is_some_and(|b| b.iter().any(|b| b.ring == t.ring))
+        {
+            return Err(Error::RingNotContiguous);
+        }
+    }
+    for m in scene.teammates {
+        if m.len == 0 {
+            return Err(Error::Malformed);
+        }
+        if m.plan.iter().take(usize::from(m.len)).any(|q| !q.is_finite()) {
+            return Err(Error::NonFinite);
+        }
+    }
+    for ob in scene.obstacles {
+        if ob.len < 3 || usize::from(ob.len) > MAX_OBSTACLE_VERTICES {
+            return Err(Error::Malformed);
+        }
+        if ob.vertices().iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite);
+        }
+    }
+    Ok(())
+}
