@@ -179,6 +179,12 @@ impl View {
         b.x.abs() <= self.footprint.half_along_m && b.y.abs() <= self.footprint.half_across_m
     }
 
+    /// Half-extents `(along track, across track)`, m.
+    #[inline]
+    pub fn half_extents(&self) -> (f32, f32) {
+        (self.footprint.half_along_m, self.footprint.half_across_m)
+    }
+
     /// The four corners in the ground frame, counter-clockwise from front-left.
     pub fn corners(&self) -> [Vec2; 4] {
         let (a, c) = (self.footprint.half_along_m, self.footprint.half_across_m);

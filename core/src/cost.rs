@@ -710,3 +710,96 @@ fn validate(scene: &Scene<'_>) -> Result<(), Error> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(x: f32, y: f32, ring: u16) -> Target {
+        Target { position: Vec2::new(x, y), ring, zone: ring, unobserved_s: 0.0 }
+    }
+
+    #[test]
+    fn zone_weights_reproduce_the_dissertations_worked_example() {
+        // Zones of 2, 3 and 2 points; the first two of zone 2 observed (§3.3.3).
+        let zone_of_point = [0usize, 0, 1, 1, 1, 2, 2];
+        let observed = [false, false, true, true, false, false, false];
+        let mut unobserved = [0u32; 3];
+        for (z, o) in zone_of_point.iter().zip(&observed) {
+            if !o {
+                unobserved[*z] += 1;
+            }
+        }
+        assert_eq!(unobserved, [2, 1, 2]);
+        let cfg = CostConfig::default();
+        let mut w = [0.0f32; 3];
+        zone_weights(&cfg, &unobserved, &mut w);
+        let per_point: Vec<f32> = zone_of_point.iter().map(|z| w[*z]).collect();
+        let (w1, w2) = (cfg.zone_weight_max, cfg.zone_weight_min);
+        // The printed vector ends in `w3·w3`, a typo: zone 3 ties zone 1 for the maximum.
+        assert_eq!(per_point, [w1, w1, w2, w2, w2, w1, w1]);
+        // Three distinct counts use the middle weight; one zone alone gets the maximum.
+        zone_weights(&cfg, &[5, 3, 1], &mut w);
+        assert_eq!(w, [cfg.zone_weight_max, cfg.zone_weight_mid, cfg.zone_weight_min]);
+        let mut one = [0.0f32];
+        zone_weights(&cfg, &[4], &mut one);
+        assert_eq!(one, [cfg.zone_weight_max]);
+    }
+
+    #[test]
+    fn edges_follow_rings_and_close_them() {
+        let targets = [t(0.0, 0.0, 0), t(1.0, 0.0, 0), t(1.0, 1.0, 0), t(5.0, 5.0, 1), t(6.0, 5.0, 1)];
+        let e: Vec<(Vec2, Vec2)> = edges(&targets).collect();
+        let p = |i: usize| targets[i].position;
+        assert_eq!(e, vec![(p(0), p(1)), (p(1), p(2)), (p(2), p(0)), (p(3), p(4)), (p(4), p(3))]);
+    }
+
+    #[test]
+    fn signed_distance_of_a_square_by_hand() {
+        let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+        vertices[..4].copy_from_slice(&[
+            Vec2::new(0.0, 0.0),
+            Vec2::new(10.0, 0.0),
+            Vec2::new(10.0, 10.0),
+            Vec2::new(0.0, 10.0),
+        ]);
+        let sq = Obstacle { vertices, len: 4 };
+        let (d, g) = signed_distance(&sq, Vec2::new(15.0, 5.0));
+        assert_eq!((d, g), (5.0, Vec2::new(1.0, 0.0)));
+        // Inside, 3 m from the east edge: moving east raises the signed distance toward 0.
+        let (d, g) = signed_distance(&sq, Vec2::new(7.0, 5.0));
+        assert_eq!((d, g), (-3.0, Vec2::new(1.0, 0.0)));
+        let (d, _) = signed_distance(&sq, Vec2::new(13.0, 14.0));
+        assert_eq!(d, 5.0);
+    }
+
+    #[test]
+    fn bad_scenes_are_refused() {
+        let view = crate::camera::FootprintSpec::DISSERTATION.footprint().unwrap().at(&crate::uav::State {
+            position: Vec2::ZERO,
+            speed_m_s: 18.0,
+            heading_rad: 0.0,
+        });
+        let cfg = CostConfig::default();
+        let scene = |targets: &'static [Target]| Scene {
+            view: &view,
+            position: Vec2::ZERO,
+            reach_m: 260.0,
+            targets,
+            zone_weight: &[],
+            teammates: &[],
+            obstacles: &[],
+            objective: Objective::Track,
+        };
+        assert_eq!(Terms::prepare(&cfg, &scene(&[])).err(), Some(Error::NoTargets));
+        static NAN: [Target; 1] =
+            [Target { position: Vec2::new(f32::NAN, 0.0), ring: 0, zone: 0, unobserved_s: 0.0 }];
+        assert_eq!(Terms::prepare(&cfg, &scene(&NAN)).err(), Some(Error::NonFinite));
+        static SPLIT: [Target; 3] = [
+            Target { position: Vec2::new(0.0, 0.0), ring: 0, zone: 0, unobserved_s: 0.0 },
+            Target { position: Vec2::new(1.0, 0.0), ring: 1, zone: 0, unobserved_s: 0.0 },
+            Target { position: Vec2::new(2.0, 0.0), ring: 0, zone: 0, unobserved_s: 0.0 },
+        ];
+        assert_eq!(Terms::prepare(&cfg, &scene(&SPLIT)).err(), Some(Error::RingNotContiguous));
+    }
+}

@@ -11,6 +11,8 @@
 //! - [`geometry`]: points and vectors in the local ENU ground frame;
 //! - [`camera`]: the camera footprint and the field-of-view test (eq 21–25);
 //! - [`uav`]: the UAV kinematics (eq 16–20);
+//! - [`reduce`]: VFL-FE, the vertex-based reduction of the fire line (chapter 5);
+//! - [`reflex`]: the local obstacle reflex;
 //! - [`cost`]: the tracking cost of one planning stage and its gradient (eq 26–44);
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
 //! - [`config`]: every parameter, with the dissertation's values as defaults.
@@ -29,6 +31,8 @@ pub mod cost;
 pub mod geometry;
 pub mod math;
 pub mod plan;
+pub mod reduce;
+pub mod reflex;
 pub mod uav;
 
 pub use geometry::Vec2;
