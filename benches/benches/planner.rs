@@ -1,4 +1,4 @@
-//! Planning-step timing: one UAV, a ring of targets, H = 10, constant-work mode.
+//! Planning-step timing (one UAV, a ring of targets, H = 10, constant-work mode) and VFL-FE.
 //! Run with `cargo bench -p firetrack-benches --bench planner`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -71,5 +71,14 @@ fn planning_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, planning_step);
+fn vfl_fe(c: &mut Criterion) {
+    let targets = ring(1000);
+    let mut out = targets.clone();
+    let half_short = FootprintSpec::DISSERTATION.footprint().unwrap().half_short_side_m();
+    c.bench_function("reduce::reduce 1000 points, S = 100", |b| {
+        b.iter(|| black_box(firetrack_core::reduce::reduce(black_box(&targets), 100, half_short, &mut out)))
+    });
+}
+
+criterion_group!(benches, planning_step, vfl_fe);
 criterion_main!(benches);

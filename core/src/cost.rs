@@ -356,12 +356,6 @@ impl Terms {
                 Form::Literal => zone,
             }
         };
-        let mut total = 0.0f32;
-        for t in scene.targets.iter().filter(|t| !scene.view.contains(t.position)) {
-            total += weight(t);
-        }
-        let norm = if total > 0.0 { 1.0 / total } else { 0.0 };
-
         // The MAX_NEAR targets nearest to the UAV are evaluated exactly (so the table is full
         // whenever the map holds that many: the per-stage work depends on sizes only).
         let mut sel = [(usize::MAX, f32::INFINITY); MAX_NEAR];
@@ -392,10 +386,15 @@ impl Terms {
         let selected = sel.get_mut(..kept).unwrap_or(&mut []);
         selected.sort_unstable_by_key(|&(i, _)| i);
 
+        // One pass with raw weights; everything is normalised by their total at the end (the
+        // expansion and the table are linear in the weights).
         let mut near = 0usize;
+        let mut total = 0.0f32;
         let (mut value, mut grad, mut hess) = (0.0f32, Vec2::ZERO, [0.0f32; 3]);
         for (i, t) in scene.targets.iter().enumerate() {
             let observed = scene.view.contains(t.position);
+            let w = if observed { 0.0 } else { weight(t) };
+            total += w;
             if selected.get(near).is_some_and(|&(k, _)| k == i) {
                 if let (Some(pos), Some(dw), Some(rw)) = (
                     self.near_pos.get_mut(near),
@@ -403,7 +402,7 @@ impl Terms {
                     self.near_reward_w.get_mut(near),
                 ) {
                     *pos = t.position;
-                    *dw = if observed { 0.0 } else { weight(t) * norm };
+                    *dw = w;
                     *rw = if observed { cfg.observed_reward } else { 0.0 };
                 }
                 near += 1;
@@ -422,7 +421,6 @@ impl Terms {
                 continue;
             }
             // r(p0 + δ) ≈ r + u·δ + ½ δᵀ (I − u uᵀ)/r δ
-            let w = weight(t) * norm;
             let u = d * (1.0 / r);
             value += w * r;
             grad = grad + u * w;
@@ -432,9 +430,13 @@ impl Terms {
             hess[2] += wr * (1.0 - u.y * u.y);
         }
         self.near = near;
-        self.far_value = value;
-        self.far_grad = grad;
-        self.far_hess = hess;
+        let norm = if total > 0.0 { 1.0 / total } else { 0.0 };
+        for dw in self.near_dist_w.iter_mut().take(near) {
+            *dw *= norm;
+        }
+        self.far_value = value * norm;
+        self.far_grad = grad * norm;
+        self.far_hess = hess.map(|h| h * norm);
         self.coverage.near_targets = near as u16;
         if cfg.fire_line == Form::Literal {
             let mut b_sum = 0.0;
