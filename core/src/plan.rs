@@ -557,6 +557,26 @@ mod tests {
     }
 
     #[test]
+    fn early_exit_stops_on_convergence_within_the_budget() {
+        let case = random_case(5);
+        let t = terms(&case, &CostConfig::default());
+        let cfg = PlannerConfig {
+            iterations: 200,
+            line_search_evaluations: 8,
+            work: Work::EarlyExit,
+            ..Default::default()
+        };
+        let (_, early) = Planner::new(cfg).plan(&case.model, &case.state, &t).unwrap();
+        assert_eq!(early.exit, Exit::Converged);
+        assert!(early.iterations < 200);
+        let constant = PlannerConfig { work: Work::Constant, ..cfg };
+        let (_, full) = Planner::new(constant).plan(&case.model, &case.state, &t).unwrap();
+        assert_eq!(full.iterations, 200);
+        // Stopping early costs little: within 1 % of running the whole budget.
+        assert!(early.cost <= full.cost + 0.01 * full.cost.abs(), "{} vs {}", early.cost, full.cost);
+    }
+
+    #[test]
     fn bad_state_is_refused_and_warm_start_kept() {
         let case = random_case(3);
         let t = terms(&case, &CostConfig::default());

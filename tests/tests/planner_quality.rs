@@ -175,13 +175,16 @@ fn constant_work_planner_is_within_target_of_the_converged_reference() {
         v.sort_by(f64::total_cmp);
         (v[v.len() / 2], v[v.len() - 1])
     };
+    let gap_mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
+    let beaten = gaps.iter().filter(|g| **g > 1e-6).count();
     let (gap_median, gap_worst) = median(&mut gaps);
     let (left_median, left_worst) = median(&mut left);
     println!(
-        "optimality gap over 100 problems (K = {}, L = {}): median {:.3} %, worst {:.3} %",
+        "optimality gap over 100 problems (K = {}, L = {}): median {:.3} %, mean {:.3} %, worst {:.3} %; a reference did better on {beaten} of 100",
         cfg.iterations,
         cfg.line_search_evaluations,
         100.0 * gap_median,
+        100.0 * gap_mean,
         100.0 * gap_worst
     );
     println!(

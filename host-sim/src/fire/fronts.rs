@@ -1,0 +1,855 @@
+//! Fire fronts (the burned region's boundary rings at one time) and the fronts CSV format.
+//!
+//! The CSV is the replay format other tools and our own contour extraction share:
+//!
+//! ```text
+//! t_s,ring,x_m,y_m
+//! 0,0,1245.0,1215.0
+//! ...
+//! ```
+//!
+//! One row per front point; frames in non-decreasing time; within a frame the ring ids run
+//! 0, 1, 2, … without gaps and each ring's points follow the ring counter-clockwise, the first
+//! point not repeated at the end. Only outer boundaries are listed (unburned islands are not).
+//!
+//! The reader is a hand-written splitter over one reused line buffer: the format has no
+//! quoting, and parsing the four fields in place is what keeps it above 100 MB/s. Gzipped
+//! files (`.csv.gz`) are recognised by their magic bytes, not by their name.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
+)]
+
+use flate2::read::MultiGzDecoder;
+use flate2::write::GzEncoder;
+use std::fmt;
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, BufWriter, Write};
+use std::path::Path;
+
+/// The header line every fronts CSV starts with.
+pub const HEADER: &str = "t_s,ring,x_m,y_m";
+
+/// One closed ring of a fire front, in the local frame (m).
+///
+/// Outer boundaries are counter-clockwise, holes clockwise; the first point is not repeated.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Ring {
+    /// Vertices in order along the ring, m.
+    pub points_m: Vec<(f64, f64)>,
+}
+
+/// The fire front at one time: the outer boundary rings of the burned region.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Front {
+    /// Time since ignition, s.
+    pub t_s: f64,
+    /// Outer boundary rings, counter-clockwise.
+    pub rings: Vec<Ring>,
+}
+
+impl Ring {
+    /// A ring from its vertices.
+    pub fn new(points_m: Vec<(f64, f64)>) -> Self {
+        Self { points_m }
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.points_m.len()
+    }
+
+    /// Whether the ring has no vertices.
+    pub fn is_empty(&self) -> bool {
+        self.points_m.is_empty()
+    }
+
+    /// Shoelace area, m²: positive for a counter-clockwise ring, negative for a clockwise one.
+    pub fn signed_area_m2(&self) -> f64 {
+        signed_area_m2(&self.points_m)
+    }
+
+    /// Enclosed area regardless of orientation, m².
+    pub fn area_m2(&self) -> f64 {
+        self.signed_area_m2().abs()
+    }
+
+    /// Whether the ring runs counter-clockwise (an outer boundary in this project's convention).
+    pub fn is_ccw(&self) -> bool {
+        self.signed_area_m2() > 0.0
+    }
+
+    /// Length of the closed ring, m.
+    pub fn perimeter_m(&self) -> f64 {
+        closed_segments(&self.points_m).map(|(a, b)| dist(a, b)).sum()
+    }
+
+    /// Area centroid, m; the vertex mean where the area vanishes (a degenerate ring).
+    pub fn centroid_m(&self) -> Option<(f64, f64)> {
+        let n = self.points_m.len();
+        if n == 0 {
+            return None;
+        }
+        let a2 = 2.0 * self.signed_area_m2();
+        // Relative to the first vertex, so that far-from-origin rings keep their precision.
+        let (&(ox, oy), _) = self.points_m.split_first()?;
+        if a2.abs() > f64::EPSILON * self.perimeter_m().powi(2) {
+            let (mut cx, mut cy) = (0.0, 0.0);
+            for ((x0, y0), (x1, y1)) in closed_segments(&self.points_m) {
+                let (x0, y0, x1, y1) = (x0 - ox, y0 - oy, x1 - ox, y1 - oy);
+                let cross = x0 * y1 - x1 * y0;
+                cx += (x0 + x1) * cross;
+                cy += (y0 + y1) * cross;
+            }
+            Some((ox + cx / (3.0 * a2), oy + cy / (3.0 * a2)))
+        } else {
+            let (sx, sy) = self.points_m.iter().fold((0.0, 0.0), |(sx, sy), (x, y)| (sx + x, sy + y));
+            Some((sx / n as f64, sy / n as f64))
+        }
+    }
+
+    /// Axis-aligned bounds `((x_min, y_min), (x_max, y_max))`, m.
+    pub fn bounds_m(&self) -> Option<((f64, f64), (f64, f64))> {
+        let (&first, rest) = self.points_m.split_first()?;
+        Some(rest.iter().fold((first, first), |((x0, y0), (x1, y1)), &(x, y)| {
+            ((x0.min(x), y0.min(y)), (x1.max(x), y1.max(y)))
+        }))
+    }
+
+    /// The same ring in the opposite direction, keeping the first point first.
+    pub fn reversed(&self) -> Ring {
+        let mut points_m = self.points_m.clone();
+        if let Some(rest) = points_m.get_mut(1..) {
+            rest.reverse();
+        }
+        Ring { points_m }
+    }
+
+    /// This ring, reversed if needed so that it runs counter-clockwise.
+    pub fn into_ccw(self) -> Ring {
+        if self.signed_area_m2() < 0.0 { self.reversed() } else { self }
+    }
+
+    /// The ring resampled by arc length to `n = max(min_points, round(perimeter / spacing))`
+    /// equally spaced points, the first one kept.
+    ///
+    /// Equal spacing is what the tracker's belief map expects (≈ one cell between points) and it
+    /// makes fronts from different sources comparable point for point. A ring shorter than
+    /// `spacing_m` (or with fewer than 2 distinct vertices) is returned unchanged.
+    pub fn resampled(&self, spacing_m: f64, min_points: usize) -> Ring {
+        let perimeter = self.perimeter_m();
+        if self.points_m.len() < 2 || perimeter.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return self.clone();
+        }
+        let by_spacing = if spacing_m > 0.0 && spacing_m.is_finite() {
+            (perimeter / spacing_m).round() as usize
+        } else {
+            0
+        };
+        let n = by_spacing.max(min_points).max(3);
+        let step = perimeter / n as f64;
+        let mut out = Vec::with_capacity(n);
+        let mut segments = closed_segments(&self.points_m);
+        let mut seg = segments.next();
+        let mut seg_start_s = 0.0;
+        for k in 0..n {
+            let s = k as f64 * step;
+            while let Some((a, b)) = seg {
+                let len = dist(a, b);
+                if s <= seg_start_s + len || len.is_nan() {
+                    let f = if len > 0.0 { ((s - seg_start_s) / len).clamp(0.0, 1.0) } else { 0.0 };
+                    out.push((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
+                    break;
+                }
+                seg_start_s += len;
+                seg = segments.next();
+            }
+            if seg.is_none() {
+                // Rounding left s a hair beyond the last segment: the ring closes at its start.
+                if let Some(&p) = self.points_m.first() {
+                    out.push(p);
+                }
+            }
+        }
+        Ring { points_m: out }
+    }
+}
+
+impl Front {
+    /// Total area enclosed by the front's (outer) rings, m².
+    pub fn area_m2(&self) -> f64 {
+        self.rings.iter().map(Ring::area_m2).sum()
+    }
+
+    /// Total number of points over all rings.
+    pub fn point_count(&self) -> usize {
+        self.rings.iter().map(Ring::len).sum()
+    }
+}
+
+/// Shoelace area of a closed polygon given without its closing point, m² (positive = CCW).
+pub fn signed_area_m2(points_m: &[(f64, f64)]) -> f64 {
+    // Relative to the first vertex: the local frame's coordinates reach 10⁴ m while rings can
+    // be a few metres across, and the products would otherwise cancel catastrophically.
+    let Some(&(ox, oy)) = points_m.first() else {
+        return 0.0;
+    };
+    let twice: f64 = closed_segments(points_m)
+        .map(|((x0, y0), (x1, y1))| (x0 - ox) * (y1 - oy) - (x1 - ox) * (y0 - oy))
+        .sum();
+    0.5 * twice
+}
+
+/// The edges of a closed polygon given without its closing point.
+fn closed_segments(points: &[(f64, f64)]) -> impl Iterator<Item = ((f64, f64), (f64, f64))> + '_ {
+    let next = points.iter().skip(1).chain(points.first());
+    points.iter().copied().zip(next.copied())
+}
+
+fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (b.0 - a.0).hypot(b.1 - a.1)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------------
+
+/// What is wrong with a fronts file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReadErrorKind {
+    /// The file could not be opened or read (or its gzip stream is corrupt).
+    Io(io::ErrorKind, String),
+    /// The file holds no bytes (not even a header).
+    Empty,
+    /// The first line is not `t_s,ring,x_m,y_m`.
+    BadHeader(String),
+    /// A row without exactly four comma-separated fields.
+    FieldCount(usize),
+    /// A field that is not a number (`ring` must be a non-negative integer).
+    NotNumeric {
+        /// Column name.
+        column: &'static str,
+        /// The text found.
+        text: String,
+    },
+    /// A number that is NaN or infinite.
+    NotFinite {
+        /// Column name.
+        column: &'static str,
+    },
+    /// A frame time earlier than the frame before it.
+    TimeBackwards {
+        /// The previous frame's time, s.
+        previous_s: f64,
+        /// This row's time, s.
+        t_s: f64,
+    },
+    /// A ring closed with fewer than three distinct points.
+    RingTooShort {
+        /// Frame time, s.
+        t_s: f64,
+        /// Ring id.
+        ring: usize,
+        /// Points it had.
+        points: usize,
+    },
+    /// A ring id that does not continue the frame's 0, 1, 2, … sequence.
+    RingNotContiguous {
+        /// Frame time, s.
+        t_s: f64,
+        /// The id that would have been valid next (the current ring's id + 1, or 0).
+        expected: usize,
+        /// The id found.
+        found: usize,
+    },
+}
+
+/// A bad fronts file: which file, which line (1-based; 0 when not tied to a line) and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadError {
+    /// The file, as given to the reader.
+    pub file: String,
+    /// 1-based line number.
+    pub line: usize,
+    /// The reason.
+    pub kind: ReadErrorKind,
+}
+
+impl fmt::Display for ReadErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io(_, msg) => write!(f, "read failed: {msg}"),
+            Self::Empty => write!(f, "empty file (expected the header `{HEADER}`)"),
+            Self::BadHeader(found) => write!(f, "bad header `{found}` (expected `{HEADER}`)"),
+            Self::FieldCount(n) => write!(f, "expected 4 fields (t_s,ring,x_m,y_m), found {n}"),
+            Self::NotNumeric { column, text } => write!(f, "column `{column}`: `{text}` is not a number"),
+            Self::NotFinite { column } => write!(f, "column `{column}`: value is not finite"),
+            Self::TimeBackwards { previous_s, t_s } => {
+                write!(f, "time goes backwards: t_s {t_s} after a frame at {previous_s}")
+            }
+            Self::RingTooShort { t_s, ring, points } => {
+                write!(f, "ring {ring} of frame t_s {t_s} has {points} point(s), a ring needs at least 3")
+            }
+            Self::RingNotContiguous { t_s, expected, found } => write!(
+                f,
+                "ring ids not contiguous in frame t_s {t_s}: found ring {found}, expected {expected}"
+            ),
+        }
+    }
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.line == 0 {
+            write!(f, "{}: {}", self.file, self.kind)
+        } else {
+            write!(f, "{}:{}: {}", self.file, self.line, self.kind)
+        }
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+/// Reads a fronts CSV, plain or gzipped.
+///
+/// # Errors
+/// [`ReadError`] naming the file, the line and the reason of the first bad record.
+pub fn read_path(path: &Path) -> Result<Vec<Front>, ReadError> {
+    let name = path.display().to_string();
+    let io_err = |e: io::Error| ReadError {
+        file: name.clone(),
+        line: 0,
+        kind: ReadErrorKind::Io(e.kind(), e.to_string()),
+    };
+    let file = File::open(path).map_err(io_err)?;
+    let mut reader = BufReader::with_capacity(1 << 16, file);
+    let gzipped = reader.fill_buf().map_err(io_err)?.starts_with(&[0x1f, 0x8b]);
+    if gzipped {
+        read(BufReader::with_capacity(1 << 16, MultiGzDecoder::new(reader)), &name)
+    } else {
+        read(reader, &name)
+    }
+}
+
+/// Reads a plain fronts CSV from `input`; `file` names it in errors.
+///
+/// # Errors
+/// [`ReadError`] naming `file`, the line and the reason of the first bad record.
+pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadError> {
+    let err = |line: usize, kind: ReadErrorKind| ReadError { file: file.to_owned(), line, kind };
+    let mut buf = Vec::with_capacity(128);
+    let mut line_no = 0usize;
+    let read_line = |input: &mut R, buf: &mut Vec<u8>, line_no: usize| -> Result<usize, ReadError> {
+        buf.clear();
+        input.read_until(b'\n', buf).map_err(|e| err(line_no + 1, ReadErrorKind::Io(e.kind(), e.to_string())))
+    };
+
+    // Header.
+    if read_line(&mut input, &mut buf, line_no)? == 0 {
+        return Err(err(1, ReadErrorKind::Empty));
+    }
+    line_no += 1;
+    let header = trim(strip_bom(&buf));
+    if !header_matches(header) {
+        return Err(err(line_no, ReadErrorKind::BadHeader(String::from_utf8_lossy(header).into_owned())));
+    }
+
+    let mut fronts: Vec<Front> = Vec::new();
+    let mut ring = RingInProgress::default();
+    let mut t_cache = None;
+    loop {
+        if read_line(&mut input, &mut buf, line_no)? == 0 {
+            break;
+        }
+        line_no += 1;
+        let row = trim(&buf);
+        if row.is_empty() {
+            continue;
+        }
+        let (t_s, ring_id, x, y) = parse_row(row, &mut t_cache).map_err(|kind| err(line_no, kind))?;
+        match fronts.last_mut() {
+            Some(front) if t_s == front.t_s => {
+                if ring_id != ring.id {
+                    if ring_id != ring.id + 1 {
+                        let kind =
+                            ReadErrorKind::RingNotContiguous { t_s, expected: ring.id + 1, found: ring_id };
+                        return Err(err(line_no, kind));
+                    }
+                    let last_line = ring.last_line;
+                    front.rings.push(ring.finish(t_s).map_err(|kind| err(last_line, kind))?);
+                    ring.id = ring_id;
+                }
+            }
+            Some(front) if t_s < front.t_s => {
+                return Err(err(line_no, ReadErrorKind::TimeBackwards { previous_s: front.t_s, t_s }));
+            }
+            last => {
+                if let Some(front) = last {
+                    let last_line = ring.last_line;
+                    front.rings.push(ring.finish(front.t_s).map_err(|kind| err(last_line, kind))?);
+                }
+                if ring_id != 0 {
+                    return Err(err(
+                        line_no,
+                        ReadErrorKind::RingNotContiguous { t_s, expected: 0, found: ring_id },
+                    ));
+                }
+                ring.id = 0;
+                fronts.push(Front { t_s, rings: Vec::new() });
+            }
+        }
+        ring.points.push((x, y));
+        ring.last_line = line_no;
+    }
+    if let Some(front) = fronts.last_mut() {
+        let last_line = ring.last_line;
+        front.rings.push(ring.finish(front.t_s).map_err(|kind| err(last_line, kind))?);
+    }
+    Ok(fronts)
+}
+
+#[derive(Default)]
+struct RingInProgress {
+    id: usize,
+    points: Vec<(f64, f64)>,
+    last_line: usize,
+}
+
+impl RingInProgress {
+    /// Hands the collected points over as a ring, leaving an empty buffer for the next one.
+    fn finish(&mut self, t_s: f64) -> Result<Ring, ReadErrorKind> {
+        let mut points = std::mem::take(&mut self.points);
+        // Accept a closing point some writers add, although the format says not to repeat it.
+        if points.len() > 1 && points.first() == points.last() {
+            points.pop();
+        }
+        if points.len() < 3 {
+            return Err(ReadErrorKind::RingTooShort { t_s, ring: self.id, points: points.len() });
+        }
+        Ok(Ring { points_m: points })
+    }
+}
+
+fn header_matches(header: &[u8]) -> bool {
+    let mut names = header.split(|&b| b == b',').map(trim);
+    let expected = ["t_s", "ring", "x_m", "y_m"];
+    expected.iter().all(|e| names.next() == Some(e.as_bytes())) && names.next().is_none()
+}
+
+/// One row's fields; `cache` holds the last time field's text and value, since every point of
+/// a frame repeats it.
+fn parse_row(
+    row: &[u8],
+    cache: &mut Option<(Vec<u8>, f64)>,
+) -> Result<(f64, usize, f64, f64), ReadErrorKind> {
+    let mut fields = row.split(|&b| b == b',');
+    let (Some(t), Some(r), Some(x), Some(y), None) =
+        (fields.next(), fields.next(), fields.next(), fields.next(), fields.next())
+    else {
+        return Err(ReadErrorKind::FieldCount(row.split(|&b| b == b',').count()));
+    };
+    let t_s = match cache {
+        Some((bytes, v)) if bytes.as_slice() == t => *v,
+        _ => {
+            let v = parse_f64(t, "t_s")?;
+            *cache = Some((t.to_vec(), v));
+            v
+        }
+    };
+    let ring = parse_usize(r)?;
+    let x = parse_f64(x, "x_m")?;
+    let y = parse_f64(y, "y_m")?;
+    Ok((t_s, ring, x, y))
+}
+
+fn parse_f64(field: &[u8], column: &'static str) -> Result<f64, ReadErrorKind> {
+    let field = trim(field);
+    if let Some(v) = fast_decimal(field) {
+        return Ok(v);
+    }
+    let not_numeric =
+        || ReadErrorKind::NotNumeric { column, text: String::from_utf8_lossy(field).into_owned() };
+    let v: f64 = std::str::from_utf8(field).ok().and_then(|s| s.parse().ok()).ok_or_else(not_numeric)?;
+    if v.is_finite() { Ok(v) } else { Err(ReadErrorKind::NotFinite { column }) }
+}
+
+/// Exact powers of ten representable in `f64`.
+const POW10: [f64; 16] =
+    [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
+
+/// Plain decimals of at most 15 digits (`-1234.5`), the form the fronts are written in, parsed
+/// as `digits / 10^k`: both operands are exact in `f64` and the division is correctly
+/// rounded, so the result is the same as `str::parse` (Clinger's fast path) at a fraction of
+/// the cost. Anything else (exponents, more digits) goes to `str::parse`.
+fn fast_decimal(field: &[u8]) -> Option<f64> {
+    let (negative, digits) = match field.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
+        _ => (false, field),
+    };
+    let (mut mantissa, mut n_digits, mut frac_digits, mut dot) = (0u64, 0usize, 0usize, false);
+    for &b in digits {
+        match b {
+            b'0'..=b'9' => {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+                n_digits += 1;
+                frac_digits += usize::from(dot);
+                if n_digits > 15 {
+                    return None;
+                }
+            }
+            b'.' if !dot => dot = true,
+            _ => return None,
+        }
+    }
+    if n_digits == 0 {
+        return None;
+    }
+    let v = mantissa as f64 / POW10.get(frac_digits).copied()?;
+    Some(if negative { -v } else { v })
+}
+
+fn parse_usize(field: &[u8]) -> Result<usize, ReadErrorKind> {
+    let field = trim(field);
+    let not_numeric =
+        || ReadErrorKind::NotNumeric { column: "ring", text: String::from_utf8_lossy(field).into_owned() };
+    if field.is_empty() || field.len() > 12 || !field.iter().all(u8::is_ascii_digit) {
+        return Err(not_numeric());
+    }
+    Ok(field.iter().fold(0usize, |acc, &d| acc * 10 + usize::from(d - b'0')))
+}
+
+fn trim(bytes: &[u8]) -> &[u8] {
+    bytes.trim_ascii()
+}
+
+fn strip_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(&[0xef, 0xbb, 0xbf]).unwrap_or(bytes)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------
+
+/// How finely the writer prints coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// x, y rounded to 0.1 m, like the reference replay: about a third of the size of
+    /// [`Precision::Full`], and far below the 30 m cell the fronts come from.
+    Decimetre,
+    /// The shortest text that reads back to the same `f64` (an exact round trip).
+    Full,
+}
+
+/// Why fronts could not be written.
+#[derive(Debug)]
+pub enum WriteError {
+    /// The destination failed.
+    Io(io::Error),
+    /// Frame `frame` is earlier than the one before it.
+    TimeBackwards {
+        /// Frame index.
+        frame: usize,
+    },
+    /// A time or coordinate is NaN or infinite.
+    NotFinite {
+        /// Frame index.
+        frame: usize,
+    },
+    /// A ring with fewer than three points.
+    RingTooShort {
+        /// Frame index.
+        frame: usize,
+        /// Ring index within the frame.
+        ring: usize,
+    },
+}
+
+impl fmt::Display for WriteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io(e) => write!(f, "writing fronts failed: {e}"),
+            Self::TimeBackwards { frame } => write!(f, "frame {frame} is earlier than the frame before it"),
+            Self::NotFinite { frame } => write!(f, "frame {frame} holds a non-finite time or coordinate"),
+            Self::RingTooShort { frame, ring } => {
+                write!(f, "frame {frame}, ring {ring}: fewer than 3 points")
+            }
+        }
+    }
+}
+
+impl std::error::Error for WriteError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<io::Error> for WriteError {
+    fn from(e: io::Error) -> Self {
+        Self::Io(e)
+    }
+}
+
+/// Writes fronts as CSV to `out` (buffer it: one `write` per field).
+///
+/// Everything is checked before the first byte is written, so a rejected set of fronts leaves
+/// no half-written file that the reader would then reject.
+///
+/// # Errors
+/// [`WriteError`] for fronts the reader would reject, or a failing destination.
+pub fn write<W: Write>(mut out: W, fronts: &[Front], precision: Precision) -> Result<(), WriteError> {
+    validate(fronts)?;
+    writeln!(out, "{HEADER}")?;
+    for front in fronts {
+        for (id, ring) in front.rings.iter().enumerate() {
+            for &(x, y) in &ring.points_m {
+                match precision {
+                    Precision::Decimetre => writeln!(out, "{},{id},{x:.1},{y:.1}", front.t_s)?,
+                    Precision::Full => writeln!(out, "{},{id},{x},{y}", front.t_s)?,
+                }
+            }
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Writes fronts to `path`, gzipped when the name ends in `.gz`.
+///
+/// # Errors
+/// As [`write()`], plus failures to create the file.
+pub fn write_path(path: &Path, fronts: &[Front], precision: Precision) -> Result<(), WriteError> {
+    validate(fronts)?;
+    let file = BufWriter::new(File::create(path)?);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
+        // Buffered in front of the encoder too: it pays a fixed cost per write call, and the
+        // CSV writer makes one per field.
+        let mut csv = BufWriter::with_capacity(1 << 16, GzEncoder::new(file, flate2::Compression::default()));
+        write(&mut csv, fronts, precision)?;
+        let gz = csv.into_inner().map_err(io::IntoInnerError::into_error)?;
+        gz.finish()?.flush()?;
+        Ok(())
+    } else {
+        write(file, fronts, precision)
+    }
+}
+
+fn validate(fronts: &[Front]) -> Result<(), WriteError> {
+    let mut previous = f64::NEG_INFINITY;
+    for (frame, front) in fronts.iter().enumerate() {
+        if !front.t_s.is_finite() {
+            return Err(WriteError::NotFinite { frame });
+        }
+        if front.t_s < previous {
+            return Err(WriteError::TimeBackwards { frame });
+        }
+        previous = front.t_s;
+        for (ring, r) in front.rings.iter().enumerate() {
+            if r.points_m.len() < 3 {
+                return Err(WriteError::RingTooShort { frame, ring });
+            }
+            if r.points_m.iter().any(|(x, y)| !x.is_finite() || !y.is_finite()) {
+                return Err(WriteError::NotFinite { frame });
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(x0: f64, y0: f64, side: f64) -> Ring {
+        Ring::new(vec![(x0, y0), (x0 + side, y0), (x0 + side, y0 + side), (x0, y0 + side)])
+    }
+
+    fn read_str(text: &str) -> Result<Vec<Front>, ReadError> {
+        read(text.as_bytes(), "fronts.csv")
+    }
+
+    /// Asserts that the error names the file, the given line and a reason containing `reason`.
+    fn assert_error(text: &str, line: usize, reason: &str) {
+        let e = read_str(text).expect_err("bad input must be rejected");
+        assert_eq!(e.line, line, "{e}");
+        let shown = e.to_string();
+        assert!(shown.starts_with(&format!("fronts.csv:{line}: ")), "{shown}");
+        assert!(shown.contains(reason), "`{shown}` should mention `{reason}`");
+    }
+
+    #[test]
+    fn geometry_of_a_square() {
+        let r = square(1000.0, 2000.0, 30.0);
+        assert_eq!(r.signed_area_m2(), 900.0);
+        assert!(r.is_ccw());
+        assert_eq!(r.reversed().signed_area_m2(), -900.0);
+        assert_eq!(r.reversed().points_m[0], r.points_m[0]);
+        assert_eq!(r.perimeter_m(), 120.0);
+        assert_eq!(r.centroid_m(), Some((1015.0, 2015.0)));
+        assert_eq!(r.bounds_m(), Some(((1000.0, 2000.0), (1030.0, 2030.0))));
+        assert!(r.reversed().into_ccw().is_ccw());
+    }
+
+    #[test]
+    fn resampling_keeps_spacing_and_start() {
+        let r = square(0.0, 0.0, 300.0);
+        let s = r.resampled(30.0, 8);
+        assert_eq!(s.len(), 40);
+        assert_eq!(s.points_m[0], (0.0, 0.0));
+        // The corners of a square fall on multiples of 30 m of arc length: exact area.
+        assert!((s.area_m2() - 90_000.0).abs() < 1e-6);
+        for w in s.points_m.windows(2) {
+            assert!((dist(w[0], w[1]) - 30.0).abs() < 1e-9);
+        }
+        // A small ring still gets the minimum point count.
+        assert_eq!(square(0.0, 0.0, 10.0).resampled(30.0, 8).len(), 8);
+    }
+
+    #[test]
+    fn reads_frames_and_rings() {
+        let text = "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,0,1\n10,0,0,0\n10,0,2,0\n10,0,0,2\n\
+                    10,1,5,5\n10,1,6,5\n10,1,5,6\n10,1,5,5\n";
+        let fronts = read_str(text).expect("valid");
+        assert_eq!(fronts.len(), 2);
+        assert_eq!(fronts[0].t_s, 0.0);
+        assert_eq!(fronts[0].rings.len(), 1);
+        assert_eq!(fronts[1].rings.len(), 2);
+        // The repeated closing point is dropped.
+        assert_eq!(fronts[1].rings[1].len(), 3);
+        assert_eq!(fronts[1].area_m2(), 2.0 + 0.5);
+    }
+
+    #[test]
+    fn fast_decimal_agrees_with_std_parse() {
+        let fixed = ["0", "-0", "1215.0", "-1185.5", "+7", ".5", "5.", "123456789012345", "0.00000000000001"];
+        for s in fixed {
+            let std: f64 = s.parse().expect("valid");
+            assert_eq!(fast_decimal(s.as_bytes()).map(f64::to_bits), Some(std.to_bits()), "{s}");
+        }
+        for s in ["", ".", "-", "1e3", "1.2.3", "1234567890123456", "nan", "1,5"] {
+            assert_eq!(fast_decimal(s.as_bytes()), None, "{s}");
+        }
+        // Seeded sweep over the forms the writer produces.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..100_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let v = (state % 2_000_000_000) as f64 / 10f64.powi((state >> 40) as i32 % 8) - 1e5;
+            for s in [format!("{v:.1}"), format!("{v:.3}"), format!("{v}")] {
+                let std: f64 = s.parse().expect("valid");
+                if let Some(fast) = fast_decimal(s.as_bytes()) {
+                    assert_eq!(fast.to_bits(), std.to_bits(), "{s}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn crlf_and_spaces_accepted() {
+        let fronts = read_str("t_s, ring, x_m, y_m\r\n5 , 0 ,0,0\r\n5,0,1,0\r\n5,0,0,1\r\n").expect("valid");
+        assert_eq!(fronts[0].t_s, 5.0);
+        assert_eq!(fronts[0].rings[0].len(), 3);
+    }
+
+    #[test]
+    fn empty_file() {
+        assert_error("", 1, "empty file");
+    }
+
+    #[test]
+    fn wrong_header() {
+        assert_error("t,ring,x,y\n0,0,0,0\n", 1, "bad header `t,ring,x,y`");
+        assert_error("0,0,0,0\n", 1, "bad header");
+    }
+
+    #[test]
+    fn non_numeric() {
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,abc,0\n", 3, "column `x_m`: `abc` is not a number");
+        assert_error("t_s,ring,x_m,y_m\n0,0.5,0,0\n", 2, "column `ring`");
+        assert_error("t_s,ring,x_m,y_m\n0,0,0\n", 2, "found 3");
+    }
+
+    #[test]
+    fn non_finite() {
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,NaN\n", 3, "column `y_m`: value is not finite");
+        assert_error("t_s,ring,x_m,y_m\ninf,0,0,0\n", 2, "column `t_s`: value is not finite");
+    }
+
+    #[test]
+    fn time_going_backwards() {
+        let text = "t_s,ring,x_m,y_m\n10,0,0,0\n10,0,1,0\n10,0,0,1\n5,0,0,0\n";
+        assert_error(text, 5, "time goes backwards: t_s 5 after a frame at 10");
+    }
+
+    #[test]
+    fn ring_too_short() {
+        // Ring 0 ends on line 3 when ring 1 starts.
+        let text = "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,1,0,0\n0,1,1,0\n0,1,0,1\n";
+        assert_error(text, 3, "ring 0 of frame t_s 0 has 2 point(s)");
+        // At the end of the file.
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n", 3, "has 2 point(s)");
+        // At a frame change.
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,0\n1,0,1,0\n", 2, "has 1 point(s)");
+    }
+
+    #[test]
+    fn ring_ids_not_contiguous() {
+        let text = "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,0,1\n0,2,0,0\n";
+        assert_error(text, 5, "found ring 2, expected 1");
+        assert_error("t_s,ring,x_m,y_m\n0,1,0,0\n", 2, "found ring 1, expected 0");
+    }
+
+    #[test]
+    fn write_read_round_trip_full_and_decimetre() {
+        let fronts = vec![
+            Front { t_s: 0.0, rings: vec![square(0.123456789, 1.0, 3.0)] },
+            Front { t_s: 10.5, rings: vec![square(100.0, 100.0, 50.0), square(1.0 / 3.0, 2.0, 7.0)] },
+        ];
+        let mut full = Vec::new();
+        write(&mut full, &fronts, Precision::Full).expect("writes");
+        assert_eq!(read(full.as_slice(), "mem").expect("reads"), fronts);
+
+        let mut dm = Vec::new();
+        write(&mut dm, &fronts, Precision::Decimetre).expect("writes");
+        let back = read(dm.as_slice(), "mem").expect("reads");
+        for (a, b) in fronts.iter().zip(&back) {
+            assert_eq!(a.t_s, b.t_s);
+            for (ra, rb) in a.rings.iter().zip(&b.rings) {
+                for (pa, pb) in ra.points_m.iter().zip(&rb.points_m) {
+                    assert!((pa.0 - pb.0).abs() <= 0.05 + 1e-9 && (pa.1 - pb.1).abs() <= 0.05 + 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn writer_rejects_what_the_reader_would() {
+        let short = vec![Front { t_s: 0.0, rings: vec![Ring::new(vec![(0.0, 0.0), (1.0, 0.0)])] }];
+        assert!(matches!(write(Vec::new(), &short, Precision::Full), Err(WriteError::RingTooShort { .. })));
+        let back =
+            vec![Front { t_s: 5.0, rings: vec![square(0.0, 0.0, 1.0)] }, Front { t_s: 1.0, rings: vec![] }];
+        assert!(matches!(
+            write(Vec::new(), &back, Precision::Full),
+            Err(WriteError::TimeBackwards { frame: 1 })
+        ));
+    }
+
+    #[test]
+    fn gzip_file_round_trip() {
+        let dir = std::env::temp_dir().join(format!("firetrack-fronts-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("fronts.csv.gz");
+        let fronts = vec![Front { t_s: 3.0, rings: vec![square(10.0, 20.0, 30.0)] }];
+        write_path(&path, &fronts, Precision::Full).expect("writes");
+        let bytes = std::fs::read(&path).expect("exists");
+        assert_eq!(&bytes[..2], &[0x1f, 0x8b]);
+        assert_eq!(read_path(&path).expect("reads"), fronts);
+        let missing = read_path(&dir.join("missing.csv")).expect_err("no such file");
+        assert!(missing.to_string().contains("missing.csv"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

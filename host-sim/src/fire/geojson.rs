@@ -1,0 +1,771 @@
+//! Fire fronts as GeoJSON, and perimeters other tools write as GeoJSON.
+//!
+//! **Export**: a `FeatureCollection` with one `Feature` per frame, its geometry a
+//! `MultiPolygon` (one polygon per ring, no holes, rings closed as GeoJSON requires and
+//! counter-clockwise as RFC 7946 asks for exteriors) and its `t_s` property the frame time.
+//! Coordinates are either the local metric frame (`[x_m, y_m]`, for our own tools; RFC 7946
+//! expects WGS84, so GIS tools will need to be told) or WGS84 `[lon, lat]` through a
+//! [`GeoOrigin`].
+//!
+//! **Import**: `Polygon`/`MultiPolygon` (exterior rings; holes are dropped, as in the fronts
+//! CSV), closed `LineString`/`MultiLineString` perimeters, nested `GeometryCollection`s; the
+//! time from a property (`t_s` or `time` by default, or a name given), as seconds since
+//! ignition or as an ISO-8601 date-time taken relative to a given ignition time. Features of
+//! equal time are merged into one front; fronts come out sorted by time.
+//!
+//! **WGS84 ↔ local**: geodetic → ECEF → ENU about the origin, in `f64`. The local frame is the
+//! origin's tangent plane and a point's height above it is dropped, so a position `d` from the
+//! origin is its orthogonal projection onto the plane: horizontal distances shrink by about
+//! `d³ / 6R²`, **4 mm at 10 km** (0.4 ppm), while the dropped height is about `d² / 2R`,
+//! 7.8 m at 10 km — irrelevant on a flat map, but the reason not to use this frame for
+//! fires tens of kilometres across.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
+)]
+
+use super::fronts::{Front, Ring};
+use ::geojson::{
+    Feature, FeatureCollection, GeoJson, Geometry, GeometryValue, JsonObject, JsonValue, Position,
+};
+use std::fmt;
+use std::path::Path;
+
+/// WGS84 semi-major axis, m.
+pub const WGS84_A_M: f64 = 6_378_137.0;
+/// WGS84 flattening.
+pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
+const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
+/// Fixed iteration counts: each step gains ~(d/R)² or better, so these are far past converged
+/// for any point within a few hundred kilometres; fixed so the work is bounded.
+const GEODETIC_ITERATIONS: usize = 10;
+const ELLIPSOID_ITERATIONS: usize = 6;
+
+/// The tie between WGS84 and the local frame: where (lat0, lon0) sits in local metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoOrigin {
+    lat0_deg: f64,
+    lon0_deg: f64,
+    local_m: (f64, f64),
+    ecef0_m: [f64; 3],
+    /// sin/cos of the origin's latitude and longitude.
+    sin_lat: f64,
+    cos_lat: f64,
+    sin_lon: f64,
+    cos_lon: f64,
+}
+
+/// An origin outside WGS84's range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BadOrigin {
+    /// Latitude given, degrees.
+    pub lat0_deg: f64,
+    /// Longitude given, degrees.
+    pub lon0_deg: f64,
+}
+
+impl fmt::Display for BadOrigin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "geographic origin (lat {}°, lon {}°) out of range, or it or its local position not finite",
+            self.lat0_deg, self.lon0_deg
+        )
+    }
+}
+
+impl std::error::Error for BadOrigin {}
+
+impl GeoOrigin {
+    /// The origin at geodetic (`lat0_deg`, `lon0_deg`), ellipsoid height 0, placed at
+    /// `local_m` in the local frame.
+    ///
+    /// # Errors
+    /// [`BadOrigin`] for non-finite values or a latitude / longitude out of range.
+    pub fn new(lat0_deg: f64, lon0_deg: f64, local_m: (f64, f64)) -> Result<Self, BadOrigin> {
+        let ok = lat0_deg.is_finite()
+            && lon0_deg.is_finite()
+            && lat0_deg.abs() <= 90.0
+            && lon0_deg.abs() <= 180.0
+            && local_m.0.is_finite()
+            && local_m.1.is_finite();
+        if !ok {
+            return Err(BadOrigin { lat0_deg, lon0_deg });
+        }
+        let (sin_lat, cos_lat) = lat0_deg.to_radians().sin_cos();
+        let (sin_lon, cos_lon) = lon0_deg.to_radians().sin_cos();
+        Ok(Self {
+            lat0_deg,
+            lon0_deg,
+            local_m,
+            ecef0_m: geodetic_to_ecef(lat0_deg, lon0_deg, 0.0),
+            sin_lat,
+            cos_lat,
+            sin_lon,
+            cos_lon,
+        })
+    }
+
+    /// Latitude and longitude of the origin, degrees.
+    pub fn lat_lon_deg(&self) -> (f64, f64) {
+        (self.lat0_deg, self.lon0_deg)
+    }
+
+    /// East, north, up of geodetic (`lat_deg`, `lon_deg`, `h_m`) relative to the origin, m.
+    pub fn enu_m(&self, lat_deg: f64, lon_deg: f64, h_m: f64) -> [f64; 3] {
+        let p = geodetic_to_ecef(lat_deg, lon_deg, h_m);
+        let d = [p[0] - self.ecef0_m[0], p[1] - self.ecef0_m[1], p[2] - self.ecef0_m[2]];
+        let (sf, cf, sl, cl) = (self.sin_lat, self.cos_lat, self.sin_lon, self.cos_lon);
+        [
+            -sl * d[0] + cl * d[1],
+            -sf * cl * d[0] - sf * sl * d[1] + cf * d[2],
+            cf * cl * d[0] + cf * sl * d[1] + sf * d[2],
+        ]
+    }
+
+    /// Local position of a point on the ellipsoid at (`lon_deg`, `lat_deg`), m.
+    pub fn to_local(&self, lon_deg: f64, lat_deg: f64) -> (f64, f64) {
+        let [e, n, _] = self.enu_m(lat_deg, lon_deg, 0.0);
+        (self.local_m.0 + e, self.local_m.1 + n)
+    }
+
+    /// (`lon_deg`, `lat_deg`) of the point on the ellipsoid whose tangent-plane projection is
+    /// local (`x_m`, `y_m`): the inverse of [`GeoOrigin::to_local`].
+    pub fn to_wgs84(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        let (e, n) = (x_m - self.local_m.0, y_m - self.local_m.1);
+        let (sf, cf, sl, cl) = (self.sin_lat, self.cos_lat, self.sin_lon, self.cos_lon);
+        // Walk down the plane's normal until the point is on the ellipsoid (h = 0).
+        let mut u = 0.0;
+        let (mut lat, mut lon) = (self.lat0_deg, self.lon0_deg);
+        for _ in 0..ELLIPSOID_ITERATIONS {
+            let x = self.ecef0_m[0] - sl * e - sf * cl * n + cf * cl * u;
+            let y = self.ecef0_m[1] + cl * e - sf * sl * n + cf * sl * u;
+            let z = self.ecef0_m[2] + cf * n + sf * u;
+            let (la, lo, h) = ecef_to_geodetic([x, y, z]);
+            (lat, lon) = (la, lo);
+            u -= h;
+        }
+        (lon, lat)
+    }
+}
+
+/// WGS84 geodetic (degrees, m above the ellipsoid) to Earth-centred Earth-fixed, m.
+pub fn geodetic_to_ecef(lat_deg: f64, lon_deg: f64, h_m: f64) -> [f64; 3] {
+    let (sf, cf) = lat_deg.to_radians().sin_cos();
+    let (sl, cl) = lon_deg.to_radians().sin_cos();
+    let n = WGS84_A_M / (1.0 - WGS84_E2 * sf * sf).sqrt();
+    [(n + h_m) * cf * cl, (n + h_m) * cf * sl, (n * (1.0 - WGS84_E2) + h_m) * sf]
+}
+
+/// Earth-centred Earth-fixed (m) to WGS84 geodetic (lat °, lon °, h m), by fixed-point
+/// iteration on the latitude; the height formula has no `1/cos φ`, so it holds at the poles.
+pub fn ecef_to_geodetic(p: [f64; 3]) -> (f64, f64, f64) {
+    let [x, y, z] = p;
+    let r = x.hypot(y);
+    let lon = y.atan2(x);
+    let mut lat = z.atan2(r * (1.0 - WGS84_E2));
+    for _ in 0..GEODETIC_ITERATIONS {
+        let s = lat.sin();
+        let n = WGS84_A_M / (1.0 - WGS84_E2 * s * s).sqrt();
+        lat = (z + WGS84_E2 * n * s).atan2(r);
+    }
+    let (s, c) = lat.sin_cos();
+    let h = r * c + z * s - WGS84_A_M * (1.0 - WGS84_E2 * s * s).sqrt();
+    (lat.to_degrees(), lon.to_degrees(), h)
+}
+
+/// The coordinates a file is in.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Crs {
+    /// The local ENU frame, m (x east, y north).
+    #[default]
+    Local,
+    /// WGS84 longitude, latitude in degrees, tied to the local frame by the origin.
+    Wgs84(GeoOrigin),
+}
+
+impl Crs {
+    /// Local metres of a file's coordinate pair (`x`, `y` or `lon`, `lat`).
+    pub fn to_local(&self, a: f64, b: f64) -> (f64, f64) {
+        match self {
+            Crs::Local => (a, b),
+            Crs::Wgs84(o) => o.to_local(a, b),
+        }
+    }
+
+    /// A file's coordinate pair for a local position.
+    pub fn from_local(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        match self {
+            Crs::Local => (x_m, y_m),
+            Crs::Wgs84(o) => o.to_wgs84(x_m, y_m),
+        }
+    }
+}
+
+/// Seconds since 1970-01-01T00:00:00Z of an ISO-8601 / RFC 3339 date-time
+/// `YYYY-MM-DDTHH:MM[:SS[.fff]][Z|±HH[:MM]]` (a space may replace `T`; no offset means UTC).
+pub fn parse_iso8601_unix_s(text: &str) -> Option<f64> {
+    let b = text.trim().as_bytes();
+    let num = |range: std::ops::Range<usize>| -> Option<i64> {
+        let digits = b.get(range)?;
+        digits
+            .iter()
+            .all(u8::is_ascii_digit)
+            .then(|| digits.iter().fold(0i64, |a, d| a * 10 + i64::from(d - b'0')))
+    };
+    let year = num(0..4)?;
+    let month = num(5..7)?;
+    let day = num(8..10)?;
+    if b.get(4) != Some(&b'-') || b.get(7) != Some(&b'-') || !matches!(b.get(10), Some(b'T' | b't' | b' ')) {
+        return None;
+    }
+    let hour = num(11..13)?;
+    if b.get(13) != Some(&b':') {
+        return None;
+    }
+    let minute = num(14..16)?;
+    let mut i = 16;
+    let mut second = 0.0;
+    if b.get(i) == Some(&b':') {
+        second = num(17..19)? as f64;
+        i = 19;
+        if b.get(i) == Some(&b'.') {
+            let start = i + 1;
+            let mut end = start;
+            while b.get(end).is_some_and(u8::is_ascii_digit) {
+                end += 1;
+            }
+            let frac: f64 = std::str::from_utf8(b.get(i..end)?).ok()?.parse().ok()?;
+            if end == start {
+                return None;
+            }
+            second += frac;
+            i = end;
+        }
+    }
+    let offset_s = match b.get(i) {
+        None => 0,
+        Some(b'Z' | b'z') if i + 1 == b.len() => 0,
+        Some(&sign @ (b'+' | b'-')) => {
+            let oh = num(i + 1..i + 3)?;
+            let om = match b.get(i + 3) {
+                None => 0,
+                Some(b':') if b.len() == i + 6 => num(i + 4..i + 6)?,
+                Some(_) if b.len() == i + 5 => num(i + 3..i + 5)?,
+                Some(_) => return None,
+            };
+            if oh > 23 || om > 59 {
+                return None;
+            }
+            let s = oh * 3600 + om * 60;
+            if sign == b'-' { -s } else { s }
+        }
+        Some(_) => return None,
+    };
+    let leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+    let month_days = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+    let max_day = *month_days.get(usize::try_from(month - 1).ok()?)?;
+    if day < 1 || day > max_day || hour > 23 || minute > 59 || second >= 61.0 {
+        return None;
+    }
+    let days = days_from_civil(year, month, day);
+    Some((days * 86_400 + hour * 3600 + minute * 60 - offset_s) as f64 + second)
+}
+
+/// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm).
+fn days_from_civil(year: i64, month: i64, day: i64) -> i64 {
+    let y = if month <= 2 { year - 1 } else { year };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (month + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + day - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+// ---------------------------------------------------------------------------------------------
+// Export
+// ---------------------------------------------------------------------------------------------
+
+/// Why fronts could not be exported.
+#[derive(Debug)]
+pub enum WriteError {
+    /// Frame `frame` holds a non-finite time or coordinate (JSON has no NaN).
+    NotFinite {
+        /// Frame index.
+        frame: usize,
+    },
+    /// Serialising or writing failed.
+    Io(std::io::Error),
+}
+
+impl fmt::Display for WriteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotFinite { frame } => write!(f, "frame {frame} holds a non-finite time or coordinate"),
+            Self::Io(e) => write!(f, "writing GeoJSON failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for WriteError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Io(e) => Some(e),
+            Self::NotFinite { .. } => None,
+        }
+    }
+}
+
+/// The fronts as a `FeatureCollection`, one feature per frame.
+///
+/// # Errors
+/// [`WriteError::NotFinite`] for a NaN or infinite time or coordinate.
+pub fn to_feature_collection(fronts: &[Front], crs: &Crs) -> Result<FeatureCollection, WriteError> {
+    let mut features = Vec::with_capacity(fronts.len());
+    for (frame, front) in fronts.iter().enumerate() {
+        let t = serde_json::Number::from_f64(front.t_s).ok_or(WriteError::NotFinite { frame })?;
+        let mut polygons = Vec::with_capacity(front.rings.len());
+        for ring in &front.rings {
+            let mut coords: Vec<Position> = Vec::with_capacity(ring.len() + 1);
+            for &(x, y) in ring.points_m.iter().chain(ring.points_m.first()) {
+                let (a, b) = crs.from_local(x, y);
+                if !(a.is_finite() && b.is_finite()) {
+                    return Err(WriteError::NotFinite { frame });
+                }
+                coords.push(Position::from([a, b]));
+            }
+            polygons.push(vec![coords]);
+        }
+        let mut properties = JsonObject::new();
+        properties.insert("t_s".to_owned(), JsonValue::Number(t));
+        features.push(Feature {
+            bbox: None,
+            geometry: Some(Geometry::new(GeometryValue::MultiPolygon { coordinates: polygons })),
+            id: None,
+            properties: Some(properties),
+            foreign_members: None,
+        });
+    }
+    Ok(FeatureCollection { bbox: None, features, foreign_members: None })
+}
+
+/// The fronts as GeoJSON text.
+///
+/// # Errors
+/// As [`to_feature_collection`].
+pub fn to_string(fronts: &[Front], crs: &Crs) -> Result<String, WriteError> {
+    let fc = to_feature_collection(fronts, crs)?;
+    serde_json::to_string(&GeoJson::FeatureCollection(fc)).map_err(|e| WriteError::Io(e.into()))
+}
+
+/// Writes the fronts as GeoJSON to `path`.
+///
+/// # Errors
+/// As [`to_feature_collection`], plus failures to write the file.
+pub fn write_path(path: &Path, fronts: &[Front], crs: &Crs) -> Result<(), WriteError> {
+    std::fs::write(path, to_string(fronts, crs)?).map_err(WriteError::Io)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Import
+// ---------------------------------------------------------------------------------------------
+
+/// How perimeters are read.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// The property holding the time; `None` tries `t_s`, then `time`.
+    pub time_property: Option<String>,
+    /// Ignition time, s since the Unix epoch, for date-time properties
+    /// (see [`parse_iso8601_unix_s`]); `None` accepts only seconds since ignition.
+    pub ignition_unix_s: Option<f64>,
+    /// The coordinates' frame.
+    pub crs: Crs,
+}
+
+/// Property names tried, in order, when [`ReadOptions::time_property`] is `None`.
+pub const DEFAULT_TIME_PROPERTIES: [&str; 2] = ["t_s", "time"];
+
+/// What is wrong with a perimeter file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReadErrorKind {
+    /// The file could not be read.
+    Io(String),
+    /// Not valid JSON, or not valid GeoJSON.
+    Json {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// A bare geometry: there is no property to take the time from.
+    NoFeatures,
+    /// A feature without the time property.
+    MissingTime(String),
+    /// A time property that is neither seconds nor a date-time.
+    BadTime(String),
+    /// A date-time, but no ignition time was given to measure it from.
+    NeedIgnitionTime(String),
+    /// A feature with a null geometry.
+    NoGeometry,
+    /// Points and multipoints do not make a perimeter.
+    UnsupportedGeometry(&'static str),
+    /// A coordinate that is not finite (or a position with fewer than 2 numbers).
+    BadCoordinate,
+    /// A ring with fewer than 3 distinct points.
+    RingTooShort(usize),
+}
+
+/// A bad perimeter file: which file, which feature (0-based) and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadError {
+    /// The file, as given to the reader.
+    pub file: String,
+    /// Index of the feature in the collection, when the error concerns one.
+    pub feature: Option<usize>,
+    /// The reason.
+    pub kind: ReadErrorKind,
+}
+
+impl fmt::Display for ReadErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io(msg) => write!(f, "read failed: {msg}"),
+            Self::Json { line, column, message } => write!(f, "line {line}, column {column}: {message}"),
+            Self::NoFeatures => write!(f, "a bare geometry has no time property: expected features"),
+            Self::MissingTime(names) => write!(f, "no time property (tried {names})"),
+            Self::BadTime(text) => write!(f, "time `{text}` is neither seconds nor an ISO-8601 date-time"),
+            Self::NeedIgnitionTime(text) => {
+                write!(f, "date-time `{text}` needs an ignition time to measure from")
+            }
+            Self::NoGeometry => write!(f, "feature has no geometry"),
+            Self::UnsupportedGeometry(kind) => write!(f, "a {kind} is not a perimeter"),
+            Self::BadCoordinate => write!(f, "coordinate not finite or position with fewer than 2 numbers"),
+            Self::RingTooShort(n) => write!(f, "ring with {n} distinct point(s), a ring needs at least 3"),
+        }
+    }
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.feature {
+            Some(i) => write!(f, "{}: feature {i}: {}", self.file, self.kind),
+            None => write!(f, "{}: {}", self.file, self.kind),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+/// Reads perimeters from a GeoJSON file.
+///
+/// # Errors
+/// [`ReadError`] naming the file, the feature and the reason.
+pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ReadError {
+        file: name.clone(),
+        feature: None,
+        kind: ReadErrorKind::Io(e.to_string()),
+    })?;
+    parse(&text, &name, options)
+}
+
+/// Reads perimeters from GeoJSON text; `file` names it in errors.
+///
+/// # Errors
+/// As [`read_path`].
+pub fn parse(text: &str, file: &str, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
+    let err = |feature: Option<usize>, kind| ReadError { file: file.to_owned(), feature, kind };
+    let gj: GeoJson = serde_json::from_str(text).map_err(|e| {
+        err(None, ReadErrorKind::Json { line: e.line(), column: e.column(), message: e.to_string() })
+    })?;
+    let features = match gj {
+        GeoJson::FeatureCollection(fc) => fc.features,
+        GeoJson::Feature(f) => vec![f],
+        GeoJson::Geometry(_) => return Err(err(None, ReadErrorKind::NoFeatures)),
+    };
+    let mut timed = Vec::with_capacity(features.len());
+    for (i, feature) in features.iter().enumerate() {
+        let t_s = feature_time(feature, options).map_err(|kind| err(Some(i), kind))?;
+        let geometry = feature.geometry.as_ref().ok_or_else(|| err(Some(i), ReadErrorKind::NoGeometry))?;
+        let mut rings = Vec::new();
+        collect_rings(&geometry.value, &options.crs, &mut rings).map_err(|kind| err(Some(i), kind))?;
+        timed.push((t_s, rings));
+    }
+    Ok(group_by_time(timed))
+}
+
+/// Sorts `(time, rings)` by time and merges equal times into one front.
+pub(crate) fn group_by_time(mut timed: Vec<(f64, Vec<Ring>)>) -> Vec<Front> {
+    timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut fronts: Vec<Front> = Vec::new();
+    for (t_s, rings) in timed {
+        match fronts.last_mut() {
+            Some(front) if front.t_s == t_s => front.rings.extend(rings),
+            _ => fronts.push(Front { t_s, rings }),
+        }
+    }
+    fronts
+}
+
+fn feature_time(feature: &Feature, options: &ReadOptions) -> Result<f64, ReadErrorKind> {
+    let names: Vec<&str> = match &options.time_property {
+        Some(name) => vec![name.as_str()],
+        None => DEFAULT_TIME_PROPERTIES.to_vec(),
+    };
+    let value = names.iter().find_map(|n| feature.property(n).filter(|v| !v.is_null())).ok_or_else(|| {
+        ReadErrorKind::MissingTime(names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
+    })?;
+    match value {
+        JsonValue::Number(n) => {
+            n.as_f64().filter(|t| t.is_finite()).ok_or_else(|| ReadErrorKind::BadTime(n.to_string()))
+        }
+        JsonValue::String(s) => time_from_text(s, options.ignition_unix_s),
+        other => Err(ReadErrorKind::BadTime(other.to_string())),
+    }
+}
+
+/// Seconds since ignition from text: a number of seconds, or a date-time less the ignition.
+pub(crate) fn time_from_text(text: &str, ignition_unix_s: Option<f64>) -> Result<f64, ReadErrorKind> {
+    if let Ok(t) = text.trim().parse::<f64>() {
+        return if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(text.to_owned())) };
+    }
+    let unix_s = parse_iso8601_unix_s(text).ok_or_else(|| ReadErrorKind::BadTime(text.to_owned()))?;
+    let ignition = ignition_unix_s.ok_or_else(|| ReadErrorKind::NeedIgnitionTime(text.to_owned()))?;
+    Ok(unix_s - ignition)
+}
+
+fn collect_rings(value: &GeometryValue, crs: &Crs, rings: &mut Vec<Ring>) -> Result<(), ReadErrorKind> {
+    match value {
+        GeometryValue::Polygon { coordinates } => {
+            if let Some(exterior) = coordinates.first() {
+                rings.push(ring_from(exterior, crs)?);
+            }
+        }
+        GeometryValue::MultiPolygon { coordinates } => {
+            for polygon in coordinates {
+                if let Some(exterior) = polygon.first() {
+                    rings.push(ring_from(exterior, crs)?);
+                }
+            }
+        }
+        GeometryValue::LineString { coordinates } => rings.push(ring_from(coordinates, crs)?),
+        GeometryValue::MultiLineString { coordinates } => {
+            for line in coordinates {
+                rings.push(ring_from(line, crs)?);
+            }
+        }
+        GeometryValue::GeometryCollection { geometries } => {
+            for g in geometries {
+                collect_rings(&g.value, crs, rings)?;
+            }
+        }
+        GeometryValue::Point { .. } => return Err(ReadErrorKind::UnsupportedGeometry("Point")),
+        GeometryValue::MultiPoint { .. } => return Err(ReadErrorKind::UnsupportedGeometry("MultiPoint")),
+    }
+    Ok(())
+}
+
+fn ring_from(positions: &[Position], crs: &Crs) -> Result<Ring, ReadErrorKind> {
+    let pairs = positions.iter().map(|p| match p.as_slice() {
+        [a, b, ..] if a.is_finite() && b.is_finite() => Ok((*a, *b)),
+        _ => Err(ReadErrorKind::BadCoordinate),
+    });
+    ring_from_pairs(pairs, crs)
+}
+
+/// A counter-clockwise ring from a file's coordinate pairs, closing point and repeats dropped.
+pub(crate) fn ring_from_pairs(
+    pairs: impl Iterator<Item = Result<(f64, f64), ReadErrorKind>>,
+    crs: &Crs,
+) -> Result<Ring, ReadErrorKind> {
+    let mut points = Vec::new();
+    for pair in pairs {
+        let (a, b) = pair?;
+        let p = crs.to_local(a, b);
+        if !(p.0.is_finite() && p.1.is_finite()) {
+            return Err(ReadErrorKind::BadCoordinate);
+        }
+        points.push(p);
+    }
+    points.dedup();
+    while points.len() > 1 && points.first() == points.last() {
+        points.pop();
+    }
+    if points.len() < 3 {
+        return Err(ReadErrorKind::RingTooShort(points.len()));
+    }
+    Ok(Ring::new(points).into_ccw())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(x0: f64, y0: f64, side: f64) -> Ring {
+        Ring::new(vec![(x0, y0), (x0 + side, y0), (x0 + side, y0 + side), (x0, y0 + side)])
+    }
+
+    #[test]
+    fn enu_against_hand_computed_values_at_the_equator() {
+        let o = GeoOrigin::new(0.0, 0.0, (0.0, 0.0)).expect("valid");
+        // North: at the equator the ENU north axis is ECEF z, so n = N(φ)(1 − e²) sin φ with
+        // N(φ) = a / √(1 − e² sin² φ), φ = 0.01°: 1105.7427 m (hand-computed). The brief's
+        // "≈ 1111.9 m" is the spherical figure (R = 6371 km): WGS84's meridian is flatter there.
+        let (_, n) = o.to_local(0.0, 0.01);
+        assert!((n - 1105.7427).abs() < 1e-3, "{n}");
+        // East: on the equator e = a sin λ, λ = 0.01°: 1113.1949 m.
+        let (e, _) = o.to_local(0.01, 0.0);
+        assert!((e - 1113.1949).abs() < 1e-3, "{e}");
+        // The local position of the origin is honoured.
+        let shifted = GeoOrigin::new(0.0, 0.0, (3000.0, 3000.0)).expect("valid");
+        let (x, y) = shifted.to_local(0.01, 0.0);
+        assert!((x - 4113.1949).abs() < 1e-3 && (y - 3000.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn enu_at_mid_latitude_matches_the_meridian_radius() {
+        // 45° N: 0.001° north is M·Δφ with the meridian radius
+        // M = a(1 − e²)/(1 − e² sin² φ)^{3/2}
+        // = 6 367 381.8 m, so 111.1318 m (hand-computed; the tangent-plane projection differs
+        // by well under a micrometre at this distance).
+        let o = GeoOrigin::new(45.0, 7.0, (0.0, 0.0)).expect("valid");
+        let (e, n) = o.to_local(7.0, 45.001);
+        assert!(e.abs() < 1e-6, "{e}");
+        assert!((n - 111.1318).abs() < 1e-3, "{n}");
+    }
+
+    #[test]
+    fn local_wgs84_round_trip_within_a_millimetre_over_10_km() {
+        let o = GeoOrigin::new(42.3, 9.15, (3000.0, 3000.0)).expect("valid");
+        for &(x, y) in &[(3000.0, 3000.0), (13_000.0, 3000.0), (-7000.0, 10_000.0), (10_000.0, -4000.0)] {
+            let (lon, lat) = o.to_wgs84(x, y);
+            let (x2, y2) = o.to_local(lon, lat);
+            assert!((x2 - x).abs() < 1e-3 && (y2 - y).abs() < 1e-3, "({x}, {y}) -> ({x2}, {y2})");
+        }
+        // ECEF round trip, including a pole.
+        for &(lat, lon, h) in &[(42.3, 9.15, 120.0), (-33.9, 151.2, 0.0), (90.0, 0.0, 10.0)] {
+            let (lat2, lon2, h2) = ecef_to_geodetic(geodetic_to_ecef(lat, lon, h));
+            assert!((lat2 - lat).abs() < 1e-9 && (h2 - h).abs() < 1e-6, "{lat2} {h2}");
+            if lat < 90.0 {
+                assert!((lon2 - lon).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn tangent_plane_error_at_10_km_is_millimetres() {
+        // A point 10 km east along the equator (arc a·λ): the projection is a·sin λ, short by
+        // a(λ − sin λ) ≈ d³/6a² = 4.1 mm.
+        let o = GeoOrigin::new(0.0, 0.0, (0.0, 0.0)).expect("valid");
+        let lambda = 10_000.0 / WGS84_A_M;
+        let (e, _) = o.to_local(lambda.to_degrees(), 0.0);
+        let shortfall = 10_000.0 - e;
+        assert!((shortfall - 0.0041).abs() < 0.0002, "{shortfall}");
+    }
+
+    #[test]
+    fn bad_origin_rejected() {
+        assert!(GeoOrigin::new(91.0, 0.0, (0.0, 0.0)).is_err());
+        assert!(GeoOrigin::new(0.0, f64::NAN, (0.0, 0.0)).is_err());
+    }
+
+    #[test]
+    fn iso8601_times() {
+        assert_eq!(parse_iso8601_unix_s("1970-01-01T00:00:00Z"), Some(0.0));
+        // Well-known epoch values.
+        assert_eq!(parse_iso8601_unix_s("2000-01-01T00:00:00Z"), Some(946_684_800.0));
+        assert_eq!(parse_iso8601_unix_s("2024-02-29 12:00"), Some(1_709_208_000.0));
+        assert_eq!(parse_iso8601_unix_s("2024-07-01T12:30:00+02:00"), Some(1_719_829_800.0));
+        assert_eq!(parse_iso8601_unix_s("2024-07-01T10:30:00.5Z"), Some(1_719_829_800.5));
+        assert_eq!(parse_iso8601_unix_s("2024-07-01T05:30:00-0500"), Some(1_719_829_800.0));
+        assert_eq!(parse_iso8601_unix_s("1969-12-31T23:59:59Z"), Some(-1.0));
+        for bad in ["2023-02-29T00:00Z", "2024-13-01T00:00Z", "2024-01-01", "2024-01-01T25:00", "yesterday"] {
+            assert_eq!(parse_iso8601_unix_s(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn export_then_read_back_local_and_wgs84() {
+        let fronts = vec![
+            Front { t_s: 0.0, rings: vec![square(100.0, 100.0, 30.0)] },
+            Front { t_s: 600.0, rings: vec![square(0.0, 0.0, 300.0), square(1000.0, 0.0, 60.0)] },
+        ];
+        let text = to_string(&fronts, &Crs::Local).expect("exports");
+        let back = parse(&text, "mem", &ReadOptions::default()).expect("reads");
+        assert_eq!(back, fronts);
+
+        let crs = Crs::Wgs84(GeoOrigin::new(42.3, 9.15, (3000.0, 3000.0)).expect("valid"));
+        let text = to_string(&fronts, &crs).expect("exports");
+        let back = parse(&text, "mem", &ReadOptions { crs, ..ReadOptions::default() }).expect("reads");
+        assert_eq!(back.len(), 2);
+        for (a, b) in fronts.iter().zip(&back) {
+            assert_eq!(a.t_s, b.t_s);
+            for (ra, rb) in a.rings.iter().zip(&b.rings) {
+                for (pa, pb) in ra.points_m.iter().zip(&rb.points_m) {
+                    assert!((pa.0 - pb.0).abs() < 1e-3 && (pa.1 - pb.1).abs() < 1e-3);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn reads_other_tools_perimeters() {
+        // Clockwise polygon with a hole, a time as a date-time, features out of order and two
+        // features at one time.
+        let text = r#"{"type":"FeatureCollection","features":[
+          {"type":"Feature","properties":{"when":"2024-07-01T11:00:00Z"},
+           "geometry":{"type":"Polygon","coordinates":[
+             [[0,0],[0,10],[10,10],[10,0],[0,0]],
+             [[2,2],[3,2],[3,3],[2,2]]]}},
+          {"type":"Feature","properties":{"when":"2024-07-01T10:30:00Z"},
+           "geometry":{"type":"LineString","coordinates":[[0,0],[4,0],[0,4]]}},
+          {"type":"Feature","properties":{"when":1800},
+           "geometry":{"type":"GeometryCollection","geometries":[
+             {"type":"MultiPolygon","coordinates":[[[[20,0],[24,0],[20,4],[20,0]]]]}]}}
+        ]}"#;
+        let options = ReadOptions {
+            time_property: Some("when".to_owned()),
+            ignition_unix_s: parse_iso8601_unix_s("2024-07-01T10:30:00Z"),
+            crs: Crs::Local,
+        };
+        let fronts = parse(text, "other.geojson", &options).expect("reads");
+        let times: Vec<f64> = fronts.iter().map(|f| f.t_s).collect();
+        assert_eq!(times, vec![0.0, 1800.0]);
+        assert_eq!(fronts[1].rings.len(), 2);
+        assert!(fronts.iter().flat_map(|f| &f.rings).all(Ring::is_ccw));
+        // The hole is dropped: the 10 m square's full area.
+        assert_eq!(fronts[1].area_m2(), 100.0 + 8.0);
+    }
+
+    #[test]
+    fn errors_name_the_file_feature_and_reason() {
+        let feature = |props: &str, geometry: &str| {
+            format!(r#"{{"type":"Feature","properties":{props},"geometry":{geometry}}}"#)
+        };
+        let point = r#"{"type":"Point","coordinates":[0,0]}"#;
+        let line = r#"{"type":"LineString","coordinates":[[0,0],[1,1],[0,0]]}"#;
+        let cases = [
+            (
+                format!(r#"{{"type":"FeatureCollection","features":[{}]}}"#, feature("{}", "null")),
+                "other.geojson: feature 0: no time property (tried `t_s`, `time`)",
+            ),
+            (feature(r#"{"t_s":"soon"}"#, "null"), "feature 0: time `soon` is neither"),
+            (feature(r#"{"time":"2024-01-01T00:00Z"}"#, "null"), "needs an ignition time"),
+            (feature(r#"{"t_s":1}"#, "null"), "feature 0: feature has no geometry"),
+            (feature(r#"{"t_s":1}"#, point), "a Point is not a perimeter"),
+            (feature(r#"{"t_s":1}"#, line), "ring with 2 distinct point(s)"),
+            (point.to_owned(), "expected features"),
+            ("{\"type\":\n\"Feature\",".to_owned(), "other.geojson: line 2"),
+        ];
+        for (text, reason) in cases {
+            let e = parse(&text, "other.geojson", &ReadOptions::default()).expect_err(reason);
+            let shown = e.to_string();
+            assert!(shown.starts_with("other.geojson: "), "{shown}");
+            assert!(shown.contains(reason), "`{shown}` should contain `{reason}`");
+        }
+    }
+}
