@@ -1,11 +1,11 @@
 //! firetrack's core on a Cortex-M4F (MPS2-AN386) under QEMU.
 //!
-//! Runs the fixed sequence of `firetrack_tests::parity` through `firetrack-core` and prints its
-//! results over semihosting, in the same text form the host produces, so the integration test
-//! can compare them bit for bit. Then prints the instruction count of one UAV-model step
-//! (SysTick under `-icount shift=0`: repeatable run after run), the flash and static RAM it
-//! occupies (from the linker's symbols) and the stack it used (painted window), and exits
-//! with status 0, or 1 when anything failed.
+//! Runs the fixed sequence of `firetrack_tests::parity` (UAV model, footprint, planning) through
+//! `firetrack-core` and prints its results over semihosting, in the same text form the host
+//! produces, so the integration test can compare them bit for bit. Then prints instruction
+//! counts (SysTick under `-icount shift=0`: repeatable run after run) of one UAV-model step and
+//! of each planning tick, the flash and static RAM it occupies (from the linker's symbols) and
+//! the stack it used (painted window), and exits with status 0, or 1 when anything failed.
 #![no_std]
 #![no_main]
 
@@ -103,6 +103,7 @@ fn run() -> Result<(), core::fmt::Error> {
         "timing uav_1000_steps_instructions {}",
         t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
     )?;
+    time_planning(&mut out, overhead)?;
     syst.disable_counter();
 
     let m = memory();
@@ -114,6 +115,46 @@ fn run() -> Result<(), core::fmt::Error> {
         stack_used()
     )?;
     writeln!(out, "done")
+}
+
+/// Instruction counts of the parity sequence's planning ticks: one cost preparation and one
+/// constant-work plan over 300 targets, a teammate and an obstacle, H = 10.
+fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+    use firetrack_core::camera::FootprintSpec;
+    use firetrack_core::config::PlannerConfig;
+    use firetrack_core::cost::Target;
+    use firetrack_core::plan::Planner;
+    use firetrack_core::uav::{Limits, Model};
+    use firetrack_tests::parity;
+
+    let mut targets = [Target { position: firetrack_core::Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
+        parity::PLAN_TARGETS];
+    let (mut state, teammate, obstacle) = parity::plan_problem(&mut targets);
+    let model = Model::new(Limits::CHAPTERS_4_5, 1.0).map_err(|_| core::fmt::Error)?;
+    let footprint = FootprintSpec::DISSERTATION.footprint().map_err(|_| core::fmt::Error)?;
+    let mut planner = Planner::new(PlannerConfig::default());
+    for k in 0..parity::PLAN_TICKS {
+        let mut result = None;
+        let t = ticks(|| {
+            result = Some(parity::plan_tick(
+                &mut planner,
+                &model,
+                &footprint,
+                &state,
+                &targets,
+                &teammate,
+                &obstacle,
+            ));
+        });
+        let Some(Ok((plan, _))) = result else { return Err(core::fmt::Error) };
+        writeln!(
+            out,
+            "timing plan_step_instructions {k} {}",
+            t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
+        )?;
+        state = model.step(&state, plan.first()).map_err(|_| core::fmt::Error)?;
+    }
+    Ok(())
 }
 
 /// SysTick ticks spent in `f` (the counter counts down from its 24-bit reload).

@@ -8,6 +8,9 @@
 
 use core::fmt::Write;
 use firetrack_core::camera::{Camera, Footprint, FootprintSpec};
+use firetrack_core::config::{CostConfig, MAX_HORIZON, PlannerConfig};
+use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Objective, Obstacle, Scene, Target, Teammate, Terms};
+use firetrack_core::plan::{Planner, Status};
 use firetrack_core::uav::{Control, Limits, Model, State};
 use firetrack_core::{Vec2, config, math};
 
@@ -126,5 +129,104 @@ pub fn run<W: Write>(out: &mut W) -> core::fmt::Result {
             writeln!(out, "fov {k} {f} {mask:04x} {:08x} {:08x}", bits(b.x), bits(b.y))?;
         }
     }
+    plan_sequence(out)?;
     writeln!(out, "end")
+}
+
+/// Fire points on the planning sequence's ring.
+pub const PLAN_TARGETS: usize = 300;
+
+/// Planning ticks in the sequence (each warm-started from the one before).
+pub const PLAN_TICKS: u32 = 6;
+
+/// The planning problem of the sequence: a wobbly ring of [`PLAN_TARGETS`] points, a teammate
+/// crossing ahead and an obstacle on the ring. Fills `targets`; returns the rest.
+pub fn plan_problem(targets: &mut [Target; PLAN_TARGETS]) -> (State, Teammate, Obstacle) {
+    let mut rng = Xorshift(0x1234_5678);
+    for (i, t) in targets.iter_mut().enumerate() {
+        let a = i as f32 * (core::f32::consts::TAU / PLAN_TARGETS as f32);
+        let (s, c) = math::sin_cos(a);
+        let r = 1200.0 + 60.0 * math::sin(5.0 * a) + rng.uniform(-5.0, 5.0);
+        *t = Target {
+            position: Vec2::new(3000.0 + r * c, 3000.0 + r * s),
+            ring: 0,
+            zone: 0,
+            unobserved_s: rng.uniform(0.0, 900.0),
+        };
+    }
+    let state = State { position: Vec2::new(4150.0, 3100.0), speed_m_s: 17.0, heading_rad: 1.2 };
+    let mut plan = [Vec2::ZERO; MAX_HORIZON];
+    for (j, p) in plan.iter_mut().enumerate() {
+        *p = Vec2::new(4300.0 - 20.0 * j as f32, 3250.0);
+    }
+    let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+    for (v, (x, y)) in
+        vertices.iter_mut().zip([(4100.0, 3450.0), (4180.0, 3450.0), (4180.0, 3520.0), (4100.0, 3520.0)])
+    {
+        *v = Vec2::new(x, y);
+    }
+    (state, Teammate { plan, len: 10 }, Obstacle { vertices, len: 4 })
+}
+
+/// One planning tick of the sequence: prepare the cost, plan, fly the first control.
+///
+/// # Errors
+/// The cost's or the planner's error, as text.
+pub fn plan_tick(
+    planner: &mut Planner,
+    model: &Model,
+    footprint: &Footprint,
+    state: &State,
+    targets: &[Target],
+    teammate: &Teammate,
+    obstacle: &Obstacle,
+) -> Result<(firetrack_core::plan::Plan, Status), &'static str> {
+    let view = footprint.at(state);
+    let cost = CostConfig::default();
+    let scene = Scene {
+        view: &view,
+        position: state.position,
+        reach_m: model.limits().speed_max_m_s * PlannerConfig::default().horizon_steps as f32,
+        targets,
+        zone_weight: &[cost.zone_weight_max],
+        teammates: core::slice::from_ref(teammate),
+        obstacles: core::slice::from_ref(obstacle),
+        objective: Objective::Track,
+    };
+    let terms = Terms::prepare(&cost, &scene).map_err(|_| "cost preparation failed")?;
+    planner.plan(model, state, &terms).map_err(|_| "planning failed")
+}
+
+fn plan_sequence<W: Write>(out: &mut W) -> core::fmt::Result {
+    let mut targets = [Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 }; PLAN_TARGETS];
+    let (mut state, teammate, obstacle) = plan_problem(&mut targets);
+    let (Ok(model), Ok(footprint)) =
+        (Model::new(Limits::CHAPTERS_4_5, 1.0), FootprintSpec::DISSERTATION.footprint())
+    else {
+        return writeln!(out, "plan error setup");
+    };
+    let mut planner = Planner::new(PlannerConfig::default());
+    for k in 0..PLAN_TICKS {
+        match plan_tick(&mut planner, &model, &footprint, &state, &targets, &teammate, &obstacle) {
+            Ok((plan, status)) => {
+                write!(
+                    out,
+                    "plan {k} {:08x} {} {}",
+                    bits(status.cost),
+                    status.cost_evaluations,
+                    status.gradient_evaluations
+                )?;
+                for u in plan.controls.iter().take(usize::from(plan.len)) {
+                    write!(out, " {:08x} {:08x}", bits(u.accel_m_s2), bits(u.bank_rad))?;
+                }
+                writeln!(out)?;
+                match model.step(&state, plan.first()) {
+                    Ok(next) => state = next,
+                    Err(e) => return writeln!(out, "plan {k} step error {e}"),
+                }
+            }
+            Err(e) => writeln!(out, "plan {k} error {e}")?,
+        }
+    }
+    Ok(())
 }

@@ -120,12 +120,25 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     // The sequence exercised what it claims: rejections, clamping and both footprints.
     assert!(host_lines.iter().filter(|l| l.starts_with("reject ")).count() >= 5);
     assert!(host_lines.iter().filter(|l| l.starts_with("fov ")).count() == 2 * 240);
+    assert_eq!(host_lines.iter().filter(|l| l.starts_with("plan ") && !l.contains("error")).count(), 6);
 
     let steps = value_after(&first, "uav_step_instructions");
     assert_eq!(steps.len(), 5, "{first}");
     assert!(steps.iter().all(|s| *s == steps[0]), "one step's count varies within a run: {steps:?}");
     let count: u32 = steps[0].parse().unwrap();
     assert!(count > 0 && count < 2_000, "one UAV step took {count} instructions");
+
+    // Planning: 300 targets, a teammate, an obstacle, H = 10, constant work. Within the
+    // budget (20 M instructions on the M4F), and the same work whatever the warm start.
+    let plans: Vec<u64> = first
+        .lines()
+        .filter_map(|l| l.strip_prefix("timing plan_step_instructions "))
+        .filter_map(|rest| rest.split_whitespace().nth(1)?.parse().ok())
+        .collect();
+    assert_eq!(plans.len(), firetrack_tests::parity::PLAN_TICKS as usize, "{first}");
+    let (lo, hi) = (*plans.iter().min().unwrap(), *plans.iter().max().unwrap());
+    assert!(hi <= 20_000_000, "planning step took {hi} instructions");
+    assert!(hi as f64 / lo as f64 <= 1.01, "planning steps vary: {lo}..{hi}");
 
     let (code, second) = run_qemu(&elf);
     assert_eq!(code, 0);
