@@ -15,6 +15,7 @@
 //! - [`reflex`]: the local obstacle reflex;
 //! - [`cost`]: the tracking cost of one planning stage and its gradient (eq 26–44);
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
+//! - [`link`]: the datalink message and its checked wire format;
 //! - [`config`]: every parameter, with the dissertation's values as defaults.
 //!
 //! # Panics
@@ -29,6 +30,7 @@ pub mod camera;
 pub mod config;
 pub mod cost;
 pub mod geometry;
+pub mod link;
 pub mod math;
 pub mod plan;
 pub mod reduce;

@@ -1,0 +1,393 @@
+//! The datalink message each UAV broadcasts once per tick, and its fixed-size wire format.
+//!
+//! A message carries what teammates need: the sender's state (for the collision term and to
+//! place its footprint), its planned trajectory (eq 41–42 against each stage) and a bounded
+//! batch of the fire line it observed this tick (folded into the teammates' belief maps).
+//!
+//! Wire format, version 1, little-endian, exactly [`WIRE_LEN`] bytes:
+//!
+//! | bytes | field |
+//! | --- | --- |
+//! | 0–1 | magic `b"FT"` |
+//! | 2 | version (1) |
+//! | 3 | sender id |
+//! | 4–7 | sequence number (`u32`, +1 per message) |
+//! | 8–11 | send time, ms since ignition (`u32`) |
+//! | 12–27 | state: x, y, speed, heading (`f32` × 4) |
+//! | 28 | plan length `n ≤ PLAN_LEN` |
+//! | 29 … | plan positions (`f32` x, y) × `PLAN_LEN` (unused slots zero) |
+//! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask |
+//! | … | observed points (`f32` x, y) × `OBS_LEN`, line ends (`u8`, exclusive) × `OBS_LINES` |
+//! | last 4 | CRC-32 (IEEE) of every byte before it |
+//!
+//! Decoding checks everything and returns a typed [`DecodeError`]; a message is never half
+//! trusted. Authentication (a MAC under a per-mission key) and replay protection are added on
+//! top by the receiver's link state.
+
+use crate::geometry::Vec2;
+use crate::uav::State;
+
+/// Magic bytes that open every message.
+pub const MAGIC: [u8; 2] = *b"FT";
+/// Wire-format version this build writes and reads.
+pub const VERSION: u8 = 1;
+/// Planned positions carried.
+pub const PLAN_LEN: usize = 16;
+/// Observed fire points carried.
+pub const OBS_LEN: usize = 48;
+/// Observed fire lines carried.
+pub const OBS_LINES: usize = 8;
+/// Size of a message on the wire, bytes.
+pub const WIRE_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 3 + OBS_LEN * 8 + OBS_LINES + 4;
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// One broadcast.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Message {
+    /// Sender's id (its index in the team).
+    pub sender: u8,
+    /// Sequence number, one more than the sender's previous message.
+    pub sequence: u32,
+    /// Send time, ms since ignition.
+    pub time_ms: u32,
+    /// Sender's state.
+    pub state: State,
+    /// Planned positions, stages 1..=plan_len.
+    pub plan: [Vec2; PLAN_LEN],
+    /// Valid planned positions.
+    pub plan_len: u8,
+    /// Observed fire points, lines one after another.
+    pub observed: [Vec2; OBS_LEN],
+    /// Valid observed points.
+    pub observed_len: u8,
+    /// Exclusive end of each line in `observed`.
+    pub line_ends: [u8; OBS_LINES],
+    /// Valid lines.
+    pub lines_len: u8,
+    /// Bit `k` set: line `k` is a whole ring seen at once.
+    pub closed_mask: u8,
+}
+
+impl Message {
+    /// A message with no plan and no observations.
+    pub fn new(sender: u8, sequence: u32, time_ms: u32, state: State) -> Self {
+        Self {
+            sender,
+            sequence,
+            time_ms,
+            state,
+            plan: [Vec2::ZERO; PLAN_LEN],
+            plan_len: 0,
+            observed: [Vec2::ZERO; OBS_LEN],
+            observed_len: 0,
+            line_ends: [0; OBS_LINES],
+            lines_len: 0,
+            closed_mask: 0,
+        }
+    }
+
+    /// The valid planned positions.
+    pub fn plan(&self) -> &[Vec2] {
+        self.plan.get(..usize::from(self.plan_len)).unwrap_or(&[])
+    }
+
+    /// The observed lines: `(points, closed)`.
+    pub fn lines(&self) -> impl Iterator<Item = (&[Vec2], bool)> + '_ {
+        let ends = self.line_ends.get(..usize::from(self.lines_len)).unwrap_or(&[]);
+        ends.iter().enumerate().map(move |(k, &end)| {
+            let start = if k == 0 { 0 } else { ends.get(k - 1).copied().unwrap_or(0) };
+            let pts = self.observed.get(usize::from(start)..usize::from(end)).unwrap_or(&[]);
+            (pts, self.closed_mask & (1 << k) != 0)
+        })
+    }
+
+    /// Appends an observed line, evenly thinned to fit what is left of the batch. Returns
+    /// `false` (and appends nothing) when no line slot or point room is left.
+    pub fn push_line(&mut self, points: &[Vec2], closed: bool) -> bool {
+        let used = usize::from(self.observed_len);
+        let room = OBS_LEN - used;
+        if points.is_empty() || room < 2.min(points.len()) || usize::from(self.lines_len) >= OBS_LINES {
+            return false;
+        }
+        let take = points.len().min(room);
+        for k in 0..take {
+            // Evenly spread picks that always keep both ends.
+            let i = if take == 1 { 0 } else { k * (points.len() - 1) / (take - 1) };
+            if let (Some(dst), Some(src)) = (self.observed.get_mut(used + k), points.get(i)) {
+                *dst = *src;
+            }
+        }
+        self.observed_len = (used + take) as u8;
+        if let Some(end) = self.line_ends.get_mut(usize::from(self.lines_len)) {
+            *end = self.observed_len;
+        }
+        if closed {
+            self.closed_mask |= 1 << self.lines_len;
+        }
+        self.lines_len += 1;
+        true
+    }
+
+    /// The message on the wire.
+    pub fn encode(&self) -> [u8; WIRE_LEN] {
+        let mut w = Writer { buf: [0; WIRE_LEN], at: 0 };
+        w.bytes(&MAGIC);
+        w.bytes(&[VERSION, self.sender]);
+        w.bytes(&self.sequence.to_le_bytes());
+        w.bytes(&self.time_ms.to_le_bytes());
+        for v in [self.state.position.x, self.state.position.y, self.state.speed_m_s, self.state.heading_rad]
+        {
+            w.f32(v);
+        }
+        w.bytes(&[self.plan_len]);
+        for p in &self.plan {
+            w.f32(p.x);
+            w.f32(p.y);
+        }
+        w.bytes(&[self.observed_len, self.lines_len, self.closed_mask]);
+        for p in &self.observed {
+            w.f32(p.x);
+            w.f32(p.y);
+        }
+        w.bytes(&self.line_ends);
+        let crc = CRC.checksum(w.buf.get(..WIRE_LEN - 4).unwrap_or(&[]));
+        w.bytes(&crc.to_le_bytes());
+        w.buf
+    }
+
+    /// Reads and checks a message.
+    ///
+    /// # Errors
+    /// [`DecodeError`] for a wrong length, magic or version, a bad checksum, a count beyond
+    /// its capacity, line ends out of order, or a non-finite number.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() != WIRE_LEN {
+            return Err(DecodeError::Length);
+        }
+        let (body, tail) = bytes.split_at(WIRE_LEN - 4);
+        let mut r = Reader { buf: bytes, at: 0 };
+        if r.array::<2>() != MAGIC {
+            return Err(DecodeError::Magic);
+        }
+        if r.u8() != VERSION {
+            return Err(DecodeError::Version);
+        }
+        let expected = u32::from_le_bytes([
+            tail.first().copied().unwrap_or(0),
+            tail.get(1).copied().unwrap_or(0),
+            tail.get(2).copied().unwrap_or(0),
+            tail.get(3).copied().unwrap_or(0),
+        ]);
+        if CRC.checksum(body) != expected {
+            return Err(DecodeError::Checksum);
+        }
+        let sender = r.u8();
+        let sequence = u32::from_le_bytes(r.array());
+        let time_ms = u32::from_le_bytes(r.array());
+        let state = State { position: Vec2::new(r.f32(), r.f32()), speed_m_s: r.f32(), heading_rad: r.f32() };
+        let mut m = Message::new(sender, sequence, time_ms, state);
+        m.plan_len = r.u8();
+        for p in &mut m.plan {
+            *p = Vec2::new(r.f32(), r.f32());
+        }
+        m.observed_len = r.u8();
+        m.lines_len = r.u8();
+        m.closed_mask = r.u8();
+        for p in &mut m.observed {
+            *p = Vec2::new(r.f32(), r.f32());
+        }
+        m.line_ends = r.array();
+        m.check()?;
+        Ok(m)
+    }
+
+    fn check(&self) -> Result<(), DecodeError> {
+        if usize::from(self.plan_len) > PLAN_LEN
+            || usize::from(self.observed_len) > OBS_LEN
+            || usize::from(self.lines_len) > OBS_LINES
+        {
+            return Err(DecodeError::Count);
+        }
+        let s = &self.state;
+        let finite = s.position.is_finite() && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
+        if !finite || !self.plan().iter().all(|p| p.is_finite()) {
+            return Err(DecodeError::NonFinite);
+        }
+        let ends = self.line_ends.get(..usize::from(self.lines_len)).unwrap_or(&[]);
+        let ordered = ends.windows(2).all(|w| matches!(w, [a, b] if a < b));
+        if !ordered
+            || ends.last().is_some_and(|e| *e != self.observed_len)
+            || (ends.is_empty() && self.observed_len > 0)
+        {
+            return Err(DecodeError::Lines);
+        }
+        let observed = self.observed.get(..usize::from(self.observed_len)).unwrap_or(&[]);
+        if !observed.iter().all(|p| p.is_finite()) {
+            return Err(DecodeError::NonFinite);
+        }
+        Ok(())
+    }
+}
+
+/// Why a received message was dropped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DecodeError {
+    /// Not [`WIRE_LEN`] bytes.
+    Length,
+    /// Does not start with [`MAGIC`].
+    Magic,
+    /// A version this build does not read.
+    Version,
+    /// The CRC does not match: corrupted in transit.
+    Checksum,
+    /// A count exceeds its capacity.
+    Count,
+    /// Line ends are out of order or disagree with the point count.
+    Lines,
+    /// A NaN or infinite number.
+    NonFinite,
+}
+
+impl core::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::Length => "datalink message has the wrong length",
+            Self::Magic => "datalink message has the wrong magic bytes",
+            Self::Version => "datalink message has an unknown version",
+            Self::Checksum => "datalink message fails its checksum",
+            Self::Count => "datalink message has a count beyond its capacity",
+            Self::Lines => "datalink message has inconsistent observed lines",
+            Self::NonFinite => "datalink message carries a non-finite number",
+        })
+    }
+}
+
+impl core::error::Error for DecodeError {}
+
+struct Writer {
+    buf: [u8; WIRE_LEN],
+    at: usize,
+}
+
+impl Writer {
+    fn bytes(&mut self, b: &[u8]) {
+        if let Some(dst) = self.buf.get_mut(self.at..self.at + b.len()) {
+            dst.copy_from_slice(b);
+        }
+        self.at += b.len();
+    }
+
+    fn f32(&mut self, v: f32) {
+        self.bytes(&v.to_le_bytes());
+    }
+}
+
+struct Reader<'a> {
+    buf: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn array<const K: usize>(&mut self) -> [u8; K] {
+        let mut out = [0u8; K];
+        if let Some(src) = self.buf.get(self.at..self.at + K) {
+            out.copy_from_slice(src);
+        }
+        self.at += K;
+        out
+    }
+
+    fn u8(&mut self) -> u8 {
+        self.array::<1>()[0]
+    }
+
+    fn f32(&mut self) -> f32 {
+        f32::from_le_bytes(self.array())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Message {
+        let state = State { position: Vec2::new(4000.0, 5000.0), speed_m_s: 18.0, heading_rad: 0.314 };
+        let mut m = Message::new(2, 41, 300_000, state);
+        for (j, p) in m.plan.iter_mut().take(10).enumerate() {
+            *p = Vec2::new(4000.0 + 18.0 * j as f32, 5000.0);
+        }
+        m.plan_len = 10;
+        let line: Vec<Vec2> = (0..30).map(|i| Vec2::new(3900.0 + 10.0 * i as f32, 4950.0)).collect();
+        assert!(m.push_line(&line, false));
+        let ring: Vec<Vec2> = (0..8).map(|i| Vec2::new(4100.0 + i as f32, 5100.0 - i as f32)).collect();
+        assert!(m.push_line(&ring, true));
+        m
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let m = sample();
+        let wire = m.encode();
+        assert_eq!(wire.len(), WIRE_LEN);
+        assert_eq!(&wire[..3], b"FT\x01");
+        let back = Message::decode(&wire).unwrap();
+        assert_eq!(back, m);
+        let lines: Vec<(usize, bool)> = back.lines().map(|(p, c)| (p.len(), c)).collect();
+        assert_eq!(lines, vec![(30, false), (8, true)]);
+    }
+
+    #[test]
+    fn crc_is_the_standard_crc32() {
+        // The check value of CRC-32/ISO-HDLC (zlib's crc32) for "123456789".
+        assert_eq!(CRC.checksum(b"123456789"), 0xcbf4_3926);
+    }
+
+    #[test]
+    fn every_single_bit_flip_is_caught() {
+        let wire = sample().encode();
+        for byte in 0..WIRE_LEN {
+            for bit in 0..8 {
+                let mut bad = wire;
+                bad[byte] ^= 1 << bit;
+                assert!(Message::decode(&bad).is_err(), "flip of byte {byte} bit {bit} accepted");
+            }
+        }
+    }
+
+    #[test]
+    fn malformed_messages_are_typed_errors() {
+        let wire = sample().encode();
+        assert_eq!(Message::decode(&wire[..WIRE_LEN - 1]), Err(DecodeError::Length));
+        let reseal = |mut b: [u8; WIRE_LEN]| {
+            let crc = CRC.checksum(&b[..WIRE_LEN - 4]);
+            b[WIRE_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
+            b
+        };
+        let mut v = wire;
+        v[2] = 9;
+        assert_eq!(Message::decode(&reseal(v)), Err(DecodeError::Version));
+        let mut c = wire;
+        c[28] = PLAN_LEN as u8 + 1;
+        assert_eq!(Message::decode(&reseal(c)), Err(DecodeError::Count));
+        let mut n = wire;
+        n[12..16].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert_eq!(Message::decode(&reseal(n)), Err(DecodeError::NonFinite));
+        let mut l = wire;
+        let lines_at = 12 + 16 + 1 + PLAN_LEN * 8 + 1;
+        l[lines_at] = 1; // one line, but the points run to 38
+        assert_eq!(Message::decode(&reseal(l)), Err(DecodeError::Lines));
+    }
+
+    #[test]
+    fn a_long_line_is_thinned_keeping_its_ends_and_a_full_batch_refuses() {
+        let state = State { position: Vec2::ZERO, speed_m_s: 18.0, heading_rad: 0.0 };
+        let mut m = Message::new(0, 0, 0, state);
+        let long: Vec<Vec2> = (0..200).map(|i| Vec2::new(i as f32, 0.0)).collect();
+        assert!(m.push_line(&long, false));
+        assert_eq!(usize::from(m.observed_len), OBS_LEN);
+        assert_eq!(m.observed[0], long[0]);
+        assert_eq!(m.observed[OBS_LEN - 1], long[199]);
+        assert!(!m.push_line(&long, false), "no room left");
+    }
+}
