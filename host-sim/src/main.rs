@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use firetrack_core::config::Config;
 
+mod cli;
+
 /// Host simulator for firetrack, the wildfire-tracking flight computer.
 #[derive(Parser)]
 #[command(version, about)]
@@ -20,6 +22,11 @@ enum Command {
     Config {
         #[command(subcommand)]
         action: ConfigAction,
+    },
+    /// Fire ground truth: generate a fire, extract its fronts, describe and plot fire files.
+    Fire {
+        #[command(subcommand)]
+        command: Box<cli::fire::Command>,
     },
 }
 
@@ -62,5 +69,6 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
+        Command::Fire { command } => cli::fire::run(*command),
     }
 }
