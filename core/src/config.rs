@@ -190,24 +190,60 @@ pub struct MapConfig {
     pub zone_distance_m: f32,
     /// Target spacing of points along a ring (about one 30 m fire-grid cell), m.
     pub point_spacing_m: f32,
+    /// East–west extent of the mission area from its south-west corner, m (default: the
+    /// generator's 200 cells of 30 m). The predictor normalises positions to it and quantises
+    /// its history over it; points outside it are kept, but history clamps them to the edge.
+    pub width_m: f32,
+    /// North–south extent of the mission area, m.
+    pub height_m: f32,
+    /// Farthest an observed fire line's ends may lie from the belief it replaces, m; a line
+    /// farther from every ring starts a ring of its own.
+    pub match_distance_m: f32,
 }
 
 impl Default for MapConfig {
     fn default() -> Self {
-        Self { zone_distance_m: 500.0, point_spacing_m: 30.0 }
+        Self {
+            zone_distance_m: 500.0,
+            point_spacing_m: 30.0,
+            width_m: 6000.0,
+            height_m: 6000.0,
+            match_distance_m: 500.0,
+        }
     }
 }
 
 impl MapConfig {
-    fn validate(&self) -> Result<(), Error> {
+    /// The first impossible value, if any.
+    ///
+    /// # Errors
+    /// [`Error`] naming the field.
+    pub fn validate(&self) -> Result<(), Error> {
         positive("map.zone_distance_m", self.zone_distance_m)?;
         positive("map.point_spacing_m", self.point_spacing_m)?;
         require(
             "map.zone_distance_m",
             self.zone_distance_m > self.point_spacing_m,
             Problem::MustExceed("map.point_spacing_m"),
-        )
+        )?;
+        positive("map.width_m", self.width_m)?;
+        require("map.width_m", self.width_m <= 30_000.0, Problem::OutOfRange("(0, 30000] m"))?;
+        positive("map.height_m", self.height_m)?;
+        require("map.height_m", self.height_m <= 30_000.0, Problem::OutOfRange("(0, 30000] m"))?;
+        positive("map.match_distance_m", self.match_distance_m)
     }
+}
+
+/// How a training pair finds the source of a later front point on the earlier front (§2.4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Pairing {
+    /// The nearest point of the earlier front.
+    #[default]
+    Nearest,
+    /// The earlier front's point found back along the later point's outward normal.
+    Normal,
 }
 
 /// Predictor timing and retraining schedule (§2.4, Table 1).
@@ -226,6 +262,31 @@ pub struct PredictorConfig {
     /// Uniform observation disturbance added to training inputs, up to this radius, m
     /// (0 = off; the dissertation's experiments use 200 m).
     pub training_disturbance_m: f32,
+    /// The network's output unit: one unit of output is this displacement over a span, m
+    /// (a front spreading at 1 m/s moves 100 m in the default span).
+    pub displacement_scale_m: f32,
+    /// How a later front point finds its source on the earlier front.
+    pub pairing: Pairing,
+    /// Farthest a source may lie from its later point, m; farther points make no pair.
+    pub pair_search_m: f32,
+    /// Also train on points of the later front that were predicted, not observed (the
+    /// dissertation's map mixes both; off: only observed points are targets).
+    pub train_on_predicted: bool,
+    /// Passes over the training pairs in one retraining.
+    pub epochs: u32,
+    /// Sample gradients averaged per optimiser step.
+    pub batch_size: u32,
+    /// Adam step size.
+    pub learning_rate: f32,
+    /// Every this many pairs, one is held back to judge the shadow network (8: 12.5 %).
+    pub holdback_every: u32,
+    /// A retraining with fewer training pairs than this does not run.
+    pub min_pairs: u32,
+    /// Retrain when observed points disagree with the predicted belief by more than this on
+    /// average (smoothed over folds), m; 0 = never.
+    pub adaptive_threshold_m: f32,
+    /// Shortest time between the starts of two adaptive retrainings, s.
+    pub adaptive_min_interval_s: u32,
 }
 
 impl Default for PredictorConfig {
@@ -235,12 +296,33 @@ impl Default for PredictorConfig {
             // Seven entries always fit in MAX_RETRAIN_TIMES; a failed push cannot happen.
             let _ = retrain_at_s.push(t);
         }
-        Self { span_s: 100, sample_interval_s: 10, history_s: 100, retrain_at_s, training_disturbance_m: 0.0 }
+        Self {
+            span_s: 100,
+            sample_interval_s: 10,
+            history_s: 100,
+            retrain_at_s,
+            training_disturbance_m: 0.0,
+            displacement_scale_m: 100.0,
+            pairing: Pairing::Nearest,
+            pair_search_m: 300.0,
+            train_on_predicted: false,
+            epochs: 16,
+            batch_size: 16,
+            learning_rate: 3e-3,
+            holdback_every: 8,
+            min_pairs: 32,
+            adaptive_threshold_m: 60.0,
+            adaptive_min_interval_s: 600,
+        }
     }
 }
 
 impl PredictorConfig {
-    fn validate(&self) -> Result<(), Error> {
+    /// The first impossible value, if any.
+    ///
+    /// # Errors
+    /// [`Error`] naming the field.
+    pub fn validate(&self) -> Result<(), Error> {
         require("predictor.span_s", self.span_s > 0, Problem::MustBePositive)?;
         require("predictor.sample_interval_s", self.sample_interval_s > 0, Problem::MustBePositive)?;
         require(
@@ -263,7 +345,25 @@ impl PredictorConfig {
             self.retrain_at_s.windows(2).all(|w| matches!(w, [a, b] if a < b)),
             Problem::NotIncreasing,
         )?;
-        non_negative("predictor.training_disturbance_m", self.training_disturbance_m)
+        non_negative("predictor.training_disturbance_m", self.training_disturbance_m)?;
+        require(
+            "predictor.history_s",
+            self.history_s >= self.span_s,
+            Problem::MustNotBeBelow("predictor.span_s"),
+        )?;
+        positive("predictor.displacement_scale_m", self.displacement_scale_m)?;
+        positive("predictor.pair_search_m", self.pair_search_m)?;
+        require("predictor.epochs", self.epochs >= 1, Problem::MustBePositive)?;
+        require("predictor.batch_size", self.batch_size >= 1, Problem::MustBePositive)?;
+        finite("predictor.learning_rate", self.learning_rate)?;
+        require(
+            "predictor.learning_rate",
+            self.learning_rate > 0.0 && self.learning_rate <= 1.0,
+            Problem::OutOfRange("(0, 1]"),
+        )?;
+        require("predictor.holdback_every", self.holdback_every >= 2, Problem::OutOfRange("[2, ∞)"))?;
+        require("predictor.min_pairs", self.min_pairs >= 1, Problem::MustBePositive)?;
+        non_negative("predictor.adaptive_threshold_m", self.adaptive_threshold_m)
     }
 }
 

@@ -11,11 +11,15 @@
 //! - [`geometry`]: points and vectors in the local ENU ground frame;
 //! - [`camera`]: the camera footprint and the field-of-view test (eq 21–25);
 //! - [`uav`]: the UAV kinematics (eq 16–20);
+//! - [`map`]: the fire belief map: rings of fire points, observations folded in, zones (eq 38);
+//! - [`nn`]: the predictor's multilayer perceptron, `f32` and Q16.16, with its optimiser;
+//! - [`predict`]: the fire-spread predictor: history, training pairs, sliced retraining (§2.4);
 //! - [`reduce`]: VFL-FE, the vertex-based reduction of the fire line (chapter 5);
 //! - [`reflex`]: the local obstacle reflex;
 //! - [`cost`]: the tracking cost of one planning stage and its gradient (eq 26–44);
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
 //! - [`link`]: the datalink message and its checked wire format;
+//! - [`tracker`]: the flight-computer facade, one `step` per control tick;
 //! - [`config`]: every parameter, with the dissertation's values as defaults.
 //!
 //! # Panics
@@ -31,10 +35,14 @@ pub mod config;
 pub mod cost;
 pub mod geometry;
 pub mod link;
+pub mod map;
 pub mod math;
+pub mod nn;
 pub mod plan;
+pub mod predict;
 pub mod reduce;
 pub mod reflex;
+pub mod tracker;
 pub mod uav;
 
 pub use geometry::Vec2;
@@ -46,6 +54,12 @@ pub enum Error {
     Config(config::Error),
     /// The UAV model refused its input.
     Uav(uav::Error),
+    /// The belief map refused an input.
+    Map(map::Error),
+    /// The predictor refused a call.
+    Predict(predict::Error),
+    /// The tracker refused a tick's input.
+    Tracker(tracker::Error),
 }
 
 impl core::fmt::Display for Error {
@@ -53,6 +67,9 @@ impl core::fmt::Display for Error {
         match self {
             Self::Config(e) => e.fmt(f),
             Self::Uav(e) => e.fmt(f),
+            Self::Map(e) => e.fmt(f),
+            Self::Predict(e) => e.fmt(f),
+            Self::Tracker(e) => e.fmt(f),
         }
     }
 }
@@ -62,6 +79,9 @@ impl core::error::Error for Error {
         match self {
             Self::Config(e) => Some(e),
             Self::Uav(e) => Some(e),
+            Self::Map(e) => Some(e),
+            Self::Predict(e) => Some(e),
+            Self::Tracker(e) => Some(e),
         }
     }
 }
@@ -75,5 +95,17 @@ impl From<config::Error> for Error {
 impl From<uav::Error> for Error {
     fn from(e: uav::Error) -> Self {
         Self::Uav(e)
+    }
+}
+
+impl From<map::Error> for Error {
+    fn from(e: map::Error) -> Self {
+        Self::Map(e)
+    }
+}
+
+impl From<predict::Error> for Error {
+    fn from(e: predict::Error) -> Self {
+        Self::Predict(e)
     }
 }

@@ -12,7 +12,7 @@
 //!
 //! Accuracy (measured by this module's tests against `f64` on the host): `sin`/`cos` absolute
 //! error ≤ 2.4e-7 for |x| ≤ 1000, `tan` relative error ≤ 5e-7 for |x| ≤ 1.45, `exp` relative
-//! error ≤ 3e-7.
+//! error ≤ 3e-7, `tanh` absolute error ≤ 5e-7.
 
 /// π/2 split so that `q · PIO2_HI` and `q · PIO2_MID` are exact for |q| < 2¹⁵ (Cephes DP1–DP3 × 2).
 const PIO2_HI: f32 = 1.570_312_5;
@@ -121,6 +121,34 @@ pub fn exp(x: f32) -> f32 {
     e_r * pow2(half) * pow2(n - half)
 }
 
+/// Beyond ±this, `tanh` is within 3e-7 of ±1 in `f32` and the rational form below is clamped.
+pub const TANH_CLAMP: f32 = 7.905_311;
+
+/// Hyperbolic tangent in `f32`: the argument clamped to ±[`TANH_CLAMP`], then an odd rational
+/// minimax form `x·p(x²)/q(x²)` of degree 13/6 (Eigen's `generic_fast_tanh_float`, also used by
+/// XLA and ONNX Runtime). No branch on the data other than the clamp's selects, so a loop of it
+/// vectorises and every target rounds it the same way; NaN stays NaN. Absolute error ≤ 5e-7 on
+/// all of `f32`, |result| ≤ 1 (tested). `const`, so tables can be built from it at compile time.
+#[inline]
+pub const fn tanh(x: f32) -> f32 {
+    let x = if x > TANH_CLAMP {
+        TANH_CLAMP
+    } else if x < -TANH_CLAMP {
+        -TANH_CLAMP
+    } else {
+        x
+    };
+    let z = x * x;
+    let p = (((((-2.760_768_5e-16 * z + 2.000_188e-13) * z - 8.604_672e-11) * z + 5.122_297e-8) * z
+        + 1.485_722_4e-5)
+        * z
+        + 6.372_619_3e-4)
+        * z
+        + 4.893_524_6e-3;
+    let q = ((1.198_258_4e-6 * z + 1.185_347_1e-4) * z + 2.268_434_6e-3) * z + 4.893_525e-3;
+    x * p / q
+}
+
 /// Wraps an angle into (−π, π]. NaN stays NaN.
 #[inline]
 pub fn wrap_pi(x: f32) -> f32 {
@@ -215,6 +243,28 @@ mod tests {
         assert_eq!(exp(100.0), f32::INFINITY);
         assert_eq!(exp(-100.0), 0.0);
         assert!(exp(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn tanh_absolute_error_is_below_bound() {
+        let mut worst = 0.0f64;
+        for x in grid(-12.0, 12.0, 2_000_000) {
+            let y = tanh(x);
+            assert!(y.abs() <= 1.0, "tanh({x}) = {y}");
+            worst = worst.max((f64::from(y) - f64::from(x).tanh()).abs());
+        }
+        // Near zero the error is relative: tanh x ≈ x.
+        for x in grid(-1e-3, 1e-3, 100_000) {
+            let exact = f64::from(x).tanh();
+            if exact != 0.0 {
+                assert!(((f64::from(tanh(x)) - exact) / exact).abs() < 1e-6, "x = {x}");
+            }
+        }
+        assert!(worst <= 5e-7, "worst absolute error {worst:e}");
+        assert_eq!(tanh(0.0), 0.0);
+        assert_eq!(tanh(-3.0), -tanh(3.0));
+        assert!(tanh(f32::NAN).is_nan());
+        assert!((tanh(f32::INFINITY) - 1.0).abs() < 5e-7 && (tanh(f32::NEG_INFINITY) + 1.0).abs() < 5e-7);
     }
 
     #[test]

@@ -1,0 +1,107 @@
+//! Host timing of the belief map and the predictor, and their memory. Run with
+//! `cargo bench -p firetrack-benches --bench predictor`.
+//!
+//! Budgets (DESIGN.md): one retraining on a 1000-pair window ≤ 50 ms; inference on 1000 points
+//! ≤ 200 µs; `core` RAM ≤ 256 KiB in all (map, networks, optimiser, history, planner, team).
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use firetrack_core::Vec2;
+use firetrack_core::camera::FootprintSpec;
+use firetrack_core::config::{MapConfig, PredictorConfig};
+use firetrack_core::map::{Forecast, Line, Map};
+use firetrack_core::predict::{Predictor, Status};
+use firetrack_core::uav::State;
+use std::hint::black_box;
+
+/// An ellipse drifting east and growing 0.6 / 0.35 m/s along x / y: `n` points at time `t`.
+fn fire(t: f64, n: usize) -> Vec<Vec2> {
+    let (cx, cy) = (2500.0 + 0.25 * t, 3000.0);
+    let (a, b) = (1200.0 + 0.6 * t, 800.0 + 0.35 * t);
+    (0..n)
+        .map(|k| {
+            let th = std::f64::consts::TAU * k as f64 / n as f64;
+            Vec2::new((cx + a * th.cos()) as f32, (cy + b * th.sin()) as f32)
+        })
+        .collect()
+}
+
+type Full = Predictor<1024, 11, 1024>;
+
+/// A predictor with fronts of 1000 points at 1900 s and 2000 s, its retraining started.
+fn started() -> Box<Full> {
+    let mut predictor = Box::new(Full::new(&PredictorConfig::default(), &MapConfig::default(), 1).unwrap());
+    let mut map: Box<Map> = Box::new(Map::new(&MapConfig::default()).unwrap());
+    for t in [1900.0, 2000.0] {
+        map.load_front(t as f32, &[&fire(t, 1000)]).unwrap();
+        predictor.record(t as f32, &map).unwrap();
+    }
+    predictor.start_retrain().unwrap();
+    predictor
+}
+
+fn run(predictor: &mut Full) -> firetrack_core::predict::Outcome {
+    loop {
+        if let Status::Finished(o) = predictor.train_slice(u32::MAX).status {
+            return o;
+        }
+    }
+}
+
+fn predictor(c: &mut Criterion) {
+    let base = started();
+    let mut trained = base.clone();
+    let outcome = run(&mut trained);
+    println!(
+        "retraining: {} training pairs + {} held back, {} epochs, held-back error {:.1} m (persistence {:.1} m)",
+        outcome.pairs, outcome.held_back, outcome.epochs, outcome.shadow_error_m, outcome.flying_error_m
+    );
+    c.bench_function("predict: one retraining, 1000-pair window", |b| {
+        b.iter_batched(|| base.clone(), |mut p| run(&mut p), BatchSize::LargeInput)
+    });
+
+    let model = *trained.flying();
+    let fixed = model.fixed();
+    let points = fire(2000.0, 1000);
+    c.bench_function("predict: inference, 1000 points (f32, 8 lanes)", |b| {
+        b.iter_batched_ref(|| points.clone(), |p| model.forecast_batch(black_box(p)), BatchSize::SmallInput)
+    });
+    c.bench_function("predict: inference, 1000 points (f32, one at a time)", |b| {
+        b.iter(|| black_box(&points).iter().map(|p| model.forecast(*p)).fold(0.0, |s, q| s + q.x))
+    });
+    c.bench_function("predict: inference, 1000 points (Q16.16)", |b| {
+        b.iter(|| black_box(&points).iter().map(|p| fixed.forecast(*p)).fold(0.0, |s, q| s + q.x))
+    });
+
+    // 880 points: below the 7/8 of capacity that resampling keeps, so a fold needs no thinning.
+    let mut map: Box<Map> = Box::new(Map::new(&MapConfig::default()).unwrap());
+    map.load_front(2000.0, &[&fire(2000.0, 880)]).unwrap();
+    c.bench_function("map: advance 880 points by the network", |b| {
+        b.iter_batched_ref(|| map.clone(), |m| m.advance(&model, 2010.0).unwrap(), BatchSize::LargeInput)
+    });
+    c.bench_function("map: resample 880 points (to 30 m)", |b| {
+        b.iter_batched_ref(|| map.clone(), |m| m.resample(), BatchSize::LargeInput)
+    });
+    let truth = fire(2010.0, 1500);
+    let pose = State { position: truth[100], speed_m_s: 18.0, heading_rad: 1.0 };
+    let view = FootprintSpec::DISSERTATION.footprint().unwrap().at(&pose);
+    let seen: Vec<Vec2> = truth.iter().copied().filter(|p| view.contains(*p)).collect();
+    println!("fold: {} points seen in one footprint", seen.len());
+    c.bench_function("map: fold one footprint into 880 points", |b| {
+        b.iter_batched_ref(
+            || map.clone(),
+            |m| m.fold_observation(2010.0, &view, &[Line { points: &seen, closed: false }]).unwrap(),
+            BatchSize::LargeInput,
+        )
+    });
+
+    let map_bytes = size_of::<Map<1024>>();
+    let predictor_bytes = size_of::<Full>();
+    println!(
+        "size_of: Map<1024> {map_bytes} B, Predictor<1024, 11, 1024> {predictor_bytes} B, together {} B = {:.1} KiB of the 256 KiB budget",
+        map_bytes + predictor_bytes,
+        (map_bytes + predictor_bytes) as f64 / 1024.0
+    );
+}
+
+criterion_group!(benches, predictor);
+criterion_main!(benches);

@@ -1,0 +1,1979 @@
+//! The fire belief map: where the flight computer believes the fire line is (§2.4, eq 32, 38).
+//!
+//! A [`Map<N>`](Map) holds up to `N` fire [`Point`]s (default 1024) in fixed buffers. The points
+//! form *rings*: closed fire lines, each stored contiguously, counter-clockwise (burned area on
+//! the left), and simple (no edge crosses another) after every operation. Separate rings may
+//! overlap (two fires merging); the burned region is the union of their interiors. Unburned
+//! islands (clockwise rings) are not represented. Along a ring, adjacent points closer than
+//! `D_f` (`map.zone_distance_m`, eq 38) belong to one *zone*; every zone is a contiguous run of
+//! its ring.
+//!
+//! One control tick of the tracker, in order (each call is bounded, see `# Memory`):
+//!
+//! 1. [`Map::fold_observation`] for each footprint that saw the fire this tick (own and
+//!    teammates'): inside that footprint the belief is replaced by what it saw.
+//! 2. every Δk, [`Map::advance`] with the predictor: unobserved points move, observed ones stay.
+//! 3. [`Map::resample`]: rings get points every `map.point_spacing_m`, so a growing front gains
+//!    points; a map that would overflow is coarsened, and the report says so.
+//!
+//! A rejected input (non-finite value, ring too small, …) returns an [`Error`] and leaves the
+//! map untouched. A full map never panics and never drops data silently: every report carries
+//! what was reduced, dropped or refused.
+//!
+//! # Memory
+//! `size_of::<Map<N>>()` = 2 × (20·N + 8) bytes of point buffers (the map and a scratch copy
+//! that every operation writes into before committing) + 2·1024 + 3·N bytes of a spatial hash
+//! and its edge marks + 32 bytes: 46 128 bytes for N = 1024. Nothing else, no heap.
+//!
+//! Work, n = points in the map, m = points seen: [`Map::fold_observation`] O(n + m·(n + 32))
+//! plus, per changed ring, a check of its new edges against the others; [`Map::advance`] n
+//! network evaluations plus at most 9 full simplicity checks per ring; [`Map::resample`] O(n)
+//! per pass, at most 24 passes, plus a check of each ring's new edges. A check files every edge
+//! in a spatial hash (cells the size of the longest edge) and tests each new edge against the
+//! edges of the 3 × 3 cells around it: O(n + new·k) for evenly spaced points, k ≈ 10 edges
+//! nearby; O(n²) in the worst case (one edge far longer than the others), ≤ n²/2 = 524 288
+//! segment tests for n = 1024. Host figures (`benches/benches/predictor.rs`, 880 points): fold
+//! of one footprint 66 µs, resample 79 µs, advance 0.70 ms.
+//!
+//! # Panics
+//! Never.
+
+use crate::camera::View;
+use crate::config::{self, MapConfig};
+use crate::geometry::Vec2;
+
+/// Most rings a map holds.
+pub const MAX_RINGS: usize = 64;
+
+/// Most fire lines one observation may carry.
+pub const MAX_LINES: usize = 32;
+
+/// Fewest points of a ring.
+pub const MIN_RING_POINTS: usize = 3;
+
+/// Buckets of the spatial hash used to check rings for crossings.
+const GRID_BUCKETS: usize = 1024;
+const NIL: u16 = u16::MAX;
+/// Crossing repairs tried per ring after an advance before the ring keeps its old positions.
+const MAX_REPAIR_ROUNDS: usize = 8;
+/// Spacing increases (×1.25 each) tried when resampling would overfill the map.
+const MAX_SPACING_ROUNDS: usize = 24;
+/// Consecutive points closer than this are one point, m.
+const SAME_POINT_M: f32 = 1e-3;
+
+/// One fire point of the belief.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// Position, m.
+    pub position: Vec2,
+    /// When it was last observed, s (for a point made by resampling: the older of its
+    /// neighbours' times; for a loaded front: the load time).
+    pub observed_s: f32,
+    /// Index of its ring, in ring order (rings are stored in this order).
+    pub ring: u16,
+    /// Its zone (eq 38), numbered over the whole map in storage order.
+    pub zone: u16,
+    /// `true` while its position is an observation that has not been advanced since; `false`
+    /// for predicted and interpolated points.
+    pub observed: bool,
+}
+
+/// A piece of fire line seen in one footprint: ordered counter-clockwise along the front
+/// (burned area on the left), as the camera traced it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line<'a> {
+    /// Points along the line. Points outside the footprint are dropped (and counted).
+    pub points: &'a [Vec2],
+    /// `true` when the footprint saw a whole ring (a fire entirely inside it).
+    pub closed: bool,
+}
+
+/// Predicts where a fire point will be one span later: the network, or a baseline.
+pub trait Forecast {
+    /// The span the forecast covers, s.
+    fn span_s(&self) -> f32;
+
+    /// Where the fire point at `p` will be one span later.
+    fn forecast(&self, p: Vec2) -> Vec2;
+
+    /// [`Forecast::forecast`] in place for several points (override to batch).
+    fn forecast_batch(&self, points: &mut [Vec2]) {
+        for p in points {
+            *p = self.forecast(*p);
+        }
+    }
+}
+
+/// The persistence baseline: the fire does not move.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Persistence {
+    /// The span, s.
+    pub span_s: f32,
+}
+
+impl Forecast for Persistence {
+    fn span_s(&self) -> f32 {
+        self.span_s
+    }
+
+    fn forecast(&self, p: Vec2) -> Vec2 {
+        p
+    }
+}
+
+/// Why the map refused an input. The map is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// A time is NaN or infinite.
+    NonFiniteTime,
+    /// A point has a NaN or infinite coordinate.
+    NonFinitePoint,
+    /// A ring (or closed line) has fewer than [`MIN_RING_POINTS`] points.
+    RingTooSmall,
+    /// An open line has no point.
+    EmptyLine,
+    /// More than [`MAX_RINGS`] rings.
+    TooManyRings,
+    /// More than [`MAX_LINES`] lines in one observation.
+    TooManyLines,
+    /// More points than the map holds, and reducing them would break a ring.
+    TooManyPoints,
+    /// A ring runs clockwise (an unburned island; not supported).
+    NotCounterClockwise,
+    /// A ring crosses or touches itself.
+    NotSimple,
+    /// `now_s` is earlier than the last advance.
+    TimeWentBackwards,
+    /// The forecast's span is not a finite positive number.
+    BadSpan,
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::NonFiniteTime => "map: time is not finite",
+            Self::NonFinitePoint => "map: a point has a non-finite coordinate",
+            Self::RingTooSmall => "map: a ring has fewer than 3 points",
+            Self::EmptyLine => "map: an observed line has no point",
+            Self::TooManyRings => "map: more rings than the map holds",
+            Self::TooManyLines => "map: more lines in one observation than accepted",
+            Self::TooManyPoints => "map: more points than the map holds",
+            Self::NotCounterClockwise => "map: a ring runs clockwise",
+            Self::NotSimple => "map: a ring crosses itself",
+            Self::TimeWentBackwards => "map: time is earlier than the last advance",
+            Self::BadSpan => "map: the forecast span is not finite and positive",
+        })
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// What [`Map::load_front`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadReport {
+    /// Points stored.
+    pub points: u32,
+    /// Rings stored.
+    pub rings: u32,
+    /// The front had more points than the map holds and was thinned to fit.
+    pub reduced: bool,
+}
+
+/// What [`Map::fold_observation`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FoldReport {
+    /// Observed points spliced in.
+    pub points_added: u32,
+    /// Belief points inside the footprint removed.
+    pub points_removed: u32,
+    /// Line points outside the footprint, dropped.
+    pub points_outside: u32,
+    /// Line points dropped for lack of room even after reducing the map.
+    pub points_dropped: u32,
+    /// Lines spliced into a ring (or replacing one, or starting one).
+    pub lines_spliced: u32,
+    /// Lines far from every ring and too short to start one, or in conflict with a whole-ring
+    /// observation: dropped.
+    pub lines_unmatched: u32,
+    /// Ring updates refused because the result would not be a simple counter-clockwise ring:
+    /// that ring kept its belief.
+    pub splices_rejected: u32,
+    /// Rings started by lines far from every ring.
+    pub rings_added: u32,
+    /// Rings replaced whole by a closed line.
+    pub rings_replaced: u32,
+    /// Rings that lay wholly inside the footprint and were not seen: removed.
+    pub rings_removed: u32,
+    /// The map was thinned to make room for the observation.
+    pub reduced: bool,
+    /// A buffer overflowed although room had been made: nothing was changed.
+    pub abandoned: bool,
+    /// Sum of the distances from observed points to the predicted belief they replaced, m.
+    pub disagreement_sum_m: f32,
+    /// Largest such distance, m.
+    pub disagreement_max_m: f32,
+    /// Observed points that replaced a predicted belief.
+    pub disagreement_count: u32,
+}
+
+impl FoldReport {
+    /// Mean distance from observed points to the predicted belief they replaced, m; `None`
+    /// when they replaced no prediction.
+    pub fn disagreement_mean_m(&self) -> Option<f32> {
+        (self.disagreement_count > 0).then(|| self.disagreement_sum_m / self.disagreement_count as f32)
+    }
+
+    /// True when something was reduced, dropped, refused or abandoned.
+    pub fn degraded(&self) -> bool {
+        self.reduced
+            || self.abandoned
+            || self.points_dropped > 0
+            || self.splices_rejected > 0
+            || self.lines_unmatched > 0
+    }
+}
+
+/// What [`Map::advance`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AdvanceReport {
+    /// Points moved by the forecast.
+    pub moved: u32,
+    /// Points that stayed because the forecast moved them toward their zone's centre.
+    pub held: u32,
+    /// Points moved back to where they were, because their move crossed the ring.
+    pub reverted: u32,
+    /// Rings that kept all their old positions (crossings not repaired otherwise).
+    pub rings_frozen: u32,
+}
+
+/// What [`Map::resample`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ResampleReport {
+    /// Spacing used, m: `map.point_spacing_m`, or more when the map would overflow.
+    pub spacing_m: f32,
+    /// The spacing was widened to fit the map's capacity: the belief is coarser than asked.
+    pub coarsened: bool,
+    /// Points interpolated into long edges.
+    pub inserted: u32,
+    /// Points merged into a close neighbour.
+    pub merged: u32,
+    /// Rings left as they were because resampling would have broken them.
+    pub rings_kept: u32,
+    /// Even the widest spacing overflowed: the map is unchanged.
+    pub abandoned: bool,
+}
+
+/// The fire belief: rings of fire points in fixed buffers. See the [module](self) docs.
+///
+/// # Errors
+/// Each operation's typed [`Error`]; a refused call changes nothing.
+///
+/// # Panics
+/// Never.
+///
+/// # Memory
+/// 46 128 bytes for `N = 1024`: see the [module](self) docs for the layout and the work bounds.
+#[derive(Clone, Debug)]
+pub struct Map<const N: usize = 1024> {
+    zone_distance_m: f32,
+    spacing_m: f32,
+    match_distance_m: f32,
+    points: heapless::Vec<Point, N>,
+    scratch: heapless::Vec<Point, N>,
+    grid: Grid<N>,
+    advanced_s: f32,
+    rings: usize,
+    zones: usize,
+}
+
+impl<const N: usize> Map<N> {
+    /// An empty map.
+    ///
+    /// # Errors
+    /// [`config::Error`] for an impossible map configuration.
+    pub fn new(config: &MapConfig) -> Result<Self, config::Error> {
+        const { assert!(N >= 2 * MIN_RING_POINTS && N < NIL as usize, "map capacity must lie in [6, 65534]") };
+        config.validate()?;
+        Ok(Self {
+            zone_distance_m: config.zone_distance_m,
+            spacing_m: config.point_spacing_m,
+            match_distance_m: config.match_distance_m,
+            points: heapless::Vec::new(),
+            scratch: heapless::Vec::new(),
+            grid: Grid { heads: [NIL; GRID_BUCKETS], next: [NIL; N], marks: [false; N] },
+            advanced_s: f32::NEG_INFINITY,
+            rings: 0,
+            zones: 0,
+        })
+    }
+
+    /// Capacity in points.
+    pub const CAPACITY: usize = N;
+
+    /// All points, ring after ring.
+    pub fn points(&self) -> &[Point] {
+        &self.points
+    }
+
+    /// Points held.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when the map holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Rings held.
+    pub fn ring_count(&self) -> usize {
+        self.rings
+    }
+
+    /// Zones (eq 38) over all rings.
+    pub fn zone_count(&self) -> usize {
+        self.zones
+    }
+
+    /// The rings, each a counter-clockwise slice of points.
+    pub fn rings(&self) -> impl Iterator<Item = &[Point]> + '_ {
+        ring_ranges(&self.points).map(|(a, b)| self.points.get(a..b).unwrap_or(&[]))
+    }
+
+    /// Time of the last [`Map::advance`] (or load), s: the time predicted points refer to.
+    pub fn advanced_s(&self) -> f32 {
+        self.advanced_s
+    }
+
+    /// Replaces the whole belief by `rings` (e.g. the true front at 300 s), every point
+    /// observed at `now_s`. A front with more points than the map holds is thinned evenly.
+    ///
+    /// # Errors
+    /// [`Error::NonFiniteTime`], [`Error::NonFinitePoint`], [`Error::RingTooSmall`],
+    /// [`Error::TooManyRings`], [`Error::NotCounterClockwise`], [`Error::NotSimple`]
+    /// (including repeated consecutive points), [`Error::TooManyPoints`] when thinning would
+    /// break a ring. The map is unchanged on error.
+    pub fn load_front(&mut self, now_s: f32, rings: &[&[Vec2]]) -> Result<LoadReport, Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if rings.len() > MAX_RINGS {
+            return Err(Error::TooManyRings);
+        }
+        for ring in rings {
+            if ring.iter().any(|p| !p.is_finite()) {
+                return Err(Error::NonFinitePoint);
+            }
+            if ring.len() < MIN_RING_POINTS {
+                return Err(Error::RingTooSmall);
+            }
+        }
+        let total: usize = rings.iter().map(|r| r.len()).sum();
+        let reduced = total > N;
+        // Each ring keeps its share of the capacity, at least MIN_RING_POINTS.
+        let share = N.saturating_sub(MIN_RING_POINTS * rings.len());
+        self.scratch.clear();
+        for (r, ring) in rings.iter().enumerate() {
+            let n = ring.len();
+            let keep = if reduced { (n * share / total).max(MIN_RING_POINTS).min(n) } else { n };
+            let start = self.scratch.len();
+            for k in 0..keep {
+                let Some(&position) = ring.get(k * n / keep) else { continue };
+                let point = Point { position, observed_s: now_s, ring: r as u16, zone: 0, observed: true };
+                if self.scratch.push(point).is_err() {
+                    return Err(Error::TooManyPoints);
+                }
+            }
+            let slice = self.scratch.get(start..).unwrap_or(&[]);
+            if let Err(e) = check_ring(&mut self.grid, slice) {
+                return Err(if reduced { Error::TooManyPoints } else { e });
+            }
+        }
+        core::mem::swap(&mut self.points, &mut self.scratch);
+        self.rings = rings.len();
+        self.advanced_s = now_s;
+        self.compute_zones();
+        Ok(LoadReport { points: self.points.len() as u32, rings: self.rings as u32, reduced })
+    }
+
+    /// Folds what one footprint saw at `now_s` into the belief: inside `view` the belief is
+    /// replaced by `lines`. Each open line is spliced, in ring order, into the ring whose
+    /// stretch through the footprint (the gap between two points outside it) best fits the
+    /// line's ends (within `map.match_distance_m`); the ring's points inside the footprint are
+    /// removed. A closed line replaces the ring nearest to it whole. Rings that no footprint
+    /// line matches lose their points inside the footprint (the fire line is not there); a ring
+    /// wholly inside it and not seen is removed. A line far from every ring starts a ring
+    /// (open lines need 3 points). A ring update that would not give a simple
+    /// counter-clockwise ring is refused and that ring keeps its belief (counted).
+    ///
+    /// When the map lacks room for the observation it is thinned first (`reduced`).
+    ///
+    /// # Errors
+    /// [`Error::NonFiniteTime`], [`Error::NonFinitePoint`], [`Error::TooManyLines`],
+    /// [`Error::EmptyLine`], [`Error::RingTooSmall`] (a closed line of fewer than 3 points),
+    /// [`Error::TooManyPoints`] (more line points than the map holds). The map is unchanged
+    /// on error.
+    pub fn fold_observation(
+        &mut self,
+        now_s: f32,
+        view: &View,
+        lines: &[Line<'_>],
+    ) -> Result<FoldReport, Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if lines.len() > MAX_LINES {
+            return Err(Error::TooManyLines);
+        }
+        let mut incoming = 0usize;
+        for line in lines {
+            if line.points.iter().any(|p| !p.is_finite()) {
+                return Err(Error::NonFinitePoint);
+            }
+            if line.points.is_empty() {
+                return Err(Error::EmptyLine);
+            }
+            if line.closed && line.points.len() < MIN_RING_POINTS {
+                return Err(Error::RingTooSmall);
+            }
+            incoming += line.points.len();
+        }
+        if incoming > N {
+            return Err(Error::TooManyPoints);
+        }
+        let mut report = FoldReport::default();
+        let seen: usize = lines.iter().map(|l| kept(l, view).count()).sum();
+        report.points_outside = (incoming - seen) as u32;
+        if self.points.len() + seen > N {
+            report.reduced = self.thin_to(N.saturating_sub(seen));
+        }
+        let mut room = N.saturating_sub(self.points.len());
+
+        let mut assigns: heapless::Vec<Assign, MAX_LINES> = heapless::Vec::new();
+        for (index, line) in lines.iter().enumerate() {
+            let target = self.match_line(view, line);
+            // At most MAX_LINES lines were accepted above: the push cannot fail.
+            let _ = assigns.push(Assign { line: index, target });
+        }
+
+        self.scratch.clear();
+        let mut ring_out = 0usize;
+        let mut ok = true;
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        for (r, &(s, e)) in ranges.iter().enumerate() {
+            let start = self.scratch.len();
+            let Some(ring) = self.points.get(s..e) else { continue };
+            let replace = assigns.iter().find(|a| a.target == Target::Replace { ring: r });
+            let touched = replace.is_some()
+                || ring.iter().any(|p| view.contains(p.position))
+                || assigns.iter().any(|a| a.target.ring() == Some(r));
+            if !touched {
+                ok &= push_ring(&mut self.scratch, ring, ring_out);
+                ring_out += 1;
+                continue;
+            }
+            let mut spliced = 0u32;
+            let mut emitted_any = true;
+            if let Some(a) = replace {
+                if let Some(line) = lines.get(a.line) {
+                    let mut sink = Sink {
+                        out: &mut self.scratch,
+                        marks: &mut self.grid.marks,
+                        room: &mut room,
+                        ring: ring_out,
+                        now_s,
+                        ok: true,
+                    };
+                    for p in kept(line, view) {
+                        sink.line_point(p, &mut report);
+                    }
+                    ok &= sink.ok;
+                    spliced = 1;
+                }
+                // Open lines that matched this ring conflict with the whole-ring view.
+                report.lines_unmatched +=
+                    assigns.iter().filter(|b| b.target.ring() == Some(r) && b.line != a.line).count() as u32;
+            } else {
+                let outcome = splice_ring(
+                    &mut self.scratch,
+                    &mut self.grid.marks,
+                    &mut room,
+                    ring,
+                    ring_out,
+                    view,
+                    lines,
+                    &assigns,
+                    r,
+                    now_s,
+                    &mut report,
+                );
+                ok &= outcome.ok;
+                spliced = outcome.lines;
+                emitted_any = outcome.emitted;
+            }
+            if !emitted_any {
+                report.rings_removed += 1;
+                continue;
+            }
+            let slice = self.scratch.get(start..).unwrap_or(&[]);
+            if check_new_edges(&mut self.grid, slice, start).is_ok() {
+                report.lines_spliced += spliced;
+                if replace.is_some() {
+                    report.rings_replaced += 1;
+                }
+                ring_out += 1;
+            } else {
+                self.scratch.truncate(start);
+                report.splices_rejected += 1;
+                ok &= push_ring(&mut self.scratch, ring, ring_out);
+                ring_out += 1;
+            }
+        }
+        // Lines far from every ring start rings of their own.
+        for a in assigns.iter().filter(|a| a.target == Target::NewRing) {
+            let Some(line) = lines.get(a.line) else { continue };
+            if ring_out >= MAX_RINGS {
+                report.lines_unmatched += 1;
+                continue;
+            }
+            let start = self.scratch.len();
+            let mut sink = Sink {
+                out: &mut self.scratch,
+                marks: &mut self.grid.marks,
+                room: &mut room,
+                ring: ring_out,
+                now_s,
+                ok: true,
+            };
+            let before = report;
+            for p in kept(line, view) {
+                sink.line_point(p, &mut report);
+            }
+            ok &= sink.ok;
+            let slice = self.scratch.get(start..).unwrap_or(&[]);
+            if check_new_edges(&mut self.grid, slice, start).is_ok() {
+                report.lines_spliced += 1;
+                report.rings_added += 1;
+                ring_out += 1;
+            } else {
+                self.scratch.truncate(start);
+                let dropped = report.points_dropped;
+                report = before;
+                report.points_dropped = dropped;
+                report.splices_rejected += 1;
+            }
+        }
+        report.lines_unmatched += assigns.iter().filter(|a| a.target == Target::Unmatched).count() as u32;
+        if !ok {
+            self.scratch.clear();
+            return Ok(FoldReport { abandoned: true, ..report });
+        }
+        core::mem::swap(&mut self.points, &mut self.scratch);
+        self.rings = ring_out;
+        self.compute_zones();
+        Ok(report)
+    }
+
+    /// Advances the belief to `now_s` with `forecast` (§2.4). Each point whose position refers
+    /// to an earlier time `t` (its observation, or the last advance) moves by the fraction
+    /// `(now_s − t) / span` of its forecast displacement: called every Δk, a point's motion over
+    /// one span is the mean of the Δp/Δk sub-predictions made along its way. Points observed
+    /// at `now_s` keep their observed position. A point whose move would bring it closer to
+    /// its zone's centre stays where it is (a spreading front leaves the centre), and a move
+    /// that would make its ring cross itself is undone. Every point not observed at `now_s`
+    /// is marked predicted.
+    ///
+    /// # Errors
+    /// [`Error::NonFiniteTime`], [`Error::TimeWentBackwards`] (before the last advance),
+    /// [`Error::BadSpan`]. The map is unchanged on error.
+    pub fn advance<F: Forecast + ?Sized>(
+        &mut self,
+        forecast: &F,
+        now_s: f32,
+    ) -> Result<AdvanceReport, Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if now_s < self.advanced_s {
+            return Err(Error::TimeWentBackwards);
+        }
+        let span = forecast.span_s();
+        if !(span.is_finite() && span > 0.0) {
+            return Err(Error::BadSpan);
+        }
+        let mut report = AdvanceReport::default();
+        self.scratch.clear();
+        for p in &self.points {
+            // Same capacity: cannot fail.
+            let _ = self.scratch.push(*p);
+        }
+        let since = self.advanced_s;
+        let len = self.points.len();
+        let mut a = 0;
+        while a < len {
+            let Some(first) = self.points.get(a) else { break };
+            let key = (first.ring, first.zone);
+            let b = a + self
+                .points
+                .get(a..)
+                .unwrap_or(&[])
+                .iter()
+                .take_while(|p| (p.ring, p.zone) == key)
+                .count();
+            let zone = self.points.get_mut(a..b).unwrap_or(&mut []);
+            let centre = centroid(zone);
+            for chunk in zone.chunks_mut(crate::nn::LANES) {
+                let mut buf = [Vec2::ZERO; crate::nn::LANES];
+                let mut from = [0.0f32; crate::nn::LANES];
+                let mut count = 0;
+                for p in chunk.iter() {
+                    let t = p.observed_s.max(since);
+                    if t < now_s
+                        && let (Some(slot), Some(f)) = (buf.get_mut(count), from.get_mut(count))
+                    {
+                        *slot = p.position;
+                        *f = t;
+                        count += 1;
+                    }
+                }
+                forecast.forecast_batch(buf.get_mut(..count).unwrap_or(&mut []));
+                let mut k = 0;
+                for p in chunk.iter_mut() {
+                    let t = p.observed_s.max(since);
+                    if t >= now_s {
+                        continue;
+                    }
+                    p.observed = false;
+                    let (Some(&q), Some(&t0)) = (buf.get(k), from.get(k)) else { continue };
+                    k += 1;
+                    let moved = p.position + (q - p.position) * ((now_s - t0) / span);
+                    if moved.is_finite() && (moved - centre).norm_sq() >= (p.position - centre).norm_sq() {
+                        if moved != p.position {
+                            report.moved += 1;
+                        }
+                        p.position = moved;
+                    } else {
+                        report.held += 1;
+                    }
+                }
+            }
+            a = b.max(a + 1);
+        }
+        // Undo moves that made a ring cross itself; the old rings were simple.
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        for &(s, e) in &ranges {
+            let n = e - s;
+            let mut fixed = false;
+            for _ in 0..MAX_REPAIR_ROUNDS {
+                let ring = self.points.get(s..e).unwrap_or(&[]);
+                match ring_problem(&mut self.grid, ring) {
+                    None => {
+                        fixed = true;
+                        break;
+                    }
+                    Some((i, j)) => {
+                        for k in [i, (i + 1) % n, j, (j + 1) % n] {
+                            if let (Some(p), Some(old)) =
+                                (self.points.get_mut(s + k), self.scratch.get(s + k))
+                                && p.position != old.position
+                            {
+                                p.position = old.position;
+                                report.reverted += 1;
+                            }
+                        }
+                    }
+                }
+            }
+            if !fixed && ring_problem(&mut self.grid, self.points.get(s..e).unwrap_or(&[])).is_some() {
+                for (p, old) in self
+                    .points
+                    .get_mut(s..e)
+                    .unwrap_or(&mut [])
+                    .iter_mut()
+                    .zip(self.scratch.get(s..e).unwrap_or(&[]))
+                {
+                    p.position = old.position;
+                }
+                report.rings_frozen += 1;
+            }
+        }
+        self.advanced_s = now_s;
+        self.compute_zones();
+        Ok(report)
+    }
+
+    /// Resamples every ring to `map.point_spacing_m`: an edge longer than 1.5 spacings gets
+    /// evenly spaced interpolated points (predicted, with the older neighbour's observation
+    /// time), points closer than ¾ of a spacing merge (the more recently observed one stays):
+    /// edges end up between ¾ and 1½ spacings, except where merging would break a ring.
+    /// When the result would fill more than 7/8 of the capacity, the spacing is widened by
+    /// ×1.25 steps until it fits, and `coarsened` says so. A ring that resampling would break
+    /// is kept as it was (counted).
+    pub fn resample(&mut self) -> ResampleReport {
+        let limit = (N - N / 8).max(MIN_RING_POINTS * self.rings);
+        let mut spacing = self.spacing_m;
+        let mut report = ResampleReport { spacing_m: spacing, ..ResampleReport::default() };
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        for round in 0..=MAX_SPACING_ROUNDS {
+            let mut attempt =
+                ResampleReport { spacing_m: spacing, coarsened: round > 0, ..ResampleReport::default() };
+            self.scratch.clear();
+            let mut fits = true;
+            for (r, &(s, e)) in ranges.iter().enumerate() {
+                let Some(ring) = self.points.get(s..e) else { continue };
+                let start = self.scratch.len();
+                let counts = resample_ring(&mut self.scratch, &mut self.grid.marks, ring, r, spacing);
+                let Some((inserted, merged)) = counts else {
+                    fits = false;
+                    break;
+                };
+                let slice = self.scratch.get(start..).unwrap_or(&[]);
+                if check_new_edges(&mut self.grid, slice, start).is_ok() {
+                    attempt.inserted += inserted;
+                    attempt.merged += merged;
+                } else {
+                    self.scratch.truncate(start);
+                    attempt.rings_kept += 1;
+                    if !push_ring(&mut self.scratch, ring, r) {
+                        fits = false;
+                        break;
+                    }
+                }
+            }
+            if fits && self.scratch.len() <= limit {
+                core::mem::swap(&mut self.points, &mut self.scratch);
+                self.compute_zones();
+                return attempt;
+            }
+            spacing *= 1.25;
+            report = attempt;
+        }
+        self.scratch.clear();
+        ResampleReport { abandoned: true, ..report }
+    }
+
+    /// Thins the map to at most `max_points` by keeping evenly spaced points of each ring;
+    /// a ring that thinning would break keeps all its points. True when anything was thinned.
+    fn thin_to(&mut self, max_points: usize) -> bool {
+        let len = self.points.len();
+        if len <= max_points {
+            return false;
+        }
+        let share = max_points.saturating_sub(MIN_RING_POINTS * self.rings);
+        self.scratch.clear();
+        let mut thinned = false;
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        for (r, &(s, e)) in ranges.iter().enumerate() {
+            let Some(ring) = self.points.get(s..e) else { continue };
+            let n = ring.len();
+            let keep = (n * share / len).max(MIN_RING_POINTS).min(n);
+            let start = self.scratch.len();
+            if keep < n {
+                for k in 0..keep {
+                    if let Some(p) = ring.get(k * n / keep) {
+                        let _ = self.scratch.push(Point { ring: r as u16, ..*p });
+                    }
+                }
+                let slice = self.scratch.get(start..).unwrap_or(&[]);
+                if check_ring(&mut self.grid, slice).is_ok() {
+                    thinned = true;
+                    continue;
+                }
+                self.scratch.truncate(start);
+            }
+            let _ = push_ring(&mut self.scratch, ring, r);
+        }
+        core::mem::swap(&mut self.points, &mut self.scratch);
+        self.compute_zones();
+        thinned
+    }
+
+    /// Where an observed line goes.
+    fn match_line(&self, view: &View, line: &Line<'_>) -> Target {
+        let mut points = kept(line, view);
+        let Some(a0) = points.next() else { return Target::Ignore };
+        let a1 = points.last().unwrap_or(a0);
+        let count = kept(line, view).count();
+        let gate = self.match_distance_m;
+        if line.closed {
+            let c = mean(kept(line, view));
+            let mut best: Option<(f32, usize)> = None;
+            for (r, ring) in self.rings().enumerate() {
+                let d = c.distance(centroid(ring));
+                if d <= gate && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, r));
+                }
+            }
+            return match best {
+                Some((_, ring)) => Target::Replace { ring },
+                None => Target::NewRing,
+            };
+        }
+        let mut best: Option<(f32, Target)> = None;
+        for (r, ring) in self.rings().enumerate() {
+            let consider = |i: usize, j: usize, best: &mut Option<(f32, Target)>| {
+                let (Some(pi), Some(pj)) = (ring.get(i), ring.get(j)) else { return };
+                let (d0, d1) = (pi.position.distance(a0), a1.distance(pj.position));
+                let cost = d0 + d1;
+                if d0.max(d1) <= gate && best.is_none_or(|(c, _)| cost < c) {
+                    *best = Some((cost, Target::Gap { ring: r, after: i, key: d0 }));
+                }
+            };
+            let mut first_out = None;
+            let mut prev_out = None;
+            for (k, p) in ring.iter().enumerate() {
+                if !view.contains(p.position) {
+                    if let Some(i) = prev_out {
+                        consider(i, k, &mut best);
+                    } else {
+                        first_out = Some(k);
+                    }
+                    prev_out = Some(k);
+                }
+            }
+            match (first_out, prev_out) {
+                (Some(f), Some(l)) => consider(l, f, &mut best),
+                _ => {
+                    // Wholly inside the footprint: the line takes the ring's place.
+                    let nearest =
+                        |a: Vec2| ring.iter().map(|p| p.position.distance(a)).fold(f32::INFINITY, f32::min);
+                    let (d0, d1) = (nearest(a0), nearest(a1));
+                    let cost = d0 + d1;
+                    if d0.max(d1) <= gate && best.is_none_or(|(c, _)| cost < c) {
+                        let key = pseudo_angle(mean(kept(line, view)) - centroid(ring));
+                        best = Some((cost, Target::Whole { ring: r, key }));
+                    }
+                }
+            }
+        }
+        match best {
+            Some((_, target)) => target,
+            None if count >= MIN_RING_POINTS => Target::NewRing,
+            None => Target::Unmatched,
+        }
+    }
+
+    /// Numbers zones by eq 38 and rotates each ring with a gap so that its first point
+    /// starts a zone: every zone is then a contiguous run.
+    fn compute_zones(&mut self) {
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        let limit_sq = self.zone_distance_m * self.zone_distance_m;
+        let mut zone = 0u16;
+        let mut rings = 0;
+        for &(s, e) in &ranges {
+            let Some(ring) = self.points.get_mut(s..e) else { continue };
+            rings += 1;
+            let n = ring.len();
+            let gap = edges(ring).position(|(a, b)| (b.position - a.position).norm_sq() > limit_sq);
+            if let Some(k) = gap {
+                ring.rotate_left((k + 1) % n);
+            }
+            let mut prev: Option<Vec2> = None;
+            for p in ring.iter_mut() {
+                if let Some(q) = prev
+                    && (p.position - q).norm_sq() > limit_sq
+                {
+                    zone = zone.saturating_add(1);
+                }
+                p.zone = zone;
+                prev = Some(p.position);
+            }
+            zone = zone.saturating_add(1);
+        }
+        self.rings = rings;
+        self.zones = usize::from(zone);
+    }
+}
+
+/// Where one observed line goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Target {
+    /// Into ring `ring`, in the gap after its outside point `after` (local index).
+    Gap { ring: usize, after: usize, key: f32 },
+    /// In place of ring `ring`, which lies wholly inside the footprint.
+    Whole { ring: usize, key: f32 },
+    /// A closed line replacing ring `ring`.
+    Replace { ring: usize },
+    /// A ring of its own.
+    NewRing,
+    /// Nowhere: too far from every ring and too short for a ring.
+    Unmatched,
+    /// No point inside the footprint.
+    Ignore,
+}
+
+impl Target {
+    fn ring(&self) -> Option<usize> {
+        match *self {
+            Self::Gap { ring, .. } | Self::Whole { ring, .. } | Self::Replace { ring } => Some(ring),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Assign {
+    line: usize,
+    target: Target,
+}
+
+/// Writes observed line points into the map under construction, within the room left.
+struct Sink<'a, const N: usize> {
+    out: &'a mut heapless::Vec<Point, N>,
+    marks: &'a mut [bool; N],
+    room: &'a mut usize,
+    ring: usize,
+    now_s: f32,
+    ok: bool,
+}
+
+impl<const N: usize> Sink<'_, N> {
+    /// Marks the outgoing edge of the last point written as new (or not).
+    fn mark(&mut self, new: bool) {
+        if let Some(m) = self.out.len().checked_sub(1).and_then(|k| self.marks.get_mut(k)) {
+            *m = new;
+        }
+    }
+
+    fn line_point(&mut self, p: Vec2, report: &mut FoldReport) {
+        if let Some(last) = self.out.last()
+            && usize::from(last.ring) == self.ring
+            && last.position.distance(p) < SAME_POINT_M
+        {
+            return;
+        }
+        if *self.room == 0 {
+            report.points_dropped += 1;
+            return;
+        }
+        let point =
+            Point { position: p, observed_s: self.now_s, ring: self.ring as u16, zone: 0, observed: true };
+        if self.out.push(point).is_ok() {
+            *self.room -= 1;
+            report.points_added += 1;
+            self.mark(true);
+        } else {
+            self.ok = false;
+        }
+    }
+}
+
+struct SpliceOutcome {
+    ok: bool,
+    lines: u32,
+    emitted: bool,
+}
+
+/// Rebuilds one ring through the footprint into `out`: its outside points in order, and in
+/// each gap between two outside points the lines assigned to that gap, in order of how close
+/// their start is to the gap's first point.
+#[allow(clippy::too_many_arguments)]
+fn splice_ring<const N: usize>(
+    out: &mut heapless::Vec<Point, N>,
+    marks: &mut [bool; N],
+    room: &mut usize,
+    ring: &[Point],
+    ring_out: usize,
+    view: &View,
+    lines: &[Line<'_>],
+    assigns: &[Assign],
+    r: usize,
+    now_s: f32,
+    report: &mut FoldReport,
+) -> SpliceOutcome {
+    let n = ring.len();
+    let inside = |k: usize| ring.get(k).is_some_and(|p| view.contains(p.position));
+    let mut sink = Sink { out, marks, room, ring: ring_out, now_s, ok: true };
+    let mut spliced = 0u32;
+    let Some(first) = (0..n).find(|&k| !inside(k)) else {
+        // Wholly inside: the lines that matched it, by angle around its centre.
+        report.points_removed += n as u32;
+        let start = sink.out.len();
+        for_each_sorted(
+            assigns,
+            |t| matches!(t, Target::Whole { ring, .. } if *ring == r),
+            |line| {
+                if let Some(line) = lines.get(line) {
+                    for p in kept(line, view) {
+                        sink.line_point(p, report);
+                    }
+                    spliced += 1;
+                }
+            },
+        );
+        let emitted = sink.out.len() > start;
+        return SpliceOutcome { ok: sink.ok, lines: spliced, emitted };
+    };
+    let mut i = first;
+    if let Some(p) = ring.get(i) {
+        push_point(&mut sink, *p);
+    }
+    // Where the gap's first outside point went: its outgoing edge is new when the gap changed.
+    let mut at = sink.out.len().saturating_sub(1);
+    for _ in 0..n {
+        let before = sink.out.len();
+        let j = (1..=n).map(|d| (i + d) % n).find(|&k| !inside(k)).unwrap_or(first);
+        // Belief points between i and j lie inside the footprint: the observation replaces them.
+        let run = (j + n - i - 1) % n;
+        let run = if j == i { n - 1 } else { run };
+        report.points_removed += run as u32;
+        let predicted_run = (1..=run).any(|d| ring.get((i + d) % n).is_some_and(|p| !p.observed));
+        for_each_sorted(
+            assigns,
+            |t| matches!(t, Target::Gap { ring, after, .. } if *ring == r && *after == i),
+            |line| {
+                let Some(line) = lines.get(line) else { return };
+                for p in kept(line, view) {
+                    if predicted_run {
+                        let d = distance_to_path(p, ring, i, run + 1);
+                        report.disagreement_sum_m += d;
+                        report.disagreement_max_m = report.disagreement_max_m.max(d);
+                        report.disagreement_count += 1;
+                    }
+                    sink.line_point(p, report);
+                }
+                spliced += 1;
+            },
+        );
+        if (run > 0 || sink.out.len() > before)
+            && let Some(m) = sink.marks.get_mut(at)
+        {
+            *m = true;
+        }
+        if j == first {
+            break;
+        }
+        if let Some(p) = ring.get(j) {
+            push_point(&mut sink, *p);
+        }
+        at = sink.out.len().saturating_sub(1);
+        i = j;
+    }
+    SpliceOutcome { ok: sink.ok, lines: spliced, emitted: true }
+}
+
+/// Calls `f` with the line index of every assignment whose target passes `filter`, in order
+/// of the target's key (ties by line index). O(k²) for k ≤ [`MAX_LINES`] assignments.
+fn for_each_sorted(assigns: &[Assign], filter: impl Fn(&Target) -> bool, mut f: impl FnMut(usize)) {
+    let key = |t: &Target| match *t {
+        Target::Gap { key, .. } | Target::Whole { key, .. } => key,
+        _ => 0.0,
+    };
+    let mut last: Option<(f32, usize)> = None;
+    for _ in 0..assigns.len() {
+        let next = assigns
+            .iter()
+            .filter(|a| filter(&a.target))
+            .map(|a| (key(&a.target), a.line))
+            .filter(|&(k, l)| last.is_none_or(|(lk, ll)| k > lk || (k == lk && l > ll)))
+            .fold(None, |best: Option<(f32, usize)>, (k, l)| match best {
+                Some((bk, bl)) if bk < k || (bk == k && bl < l) => Some((bk, bl)),
+                _ => Some((k, l)),
+            });
+        let Some(n) = next else { break };
+        f(n.1);
+        last = Some(n);
+    }
+}
+
+fn push_point<const N: usize>(sink: &mut Sink<'_, N>, p: Point) {
+    if sink.out.push(Point { ring: sink.ring as u16, ..p }).is_err() {
+        sink.ok = false;
+    } else {
+        sink.mark(false);
+    }
+}
+
+/// Copies `ring` into `out` as ring `r`. False when `out` overflowed.
+fn push_ring<const N: usize>(out: &mut heapless::Vec<Point, N>, ring: &[Point], r: usize) -> bool {
+    ring.iter().all(|p| out.push(Point { ring: r as u16, ..*p }).is_ok())
+}
+
+/// Resamples one ring into `out` as ring `r` (see [`Map::resample`]); `None` on overflow,
+/// else the counts of inserted and merged points.
+fn resample_ring<const N: usize>(
+    out: &mut heapless::Vec<Point, N>,
+    marks: &mut [bool; N],
+    ring: &[Point],
+    r: usize,
+    spacing: f32,
+) -> Option<(u32, u32)> {
+    let (close, long) = (0.75 * spacing, 1.5 * spacing);
+    let start = out.len();
+    let (mut inserted, mut merged) = (0u32, 0u32);
+    // Writes a point, marking its outgoing edge new or not.
+    let push =
+        |out: &mut heapless::Vec<Point, N>, marks: &mut [bool; N], p: Point, new: bool| -> Option<()> {
+            out.push(p).ok()?;
+            if let Some(m) = marks.get_mut(out.len() - 1) {
+                *m = new;
+            }
+            Some(())
+        };
+    let mark_last = |out: &heapless::Vec<Point, N>, marks: &mut [bool; N]| {
+        if let Some(m) = out.len().checked_sub(1).and_then(|k| marks.get_mut(k)) {
+            *m = true;
+        }
+    };
+    // Interpolated points between `a` (the last written) and `b`.
+    let fill =
+        |out: &mut heapless::Vec<Point, N>, marks: &mut [bool; N], a: Point, b: Point, inserted: &mut u32| {
+            let d = a.position.distance(b.position);
+            if d > long {
+                let pieces = (d / spacing + 0.5) as usize;
+                if pieces > N {
+                    return None;
+                }
+                mark_last(out, marks);
+                for k in 1..pieces {
+                    let t = k as f32 / pieces as f32;
+                    let position = a.position + (b.position - a.position) * t;
+                    let observed_s = a.observed_s.min(b.observed_s);
+                    push(
+                        out,
+                        marks,
+                        Point { position, observed_s, ring: r as u16, zone: 0, observed: false },
+                        true,
+                    )?;
+                    *inserted += 1;
+                }
+            }
+            Some(())
+        };
+    let mut points = ring.iter().map(|p| Point { ring: r as u16, ..*p });
+    let mut pending = points.next()?;
+    let mut pending_new = false;
+    for q in points {
+        if q.position.distance(pending.position) < close {
+            if q.observed_s > pending.observed_s {
+                pending = q;
+                // The edge into the moved point is new too.
+                if out.len() > start {
+                    mark_last(out, marks);
+                }
+            }
+            pending_new = true;
+            merged += 1;
+            continue;
+        }
+        if let Some(&last) = out.get(start..).and_then(|s| s.last()) {
+            fill(out, marks, last, pending, &mut inserted)?;
+        }
+        push(out, marks, pending, pending_new)?;
+        pending = q;
+        pending_new = false;
+    }
+    if let Some(&last) = out.get(start..).and_then(|s| s.last()) {
+        fill(out, marks, last, pending, &mut inserted)?;
+    }
+    push(out, marks, pending, pending_new)?;
+    // Closing edge, back to the ring's first point.
+    let (Some(&first), Some(&last)) = (out.get(start), out.last()) else { return None };
+    if out.len() - start > MIN_RING_POINTS && last.position.distance(first.position) < close {
+        out.pop();
+        mark_last(out, marks);
+        merged += 1;
+    } else {
+        fill(out, marks, last, first, &mut inserted)?;
+    }
+    // The first point may have moved by a merge: check the closing edge too.
+    mark_last(out, marks);
+    Some((inserted, merged))
+}
+
+/// The points of `line` inside `view`.
+fn kept<'a>(line: &'a Line<'_>, view: &'a View) -> impl Iterator<Item = Vec2> + 'a {
+    line.points.iter().copied().filter(move |p| view.contains(*p))
+}
+
+/// Start and end indices of each ring (a run of equal ring ids).
+fn ring_ranges(points: &[Point]) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let mut start = 0;
+    core::iter::from_fn(move || {
+        let first = points.get(start)?;
+        let len = points.get(start..)?.iter().take_while(|p| p.ring == first.ring).count();
+        let range = (start, start + len);
+        start += len;
+        Some(range)
+    })
+}
+
+/// The edges of a closed ring: (p₀, p₁), …, (pₙ₋₁, p₀).
+fn edges(ring: &[Point]) -> impl Iterator<Item = (&Point, &Point)> {
+    ring.iter().zip(ring.iter().cycle().skip(1))
+}
+
+fn mean(points: impl Iterator<Item = Vec2>) -> Vec2 {
+    let (sum, n) = points.fold((Vec2::ZERO, 0u32), |(s, n), p| (s + p, n + 1));
+    if n == 0 { sum } else { sum * (1.0 / n as f32) }
+}
+
+/// Mean position of the points (the zone or ring centre of §2.4).
+fn centroid(points: &[Point]) -> Vec2 {
+    let Some(origin) = points.first().map(|p| p.position) else { return Vec2::ZERO };
+    origin + mean(points.iter().map(|p| p.position - origin))
+}
+
+/// A monotone stand-in for the angle of `v` in [0, 4), from +x counter-clockwise, with no
+/// trigonometry.
+fn pseudo_angle(v: Vec2) -> f32 {
+    let s = v.x.abs() + v.y.abs();
+    if s == 0.0 {
+        return 0.0;
+    }
+    let t = v.y / s;
+    if v.x >= 0.0 { if t >= 0.0 { t } else { 4.0 + t } } else { 2.0 - t }
+}
+
+/// Shortest distance from `p` to the path through `count` points of the closed `ring` from
+/// index `from` (wrapping).
+fn distance_to_path(p: Vec2, ring: &[Point], from: usize, count: usize) -> f32 {
+    let n = ring.len();
+    let at = |k: usize| ring.get((from + k) % n.max(1)).map(|q| q.position);
+    let mut best = f32::INFINITY;
+    for k in 0..count {
+        let (Some(a), Some(b)) = (at(k), at(k + 1)) else { break };
+        best = best.min(distance_to_segment(p, a, b));
+    }
+    best
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let d = b - a;
+    let len_sq = d.norm_sq();
+    let t = if len_sq > 0.0 { ((p - a).dot(d) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + d * t)
+}
+
+/// Twice the signed area, positive counter-clockwise (relative to the first point, for
+/// precision).
+fn area2(ring: &[Point]) -> f32 {
+    let Some(o) = ring.first().map(|p| p.position) else { return 0.0 };
+    edges(ring).map(|(a, b)| (a.position - o).cross(b.position - o)).sum()
+}
+
+/// Why `ring` is not a valid ring, if it is not.
+fn check_ring<const N: usize>(grid: &mut Grid<N>, ring: &[Point]) -> Result<(), Error> {
+    check_ring_marked(grid, ring, None)
+}
+
+/// [`check_ring`] for a ring built from a simple one: only its edges marked in
+/// `grid.marks[from..]` are new, so only pairs with one of them can cross.
+fn check_new_edges<const N: usize>(grid: &mut Grid<N>, ring: &[Point], from: usize) -> Result<(), Error> {
+    let marks = grid.marks;
+    check_ring_marked(grid, ring, Some(marks.get(from..).unwrap_or(&[])))
+}
+
+fn check_ring_marked<const N: usize>(
+    grid: &mut Grid<N>,
+    ring: &[Point],
+    marks: Option<&[bool]>,
+) -> Result<(), Error> {
+    if ring.len() < MIN_RING_POINTS {
+        return Err(Error::RingTooSmall);
+    }
+    if ring.iter().any(|p| !p.position.is_finite()) {
+        return Err(Error::NonFinitePoint);
+    }
+    if ring_problem_marked(grid, ring, marks).is_some() {
+        return Err(Error::NotSimple);
+    }
+    if area2(ring) <= 0.0 {
+        return Err(Error::NotCounterClockwise);
+    }
+    Ok(())
+}
+
+/// The first pair of edges (i, j) of `ring` that touch although they are not neighbours, or
+/// neighbours that fold back on each other or have zero length.
+fn ring_problem<const N: usize>(grid: &mut Grid<N>, ring: &[Point]) -> Option<(usize, usize)> {
+    ring_problem_marked(grid, ring, None)
+}
+
+/// [`ring_problem`], crossings searched only among pairs with a marked edge.
+fn ring_problem_marked<const N: usize>(
+    grid: &mut Grid<N>,
+    ring: &[Point],
+    marks: Option<&[bool]>,
+) -> Option<(usize, usize)> {
+    let n = ring.len();
+    if n < MIN_RING_POINTS {
+        return None;
+    }
+    let position = |p: &Point| p.position;
+    let next = ring.iter().cycle().skip(1).map(position);
+    let after = ring.iter().cycle().skip(2).map(position);
+    for (k, ((a, b), c)) in ring.iter().map(position).zip(next).zip(after).enumerate() {
+        let (u, v) = (b - a, c - b);
+        if u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0) {
+            return Some((k, if k + 1 == n { 0 } else { k + 1 }));
+        }
+    }
+    grid.first_crossing(ring, marks)
+}
+
+/// A spatial hash of a ring's edges: each edge filed under the cell of its bounding box's
+/// lower corner, cells as large as the largest edge extent, so that edges that touch are
+/// filed in neighbouring cells (hash collisions only add candidates).
+#[derive(Clone, Debug)]
+struct Grid<const N: usize> {
+    heads: [u16; GRID_BUCKETS],
+    next: [u16; N],
+    /// Per point of the scratch buffer: its outgoing edge is new (only those are checked
+    /// against the others after a splice or a resample).
+    marks: [bool; N],
+}
+
+impl<const N: usize> Grid<N> {
+    fn bucket(cx: i32, cy: i32) -> usize {
+        let h = (cx as u32).wrapping_mul(0x9E37_79B1) ^ (cy as u32).wrapping_mul(0x85EB_CA77);
+        (h >> 22) as usize % GRID_BUCKETS
+    }
+
+    /// The first pair of non-neighbouring edges that touch; with `marks`, only pairs with at
+    /// least one marked edge (`marks[k]`: edge k, from point k to k + 1).
+    fn first_crossing(&mut self, ring: &[Point], marks: Option<&[bool]>) -> Option<(usize, usize)> {
+        let n = ring.len().min(N);
+        let seg = |k: usize| {
+            let a = ring.get(k).map_or(Vec2::ZERO, |p| p.position);
+            let b = ring.get(if k + 1 >= n { 0 } else { k + 1 }).map_or(Vec2::ZERO, |p| p.position);
+            (a, b)
+        };
+        let mut cell = SAME_POINT_M;
+        for k in 0..n {
+            let (a, b) = seg(k);
+            cell = cell.max((b.x - a.x).abs()).max((b.y - a.y).abs());
+        }
+        let inv = 1.0 / cell;
+        let cell_of = |k: usize| {
+            let (a, b) = seg(k);
+            ((a.x.min(b.x) * inv) as i32, (a.y.min(b.y) * inv) as i32)
+        };
+        self.heads = [NIL; GRID_BUCKETS];
+        for k in 0..n {
+            let (cx, cy) = cell_of(k);
+            let bucket = Self::bucket(cx, cy);
+            if let (Some(head), Some(next)) = (self.heads.get_mut(bucket), self.next.get_mut(k)) {
+                *next = *head;
+                *head = k as u16;
+            }
+        }
+        let marked = |k: usize| marks.is_none_or(|m| m.get(k).copied().unwrap_or(true));
+        for k in 0..n {
+            if !marked(k) {
+                continue;
+            }
+            let (a, b) = seg(k);
+            let (cx, cy) = ((a.x.min(b.x) * inv) as i32, (a.y.min(b.y) * inv) as i32);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    let bucket = Self::bucket(cx.wrapping_add(dx), cy.wrapping_add(dy));
+                    let mut t = self.heads.get(bucket).copied().unwrap_or(NIL);
+                    let mut guard = 0;
+                    while t != NIL && guard <= n {
+                        let tu = usize::from(t);
+                        let (lo, hi) = (k.min(tu), k.max(tu));
+                        let neighbours = hi == lo + 1 || (lo == 0 && hi + 1 == n);
+                        // A pair of marked edges is tested from its lower edge only.
+                        let fresh = tu > k || !marked(tu);
+                        if tu != k && fresh && !neighbours {
+                            let (c, d) = seg(tu);
+                            if segments_touch(a, b, c, d) {
+                                return Some((lo, hi));
+                            }
+                        }
+                        t = self.next.get(tu).copied().unwrap_or(NIL);
+                        guard += 1;
+                    }
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Whether the closed segments ab and cd share a point (collinear overlaps included).
+fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    if a.x.max(b.x) < c.x.min(d.x)
+        || c.x.max(d.x) < a.x.min(b.x)
+        || a.y.max(b.y) < c.y.min(d.y)
+        || c.y.max(d.y) < a.y.min(b.y)
+    {
+        return false;
+    }
+    let orient = |p: Vec2, q: Vec2, r: Vec2| (q - p).cross(r - p);
+    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+    let opposite = |x: f32, y: f32| (x > 0.0 && y < 0.0) || (x < 0.0 && y > 0.0);
+    if opposite(o1, o2) && opposite(o3, o4) {
+        return true;
+    }
+    let within = |p: Vec2, q: Vec2, r: Vec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    (o1 == 0.0 && within(a, b, c))
+        || (o2 == 0.0 && within(a, b, d))
+        || (o3 == 0.0 && within(c, d, a))
+        || (o4 == 0.0 && within(c, d, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Footprint, FootprintSpec};
+    use crate::nn::{SplitMix64, unit};
+    use crate::uav::State;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config as RunnerConfig, RngAlgorithm, TestRng, TestRunner};
+
+    fn config() -> MapConfig {
+        MapConfig::default()
+    }
+
+    fn view(x: f32, y: f32, heading: f32, along: f32, across: f32) -> View {
+        let fp = Footprint::from_extents(along, across).unwrap();
+        fp.at(&State { position: Vec2::new(x, y), speed_m_s: 18.0, heading_rad: heading })
+    }
+
+    fn pts<const N: usize>(map: &Map<N>) -> Vec<(f32, f32)> {
+        map.points().iter().map(|p| (p.position.x, p.position.y)).collect()
+    }
+
+    /// A counter-clockwise ellipse of `n` points.
+    fn ellipse(c: (f64, f64), a: f64, b: f64, n: usize) -> Vec<Vec2> {
+        (0..n)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                Vec2::new((c.0 + a * t.cos()) as f32, (c.1 + b * t.sin()) as f32)
+            })
+            .collect()
+    }
+
+    /// Independent check of every invariant, in f64 and by brute force.
+    fn check_invariants<const N: usize>(map: &Map<N>, zone_distance_m: f32) {
+        let points = map.points();
+        assert!(points.len() <= N);
+        let mut rings: Vec<&[Point]> = Vec::new();
+        let mut start = 0;
+        for k in 1..=points.len() {
+            if k == points.len() || points[k].ring != points[start].ring {
+                assert_eq!(usize::from(points[start].ring), rings.len(), "ring ids must count up from 0");
+                rings.push(&points[start..k]);
+                start = k;
+            }
+        }
+        assert_eq!(rings.len(), map.ring_count());
+        let mut last_zone: Option<u16> = None;
+        for ring in &rings {
+            let n = ring.len();
+            assert!(n >= MIN_RING_POINTS, "ring of {n} points");
+            let p: Vec<(f64, f64)> =
+                ring.iter().map(|q| (f64::from(q.position.x), f64::from(q.position.y))).collect();
+            assert!(p.iter().all(|q| q.0.is_finite() && q.1.is_finite()));
+            let area: f64 = (0..n).map(|i| p[i].0 * p[(i + 1) % n].1 - p[(i + 1) % n].0 * p[i].1).sum();
+            assert!(area > 0.0, "ring must run counter-clockwise (area {area})");
+            for i in 0..n {
+                let (a, b) = (p[i], p[(i + 1) % n]);
+                assert!((a.0 - b.0).hypot(a.1 - b.1) > 0.0, "zero-length edge");
+                for j in i + 2..n {
+                    if i == 0 && j == n - 1 {
+                        continue;
+                    }
+                    let (c, d) = (p[j], p[(j + 1) % n]);
+                    assert!(!touch64(a, b, c, d), "edges {i} and {j} of a {n}-point ring touch");
+                }
+            }
+            // Zones: a new zone exactly at edges longer than D_f, numbered up along storage.
+            for (i, q) in ring.iter().enumerate() {
+                if let Some(z) = last_zone {
+                    let new_zone = i == 0 || q.position.distance(ring[i - 1].position) > zone_distance_m;
+                    assert_eq!(q.zone, if new_zone { z + 1 } else { z }, "zone numbering at point {i}");
+                }
+                last_zone = Some(q.zone);
+            }
+        }
+        assert_eq!(map.zone_count(), last_zone.map_or(0, |z| usize::from(z) + 1));
+    }
+
+    fn touch64(a: (f64, f64), b: (f64, f64), c: (f64, f64), d: (f64, f64)) -> bool {
+        let o = |p: (f64, f64), q: (f64, f64), r: (f64, f64)| {
+            (q.0 - p.0) * (r.1 - p.1) - (q.1 - p.1) * (r.0 - p.0)
+        };
+        let on = |p: (f64, f64), q: (f64, f64), r: (f64, f64)| {
+            r.0 >= p.0.min(q.0) && r.0 <= p.0.max(q.0) && r.1 >= p.1.min(q.1) && r.1 <= p.1.max(q.1)
+        };
+        let (o1, o2, o3, o4) = (o(a, b, c), o(a, b, d), o(c, d, a), o(c, d, b));
+        if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
+            return true;
+        }
+        (o1 == 0.0 && on(a, b, c))
+            || (o2 == 0.0 && on(a, b, d))
+            || (o3 == 0.0 && on(c, d, a))
+            || (o4 == 0.0 && on(c, d, b))
+    }
+
+    #[test]
+    fn splice_replaces_the_belief_inside_the_footprint() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let square: Vec<Vec2> =
+            [(0., 0.), (50., 0.), (100., 0.), (100., 50.), (100., 100.), (50., 100.), (0., 100.), (0., 50.)]
+                .iter()
+                .map(|&(x, y)| Vec2::new(x, y))
+                .collect();
+        map.load_front(0.0, &[&square]).unwrap();
+        assert_eq!(map.len(), 8);
+        // Footprint x ∈ [80, 120], y ∈ [30, 70]: only (100, 50) is inside.
+        let v = view(100.0, 50.0, 0.0, 40.0, 40.0);
+        let seen = [Vec2::new(110.0, 40.0), Vec2::new(110.0, 60.0), Vec2::new(500.0, 500.0)];
+        let report = map.fold_observation(10.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        assert_eq!(
+            pts(&map),
+            vec![
+                (0., 0.),
+                (50., 0.),
+                (100., 0.),
+                (110., 40.),
+                (110., 60.),
+                (100., 100.),
+                (50., 100.),
+                (0., 100.),
+                (0., 50.)
+            ]
+        );
+        assert_eq!((report.points_added, report.points_removed, report.points_outside), (2, 1, 1));
+        assert_eq!(report.lines_spliced, 1);
+        assert!(!report.degraded());
+        // The new points are observed at 10 s; the old ones keep their time.
+        assert!(map.points()[3].observed && map.points()[3].observed_s == 10.0);
+        assert_eq!(map.points()[0].observed_s, 0.0);
+        // Shoelace by hand: the square's 10 000 m² plus the trapezoid (100,0)-(110,40)-(110,60)-(100,100)
+        // minus nothing: 10 000 + (10·40/2 + 10·20 + 10·40/2) = 10 600 m².
+        assert!((0.5 * area2(map.points()) - 10_600.0).abs() < 1e-2);
+        // Disagreement: the replaced belief (100, 50) was observed, not predicted: not counted.
+        assert_eq!(report.disagreement_count, 0);
+    }
+
+    #[test]
+    fn disagreement_measures_distance_to_the_predicted_belief() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let square: Vec<Vec2> = [(0., 0.), (100., 0.), (100., 50.), (100., 100.), (0., 100.)]
+            .iter()
+            .map(|&(x, y)| Vec2::new(x, y))
+            .collect();
+        map.load_front(0.0, &[&square]).unwrap();
+        map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert!(map.points().iter().all(|p| !p.observed));
+        let v = view(100.0, 50.0, 0.0, 40.0, 40.0);
+        // The belief's edge is x = 100; observed points 7 m and 9 m beyond it.
+        let seen = [Vec2::new(107.0, 40.0), Vec2::new(109.0, 60.0)];
+        let r = map.fold_observation(20.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        assert_eq!(r.disagreement_count, 2);
+        assert!((r.disagreement_mean_m().unwrap() - 8.0).abs() < 1e-4);
+        assert!((r.disagreement_max_m - 9.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn rejected_inputs_leave_the_map_untouched() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let ring = ellipse((3000.0, 3000.0), 500.0, 300.0, 64);
+        map.load_front(0.0, &[&ring]).unwrap();
+        let before = map.points().to_vec();
+        let v = view(3500.0, 3000.0, 0.5, 172.5, 363.4);
+        let nan = [Vec2::new(3500.0, f32::NAN)];
+        assert_eq!(
+            map.fold_observation(1.0, &v, &[Line { points: &nan, closed: false }]),
+            Err(Error::NonFinitePoint)
+        );
+        assert_eq!(map.fold_observation(f32::NAN, &v, &[]), Err(Error::NonFiniteTime));
+        assert_eq!(
+            map.fold_observation(1.0, &v, &[Line { points: &[], closed: false }]),
+            Err(Error::EmptyLine)
+        );
+        let two = [Vec2::new(3500.0, 3000.0), Vec2::new(3501.0, 3001.0)];
+        assert_eq!(
+            map.fold_observation(1.0, &v, &[Line { points: &two, closed: true }]),
+            Err(Error::RingTooSmall)
+        );
+        let many = [Line { points: &two, closed: false }; MAX_LINES + 1];
+        assert_eq!(map.fold_observation(1.0, &v, &many), Err(Error::TooManyLines));
+        let clockwise: Vec<Vec2> = ring.iter().rev().copied().collect();
+        assert_eq!(map.load_front(1.0, &[&clockwise]), Err(Error::NotCounterClockwise));
+        let bow_tie =
+            [Vec2::new(0.0, 0.0), Vec2::new(100.0, 100.0), Vec2::new(100.0, 0.0), Vec2::new(0.0, 100.0)];
+        assert_eq!(map.load_front(1.0, &[&bow_tie]), Err(Error::NotSimple));
+        let repeated =
+            [Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0), Vec2::new(100.0, 0.0), Vec2::new(0.0, 100.0)];
+        assert_eq!(map.load_front(1.0, &[&repeated]), Err(Error::NotSimple));
+        assert_eq!(map.load_front(1.0, &[&two]), Err(Error::RingTooSmall));
+        assert_eq!(map.load_front(1.0, &[ring.as_slice(); MAX_RINGS + 1]), Err(Error::TooManyRings));
+        assert_eq!(map.advance(&Persistence { span_s: 0.0 }, 5.0), Err(Error::BadSpan));
+        assert_eq!(map.advance(&Persistence { span_s: 100.0 }, -5.0), Err(Error::TimeWentBackwards));
+        assert_eq!(map.points(), &before[..]);
+        assert_eq!(crate::Error::from(Error::NotSimple).to_string(), "map: a ring crosses itself");
+    }
+
+    #[test]
+    fn zones_split_at_edges_longer_than_d_f() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let ring: Vec<Vec2> = [
+            (0., 0.),
+            (100., 0.),
+            (2000., 0.),
+            (2100., 0.),
+            (2100., 100.),
+            (2000., 100.),
+            (100., 100.),
+            (0., 100.),
+        ]
+        .iter()
+        .map(|&(x, y)| Vec2::new(x, y))
+        .collect();
+        map.load_front(0.0, &[&ring]).unwrap();
+        assert_eq!(map.zone_count(), 2);
+        check_invariants(&map, 500.0);
+        let west = map.points().iter().filter(|p| p.position.x < 1000.0).map(|p| p.zone).collect::<Vec<_>>();
+        let east = map.points().iter().filter(|p| p.position.x > 1000.0).map(|p| p.zone).collect::<Vec<_>>();
+        assert_eq!(west.len(), 4);
+        assert!(
+            west.iter().all(|&z| z == west[0]) && east.iter().all(|&z| z == east[0]) && west[0] != east[0]
+        );
+        // A second ring is a zone of its own.
+        let small = ellipse((5000.0, 5000.0), 100.0, 100.0, 20);
+        map.load_front(0.0, &[&ring, &small]).unwrap();
+        assert_eq!((map.ring_count(), map.zone_count()), (2, 3));
+    }
+
+    #[test]
+    fn advance_moves_unobserved_points_outward_only() {
+        struct Radial(f32);
+        impl Forecast for Radial {
+            fn span_s(&self) -> f32 {
+                100.0
+            }
+            fn forecast(&self, p: Vec2) -> Vec2 {
+                let d = p - Vec2::new(3000.0, 3000.0);
+                p + d * (self.0 / d.norm())
+            }
+        }
+        let mut map: Map = Map::new(&config()).unwrap();
+        let ring = ellipse((3000.0, 3000.0), 1000.0, 1000.0, 200);
+        map.load_front(0.0, &[&ring]).unwrap();
+        let r = map.advance(&Radial(50.0), 10.0).unwrap();
+        assert_eq!((r.moved, r.held, r.reverted), (200, 0, 0));
+        for p in map.points() {
+            let radius = p.position.distance(Vec2::new(3000.0, 3000.0));
+            assert!((radius - 1005.0).abs() < 0.01, "radius {radius}");
+            assert!(!p.observed);
+        }
+        // Inward motion is refused: a spreading front leaves its zone's centre.
+        let before = map.points().to_vec();
+        let r = map.advance(&Radial(-50.0), 20.0).unwrap();
+        assert_eq!((r.moved, r.held), (0, 200));
+        assert_eq!(pts(&map), before.iter().map(|p| (p.position.x, p.position.y)).collect::<Vec<_>>());
+        // Points observed at `now` keep their observed position.
+        let v = view(4005.0, 3000.0, 0.0, 172.5, 363.4);
+        let seen: Vec<Vec2> =
+            ellipse((3000.0, 3000.0), 1010.0, 1010.0, 400).into_iter().filter(|p| v.contains(*p)).collect();
+        let seen: Vec<Vec2> = {
+            // In counter-clockwise order, starting below the x axis.
+            let mut s = seen;
+            s.sort_by(|a, b| (a.y).partial_cmp(&b.y).unwrap());
+            s
+        };
+        map.fold_observation(30.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        let observed: Vec<Point> = map.points().iter().filter(|p| p.observed).copied().collect();
+        assert_eq!(observed.len(), seen.len());
+        map.advance(&Radial(50.0), 30.0).unwrap();
+        for p in &observed {
+            assert!(map.points().contains(p), "an observed point moved");
+        }
+        check_invariants(&map, 500.0);
+    }
+
+    #[test]
+    fn resample_keeps_the_spacing() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let square =
+            [Vec2::new(0.0, 0.0), Vec2::new(300.0, 0.0), Vec2::new(300.0, 300.0), Vec2::new(0.0, 300.0)];
+        map.load_front(0.0, &[&square]).unwrap();
+        let r = map.resample();
+        assert_eq!(map.len(), 40);
+        assert_eq!((r.inserted, r.merged, r.coarsened), (36, 0, false));
+        for ring in map.rings() {
+            for (a, b) in edges(ring) {
+                assert!((a.position.distance(b.position) - 30.0).abs() < 1e-3);
+            }
+        }
+        assert!(map.points().iter().filter(|p| !p.observed).count() == 36);
+        // A dense ring merges down to about one point per spacing.
+        let dense = ellipse((3000.0, 3000.0), 100.0, 100.0, 400);
+        map.load_front(0.0, &[&dense]).unwrap();
+        map.resample();
+        let n = map.len();
+        assert!((14..=28).contains(&n), "{n} points on a 628 m ring");
+        for (a, b) in edges(map.points()) {
+            let d = a.position.distance(b.position);
+            assert!((22.5..=45.0).contains(&d), "edge of {d} m");
+        }
+        check_invariants(&map, 500.0);
+    }
+
+    #[test]
+    fn capacity_overflow_degrades_visibly() {
+        let mut map: Map<64> = Map::new(&config()).unwrap();
+        let big = ellipse((3000.0, 3000.0), 1000.0, 1000.0, 200);
+        let r = map.load_front(0.0, &[&big]).unwrap();
+        assert!(r.reduced && map.len() <= 64);
+        check_invariants(&map, 500.0);
+        // 6283 m at 30 m would be 209 points: coarsened to fit 7/8 of 64.
+        let r = map.resample();
+        assert!(r.coarsened && r.spacing_m > 30.0 && map.len() <= 56, "{r:?}, {} points", map.len());
+        check_invariants(&map, 500.0);
+        // An observation with more points than room: the map is thinned first.
+        let v = view(4000.0, 3000.0, 0.0, 172.5, 363.4);
+        let seen: Vec<Vec2> = (0..40).map(|k| Vec2::new(4010.0, 2850.0 + 7.5 * k as f32)).collect();
+        let r = map.fold_observation(5.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        assert!(r.reduced && r.degraded(), "{r:?}");
+        assert!(map.len() <= 64);
+        check_invariants(&map, 500.0);
+    }
+
+    #[test]
+    fn closed_lines_replace_or_start_rings() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        let a = ellipse((3000.0, 3000.0), 50.0, 40.0, 16);
+        map.load_front(0.0, &[&a]).unwrap();
+        let v = view(3000.0, 3000.0, 0.0, 172.5, 363.4);
+        let seen = ellipse((3010.0, 3000.0), 60.0, 45.0, 20);
+        let r = map.fold_observation(5.0, &v, &[Line { points: &seen, closed: true }]).unwrap();
+        assert_eq!((r.rings_replaced, map.ring_count(), map.len()), (1, 1, 20));
+        // A fire far from every ring starts one.
+        let v2 = view(1000.0, 1000.0, 0.0, 172.5, 363.4);
+        let spot = ellipse((1000.0, 1000.0), 30.0, 30.0, 8);
+        let r = map.fold_observation(6.0, &v2, &[Line { points: &spot, closed: true }]).unwrap();
+        assert_eq!((r.rings_added, map.ring_count()), (1, 2));
+        // A ring wholly inside a footprint that sees nothing is gone.
+        let r = map.fold_observation(7.0, &v2, &[]).unwrap();
+        assert_eq!((r.rings_removed, map.ring_count()), (1, 1));
+        check_invariants(&map, 500.0);
+    }
+
+    /// The true front of the property test: a wobbly ellipse growing with time.
+    fn true_front(t: f64, n: usize) -> Vec<Vec2> {
+        (0..n)
+            .map(|k| {
+                let th = std::f64::consts::TAU * k as f64 / n as f64;
+                let r = (1.0 + 0.12 * (3.0 * th + 0.3).sin()) * (1.0 + 0.0004 * t);
+                Vec2::new(
+                    (3000.0 + 700.0 * r * th.cos() + 0.2 * t) as f32,
+                    (3000.0 + 450.0 * r * th.sin()) as f32,
+                )
+            })
+            .collect()
+    }
+
+    /// What a footprint sees of a ring: its runs inside the footprint, in ring order.
+    fn observe(front: &[Vec2], v: &View, noise: &mut SplitMix64, noise_m: f32) -> (Vec<Vec<Vec2>>, bool) {
+        let n = front.len();
+        let inside: Vec<bool> = front.iter().map(|p| v.contains(*p)).collect();
+        if inside.iter().all(|&b| b) {
+            return (vec![front.to_vec()], true);
+        }
+        let Some(start) = (0..n).find(|&k| !inside[k]) else { return (vec![], false) };
+        let mut lines = Vec::new();
+        let mut cur: Vec<Vec2> = Vec::new();
+        for d in 1..=n {
+            let k = (start + d) % n;
+            if inside[k] {
+                let jitter =
+                    Vec2::new(noise_m * (2.0 * unit(noise) - 1.0), noise_m * (2.0 * unit(noise) - 1.0));
+                cur.push(front[k] + jitter);
+            } else if !cur.is_empty() {
+                lines.push(std::mem::take(&mut cur));
+            }
+        }
+        (lines, false)
+    }
+
+    #[derive(Clone, Debug)]
+    enum Op {
+        Fold { angle: f32, offset_m: f32, heading: f32, noise_m: f32 },
+        Advance { dt_s: f32, rate: f32, swirl: f32 },
+        Resample,
+    }
+
+    fn op() -> impl Strategy<Value = Op> {
+        prop_oneof![
+            4 => (0.0f32..std::f32::consts::TAU, -250.0f32..250.0, -3.2f32..3.2, 0.0f32..4.0)
+                .prop_map(|(angle, offset_m, heading, noise_m)| Op::Fold { angle, offset_m, heading, noise_m }),
+            2 => (1.0f32..40.0, -1.0f32..3.0, -0.5f32..0.5).prop_map(|(dt_s, rate, swirl)| Op::Advance { dt_s, rate, swirl }),
+            1 => Just(Op::Resample),
+        ]
+    }
+
+    /// A forecast that spreads radially at `rate` m/s and swirls around the centre.
+    struct Field {
+        rate: f32,
+        swirl: f32,
+    }
+
+    impl Forecast for Field {
+        fn span_s(&self) -> f32 {
+            100.0
+        }
+        fn forecast(&self, p: Vec2) -> Vec2 {
+            let d = p - Vec2::new(3000.0, 3000.0);
+            let n = d.norm().max(1.0);
+            p + d * (100.0 * self.rate / n) + Vec2::new(-d.y, d.x) * (self.swirl / n * 100.0)
+        }
+    }
+
+    /// Runs `ops` from the true front at 300 s, checking every invariant after every step;
+    /// returns (lines spliced, points moved, splices refused, folds that reduced the map).
+    fn run_sequence<const N: usize>(ops: &[Op], rng: &mut SplitMix64) -> [u32; 4] {
+        let mut counts = [0u32; 4];
+        let cfg = config();
+        let mut map: Map<N> = Map::new(&cfg).unwrap();
+        let mut t = 300.0f32;
+        let truth = true_front(f64::from(t), 256);
+        map.load_front(t, &[&truth]).unwrap();
+        check_invariants(&map, cfg.zone_distance_m);
+        let fp = FootprintSpec::DISSERTATION.footprint().unwrap();
+        for op in ops {
+            match *op {
+                Op::Fold { angle, offset_m, heading, noise_m } => {
+                    t += 1.0;
+                    let truth = true_front(f64::from(t), 256);
+                    let k = ((angle / std::f32::consts::TAU) * 256.0) as usize % 256;
+                    let centre = truth[k] + (truth[k] - Vec2::new(3000.0, 3000.0)) * (offset_m / 800.0);
+                    let v = fp.at(&State { position: centre, speed_m_s: 18.0, heading_rad: heading });
+                    let (lines, closed) = observe(&truth, &v, rng, noise_m);
+                    let lines: Vec<Line<'_>> =
+                        lines.iter().take(MAX_LINES).map(|l| Line { points: l, closed }).collect();
+                    let before = map.points().to_vec();
+                    let r = map.fold_observation(t, &v, &lines).unwrap();
+                    if r.abandoned {
+                        assert_eq!(map.points(), &before[..]);
+                    }
+                    counts[0] += r.lines_spliced;
+                    counts[2] += r.splices_rejected;
+                    counts[3] += u32::from(r.reduced);
+                }
+                Op::Advance { dt_s, rate, swirl } => {
+                    t += dt_s;
+                    counts[1] += map.advance(&Field { rate, swirl }, t).unwrap().moved;
+                }
+                Op::Resample => {
+                    map.resample();
+                }
+            }
+            check_invariants(&map, cfg.zone_distance_m);
+        }
+        counts
+    }
+
+    fn runner(cases: u32, seed: u8) -> TestRunner {
+        let config = RunnerConfig { cases, failure_persistence: None, ..RunnerConfig::default() };
+        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]))
+    }
+
+    #[test]
+    fn rings_stay_ordered_and_simple_under_random_observations() {
+        let mut runner = runner(48, 7);
+        let total = std::cell::Cell::new([0u32; 4]);
+        runner
+            .run(&(proptest::collection::vec(op(), 1..40), any::<u64>()), |(ops, seed)| {
+                let mut rng = SplitMix64::new(seed);
+                let c = run_sequence::<1024>(&ops, &mut rng);
+                total.set(core::array::from_fn(|k| total.get()[k] + c[k]));
+                Ok(())
+            })
+            .unwrap();
+        let [spliced, moved, refused, reduced] = total.get();
+        println!(
+            "1024 points: {spliced} lines spliced, {moved} points advanced, {refused} splices refused, {reduced} reductions"
+        );
+        // The sequences must exercise what they check.
+        assert!(spliced > 200 && moved > 10_000, "{:?}", total.get());
+    }
+
+    #[test]
+    fn a_small_map_degrades_but_stays_valid() {
+        let mut runner = runner(24, 9);
+        let total = std::cell::Cell::new([0u32; 4]);
+        runner
+            .run(&(proptest::collection::vec(op(), 1..30), any::<u64>()), |(ops, seed)| {
+                let mut rng = SplitMix64::new(seed);
+                let c = run_sequence::<96>(&ops, &mut rng);
+                total.set(core::array::from_fn(|k| total.get()[k] + c[k]));
+                Ok(())
+            })
+            .unwrap();
+        let [spliced, _, refused, reduced] = total.get();
+        println!("96 points: {spliced} lines spliced, {refused} splices refused, {reduced} reductions");
+        assert!(spliced > 50 && reduced > 5, "{:?}", total.get());
+    }
+
+    #[test]
+    fn the_spatial_hash_agrees_with_brute_force() {
+        let mut runner = runner(256, 3);
+        let grid = std::cell::RefCell::new(Grid::<1024> {
+            heads: [NIL; GRID_BUCKETS],
+            next: [NIL; 1024],
+            marks: [false; 1024],
+        });
+        runner
+            .run(
+                &proptest::collection::vec((0.0f32..std::f32::consts::TAU, 50.0f32..400.0), 3..60),
+                |spokes| {
+                    // A polygon from random spokes: often self-intersecting, sometimes not.
+                    let ring: Vec<Point> = spokes
+                        .iter()
+                        .map(|&(a, r)| Point {
+                            position: Vec2::new(1000.0 + r * a.cos(), 1000.0 + r * a.sin()),
+                            observed_s: 0.0,
+                            ring: 0,
+                            zone: 0,
+                            observed: true,
+                        })
+                        .collect();
+                    let n = ring.len();
+                    let p: Vec<(f64, f64)> =
+                        ring.iter().map(|q| (f64::from(q.position.x), f64::from(q.position.y))).collect();
+                    let mut brute = false;
+                    for i in 0..n {
+                        for j in i + 2..n {
+                            if !(i == 0 && j == n - 1) && touch64(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n])
+                            {
+                                brute = true;
+                            }
+                        }
+                    }
+                    prop_assert_eq!(grid.borrow_mut().first_crossing(&ring, None).is_some(), brute);
+                    // Only edges marked new checked against all: finds a crossing iff one involves them.
+                    let marks: Vec<bool> = (0..n).map(|k| k % 3 == 0).collect();
+                    let mut brute_marked = false;
+                    for i in 0..n {
+                        for j in i + 2..n {
+                            if !(i == 0 && j == n - 1)
+                                && (marks[i] || marks[j])
+                                && touch64(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n])
+                            {
+                                brute_marked = true;
+                            }
+                        }
+                    }
+                    prop_assert_eq!(
+                        grid.borrow_mut().first_crossing(&ring, Some(&marks)).is_some(),
+                        brute_marked
+                    );
+                    Ok(())
+                },
+            )
+            .unwrap();
+    }
+}

@@ -1,0 +1,1380 @@
+//! The fire-spread predictor and its on-board retraining (chapter 2, §2.4, Table 1).
+//!
+//! A [`Predictor`] owns three networks of the dissertation's shape ([`nn::Net`]): the *flying*
+//! one that advances the map, a *shadow* one being trained, and the best shadow seen so far.
+//! Training never touches the flying network; when a retraining ends, its best shadow replaces
+//! the flying network only if it predicts the held-back pairs better (double buffering).
+//!
+//! - **Model.** A fire point's position in, its position one span Δp later out, as
+//!   `p + s·net((p − c)/h)`: inputs normalised to the mission area (centre `c`, half-extent `h`,
+//!   `map.width_m`/`height_m`), outputs a displacement in units of `s`
+//!   (`predictor.displacement_scale_m`). A fresh network outputs zero: persistence.
+//! - **History.** Every Δk (`predictor.sample_interval_s`) [`Predictor::record`] keeps a
+//!   quantised snapshot of the map (positions on a 16-bit grid over the mission area, 0.09 m
+//!   for 6 km; whether each point was observed during the last Δk). ΔK/Δk + 1 snapshots cover
+//!   the window ΔK (`predictor.history_s`).
+//! - **Pairs.** Each observed point of a later front (every snapshot τ of the window with a
+//!   snapshot at τ − Δp) is paired with its source on the front Δp earlier: the nearest point
+//!   of that front, or the one back along the later point's outward normal
+//!   (`predictor.pairing`), refined onto the front's edges; sources farther than
+//!   `predictor.pair_search_m` make no pair. Inputs may be disturbed uniformly within
+//!   `predictor.training_disturbance_m`. One pair in `predictor.holdback_every` is held back.
+//! - **Training.** Adam on `½‖net(x) − t‖²` over shuffled mini-batches for
+//!   `predictor.epochs` passes; after every pass the shadow is scored on the held-back pairs and
+//!   the best kept. [`Predictor::train_slice`] does a bounded slice of this work, so one
+//!   retraining spreads across control ticks.
+//! - **Schedule.** A retraining starts at each `predictor.retrain_at_s` time (deferred until
+//!   the history holds a span), and adaptively when the folds' smoothed disagreement between
+//!   observed points and the predicted belief exceeds `predictor.adaptive_threshold_m`.
+//!
+//! One tick of the tracker: fold observations into the map, then [`Predictor::step`] (records
+//! a snapshot every Δk — *before* the map is advanced, so that the snapshot still knows which
+//! points were observed — starts a due retraining and runs one slice), then
+//! [`Map::advance`](crate::map::Map::advance) with [`Predictor::flying`] every Δk.
+//!
+//! # Memory
+//! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 16, shuffle
+//! order 1024 × 2, three models and the gradient 4 × 4168 (+ normalisation), Adam 2 × 4168, a
+//! spatial hash for the earlier front 2·1024 + 2·1024 bytes: 108 520 bytes in all (printed by
+//! `benches/benches/predictor.rs`). No heap.
+//!
+//! # Panics
+//! Never.
+
+#[cfg(test)]
+use crate::config;
+use crate::config::{MapConfig, Pairing, PredictorConfig};
+use crate::geometry::Vec2;
+use crate::map::{self, FoldReport, Forecast, Map};
+use crate::math;
+use crate::nn::{self, Adam, FixedMlp, LANES, Net, SplitMix64, Trace};
+
+/// Work units a slice's budget counts in: one sample-gradient evaluation (forward and
+/// backward through [`Net`], about 4 500 flops) is [`UNIT`] ticks; one source search of a
+/// training pair 1 tick, one held-back forward pass 3 ticks, filing 8 points of a front in the
+/// spatial hash 1 tick, 16 swaps of a shuffle 1 tick.
+pub const UNIT: u32 = 8;
+
+/// Buckets of the spatial hash over the earlier front.
+const BUCKETS: usize = 1024;
+const NIL: u16 = u16::MAX;
+const OBSERVED: u8 = 1;
+/// Weight of a new fold's disagreement in the smoothed one.
+const DISAGREEMENT_GAIN: f32 = 0.25;
+/// Folds with fewer compared points do not move the smoothed disagreement.
+const MIN_DISAGREEMENT_POINTS: u32 = 3;
+
+/// Why the predictor refused a call. Its state is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// `now_s` is NaN or infinite.
+    NonFiniteTime,
+    /// `now_s` is earlier than the previous call's.
+    TimeWentBackwards,
+    /// A retraining is already running.
+    Busy,
+    /// The history holds no front one span before the latest snapshot.
+    NotEnoughHistory,
+    /// The history window needs more snapshots than the predictor holds (`S`).
+    HistoryCapacity,
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::NonFiniteTime => "predictor: time is not finite",
+            Self::TimeWentBackwards => "predictor: time is earlier than the previous call's",
+            Self::Busy => "predictor: a retraining is already running",
+            Self::NotEnoughHistory => "predictor: no front one span before the latest snapshot",
+            Self::HistoryCapacity => "predictor: the history window needs more snapshots than it holds",
+        })
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Position ↔ network units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Norm {
+    /// Centre of the mission area, m.
+    pub centre: Vec2,
+    /// Half its larger extent, m.
+    pub half_extent_m: f32,
+    /// Displacement per output unit, m.
+    pub scale_m: f32,
+}
+
+impl Norm {
+    /// From the mission area and the displacement scale.
+    pub fn new(map: &MapConfig, scale_m: f32) -> Self {
+        Self {
+            centre: Vec2::new(0.5 * map.width_m, 0.5 * map.height_m),
+            half_extent_m: 0.5 * map.width_m.max(map.height_m),
+            scale_m,
+        }
+    }
+
+    /// Network input for a position: within [−1, 1]² over the mission area.
+    #[inline]
+    pub fn input(&self, p: Vec2) -> [f32; 2] {
+        let u = (p - self.centre) * (1.0 / self.half_extent_m);
+        [u.x, u.y]
+    }
+
+    /// Network target for a move from `from` to `to`.
+    #[inline]
+    pub fn target(&self, from: Vec2, to: Vec2) -> [f32; 2] {
+        let d = (to - from) * (1.0 / self.scale_m);
+        [d.x, d.y]
+    }
+
+    /// Position one span after `p` given the network's output `y`.
+    #[inline]
+    pub fn output(&self, p: Vec2, y: [f32; 2]) -> Vec2 {
+        let [dx, dy] = y;
+        p + Vec2::new(dx, dy) * self.scale_m
+    }
+}
+
+/// A network with its normalisation: a [`Forecast`] of one span.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    /// The network.
+    pub net: Net,
+    /// Its units.
+    pub norm: Norm,
+    /// The span it predicts, s.
+    pub span_s: f32,
+}
+
+impl Model {
+    /// The same model in Q16.16 ([`FixedModel`]).
+    pub fn fixed(&self) -> FixedModel {
+        let n = &self.norm;
+        FixedModel {
+            net: FixedMlp::from_f32(&self.net),
+            centre_q: [nn::to_q(n.centre.x), nn::to_q(n.centre.y)],
+            inv_half_q32: (4_294_967_296.0f64 / f64::from(n.half_extent_m) + 0.5) as i64,
+            scale_q: nn::to_q(n.scale_m),
+            span_s: self.span_s,
+        }
+    }
+}
+
+impl Forecast for Model {
+    fn span_s(&self) -> f32 {
+        self.span_s
+    }
+
+    #[inline]
+    fn forecast(&self, p: Vec2) -> Vec2 {
+        self.norm.output(p, self.net.forward(&self.norm.input(p)))
+    }
+
+    /// [`LANES`] points at a time through [`nn::Mlp::forward_lanes`]: the same bits as
+    /// [`Forecast::forecast`], several times faster.
+    fn forecast_batch(&self, points: &mut [Vec2]) {
+        for chunk in points.chunks_mut(LANES) {
+            let mut x = [[0.0; LANES]; 2];
+            let [xs, ys] = &mut x;
+            for ((p, a), b) in chunk.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
+                [*a, *b] = self.norm.input(*p);
+            }
+            let [yx, yy] = self.net.forward_lanes(&x);
+            for ((p, dx), dy) in chunk.iter_mut().zip(yx).zip(yy) {
+                *p = self.norm.output(*p, [dx, dy]);
+            }
+        }
+    }
+}
+
+/// A [`Model`] in Q16.16: positions in metres as Q16.16 (±32 km), the normalisation in
+/// integers (a Q0.32 reciprocal of the half-extent), the network in [`FixedMlp`]. Its gap to
+/// the `f32` model is tested on a trained network over a realistic front (≤ 0.5 m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedModel {
+    net: FixedMlp,
+    centre_q: [i32; 2],
+    inv_half_q32: i64,
+    scale_q: i32,
+    span_s: f32,
+}
+
+impl FixedModel {
+    /// Position one span after `p`, both in Q16.16 metres, integers only.
+    pub fn forecast_q(&self, p: [i32; 2]) -> [i32; 2] {
+        let u = [0, 1].map(|k| {
+            let (pk, ck) = (p.get(k).copied().unwrap_or(0), self.centre_q.get(k).copied().unwrap_or(0));
+            let d = i64::from(pk) - i64::from(ck);
+            let u = d.saturating_mul(self.inv_half_q32).saturating_add(1 << 31) >> 32;
+            u.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+        });
+        let y = self.net.forward(&u);
+        [0, 1].map(|k| {
+            let yk = i64::from(y.get(k).copied().unwrap_or(0));
+            let d = yk.saturating_mul(i64::from(self.scale_q)).saturating_add(1 << 15) >> 16;
+            let out = i64::from(p.get(k).copied().unwrap_or(0)).saturating_add(d);
+            out.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+        })
+    }
+}
+
+impl Forecast for FixedModel {
+    fn span_s(&self) -> f32 {
+        self.span_s
+    }
+
+    fn forecast(&self, p: Vec2) -> Vec2 {
+        let [x, y] = self.forecast_q([nn::to_q(p.x), nn::to_q(p.y)]);
+        Vec2::new(nn::from_q(x), nn::from_q(y))
+    }
+}
+
+/// A training pair in network units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pair {
+    /// Normalised source position (disturbed when configured).
+    pub input: [f32; 2],
+    /// Displacement to the later point, in output units.
+    pub target: [f32; 2],
+}
+
+/// Why a retraining started.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Trigger {
+    /// A scheduled time, s.
+    Schedule {
+        /// The `predictor.retrain_at_s` entry.
+        at_s: u32,
+    },
+    /// The smoothed disagreement exceeded the threshold.
+    Disagreement {
+        /// The smoothed disagreement, m.
+        error_m: f32,
+    },
+    /// [`Predictor::start_retrain`] was called directly.
+    Manual,
+}
+
+/// How a retraining ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// All epochs ran.
+    Completed,
+    /// Fewer training pairs than `predictor.min_pairs`: nothing trained.
+    TooFewPairs,
+    /// A gradient or loss became non-finite: training stopped, the best shadow so far is judged.
+    Diverged,
+    /// A snapshot the pairs came from was overwritten before the pairs were built.
+    HistoryOverwritten,
+}
+
+/// The result of one retraining.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Why it ran.
+    pub trigger: Trigger,
+    /// When it started, s.
+    pub started_s: f32,
+    /// How it ended.
+    pub end: End,
+    /// Pairs trained on.
+    pub pairs: u32,
+    /// Pairs held back.
+    pub held_back: u32,
+    /// Mean prediction error of the flying network on the held-back pairs, m.
+    pub flying_error_m: f32,
+    /// The same for the best shadow, m.
+    pub shadow_error_m: f32,
+    /// The best shadow replaced the flying network.
+    pub swapped: bool,
+    /// Epochs completed.
+    pub epochs: u32,
+}
+
+/// What the retraining is doing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// No retraining.
+    Idle,
+    /// Building training pairs from the history.
+    Pairing,
+    /// Scoring the flying network on the held-back pairs.
+    Baseline,
+    /// Training, in this epoch.
+    Training {
+        /// Current epoch, from 0.
+        epoch: u32,
+    },
+    /// This slice ended the retraining.
+    Finished(Outcome),
+}
+
+/// What one [`Predictor::train_slice`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slice {
+    /// Sample-gradient evaluations done.
+    pub gradients: u32,
+    /// Work done, in ticks ([`UNIT`] per sample gradient).
+    pub ticks: u32,
+    /// Where the retraining stands.
+    pub status: Status,
+}
+
+/// What one [`Predictor::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// A history snapshot was taken.
+    pub sampled: bool,
+    /// A retraining started.
+    pub started: Option<Trigger>,
+    /// The training slice.
+    pub slice: Slice,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    Idle,
+    /// Pairs from window entry `window`; `grid` once the earlier front is filed, `cursor`
+    /// into the later snapshot.
+    Pairing {
+        window: usize,
+        filed: usize,
+        cursor: usize,
+    },
+    Baseline {
+        cursor: usize,
+        sum: f32,
+    },
+    Shuffle {
+        epoch: u32,
+        done: usize,
+    },
+    Train {
+        epoch: u32,
+        cursor: usize,
+        in_batch: u32,
+    },
+    Validate {
+        epoch: u32,
+        cursor: usize,
+        sum: f32,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Job {
+    trigger: Trigger,
+    started_s: f32,
+    /// (later slot, earlier slot, later seq, earlier seq) per window entry.
+    window: [(usize, usize, u32, u32); MAX_WINDOW],
+    windows: usize,
+    stride: usize,
+    candidate: usize,
+    flying_loss: f32,
+    best_loss: f32,
+    epochs_done: u32,
+}
+
+/// Most (later, earlier) snapshot pairs in one window.
+const MAX_WINDOW: usize = 32;
+
+#[derive(Clone, Debug)]
+struct Snapshot<const N: usize> {
+    t_s: f32,
+    seq: u32,
+    len: usize,
+    x: [u16; N],
+    y: [u16; N],
+    flags: [u8; N],
+    /// (start, end) of each ring.
+    rings: heapless::Vec<(u16, u16), { map::MAX_RINGS }>,
+}
+
+/// The fire-spread predictor: see the [module](self) docs. `N` is the map's capacity, `S` the
+/// history snapshots (ΔK/Δk + 1 are needed), `P` the training pairs kept.
+///
+/// # Errors
+/// [`Error`] for a refused call (state unchanged); [`crate::config::Error`] for a bad configuration.
+///
+/// # Panics
+/// Never.
+///
+/// # Memory
+/// 108 520 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
+#[derive(Clone, Debug)]
+pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize = 1024> {
+    config: PredictorConfig,
+    norm: Norm,
+    quant: Vec2,
+    flying: Model,
+    shadow: Model,
+    best: Model,
+    grad: Net,
+    adam: Adam<2, 10, 9, 2>,
+    trace: Trace<10, 9>,
+    rng: SplitMix64,
+    history: [Snapshot<N>; S],
+    history_next: usize,
+    history_count: usize,
+    history_seq: u32,
+    pairs: heapless::Vec<Pair, P>,
+    order: [u16; P],
+    train_count: usize,
+    heads: [u16; BUCKETS],
+    next: [u16; N],
+    cell_m: f32,
+    phase: Phase,
+    job: Option<Job>,
+    schedule_next: usize,
+    disagreement_m: Option<f32>,
+    last_adaptive_s: f32,
+    last_now_s: f32,
+    last_outcome: Option<Outcome>,
+}
+
+impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
+    /// A predictor whose flying network is a fresh one drawn from `seed` (persistence until
+    /// the first retraining swaps in a better one).
+    ///
+    /// # Errors
+    /// [`crate::Error::Config`] for a bad configuration, [`Error::HistoryCapacity`] when the
+    /// window needs more than `S` snapshots.
+    pub fn new(config: &PredictorConfig, map: &MapConfig, seed: u64) -> Result<Self, crate::Error> {
+        const {
+            assert!(N < NIL as usize && P >= 1 && P <= NIL as usize && S >= 2, "capacities out of range");
+        }
+        config.validate()?;
+        map.validate()?;
+        if (config.history_s / config.sample_interval_s) as usize + 1 > S {
+            return Err(Error::HistoryCapacity.into());
+        }
+        let mut rng = SplitMix64::new(seed);
+        let norm = Norm::new(map, config.displacement_scale_m);
+        let flying = Model { net: Net::init(&mut rng), norm, span_s: config.span_s as f32 };
+        let empty = Snapshot {
+            t_s: f32::NEG_INFINITY,
+            seq: 0,
+            len: 0,
+            x: [0; N],
+            y: [0; N],
+            flags: [0; N],
+            rings: heapless::Vec::new(),
+        };
+        Ok(Self {
+            config: config.clone(),
+            norm,
+            quant: Vec2::new(map.width_m / 65_535.0, map.height_m / 65_535.0),
+            flying,
+            shadow: flying,
+            best: flying,
+            grad: Net::ZERO,
+            adam: Adam::NEW,
+            trace: Trace::ZERO,
+            rng,
+            history: core::array::from_fn(|_| empty.clone()),
+            history_next: 0,
+            history_count: 0,
+            history_seq: 0,
+            pairs: heapless::Vec::new(),
+            order: [0; P],
+            train_count: 0,
+            heads: [NIL; BUCKETS],
+            next: [NIL; N],
+            cell_m: (0.25 * config.pair_search_m).max(1.0),
+            phase: Phase::Idle,
+            job: None,
+            schedule_next: 0,
+            disagreement_m: None,
+            last_adaptive_s: f32::NEG_INFINITY,
+            last_now_s: f32::NEG_INFINITY,
+            last_outcome: None,
+        })
+    }
+
+    /// The network that advances the map.
+    pub fn flying(&self) -> &Model {
+        &self.flying
+    }
+
+    /// Replaces the flying network (e.g. one trained on the host before take-off).
+    pub fn set_flying(&mut self, net: Net) {
+        self.flying.net = net;
+    }
+
+    /// The smoothed disagreement of observations with the predicted belief, m.
+    pub fn disagreement_m(&self) -> Option<f32> {
+        self.disagreement_m
+    }
+
+    /// The last retraining's result.
+    pub fn last_outcome(&self) -> Option<Outcome> {
+        self.last_outcome
+    }
+
+    /// Whether a retraining is running.
+    pub fn is_training(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// One tick: records a snapshot when Δk has passed since the last one, starts a due
+    /// retraining (scheduled or adaptive) at a snapshot, and runs one slice of at most
+    /// `budget` sample-gradient evaluations. Call it before advancing the map.
+    ///
+    /// # Errors
+    /// [`Error::NonFiniteTime`], [`Error::TimeWentBackwards`]; nothing is changed.
+    pub fn step(&mut self, now_s: f32, map: &Map<N>, budget: u32) -> Result<StepReport, Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if now_s < self.last_now_s {
+            return Err(Error::TimeWentBackwards);
+        }
+        self.last_now_s = now_s;
+        let sampled = self.sample_due(now_s);
+        if sampled {
+            self.record(now_s, map)?;
+        }
+        let mut started = None;
+        if sampled
+            && self.job.is_none()
+            && let Some(trigger) = self.due(now_s)
+            && self.start(now_s, trigger).is_ok()
+        {
+            started = Some(trigger);
+            if let Trigger::Schedule { .. } = trigger {
+                while self.config.retrain_at_s.get(self.schedule_next).is_some_and(|&t| t as f32 <= now_s) {
+                    self.schedule_next += 1;
+                }
+            } else {
+                self.last_adaptive_s = now_s;
+            }
+        }
+        Ok(StepReport { sampled, started, slice: self.train_slice(budget) })
+    }
+
+    /// True when a snapshot is due at `now_s` (Δk since the last one, or none yet).
+    pub fn sample_due(&self, now_s: f32) -> bool {
+        self.latest().is_none_or(|s| now_s - s.t_s >= self.config.sample_interval_s as f32 - 1e-3)
+    }
+
+    /// Keeps a snapshot of `map` at `now_s` in the history (overwriting the oldest).
+    ///
+    /// # Errors
+    /// [`Error::NonFiniteTime`]; [`Error::TimeWentBackwards`] before the latest snapshot.
+    pub fn record(&mut self, now_s: f32, map: &Map<N>) -> Result<(), Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if self.latest().is_some_and(|s| now_s < s.t_s) {
+            return Err(Error::TimeWentBackwards);
+        }
+        let fresh_after = now_s - self.config.sample_interval_s as f32;
+        let (qx, qy) = (1.0 / self.quant.x, 1.0 / self.quant.y);
+        self.history_seq = self.history_seq.wrapping_add(1);
+        let seq = self.history_seq;
+        let Some(snap) = self.history.get_mut(self.history_next) else { return Ok(()) };
+        snap.t_s = now_s;
+        snap.seq = seq;
+        snap.len = map.len();
+        snap.rings.clear();
+        let mut start = 0;
+        for ring in map.rings() {
+            let end = start + ring.len();
+            // A map holds at most MAX_RINGS rings: the push cannot fail.
+            let _ = snap.rings.push((start as u16, end as u16));
+            start = end;
+        }
+        for (k, p) in map.points().iter().enumerate() {
+            let (Some(x), Some(y), Some(f)) = (snap.x.get_mut(k), snap.y.get_mut(k), snap.flags.get_mut(k))
+            else {
+                break;
+            };
+            *x = quantise(p.position.x * qx);
+            *y = quantise(p.position.y * qy);
+            *f = u8::from(p.observed && p.observed_s > fresh_after) * OBSERVED;
+        }
+        self.history_next = (self.history_next + 1) % S;
+        self.history_count = (self.history_count + 1).min(S);
+        Ok(())
+    }
+
+    /// Takes a fold's report into the smoothed disagreement that triggers adaptive retraining.
+    pub fn note_fold(&mut self, report: &FoldReport) {
+        if report.disagreement_count < MIN_DISAGREEMENT_POINTS {
+            return;
+        }
+        let Some(d) = report.disagreement_mean_m() else { return };
+        self.disagreement_m = Some(match self.disagreement_m {
+            Some(old) => old + DISAGREEMENT_GAIN * (d - old),
+            None => d,
+        });
+    }
+
+    /// Which retraining is due at `now_s`, if any (scheduled first).
+    pub fn due(&self, now_s: f32) -> Option<Trigger> {
+        if let Some(&at_s) = self.config.retrain_at_s.get(self.schedule_next)
+            && at_s as f32 <= now_s
+        {
+            return Some(Trigger::Schedule { at_s });
+        }
+        let threshold = self.config.adaptive_threshold_m;
+        match self.disagreement_m {
+            Some(error_m)
+                if threshold > 0.0
+                    && error_m > threshold
+                    && now_s - self.last_adaptive_s >= self.config.adaptive_min_interval_s as f32 =>
+            {
+                Some(Trigger::Disagreement { error_m })
+            }
+            _ => None,
+        }
+    }
+
+    /// Starts a retraining on the history ending at the latest snapshot.
+    ///
+    /// # Errors
+    /// [`Error::Busy`] while one runs; [`Error::NotEnoughHistory`] without a front one span
+    /// before the latest snapshot.
+    pub fn start_retrain(&mut self) -> Result<(), Error> {
+        let now = self.latest().map_or(f32::NEG_INFINITY, |s| s.t_s);
+        self.start(now, Trigger::Manual)
+    }
+
+    fn start(&mut self, now_s: f32, trigger: Trigger) -> Result<(), Error> {
+        if self.job.is_some() {
+            return Err(Error::Busy);
+        }
+        let span = self.config.span_s as f32;
+        let tol = 0.5 * self.config.sample_interval_s as f32;
+        let latest = self.latest().map_or(f32::NEG_INFINITY, |s| s.t_s);
+        let mut window = [(0, 0, 0, 0); MAX_WINDOW];
+        let mut windows = 0;
+        // Later fronts from the latest snapshot back, while their earlier fronts are kept.
+        for later in self.slots_newest_first() {
+            let Some(l) = self.history.get(later) else { continue };
+            if latest - l.t_s > self.config.history_s as f32 - span + tol {
+                break;
+            }
+            let earlier = self
+                .slots_newest_first()
+                .find(|&e| self.history.get(e).is_some_and(|s| (l.t_s - span - s.t_s).abs() <= tol));
+            if let (Some(e), Some(slot)) = (earlier, window.get_mut(windows)) {
+                let es = self.history.get(e).map_or(0, |s| s.seq);
+                *slot = (later, e, l.seq, es);
+                windows += 1;
+            }
+        }
+        if windows == 0 {
+            return Err(Error::NotEnoughHistory);
+        }
+        // Thin evenly when there are more candidate targets than pairs kept.
+        let candidates: usize = window
+            .get(..windows)
+            .unwrap_or(&[])
+            .iter()
+            .map(|&(l, ..)| {
+                self.history.get(l).map_or(0, |s| (0..s.len).filter(|&k| self.is_target(s, k)).count())
+            })
+            .sum();
+        let stride = candidates.div_ceil(P).max(1);
+        self.pairs.clear();
+        self.shadow = self.flying;
+        self.best = self.flying;
+        self.adam.reset();
+        self.job = Some(Job {
+            trigger,
+            started_s: now_s,
+            window,
+            windows,
+            stride,
+            candidate: 0,
+            flying_loss: f32::INFINITY,
+            best_loss: f32::INFINITY,
+            epochs_done: 0,
+        });
+        self.phase = Phase::Pairing { window: 0, filed: 0, cursor: 0 };
+        Ok(())
+    }
+
+    /// Runs at most `budget` sample-gradient evaluations' worth of the running retraining
+    /// (nothing when none runs). Deterministic: the same sequence of slices, whatever their
+    /// sizes, gives the same networks bit for bit.
+    pub fn train_slice(&mut self, budget: u32) -> Slice {
+        let allowance = budget.saturating_mul(UNIT);
+        let mut ticks = 0u32;
+        let mut gradients = 0u32;
+        loop {
+            if self.job.is_none() {
+                return Slice { gradients, ticks, status: Status::Idle };
+            }
+            match self.phase {
+                Phase::Idle => {
+                    self.job = None;
+                }
+                Phase::Pairing { window, filed, cursor } => {
+                    let entry =
+                        self.job.as_ref().and_then(|j| j.window.get(..j.windows)).and_then(|w| w.get(window));
+                    let Some(&(later, earlier, ls, es)) = entry else {
+                        // All pairs built.
+                        self.train_count = self.pairs.len() - self.held_count();
+                        if (self.train_count as u32) < self.config.min_pairs {
+                            return self.finish(End::TooFewPairs, gradients, ticks);
+                        }
+                        self.phase = Phase::Baseline { cursor: 0, sum: 0.0 };
+                        continue;
+                    };
+                    let intact = self.history.get(later).is_some_and(|s| s.seq == ls)
+                        && self.history.get(earlier).is_some_and(|s| s.seq == es);
+                    if !intact {
+                        return self.finish(End::HistoryOverwritten, gradients, ticks);
+                    }
+                    let earlier_len = self.history.get(earlier).map_or(0, |s| s.len);
+                    if filed < earlier_len {
+                        if ticks + 1 > allowance {
+                            break;
+                        }
+                        let upto = (filed + 8).min(earlier_len);
+                        if filed == 0 {
+                            self.heads = [NIL; BUCKETS];
+                        }
+                        self.file_points(earlier, filed, upto);
+                        self.phase = Phase::Pairing { window, filed: upto, cursor };
+                        ticks += 1;
+                        continue;
+                    }
+                    let later_len = self.history.get(later).map_or(0, |s| s.len);
+                    if cursor >= later_len {
+                        self.phase = Phase::Pairing { window: window + 1, filed: 0, cursor: 0 };
+                        continue;
+                    }
+                    if ticks + 1 > allowance {
+                        break;
+                    }
+                    self.pair_point(later, earlier, cursor);
+                    self.phase = Phase::Pairing { window, filed, cursor: cursor + 1 };
+                    ticks += 1;
+                }
+                Phase::Baseline { cursor, sum } => {
+                    let Some(index) = self.held_index(cursor) else {
+                        let loss = sum / self.held_count().max(1) as f32;
+                        if let Some(j) = self.job.as_mut() {
+                            j.flying_loss = loss;
+                            j.best_loss = loss;
+                        }
+                        self.phase = Phase::Shuffle { epoch: 0, done: 0 };
+                        continue;
+                    };
+                    if ticks + 3 > allowance {
+                        break;
+                    }
+                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.flying, p));
+                    self.phase = Phase::Baseline { cursor: cursor + 1, sum: sum + loss };
+                    ticks += 3;
+                }
+                Phase::Shuffle { epoch, done } => {
+                    if epoch >= self.config.epochs {
+                        return self.finish(End::Completed, gradients, ticks);
+                    }
+                    if done == 0 {
+                        // Training pairs are those not held back, in order; then shuffled.
+                        let mut n = 0;
+                        for i in 0..self.pairs.len() {
+                            if i % self.holdback_every() != self.holdback_every() - 1 {
+                                if let Some(slot) = self.order.get_mut(n) {
+                                    *slot = i as u16;
+                                }
+                                n += 1;
+                            }
+                        }
+                    }
+                    if ticks + 1 > allowance {
+                        break;
+                    }
+                    // Fisher–Yates, 16 swaps per tick.
+                    let n = self.train_count;
+                    let upto = (done + 16).min(n);
+                    for i in done..upto {
+                        let remaining = (n - i) as u64;
+                        let j = i + (rand_core::Rng::next_u64(&mut self.rng) % remaining.max(1)) as usize;
+                        self.order.swap(i.min(P - 1), j.min(P - 1));
+                    }
+                    ticks += 1;
+                    self.phase = if upto >= n {
+                        self.grad = Net::ZERO;
+                        Phase::Train { epoch, cursor: 0, in_batch: 0 }
+                    } else {
+                        Phase::Shuffle { epoch, done: upto }
+                    };
+                }
+                Phase::Train { epoch, cursor, in_batch } => {
+                    if cursor >= self.train_count {
+                        if in_batch > 0 && !self.optimiser_step(in_batch) {
+                            return self.finish(End::Diverged, gradients, ticks);
+                        }
+                        self.phase = Phase::Validate { epoch, cursor: 0, sum: 0.0 };
+                        continue;
+                    }
+                    if ticks + UNIT > allowance {
+                        break;
+                    }
+                    let index = usize::from(self.order.get(cursor).copied().unwrap_or(0));
+                    if let Some(pair) = self.pairs.get(index).copied() {
+                        let y = self.shadow.net.forward_trace(&pair.input, &mut self.trace);
+                        let dy = [y[0] - pair.target[0], y[1] - pair.target[1]];
+                        self.shadow.net.backward(&pair.input, &self.trace, &dy, &mut self.grad);
+                    }
+                    gradients += 1;
+                    ticks += UNIT;
+                    let in_batch = in_batch + 1;
+                    if in_batch >= self.config.batch_size {
+                        if !self.optimiser_step(in_batch) {
+                            return self.finish(End::Diverged, gradients, ticks);
+                        }
+                        self.phase = Phase::Train { epoch, cursor: cursor + 1, in_batch: 0 };
+                    } else {
+                        self.phase = Phase::Train { epoch, cursor: cursor + 1, in_batch };
+                    }
+                }
+                Phase::Validate { epoch, cursor, sum } => {
+                    let Some(index) = self.held_index(cursor) else {
+                        let loss = sum / self.held_count().max(1) as f32;
+                        if let Some(j) = self.job.as_mut() {
+                            j.epochs_done = epoch + 1;
+                            if loss.is_finite() && loss < j.best_loss {
+                                j.best_loss = loss;
+                                self.best = self.shadow;
+                            }
+                        }
+                        self.phase = Phase::Shuffle { epoch: epoch + 1, done: 0 };
+                        continue;
+                    };
+                    if ticks + 3 > allowance {
+                        break;
+                    }
+                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.shadow, p));
+                    self.phase = Phase::Validate { epoch, cursor: cursor + 1, sum: sum + loss };
+                    ticks += 3;
+                }
+            }
+        }
+        let status = match self.phase {
+            Phase::Idle => Status::Idle,
+            Phase::Pairing { .. } => Status::Pairing,
+            Phase::Baseline { .. } => Status::Baseline,
+            Phase::Shuffle { epoch, .. } | Phase::Train { epoch, .. } | Phase::Validate { epoch, .. } => {
+                Status::Training { epoch }
+            }
+        };
+        Slice { gradients, ticks, status }
+    }
+
+    /// Ends the retraining: swaps the best shadow in when it beat the flying network.
+    fn finish(&mut self, end: End, gradients: u32, ticks: u32) -> Slice {
+        let Some(job) = self.job.take() else {
+            self.phase = Phase::Idle;
+            return Slice { gradients, ticks, status: Status::Idle };
+        };
+        self.phase = Phase::Idle;
+        let trained = matches!(end, End::Completed | End::Diverged);
+        let swapped = trained && job.best_loss < job.flying_loss;
+        if swapped {
+            core::mem::swap(&mut self.flying, &mut self.best);
+        }
+        let to_m = |loss: f32| math::sqrt(2.0 * loss) * self.norm.scale_m;
+        let outcome = Outcome {
+            trigger: job.trigger,
+            started_s: job.started_s,
+            end,
+            pairs: self.train_count as u32,
+            held_back: self.held_count() as u32,
+            flying_error_m: to_m(job.flying_loss),
+            shadow_error_m: to_m(job.best_loss),
+            swapped,
+            epochs: job.epochs_done,
+        };
+        self.last_outcome = Some(outcome);
+        Slice { gradients, ticks, status: Status::Finished(outcome) }
+    }
+
+    /// One Adam step with the batch's mean gradient; false when it is not finite.
+    fn optimiser_step(&mut self, in_batch: u32) -> bool {
+        let k = 1.0 / in_batch as f32;
+        for g in self.grad.params_mut() {
+            *g *= k;
+        }
+        if !self.grad.is_finite() {
+            return false;
+        }
+        self.adam.step(&mut self.shadow.net, &self.grad, self.config.learning_rate);
+        self.grad = Net::ZERO;
+        self.shadow.net.is_finite()
+    }
+
+    fn holdback_every(&self) -> usize {
+        (self.config.holdback_every as usize).max(2)
+    }
+
+    fn held_count(&self) -> usize {
+        self.pairs.len() / self.holdback_every()
+    }
+
+    /// Index of the `k`-th held-back pair.
+    fn held_index(&self, k: usize) -> Option<usize> {
+        let every = self.holdback_every();
+        let i = k * every + every - 1;
+        (i < self.pairs.len()).then_some(i)
+    }
+
+    fn latest(&self) -> Option<&Snapshot<N>> {
+        (self.history_count > 0).then(|| self.history.get((self.history_next + S - 1) % S)).flatten()
+    }
+
+    fn slots_newest_first(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.history_count).map(move |k| (self.history_next + S - 1 - k) % S)
+    }
+
+    fn is_target(&self, snap: &Snapshot<N>, k: usize) -> bool {
+        self.config.train_on_predicted || snap.flags.get(k).is_some_and(|f| f & OBSERVED != 0)
+    }
+
+    fn position(&self, slot: usize, k: usize) -> Vec2 {
+        self.history.get(slot).map_or(Vec2::ZERO, |s| {
+            let (x, y) = (s.x.get(k).copied().unwrap_or(0), s.y.get(k).copied().unwrap_or(0));
+            Vec2::new(f32::from(x) * self.quant.x, f32::from(y) * self.quant.y)
+        })
+    }
+
+    /// Neighbours (previous, next) of point `k` on its ring in snapshot `slot`.
+    fn neighbours(&self, slot: usize, k: usize) -> (usize, usize) {
+        let table = self.history.get(slot).map_or(&[][..], |s| s.rings.as_slice());
+        let r = table.partition_point(|&(s, _)| usize::from(s) <= k);
+        let Some(&(start, end)) = r.checked_sub(1).and_then(|r| table.get(r)) else { return (k, k) };
+        let (start, end) = (usize::from(start), usize::from(end));
+        let prev = if k <= start { end.saturating_sub(1) } else { k - 1 };
+        let next = if k + 1 >= end { start } else { k + 1 };
+        (prev, next)
+    }
+
+    fn cell(&self, p: Vec2) -> (i32, i32) {
+        ((p.x / self.cell_m) as i32, (p.y / self.cell_m) as i32)
+    }
+
+    fn bucket(c: (i32, i32)) -> usize {
+        let h = (c.0 as u32).wrapping_mul(0x9E37_79B1) ^ (c.1 as u32).wrapping_mul(0x85EB_CA77);
+        (h >> 22) as usize % BUCKETS
+    }
+
+    fn file_points(&mut self, slot: usize, from: usize, upto: usize) {
+        for k in from..upto {
+            let b = Self::bucket(self.cell(self.position(slot, k)));
+            if let (Some(head), Some(next)) = (self.heads.get_mut(b), self.next.get_mut(k)) {
+                *next = *head;
+                *head = k as u16;
+            }
+        }
+    }
+
+    /// Makes the training pair of point `k` of the later snapshot, if it is a target, kept by
+    /// the stride, and has a source within reach.
+    fn pair_point(&mut self, later: usize, earlier: usize, k: usize) {
+        let Some(snap) = self.history.get(later) else { return };
+        if !self.is_target(snap, k) {
+            return;
+        }
+        let Some(job) = self.job.as_mut() else { return };
+        let take = job.candidate % job.stride == 0;
+        job.candidate += 1;
+        if !take || self.pairs.is_full() {
+            return;
+        }
+        let p = self.position(later, k);
+        let source = match self.config.pairing {
+            Pairing::Nearest => self.nearest_source(earlier, p),
+            Pairing::Normal => {
+                let (prev, next) = self.neighbours(later, k);
+                let d = self.position(later, next) - self.position(later, prev);
+                let len = d.norm();
+                if len > 0.0 {
+                    self.normal_source(earlier, p, Vec2::new(d.y, -d.x) * (1.0 / len))
+                } else {
+                    self.nearest_source(earlier, p)
+                }
+            }
+        };
+        let Some(mut source) = source else { return };
+        let radius = self.config.training_disturbance_m;
+        if radius > 0.0 {
+            let r = radius * math::sqrt(nn::unit(&mut self.rng));
+            let (s, c) = math::sin_cos(core::f32::consts::TAU * nn::unit(&mut self.rng));
+            source = source + Vec2::new(c, s) * r;
+        }
+        let pair = Pair { input: self.norm.input(source), target: self.norm.target(source, p) };
+        let _ = self.pairs.push(pair);
+    }
+
+    /// Earlier-front points within `pair_search_m` of `p`, by index.
+    fn candidates(&self, p: Vec2, mut f: impl FnMut(usize)) {
+        let reach = (self.config.pair_search_m / self.cell_m) as i32 + 1;
+        let (cx, cy) = self.cell(p);
+        for dx in -reach..=reach {
+            for dy in -reach..=reach {
+                let mut t = self.heads.get(Self::bucket((cx.wrapping_add(dx), cy.wrapping_add(dy)))).copied();
+                let mut guard = 0;
+                while let Some(k) = t.filter(|&k| k != NIL && guard <= N) {
+                    f(usize::from(k));
+                    t = self.next.get(usize::from(k)).copied();
+                    guard += 1;
+                }
+            }
+        }
+    }
+
+    fn nearest_source(&self, earlier: usize, p: Vec2) -> Option<Vec2> {
+        let reach_sq = self.config.pair_search_m * self.config.pair_search_m;
+        let mut best: Option<(f32, usize)> = None;
+        self.candidates(p, |k| {
+            let d = (self.position(earlier, k) - p).norm_sq();
+            if d <= reach_sq && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
+                best = Some((d, k));
+            }
+        });
+        let (_, k) = best?;
+        // Refine onto the two edges at the nearest vertex.
+        let (prev, next) = self.neighbours(earlier, k);
+        let q = self.position(earlier, k);
+        let mut out = q;
+        let mut out_d = (q - p).norm_sq();
+        for other in [prev, next] {
+            let r = closest_on_segment(p, q, self.position(earlier, other));
+            let d = (r - p).norm_sq();
+            if d < out_d {
+                out = r;
+                out_d = d;
+            }
+        }
+        Some(out)
+    }
+
+    /// The earlier front's crossing of the ray from `p` back along `-n` (outward normal `n`),
+    /// searched on the edges at the candidate vertex most in line with the ray.
+    fn normal_source(&self, earlier: usize, p: Vec2, n: Vec2) -> Option<Vec2> {
+        let reach = self.config.pair_search_m;
+        let mut best: Option<(f32, usize)> = None;
+        self.candidates(p, |k| {
+            let d = p - self.position(earlier, k);
+            let along = d.dot(n);
+            let lateral = n.cross(d).abs();
+            if along >= -1.0
+                && d.norm_sq() <= reach * reach
+                && best.is_none_or(|(b, bk)| lateral < b || (lateral == b && k < bk))
+            {
+                best = Some((lateral, k));
+            }
+        });
+        let (_, k) = best?;
+        let (prev, next) = self.neighbours(earlier, k);
+        let q = self.position(earlier, k);
+        for other in [prev, next] {
+            if let Some(hit) = ray_hits_segment(p, -n, q, self.position(earlier, other))
+                && hit.distance(p) <= reach
+            {
+                return Some(hit);
+            }
+        }
+        Some(q)
+    }
+}
+
+fn quantise(v: f32) -> u16 {
+    // `as` saturates into [0, 65535] and maps NaN to 0.
+    (v + 0.5) as u16
+}
+
+/// ½‖net(x) − t‖² for one pair.
+fn pair_loss(model: &Model, pair: &Pair) -> f32 {
+    let y = model.net.forward(&pair.input);
+    let (dx, dy) = (y[0] - pair.target[0], y[1] - pair.target[1]);
+    0.5 * (dx * dx + dy * dy)
+}
+
+fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+    let d = b - a;
+    let len_sq = d.norm_sq();
+    let t = if len_sq > 0.0 { ((p - a).dot(d) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+    a + d * t
+}
+
+/// Where the ray `o + s·dir` (s ≥ 0) meets segment ab, if it does.
+fn ray_hits_segment(o: Vec2, dir: Vec2, a: Vec2, b: Vec2) -> Option<Vec2> {
+    let e = b - a;
+    let denom = dir.cross(e);
+    if denom == 0.0 {
+        return None;
+    }
+    let w = a - o;
+    let s = w.cross(e) / denom;
+    let u = w.cross(dir) / denom;
+    (s >= 0.0 && (0.0..=1.0).contains(&u)).then(|| o + dir * s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::Persistence;
+
+    /// A synthetic fire: an ellipse drifting east, growing 0.6 m/s along x and 0.35 m/s along y.
+    fn fire(t: f64, n: usize) -> Vec<Vec2> {
+        let (cx, cy) = (2500.0 + 0.25 * t, 3000.0);
+        let (a, b) = (1200.0 + 0.6 * t, 800.0 + 0.35 * t);
+        (0..n)
+            .map(|k| {
+                let th = std::f64::consts::TAU * k as f64 / n as f64;
+                Vec2::new((cx + a * th.cos()) as f32, (cy + b * th.sin()) as f32)
+            })
+            .collect()
+    }
+
+    fn distance_to_polyline(p: Vec2, ring: &[Vec2]) -> f32 {
+        (0..ring.len())
+            .map(|k| p.distance(closest_on_segment(p, ring[k], ring[(k + 1) % ring.len()])))
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    fn mean_error(forecast: &impl Forecast, from: &[Vec2], truth: &[Vec2]) -> f32 {
+        from.iter().map(|p| distance_to_polyline(forecast.forecast(*p), truth)).sum::<f32>()
+            / from.len() as f32
+    }
+
+    type Big = Predictor<1024, 11, 1024>;
+
+    fn predictor(config: &PredictorConfig, seed: u64) -> Box<Big> {
+        Box::new(Big::new(config, &MapConfig::default(), seed).unwrap())
+    }
+
+    fn map() -> Box<Map> {
+        Box::new(Map::new(&MapConfig::default()).unwrap())
+    }
+
+    /// Records the fire at `t - span` and `t` and starts a retraining.
+    fn trained_history(p: &mut Big, t: f64, n: usize) {
+        let mut m = map();
+        for time in [t - 100.0, t] {
+            m.load_front(time as f32, &[&fire(time, n)]).unwrap();
+            p.record(time as f32, &m).unwrap();
+        }
+        p.start_retrain().unwrap();
+    }
+
+    fn run_to_end(p: &mut Big, budget: u32) -> (Outcome, u32) {
+        let mut slices = 0;
+        loop {
+            slices += 1;
+            let s = p.train_slice(budget);
+            assert!(s.ticks <= budget * UNIT, "slice over budget: {} ticks", s.ticks);
+            assert!(s.gradients <= budget);
+            if let Status::Finished(o) = s.status {
+                return (o, slices);
+            }
+            assert!(slices < 1_000_000);
+        }
+    }
+
+    #[test]
+    fn retraining_beats_persistence_on_a_growing_ellipse() {
+        let config = PredictorConfig::default();
+        let mut p = predictor(&config, 1);
+        trained_history(&mut p, 2000.0, 700);
+        let (outcome, _) = run_to_end(&mut p, 64);
+        println!("{outcome:?}");
+        assert_eq!(outcome.end, End::Completed);
+        assert!(outcome.swapped);
+        assert!(outcome.pairs > 600 && outcome.held_back > 80, "{outcome:?}");
+        // Persistence errs by the whole displacement on the held-back pairs (35–60 m).
+        assert!(outcome.flying_error_m > 30.0, "{outcome:?}");
+        assert!(outcome.shadow_error_m < 0.3 * outcome.flying_error_m, "{outcome:?}");
+        // On the next span, from the front at 2000 s to the true front at 2100 s.
+        let (from, truth) = (fire(2000.0, 700), fire(2100.0, 2000));
+        let persistence = mean_error(&Persistence { span_s: 100.0 }, &from, &truth);
+        let trained = mean_error(p.flying(), &from, &truth);
+        println!("mean error 100 s ahead: persistence {persistence:.1} m, trained {trained:.1} m");
+        assert!(trained < 0.3 * persistence, "trained {trained} m vs persistence {persistence} m");
+        // Fixed point: within 0.5 m of f32 on every point of the front.
+        let fixed = p.flying().fixed();
+        let gap =
+            from.iter().map(|q| fixed.forecast(*q).distance(p.flying().forecast(*q))).fold(0.0f32, f32::max);
+        println!("fixed-point gap: {gap:.4} m");
+        assert!(gap <= 0.5, "fixed-point gap {gap} m");
+        // Batched inference gives the same bits as one point at a time.
+        let mut batch = from.clone();
+        p.flying().forecast_batch(&mut batch);
+        for (b, q) in batch.iter().zip(&from) {
+            assert_eq!(*b, p.flying().forecast(*q));
+        }
+    }
+
+    #[test]
+    fn slices_of_any_size_give_the_same_network() {
+        let config = PredictorConfig { epochs: 2, ..PredictorConfig::default() };
+        let mut a = predictor(&config, 9);
+        let mut b = predictor(&config, 9);
+        trained_history(&mut a, 1500.0, 300);
+        trained_history(&mut b, 1500.0, 300);
+        let (oa, slices_a) = run_to_end(&mut a, 1);
+        let (ob, slices_b) = run_to_end(&mut b, 100_000);
+        assert!(slices_a > 500 && slices_b == 1, "{slices_a} and {slices_b} slices");
+        assert_eq!(oa, ob);
+        assert_eq!(a.flying().net, b.flying().net);
+    }
+
+    #[test]
+    fn the_shadow_is_swapped_in_only_when_it_beats_the_flying_network() {
+        // A front that does not move: persistence is exact and cannot be beaten.
+        let config = PredictorConfig { epochs: 2, ..PredictorConfig::default() };
+        let mut p = predictor(&config, 2);
+        let mut m = map();
+        let still = fire(1000.0, 300);
+        m.load_front(900.0, &[&still]).unwrap();
+        p.record(900.0, &m).unwrap();
+        m.load_front(1000.0, &[&still]).unwrap();
+        p.record(1000.0, &m).unwrap();
+        let before = p.flying().net;
+        p.start_retrain().unwrap();
+        assert_eq!(p.start_retrain(), Err(Error::Busy));
+        let (o, _) = run_to_end(&mut p, 500);
+        assert!(o.flying_error_m < 0.01, "{o:?}");
+        assert!(!o.swapped);
+        assert_eq!(p.flying().net, before);
+    }
+
+    #[test]
+    fn pairs_follow_the_front_radially_on_concentric_circles() {
+        for pairing in [Pairing::Nearest, Pairing::Normal] {
+            let config = PredictorConfig { pairing, ..PredictorConfig::default() };
+            let mut p = predictor(&config, 4);
+            let mut m = map();
+            let c = Vec2::new(3000.0, 3000.0);
+            let circle = |r: f64, n: usize| -> Vec<Vec2> {
+                (0..n)
+                    .map(|k| {
+                        let th = std::f64::consts::TAU * (k as f64 + 0.5) / n as f64;
+                        Vec2::new((3000.0 + r * th.cos()) as f32, (3000.0 + r * th.sin()) as f32)
+                    })
+                    .collect()
+            };
+            m.load_front(900.0, &[&circle(1000.0, 210)]).unwrap();
+            p.record(900.0, &m).unwrap();
+            m.load_front(1000.0, &[&circle(1050.0, 220)]).unwrap();
+            p.record(1000.0, &m).unwrap();
+            p.start_retrain().unwrap();
+            // Build the pairs only: every point's source-search and filing, no gradient.
+            while matches!(p.phase, Phase::Pairing { .. }) {
+                p.train_slice(1);
+            }
+            assert_eq!(p.pairs.len(), 220);
+            let h = p.norm.half_extent_m;
+            let mut worst = 0.0f32;
+            for pair in &p.pairs {
+                let source = c + Vec2::new(pair.input[0], pair.input[1]) * h;
+                let later = source + Vec2::new(pair.target[0], pair.target[1]) * p.norm.scale_m;
+                // Sources lie on the inner polygon (within its 0.11 m sag), 50 m inward, radially.
+                let r = (source - c).norm();
+                assert!((r - 1000.0).abs() < 0.5, "{pairing:?}: source radius {r}");
+                assert!(((later - source).norm() - 50.0).abs() < 0.6, "{pairing:?}");
+                let radial = (later - c) * (1.0 / (later - c).norm());
+                let along = (later - source) * (1.0 / (later - source).norm());
+                // Along the normal: radial. Nearest: perpendicular to the inner polygon's edge,
+                // off radial by at most half its angular step, π/210.
+                // Both are blurred by the history's 0.09 m quantisation over 30 m edges (3e-3).
+                let tolerance = if pairing == Pairing::Normal { 6e-3 } else { 0.016 };
+                worst = worst.max(radial.cross(along).abs());
+                assert!(radial.cross(along).abs() < tolerance, "{pairing:?}: not radial");
+            }
+            println!("{pairing:?}: worst sine of the angle to radial {worst:.2e}");
+        }
+    }
+
+    #[test]
+    fn disturbance_moves_inputs_within_its_radius() {
+        let config = PredictorConfig { training_disturbance_m: 200.0, ..PredictorConfig::default() };
+        let mut quiet = predictor(&PredictorConfig::default(), 5);
+        let mut noisy = predictor(&config, 5);
+        for p in [&mut quiet, &mut noisy] {
+            trained_history(p, 1200.0, 300);
+            while matches!(p.phase, Phase::Pairing { .. }) {
+                p.train_slice(1);
+            }
+        }
+        let h = quiet.norm.half_extent_m;
+        let mut farthest = 0.0f32;
+        for (a, b) in quiet.pairs.iter().zip(&noisy.pairs) {
+            let d = Vec2::new(a.input[0] - b.input[0], a.input[1] - b.input[1]).norm() * h;
+            assert!(d <= 200.01, "disturbance {d} m");
+            farthest = farthest.max(d);
+            // The target still points at the same later point.
+            let later = |q: &Pair| {
+                Vec2::new(q.input[0], q.input[1]) * h
+                    + Vec2::new(q.target[0], q.target[1]) * quiet.norm.scale_m
+            };
+            assert!(later(a).distance(later(b)) < 0.05);
+        }
+        assert!(farthest > 150.0);
+    }
+
+    #[test]
+    fn schedule_waits_for_history_and_adaptive_trigger_fires() {
+        let config = PredictorConfig { epochs: 1, ..PredictorConfig::default() };
+        let mut p = predictor(&config, 6);
+        let mut m = map();
+        let mut started = Vec::new();
+        for t in (300..=420).step_by(1) {
+            let t = t as f32;
+            m.load_front(t, &[&fire(f64::from(t), 300)]).unwrap();
+            let r = p.step(t, &m, 10_000).unwrap();
+            assert_eq!(r.sampled, (t as u32).is_multiple_of(10), "t = {t}");
+            if let Some(trigger) = r.started {
+                started.push((t, trigger));
+            }
+        }
+        // Due at 300 s, but the first front one span back is there only at 400 s.
+        assert_eq!(started, vec![(400.0, Trigger::Schedule { at_s: 300 })]);
+        assert!(p.last_outcome().is_some_and(|o| o.swapped));
+        assert_eq!(p.due(999.0), None);
+        assert_eq!(p.due(1000.0), Some(Trigger::Schedule { at_s: 1000 }));
+        // Observations 80 m from the predicted belief: above the 60 m threshold.
+        let report = FoldReport { disagreement_sum_m: 400.0, disagreement_count: 5, ..FoldReport::default() };
+        p.note_fold(&report);
+        assert_eq!(p.disagreement_m(), Some(80.0));
+        assert_eq!(p.due(500.0), Some(Trigger::Disagreement { error_m: 80.0 }));
+        let calm = FoldReport { disagreement_sum_m: 0.0, disagreement_count: 5, ..FoldReport::default() };
+        p.note_fold(&calm);
+        assert_eq!(p.disagreement_m(), Some(60.0));
+        assert_eq!(p.due(500.0), None);
+        // Refused calls change nothing.
+        assert_eq!(p.step(f32::NAN, &m, 1), Err(Error::NonFiniteTime));
+        assert_eq!(p.step(100.0, &m, 1), Err(Error::TimeWentBackwards));
+    }
+
+    #[test]
+    fn construction_checks_capacity_and_config() {
+        let long = PredictorConfig { history_s: 200, ..PredictorConfig::default() };
+        let e = Predictor::<1024, 11, 1024>::new(&long, &MapConfig::default(), 0).unwrap_err();
+        assert_eq!(e, crate::Error::Predict(Error::HistoryCapacity));
+        assert!(Predictor::<1024, 21, 1024>::new(&long, &MapConfig::default(), 0).is_ok());
+        let bad = PredictorConfig { learning_rate: 0.0, ..PredictorConfig::default() };
+        let e = Predictor::<64, 11, 64>::new(&bad, &MapConfig::default(), 0).unwrap_err();
+        assert!(matches!(e, crate::Error::Config(c) if c.field == "predictor.learning_rate"));
+        let short = PredictorConfig { history_s: 50, ..PredictorConfig::default() };
+        assert_eq!(
+            short.validate().unwrap_err().problem,
+            config::Problem::MustNotBeBelow("predictor.span_s")
+        );
+        let map = MapConfig { width_m: -1.0, ..MapConfig::default() };
+        assert_eq!(map.validate().unwrap_err().field, "map.width_m");
+        let mut p = predictor(&PredictorConfig::default(), 0);
+        assert_eq!(p.start_retrain(), Err(Error::NotEnoughHistory));
+        // The fresh flying network is persistence.
+        let q = Vec2::new(1234.0, 4321.0);
+        assert_eq!(p.flying().forecast(q), q);
+    }
+}

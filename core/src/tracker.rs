@@ -1,0 +1,576 @@
+//! The flight-computer facade: one [`Tracker`] per UAV, one [`Tracker::step`] per control tick.
+//!
+//! What a flight computer receives comes in through [`TickInput`]; what it would send goes out
+//! in [`TickOutput`]. One step, in the order of DESIGN.md's data flow:
+//!
+//! 1. validate the input (non-finite or out-of-envelope values → [`Error`], state untouched);
+//!    decode teammates' datalink messages, dropping and counting corrupt, stale, replayed or
+//!    out-of-range ones;
+//! 2. fold the UAV's own observations and its teammates' into the belief map;
+//! 3. one predictor step (history every Δk, retraining when due, a bounded slice of training),
+//!    then every Δk advance the unobserved points with the flying network, and resample;
+//! 4. VFL-FE when the map holds more than the trigger: the planning targets;
+//! 5. mode: obstacle reflex (an obstacle newly in the footprint), nearest-target (no UAV of the
+//!    team has a target in its footprint, Algorithm 2) or tracking (Algorithm 1);
+//! 6. plan over the horizon, warm-started; fly its first control;
+//! 7. the message to broadcast: own state, plan, and the fire line seen this tick.
+//!
+//! After validation nothing fails: an internal problem (a planner that found no finite cost,
+//! a map that had to be reduced) degrades the step and says so in [`Report`], and a control
+//! within the limits is always returned.
+//!
+//! Teammates fly the same airframe and camera: a teammate's footprint is this UAV's footprint
+//! placed at the teammate's broadcast state.
+
+use crate::camera::{Footprint, View};
+use crate::config::{Config, MAX_HORIZON};
+use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teammate, Terms};
+use crate::geometry::Vec2;
+use crate::link::{self, Message, WIRE_LEN};
+use crate::map::{self, Line, Map};
+use crate::plan::{self, Plan, Planner};
+use crate::predict::{self, Predictor};
+use crate::reduce;
+use crate::reflex;
+use crate::uav::{self, Control, Model, State};
+
+/// Teammates' messages older than this are stale, ms.
+pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
+/// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
+pub const MAX_ZONES: usize = 64;
+/// Training work per tick, in the predictor's work ticks (`predict::UNIT` per sample gradient).
+pub const TRAIN_BUDGET: u32 = 2_000;
+
+/// What the UAV's sensors and radio give the flight computer this tick.
+#[derive(Clone, Copy, Debug)]
+pub struct TickInput<'a> {
+    /// Time since ignition, s (non-decreasing).
+    pub now_s: f32,
+    /// The UAV's own state (navigation solution).
+    pub state: State,
+    /// Fire lines the camera traced in the footprint, counter-clockwise.
+    pub seen: &'a [Line<'a>],
+    /// Obstacle polygons the camera sees in the footprint.
+    pub obstacles: &'a [Obstacle],
+    /// Raw datalink messages received since the last tick.
+    pub messages: &'a [[u8; WIRE_LEN]],
+    /// The known front to start from (the dissertation assumes the first 300 s are known);
+    /// given once, on the first tick.
+    pub initial_front: Option<&'a [&'a [Vec2]]>,
+}
+
+/// How the control was chosen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// Tracking the fire line (Algorithm 1).
+    #[default]
+    Track,
+    /// No UAV of the team sees fire: flying to the nearest predicted point (Algorithm 2).
+    Nearest,
+    /// An obstacle entered the footprint: the local reflex.
+    Reflex,
+    /// The map is empty or planning failed: straight and level, holding speed.
+    Hold,
+}
+
+/// Datalink accounting, cumulative.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LinkCounts {
+    /// Messages accepted.
+    pub accepted: u32,
+    /// Dropped: failed to decode (length, magic, version, checksum, counts, non-finite).
+    pub corrupt: u32,
+    /// Dropped: older than [`MESSAGE_MAX_AGE_MS`] or from the future.
+    pub stale: u32,
+    /// Dropped: sequence not newer than the last accepted one from that sender.
+    pub replayed: u32,
+    /// Dropped: sender id is this UAV's or beyond the team.
+    pub unknown_sender: u32,
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// How the control was chosen.
+    pub mode: Mode,
+    /// Points in the belief map.
+    pub map_points: u32,
+    /// Targets planned against.
+    pub targets: u32,
+    /// VFL-FE ran this tick.
+    pub reduced: bool,
+    /// The map was thinned, coarsened, or refused part of an observation this tick.
+    pub map_degraded: bool,
+    /// The predictor's step.
+    pub predictor: Option<predict::StepReport>,
+    /// The map was advanced by the predictor this tick.
+    pub advanced: bool,
+    /// The planner's status (`None` in reflex and hold).
+    pub plan: Option<plan::Status>,
+    /// What the cost preparation approximated.
+    pub coverage: cost::Coverage,
+    /// Datalink accounting so far.
+    pub link: LinkCounts,
+    /// Obstacles remembered.
+    pub obstacles: u8,
+}
+
+/// What the flight computer sends out this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickOutput {
+    /// The control to fly now (within the limits).
+    pub control: Control,
+    /// The planned trajectory (one stage in reflex and hold).
+    pub plan: Plan,
+    /// What the step did.
+    pub report: Report,
+    /// The datalink message to broadcast.
+    pub message: [u8; WIRE_LEN],
+}
+
+/// Why a step was refused. The tracker is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// `now_s` is not finite, or earlier than the previous step's.
+    Time,
+    /// The UAV state is not finite or its speed is outside the envelope.
+    State,
+    /// A seen fire point is not finite.
+    Observation,
+    /// An obstacle has fewer than 3 or more than the supported vertices, or a non-finite one.
+    Obstacle,
+    /// The initial front was refused by the map.
+    InitialFront(map::Error),
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Time => f.write_str("tracker: time is not finite or went backwards"),
+            Self::State => f.write_str("tracker: UAV state is not finite or outside the speed limits"),
+            Self::Observation => f.write_str("tracker: an observed fire point is not finite"),
+            Self::Obstacle => f.write_str("tracker: an obstacle polygon is malformed"),
+            Self::InitialFront(e) => write!(f, "tracker: initial front refused: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+#[derive(Clone, Copy, Debug)]
+struct Mate {
+    last: Option<Message>,
+}
+
+/// One UAV's flight computer: belief map, predictor, planner, team state.
+///
+/// # Memory
+/// `POINTS` fire points (map, predictor history and the planning targets) and `TEAM` teammate
+/// slots, all inline: about 175 KiB for the defaults (`size_of` is printed by the benches).
+pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
+    cfg: Config,
+    id: u8,
+    model: Model,
+    footprint: Footprint,
+    map: Map<POINTS>,
+    predictor: Predictor<POINTS>,
+    planner: Planner,
+    mates: [Mate; TEAM],
+    obstacles: heapless::Vec<Obstacle, MAX_OBSTACLES>,
+    obstacle_in_view: bool,
+    targets: [Target; POINTS],
+    sequence: u32,
+    last_now_s: f32,
+    advanced_at_s: f32,
+    link: LinkCounts,
+}
+
+impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
+    /// A tracker for team member `id` (0-based, `< TEAM`), with a predictor seeded by `seed`.
+    ///
+    /// # Errors
+    /// [`crate::Error::Config`] for an invalid configuration or an `id` beyond the team.
+    pub fn new(cfg: &Config, id: u8, seed: u64) -> Result<Self, crate::Error> {
+        const { assert!(TEAM >= 1 && TEAM <= 8, "a team has 1 to 8 UAVs") };
+        cfg.validate()?;
+        crate::config::require(
+            "team id",
+            usize::from(id) < TEAM,
+            crate::config::Problem::OutOfRange("[0, TEAM)"),
+        )?;
+        let blank = Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
+        Ok(Self {
+            cfg: cfg.clone(),
+            id,
+            model: Model::new(cfg.uav.limits, cfg.uav.dt_s)?,
+            footprint: cfg.camera.footprint()?,
+            map: Map::new(&cfg.map)?,
+            predictor: Predictor::new(&cfg.predictor, &cfg.map, seed)?,
+            planner: Planner::new(cfg.planner),
+            mates: [Mate { last: None }; TEAM],
+            obstacles: heapless::Vec::new(),
+            obstacle_in_view: false,
+            targets: [blank; POINTS],
+            sequence: 0,
+            last_now_s: f32::NEG_INFINITY,
+            advanced_at_s: f32::NEG_INFINITY,
+            link: LinkCounts::default(),
+        })
+    }
+
+    /// The belief map.
+    pub fn map(&self) -> &Map<POINTS> {
+        &self.map
+    }
+
+    /// The predictor.
+    pub fn predictor(&self) -> &Predictor<POINTS> {
+        &self.predictor
+    }
+
+    /// This UAV's team id.
+    pub fn id(&self) -> u8 {
+        self.id
+    }
+
+    /// One control tick.
+    ///
+    /// # Errors
+    /// [`Error`] for invalid input; the tracker is then unchanged.
+    ///
+    /// # Panics
+    /// Never.
+    pub fn step(&mut self, input: &TickInput<'_>) -> Result<TickOutput, Error> {
+        self.validate(input)?;
+        if let Some(front) = input.initial_front {
+            self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
+        }
+        self.last_now_s = input.now_s;
+        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
+        let mut map_degraded = false;
+
+        // 1–2: teammates' messages, then every observation into the map.
+        for bytes in input.messages {
+            self.receive(bytes, now_ms);
+        }
+        let view = self.footprint.at(&input.state);
+        if !input.seen.is_empty() {
+            map_degraded |= self.fold(input.now_s, &view, input.seen);
+        }
+        for k in 0..TEAM {
+            let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
+            if msg.time_ms + 1500 < now_ms || usize::from(msg.sender) == usize::from(self.id) {
+                continue; // only fresh observations (this tick's or the last one's)
+            }
+            let mate_view = self.footprint.at(&msg.state);
+            let mut lines: heapless::Vec<Line<'_>, { link::OBS_LINES }> = heapless::Vec::new();
+            for (points, closed) in msg.lines() {
+                let _ = lines.push(Line { points, closed });
+            }
+            if !lines.is_empty() {
+                map_degraded |= self.fold(input.now_s, &mate_view, &lines);
+            }
+            // Fold each message's observations once.
+            if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
+                slot.observed_len = 0;
+                slot.lines_len = 0;
+            }
+        }
+
+        // 3: predictor, advance every Δk, resample.
+        let predictor = self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok();
+        let dk = self.cfg.predictor.sample_interval_s as f32;
+        let mut advanced = false;
+        if !self.map.is_empty() && input.now_s - self.advanced_at_s >= dk {
+            // The map advances by one span per call; the flying network forecasts Δp ahead,
+            // so each Δk call moves the unobserved points by the Δk share of it.
+            if self.map.advance(self.predictor.flying(), input.now_s).is_ok() {
+                advanced = true;
+            }
+            self.advanced_at_s = input.now_s;
+            map_degraded |= self.map.resample().coarsened;
+        }
+
+        // 4: planning targets.
+        let (targets, reduced) = self.targets(input.now_s);
+
+        // Obstacles: remember what the camera sees.
+        let mut new_obstacle = false;
+        for ob in input.obstacles {
+            if reflex::overlaps(&view, ob) && !self.obstacles.contains(ob) {
+                if self.obstacles.is_full() {
+                    self.obstacles.remove(0);
+                }
+                let _ = self.obstacles.push(*ob);
+            }
+        }
+        let in_view = input.obstacles.iter().any(|ob| reflex::overlaps(&view, ob));
+        if in_view && !self.obstacle_in_view {
+            new_obstacle = true;
+        }
+        self.obstacle_in_view = in_view;
+
+        // 5–6: mode and plan.
+        let mut report = Report {
+            mode: Mode::Track,
+            map_points: self.map.len() as u32,
+            targets: targets as u32,
+            reduced,
+            map_degraded,
+            predictor,
+            advanced,
+            plan: None,
+            coverage: cost::Coverage::default(),
+            link: self.link,
+            obstacles: self.obstacles.len() as u8,
+        };
+        let (control, plan) =
+            self.decide(&input.state, &view, targets, new_obstacle, input.obstacles, &mut report);
+
+        // 7: the broadcast.
+        let message = self.message(now_ms, &input.state, &plan, input.seen);
+        Ok(TickOutput { control, plan, report, message })
+    }
+
+    fn validate(&self, input: &TickInput<'_>) -> Result<(), Error> {
+        if !input.now_s.is_finite() || input.now_s < self.last_now_s {
+            return Err(Error::Time);
+        }
+        let s = &input.state;
+        let lim = self.model.limits();
+        let finite = s.position.is_finite() && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
+        if !finite || s.speed_m_s < lim.speed_min_m_s || s.speed_m_s > lim.speed_max_m_s {
+            return Err(Error::State);
+        }
+        if input.seen.iter().any(|l| l.points.iter().any(|p| !p.is_finite())) {
+            return Err(Error::Observation);
+        }
+        for ob in input.obstacles {
+            let n = usize::from(ob.len);
+            if !(3..=cost::MAX_OBSTACLE_VERTICES).contains(&n) || ob.vertices().iter().any(|v| !v.is_finite())
+            {
+                return Err(Error::Obstacle);
+            }
+        }
+        if let Some(front) = input.initial_front
+            && front.iter().any(|r| r.iter().any(|p| !p.is_finite()))
+        {
+            return Err(Error::Observation);
+        }
+        Ok(())
+    }
+
+    fn receive(&mut self, bytes: &[u8; WIRE_LEN], now_ms: u32) {
+        let msg = match Message::decode(bytes) {
+            Ok(m) => m,
+            Err(_) => {
+                self.link.corrupt += 1;
+                return;
+            }
+        };
+        let sender = usize::from(msg.sender);
+        if sender >= TEAM || msg.sender == self.id {
+            self.link.unknown_sender += 1;
+            return;
+        }
+        if msg.time_ms > now_ms.saturating_add(1000)
+            || msg.time_ms.saturating_add(MESSAGE_MAX_AGE_MS) < now_ms
+        {
+            self.link.stale += 1;
+            return;
+        }
+        let Some(slot) = self.mates.get_mut(sender) else { return };
+        if slot.last.is_some_and(|last| msg.sequence <= last.sequence) {
+            self.link.replayed += 1;
+            return;
+        }
+        slot.last = Some(msg);
+        self.link.accepted += 1;
+    }
+
+    fn fold(&mut self, now_s: f32, view: &View, lines: &[Line<'_>]) -> bool {
+        match self.map.fold_observation(now_s, view, lines) {
+            Ok(report) => {
+                self.predictor.note_fold(&report);
+                report.degraded()
+            }
+            Err(_) => true,
+        }
+    }
+
+    /// Fills the planning targets from the map (through VFL-FE above the trigger).
+    fn targets(&mut self, now_s: f32) -> (usize, bool) {
+        let points = self.map.points();
+        let to_target = |p: &map::Point| Target {
+            position: p.position,
+            ring: p.ring,
+            zone: p.zone,
+            unobserved_s: (now_s - p.observed_s).max(0.0),
+        };
+        let mut n = 0usize;
+        for (dst, p) in self.targets.iter_mut().zip(points) {
+            *dst = to_target(p);
+            n += 1;
+        }
+        if n <= self.cfg.reduce.trigger_points as usize {
+            return (n, false);
+        }
+        let mut reduced = [Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 }; POINTS];
+        let all = self.targets.get(..n).unwrap_or(&[]);
+        let rep = reduce::reduce(
+            all,
+            self.cfg.reduce.short_lines,
+            self.footprint.half_short_side_m(),
+            &mut reduced,
+        );
+        let m = rep.output as usize;
+        for (dst, src) in self.targets.iter_mut().zip(reduced.iter().take(m)) {
+            *dst = *src;
+        }
+        (m, true)
+    }
+
+    fn team_views(&self, own: &View) -> heapless::Vec<View, 8> {
+        let mut views = heapless::Vec::new();
+        let _ = views.push(*own);
+        for m in self.mates.iter().filter_map(|m| m.last) {
+            let _ = views.push(self.footprint.at(&m.state));
+        }
+        views
+    }
+
+    fn decide(
+        &mut self,
+        state: &State,
+        view: &View,
+        n_targets: usize,
+        new_obstacle: bool,
+        seen_obstacles: &[Obstacle],
+        report: &mut Report,
+    ) -> (Control, Plan) {
+        let hold = |state: &State| {
+            let mut plan = Plan {
+                controls: [Control::default(); MAX_HORIZON],
+                positions: [state.position; MAX_HORIZON],
+                len: 1,
+            };
+            if let Some(p) = plan.positions.first_mut() {
+                *p = state.position;
+            }
+            plan
+        };
+        if new_obstacle
+            && let Some(c) = reflex::react(&self.cfg.reflex, self.model.limits(), view, seen_obstacles)
+        {
+            report.mode = Mode::Reflex;
+            let mut plan = hold(state);
+            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
+                *u = c;
+                *p = self.model.propagate(state, c).position;
+            }
+            return (c, plan);
+        }
+        let targets = self.targets.get(..n_targets).unwrap_or(&[]);
+        if targets.is_empty() {
+            report.mode = Mode::Hold;
+            return (Control::default(), hold(state));
+        }
+
+        // Zone weights (eq 39) and Algorithm 2's test, over the whole team's footprints.
+        let views = self.team_views(view);
+        let mut unobserved = [0u32; MAX_ZONES];
+        let mut zones = 0usize;
+        let mut team_sees_fire = false;
+        for t in targets {
+            let seen = views.iter().any(|v| v.contains(t.position));
+            team_sees_fire |= seen;
+            let z = usize::from(t.zone);
+            if z < MAX_ZONES {
+                zones = zones.max(z + 1);
+                if !seen && let Some(c) = unobserved.get_mut(z) {
+                    *c += 1;
+                }
+            }
+        }
+        let mut weights = [self.cfg.cost.zone_weight_mid; MAX_ZONES];
+        cost::zone_weights(&self.cfg.cost, unobserved.get(..zones).unwrap_or(&[]), &mut weights);
+        let objective = if team_sees_fire {
+            Objective::Track
+        } else {
+            let nearest = targets
+                .iter()
+                .map(|t| t.position)
+                .fold((f32::INFINITY, state.position), |(best, bp), p| {
+                    let d = p.distance(state.position);
+                    if d < best { (d, p) } else { (best, bp) }
+                })
+                .1;
+            Objective::Nearest(nearest)
+        };
+        report.mode = if team_sees_fire { Mode::Track } else { Mode::Nearest };
+
+        let mut teammates: heapless::Vec<Teammate, TEAM> = heapless::Vec::new();
+        for m in self.mates.iter().filter_map(|m| m.last) {
+            let mut plan = [m.state.position; MAX_HORIZON];
+            let own = m.plan();
+            // The broadcast plan is up to a tick old: shift it one stage.
+            for (j, slot) in plan.iter_mut().enumerate() {
+                if let Some(p) = own.get((j + 1).min(own.len().saturating_sub(1))) {
+                    *slot = *p;
+                }
+            }
+            let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
+        }
+        let scene = Scene {
+            view,
+            position: state.position,
+            reach_m: self.model.limits().speed_max_m_s
+                * self.model.dt_s()
+                * self.cfg.planner.horizon_steps as f32,
+            targets,
+            zone_weight: weights.get(..zones).unwrap_or(&[]),
+            teammates: &teammates,
+            obstacles: &self.obstacles,
+            objective,
+        };
+        let planned = Terms::prepare(&self.cfg.cost, &scene).ok().and_then(|terms| {
+            report.coverage = terms.coverage();
+            self.planner.plan(&self.model, state, &terms).ok()
+        });
+        match planned {
+            Some((plan, status)) => {
+                report.plan = Some(status);
+                (plan.first(), plan)
+            }
+            None => {
+                report.mode = Mode::Hold;
+                (Control::default(), hold(state))
+            }
+        }
+    }
+
+    fn message(&mut self, now_ms: u32, state: &State, plan: &Plan, seen: &[Line<'_>]) -> [u8; WIRE_LEN] {
+        self.sequence = self.sequence.wrapping_add(1);
+        let mut msg = Message::new(self.id, self.sequence, now_ms, *state);
+        for (dst, src) in msg.plan.iter_mut().zip(plan.positions()) {
+            *dst = *src;
+        }
+        msg.plan_len = plan.positions().len().min(link::PLAN_LEN) as u8;
+        for line in seen {
+            if !msg.push_line(line.points, line.closed) {
+                break;
+            }
+        }
+        msg.encode()
+    }
+}
+
+impl From<Error> for crate::Error {
+    fn from(e: Error) -> Self {
+        crate::Error::Tracker(e)
+    }
+}
+
+/// Keeps `uav` in the module graph for the docs' links.
+#[allow(unused_imports)]
+use uav as _;

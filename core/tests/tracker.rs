@@ -1,0 +1,202 @@
+//! The tracker facade in closed loop against a scripted fire: a circle growing at 0.5 m/s that
+//! the camera sees only inside the footprint.
+
+use firetrack_core::Vec2;
+use firetrack_core::camera::Footprint;
+use firetrack_core::config::Config;
+use firetrack_core::link::{Message, WIRE_LEN};
+use firetrack_core::map::Line;
+use firetrack_core::tracker::{Error, TickInput, Tracker};
+use firetrack_core::uav::{Model, State};
+
+const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
+const N: usize = 240;
+
+fn fire(t_s: f32) -> Vec<Vec2> {
+    let r = 400.0 + 0.5 * t_s;
+    (0..N)
+        .map(|i| {
+            let a = i as f32 / N as f32 * std::f32::consts::TAU;
+            CENTRE + Vec2::new(r * a.cos(), r * a.sin())
+        })
+        .collect()
+}
+
+/// The contiguous runs of the true ring inside the footprint, in ring order.
+fn seen_runs(ring: &[Vec2], fp: &Footprint, state: &State) -> Vec<Vec<Vec2>> {
+    let view = fp.at(state);
+    let inside: Vec<bool> = ring.iter().map(|p| view.contains(*p)).collect();
+    if inside.iter().all(|b| *b) {
+        return vec![ring.to_vec()];
+    }
+    // Start after an outside point so runs do not wrap.
+    let start = inside.iter().position(|b| !b).unwrap_or(0);
+    let mut runs = Vec::new();
+    let mut run = Vec::new();
+    for k in 1..=ring.len() {
+        let i = (start + k) % ring.len();
+        if inside[i] {
+            run.push(ring[i]);
+        } else if !run.is_empty() {
+            runs.push(std::mem::take(&mut run));
+        }
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs.into_iter().filter(|r| r.len() >= 2).collect()
+}
+
+struct Flight {
+    trackers: Vec<Box<Tracker>>,
+    states: Vec<State>,
+    model: Model,
+    footprint: Footprint,
+    inbox: Vec<Vec<[u8; WIRE_LEN]>>,
+}
+
+impl Flight {
+    fn new(starts: &[State]) -> Self {
+        let cfg = Config::default();
+        Flight {
+            trackers: (0..starts.len())
+                .map(|i| Box::new(Tracker::new(&cfg, i as u8, 7 + i as u64).unwrap()))
+                .collect(),
+            states: starts.to_vec(),
+            model: Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap(),
+            footprint: cfg.camera.footprint().unwrap(),
+            inbox: vec![Vec::new(); starts.len()],
+        }
+    }
+
+    fn tick(
+        &mut self,
+        t: f32,
+        tamper: impl Fn(usize, &mut Vec<[u8; WIRE_LEN]>),
+    ) -> Vec<firetrack_core::tracker::TickOutput> {
+        let ring = fire(t);
+        let initial: Vec<&[Vec2]> = vec![&ring[..]];
+        let mut outs = Vec::new();
+        let mut sent = Vec::new();
+        for (i, tr) in self.trackers.iter_mut().enumerate() {
+            let runs = seen_runs(&ring, &self.footprint, &self.states[i]);
+            let lines: Vec<Line<'_>> =
+                runs.iter().map(|r| Line { points: r, closed: r.len() == ring.len() }).collect();
+            let mut inbox = std::mem::take(&mut self.inbox[i]);
+            tamper(i, &mut inbox);
+            let input = TickInput {
+                now_s: t,
+                state: self.states[i],
+                seen: &lines,
+                obstacles: &[],
+                messages: &inbox,
+                initial_front: (t == 300.0).then_some(&initial[..]),
+            };
+            let out = tr.step(&input).unwrap();
+            self.states[i] = self.model.step(&self.states[i], out.control).unwrap();
+            sent.push(out.message);
+            outs.push(out);
+        }
+        for (i, msg) in sent.iter().enumerate() {
+            for (k, inbox) in self.inbox.iter_mut().enumerate() {
+                if k != i {
+                    inbox.push(*msg);
+                }
+            }
+        }
+        outs
+    }
+}
+
+#[test]
+fn one_uav_tracks_a_growing_fire_within_limits() {
+    let start = State { position: Vec2::new(3000.0, 5200.0), speed_m_s: 18.0, heading_rad: -1.0 };
+    let mut f = Flight::new(&[start]);
+    let lim = *f.model.limits();
+    let mut modes = std::collections::HashMap::new();
+    let mut on_fire = 0;
+    for t in 300..1200 {
+        let out = f.tick(t as f32, |_, _| {}).remove(0);
+        *modes.entry(format!("{:?}", out.report.mode)).or_insert(0) += 1;
+        assert!(lim.admits(out.control), "{:?}", out.control);
+        let m = Message::decode(&out.message).unwrap();
+        assert_eq!(m.sender, 0);
+        let r = f.states[0].position.distance(CENTRE);
+        if (r - (400.0 + 0.5 * t as f32)).abs() < 100.0 {
+            on_fire += 1;
+        }
+    }
+    println!("modes {modes:?}; seconds within 100 m of the true front: {on_fire} of 900");
+    assert!(modes.get("Nearest").copied().unwrap_or(0) > 0, "it started far from the fire");
+    assert!(modes.get("Track").copied().unwrap_or(0) > 600);
+    assert!(on_fire > 500, "only {on_fire} s near the front");
+}
+
+#[test]
+fn rejected_input_changes_nothing() {
+    let start = State { position: Vec2::new(3000.0, 4000.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let mut a = Flight::new(&[start]);
+    let mut b = Flight::new(&[start]);
+    for t in 300..320 {
+        a.tick(t as f32, |_, _| {});
+        b.tick(t as f32, |_, _| {});
+    }
+    // b is fed bad input, which it must refuse without a trace.
+    let bad_state = State { speed_m_s: f32::NAN, ..b.states[0] };
+    let bad = TickInput {
+        now_s: 320.0,
+        state: bad_state,
+        seen: &[],
+        obstacles: &[],
+        messages: &[],
+        initial_front: None,
+    };
+    assert_eq!(b.trackers[0].step(&bad).err(), Some(Error::State));
+    let earlier = TickInput { now_s: 100.0, ..bad };
+    assert_eq!(b.trackers[0].step(&TickInput { state: b.states[0], ..earlier }).err(), Some(Error::Time));
+    let nan_point = [Vec2::new(f32::NAN, 1.0), Vec2::new(1.0, 1.0)];
+    let lines = [Line { points: &nan_point, closed: false }];
+    let bad_seen = TickInput {
+        now_s: 320.0,
+        state: b.states[0],
+        seen: &lines,
+        obstacles: &[],
+        messages: &[],
+        initial_front: None,
+    };
+    assert_eq!(b.trackers[0].step(&bad_seen).err(), Some(Error::Observation));
+    for t in 320..340 {
+        let oa = a.tick(t as f32, |_, _| {});
+        let ob = b.tick(t as f32, |_, _| {});
+        assert_eq!(oa[0].control, ob[0].control, "t = {t}");
+        assert_eq!(oa[0].message, ob[0].message, "t = {t}");
+    }
+}
+
+#[test]
+fn two_uavs_share_the_datalink_and_drop_bad_messages() {
+    let a = State { position: Vec2::new(3000.0, 3800.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let b = State { position: Vec2::new(3000.0, 2200.0), speed_m_s: 18.0, heading_rad: std::f32::consts::PI };
+    let mut f = Flight::new(&[a, b]);
+    let mut closest = f32::MAX;
+    let mut last = None;
+    for t in 300..900 {
+        let outs = f.tick(t as f32, |i, inbox| {
+            if i == 0 && t % 50 == 0 && !inbox.is_empty() {
+                // Corrupt one byte, and replay the message again.
+                let mut bad = inbox[0];
+                bad[40] ^= 0x5a;
+                let replay = inbox[0];
+                inbox.push(bad);
+                inbox.push(replay);
+            }
+        });
+        closest = closest.min(f.states[0].position.distance(f.states[1].position));
+        last = Some(outs[0].report);
+    }
+    let link = last.unwrap().link;
+    println!("closest approach {closest:.0} m; UAV 0's link: {link:?}");
+    assert!(closest >= 200.0, "closest approach {closest} m");
+    assert!(link.accepted >= 590, "{link:?}");
+    assert!(link.corrupt >= 10 && link.replayed >= 10, "{link:?}");
+}
