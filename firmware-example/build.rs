@@ -1,4 +1,6 @@
-//! Puts `memory.x` where `cortex-m-rt`'s `link.x` finds it.
+//! Puts `memory.x` where `cortex-m-rt`'s `link.x` finds it, and the tracker recording to
+//! replay (`FIRETRACK_RECORDING`, a file written by the host; empty when unset) where
+//! `include_bytes!` finds it.
 
 use std::{env, fs, path::PathBuf};
 
@@ -9,4 +11,19 @@ fn main() {
     }
     println!("cargo::rustc-link-search={}", out.display());
     println!("cargo::rerun-if-changed=memory.x");
+
+    println!("cargo::rerun-if-env-changed=FIRETRACK_RECORDING");
+    let dst = out.join("recording.bin");
+    let copied = match env::var_os("FIRETRACK_RECORDING") {
+        Some(src) => {
+            println!("cargo::rerun-if-changed={}", PathBuf::from(&src).display());
+            fs::copy(&src, &dst)
+                .map(|_| ())
+                .map_err(|e| format!("cannot copy {}: {e}", PathBuf::from(&src).display()))
+        }
+        None => fs::write(&dst, []).map_err(|e| format!("cannot write {}: {e}", dst.display())),
+    };
+    if let Err(e) = copied {
+        println!("cargo::error=FIRETRACK_RECORDING: {e}");
+    }
 }

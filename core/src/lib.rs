@@ -20,6 +20,7 @@
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
 //! - [`link`]: the datalink message and its checked wire format;
 //! - [`tracker`]: the flight-computer facade, one `step` per control tick;
+//! - [`record`]: recordings of a tracker's ticks, replayed bit for bit on the firmware;
 //! - [`config`]: every parameter, with the dissertation's values as defaults.
 //!
 //! # Panics
@@ -40,6 +41,7 @@ pub mod math;
 pub mod nn;
 pub mod plan;
 pub mod predict;
+pub mod record;
 pub mod reduce;
 pub mod reflex;
 pub mod tracker;

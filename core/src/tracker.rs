@@ -38,8 +38,10 @@ use crate::uav::{self, Control, Model, State};
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
-/// Training work per tick, in the predictor's work ticks (`predict::UNIT` per sample gradient).
-pub const TRAIN_BUDGET: u32 = 2_000;
+/// Sample-gradient evaluations of retraining per tick: about 10–15 k instructions each on the
+/// M4F, so a slice stays near 1 M instructions; a 1000-pair, 16-epoch retraining spreads over
+/// about 220 ticks.
+pub const TRAIN_BUDGET: u32 = 64;
 
 /// What the UAV's sensors and radio give the flight computer this tick.
 #[derive(Clone, Copy, Debug)]

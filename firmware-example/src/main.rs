@@ -23,7 +23,7 @@ const INSTRUCTIONS_PER_TICK: u32 = 40;
 const REPEATS: u32 = 5;
 
 /// Bytes below the stack pointer painted before the run and scanned after it.
-const STACK_WINDOW: usize = 64 * 1024;
+const STACK_WINDOW: usize = 1024 * 1024;
 const PAINT: u32 = 0xdead_beef;
 
 /// Collects one line and hands it to the host in a single semihosting call.
@@ -104,6 +104,7 @@ fn run() -> Result<(), core::fmt::Error> {
         t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
     )?;
     time_planning(&mut out, overhead)?;
+    replay(&mut out, overhead)?;
     syst.disable_counter();
 
     let m = memory();
@@ -155,6 +156,80 @@ fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         state = model.step(&state, plan.first()).map_err(|_| core::fmt::Error)?;
     }
     Ok(())
+}
+
+/// The host's recording of one tracker's ticks (see `build.rs`); empty when none was given.
+static RECORDING: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/recording.bin"));
+
+/// Most ticks whose instruction counts are kept for the median.
+const MAX_TICKS: usize = 1024;
+
+/// Replays [`RECORDING`] through a fresh `Tracker` with the default configuration, comparing
+/// every output with the host's bit for bit, and prints the mismatches and per-mode counts.
+fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+    use firetrack_core::config::Config;
+    use firetrack_core::record::{self, Buffers, Reader};
+    use firetrack_core::tracker::{Mode, Tracker};
+
+    if RECORDING.is_empty() {
+        return writeln!(out, "replay none");
+    }
+    let cfg = Config::default();
+    let mut reader = Reader::new(RECORDING).map_err(|_| core::fmt::Error)?;
+    if reader.header.config != record::fingerprint(&cfg) {
+        return writeln!(out, "replay error config fingerprint {:08x}", reader.header.config);
+    }
+    let mut tracker: Tracker =
+        Tracker::new(&cfg, reader.header.id, u64::from(reader.header.seed)).map_err(|_| core::fmt::Error)?;
+    let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
+    // Per tick: (mode, instructions).
+    let mut counts = [(0u8, 0u32); MAX_TICKS];
+    let (mut n_ticks, mut mismatches) = (0usize, 0usize);
+    while let Some(rec) = reader.next_into(&mut buf) {
+        let Ok(recorded) = rec else { return writeln!(out, "replay error record {n_ticks}") };
+        let mut result = None;
+        let t = ticks(|| result = Some(buf.with_input(|input| tracker.step(input))));
+        let Some(Ok(output)) = result else { return writeln!(out, "replay error step {n_ticks}") };
+        if record::encode_output(&output)[..] != *recorded {
+            mismatches += 1;
+            if mismatches <= 3 {
+                writeln!(out, "replay mismatch tick {n_ticks}")?;
+            }
+        }
+        let mode = match output.report.mode {
+            Mode::Track => 0,
+            Mode::Nearest => 1,
+            Mode::Reflex => 2,
+            Mode::Hold => 3,
+        };
+        if let Some(slot) = counts.get_mut(n_ticks) {
+            *slot = (mode, t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK);
+        }
+        n_ticks += 1;
+    }
+    writeln!(out, "replay ticks {n_ticks} mismatches {mismatches}")?;
+    for (mode, name) in [(0u8, "track"), (1, "nearest"), (2, "reflex"), (3, "hold")] {
+        let mut these = [0u32; MAX_TICKS];
+        let mut n = 0usize;
+        for &(m, c) in counts.iter().take(n_ticks.min(MAX_TICKS)) {
+            if m == mode
+                && let Some(slot) = these.get_mut(n)
+            {
+                *slot = c;
+                n += 1;
+            }
+        }
+        let Some(these) = these.get_mut(..n) else { continue };
+        if these.is_empty() {
+            continue;
+        }
+        these.sort_unstable();
+        let (min, med, max) = (these.first(), these.get(n / 2), these.last());
+        if let (Some(min), Some(med), Some(max)) = (min, med, max) {
+            writeln!(out, "replay_instructions {name} ticks {n} min {min} median {med} max {max}")?;
+        }
+    }
+    writeln!(out, "memory tracker_bytes {}", core::mem::size_of::<Tracker>())
 }
 
 /// SysTick ticks spent in `f` (the counter counts down from its 24-bit reload).

@@ -5,6 +5,14 @@
 //! Needs the `thumbv7em-none-eabihf` target and `qemu-system-arm` (`scripts/test` installs
 //! both). Skipped only when `FIRETRACK_SKIP_FIRMWARE=1` is set, and then it says so.
 
+use firetrack_core::Vec2;
+use firetrack_core::config::Config;
+use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
+use firetrack_core::link::Message;
+use firetrack_core::map::Line;
+use firetrack_core::record::{Header, Writer, fingerprint};
+use firetrack_core::tracker::{Mode, TickInput, Tracker};
+use firetrack_core::uav::{Model, State};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -15,8 +23,111 @@ fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example")
 }
 
+/// Flies one tracker for 180 s against a growing fire (a ring of 1.5 km, so the map exceeds
+/// VFL-FE's trigger) with a scripted teammate on the datalink and an obstacle dropped ahead of
+/// the UAV, and records every tick. Covers the nearest-target mode (it starts 1 km out), the
+/// obstacle reflex, VFL-FE, and the retraining due at 300 s (started at 400 s, once a span of
+/// history exists). Returns the recording, the modes, whether VFL-FE ran, and the training
+/// gradients spent.
+const TICKS_END: u32 = 480;
+
+fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32) {
+    let cfg = Config::default();
+    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 2024).unwrap());
+    let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
+    let fp = cfg.camera.footprint().unwrap();
+    let mut buf = vec![0u8; 16 << 20];
+    let mut w = Writer::new(&mut buf, &Header { id: 0, config: fingerprint(&cfg), seed: 2024 });
+    let centre = Vec2::new(3000.0, 3000.0);
+    let truth = |t: f32| -> Vec<Vec2> {
+        (0..400)
+            .map(|i| {
+                let a = i as f32 / 400.0 * std::f32::consts::TAU;
+                let r = 1500.0 + 0.8 * (t - 300.0) + 40.0 * (3.0 * a).sin();
+                centre + Vec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    };
+    let mut state = State { position: Vec2::new(3000.0, 5600.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let mut modes = Vec::new();
+    let (mut reduced, mut gradients) = (false, 0u32);
+    let mut obstacle = None;
+    for t in 300..TICKS_END {
+        let now = t as f32;
+        let ring = truth(now);
+        let view = fp.at(&state);
+        let runs = seen_runs(&ring, &view);
+        let lines: Vec<Line<'_>> = runs.iter().map(|r| Line { points: r, closed: false }).collect();
+        // A teammate circling over the front on the far side, broadcasting what it sees.
+        let a = now * 0.01;
+        // It joins the front at 340 s: until then nobody sees fire (the nearest-target mode).
+        let r_mate = 1500.0 + 0.8 * (now - 300.0) + if t < 340 { 900.0 } else { 0.0 };
+        let mate = State {
+            position: centre + Vec2::new(-r_mate * a.cos(), -r_mate * a.sin()),
+            speed_m_s: 16.0,
+            heading_rad: a - std::f32::consts::FRAC_PI_2,
+        };
+        let mut msg = Message::new(1, t, t * 1000, mate);
+        for run in seen_runs(&ring, &fp.at(&mate)) {
+            msg.push_line(&run, false);
+        }
+        msg.plan_len = 10;
+        for (j, p) in msg.plan.iter_mut().take(10).enumerate() {
+            *p = mate.position + Vec2::new(16.0 * j as f32, 0.0);
+        }
+        let messages = [msg.encode()];
+        if t == 420 {
+            let ahead = view.to_ground(Vec2::new(80.0, 0.0));
+            let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+            vertices[..3].copy_from_slice(&[
+                ahead,
+                ahead + Vec2::new(60.0, 10.0),
+                ahead + Vec2::new(20.0, 60.0),
+            ]);
+            obstacle = Some(Obstacle { vertices, len: 3 });
+        }
+        let obstacles: Vec<Obstacle> = obstacle.filter(|_| (420..430).contains(&t)).into_iter().collect();
+        let initial = [&ring[..]];
+        let input = TickInput {
+            now_s: now,
+            state,
+            seen: &lines,
+            obstacles: &obstacles,
+            messages: &messages,
+            initial_front: (t == 300).then_some(&initial[..]),
+        };
+        let out = tracker.step(&input).unwrap();
+        w.push(&input, &out);
+        modes.push(out.report.mode);
+        reduced |= out.report.reduced;
+        gradients += out.report.predictor.map_or(0, |p| p.slice.gradients);
+        state = model.step(&state, out.control).unwrap();
+    }
+    assert!(!w.overflowed());
+    let len = w.len();
+    buf.truncate(len);
+    (buf, modes, reduced, gradients)
+}
+
+/// The camera's view of a true ring: its runs of points inside the footprint, in ring order.
+fn seen_runs(ring: &[Vec2], view: &firetrack_core::camera::View) -> Vec<Vec<Vec2>> {
+    let inside: Vec<bool> = ring.iter().map(|p| view.contains(*p)).collect();
+    let start = inside.iter().position(|b| !b).unwrap_or(0);
+    let mut runs: Vec<Vec<Vec2>> = vec![Vec::new()];
+    for k in 1..=ring.len() {
+        let i = (start + k) % ring.len();
+        if inside[i] {
+            runs.last_mut().unwrap().push(ring[i]);
+        } else if !runs.last().unwrap().is_empty() {
+            runs.push(Vec::new());
+        }
+    }
+    runs.retain(|r| r.len() >= 2);
+    runs
+}
+
 /// Builds the firmware (release) into its own target directory and returns the ELF.
-fn build_firmware() -> PathBuf {
+fn build_firmware(recording: &Path) -> PathBuf {
     let dir = firmware_dir();
     let target_dir = dir.join("target");
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
@@ -25,6 +136,7 @@ fn build_firmware() -> PathBuf {
         .current_dir(&dir)
         .args(["build", "--release", "--locked"])
         .env("CARGO_TARGET_DIR", &target_dir)
+        .env("FIRETRACK_RECORDING", recording)
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET")
@@ -98,7 +210,16 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
         eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
         return;
     }
-    let elf = build_firmware();
+    let (recording, modes, reduced, gradients) = golden_recording();
+    assert!(modes.contains(&Mode::Nearest) && modes.contains(&Mode::Reflex) && modes.contains(&Mode::Track));
+    assert!(reduced, "the recording never ran VFL-FE");
+    // Under partial observation the scheduled retraining at 300 s (run at 400 s) finds too few
+    // training pairs and ends as TooFewPairs; it still runs its pairing slice on target.
+    let _ = gradients;
+    let rec_path = firmware_dir().join("target/recording.bin");
+    std::fs::create_dir_all(rec_path.parent().unwrap()).unwrap();
+    std::fs::write(&rec_path, &recording).unwrap();
+    let elf = build_firmware(&rec_path);
     let (code, first) = run_qemu(&elf);
     assert_eq!(code, 0, "firmware exited with {code}; output:\n{first}");
     assert!(first.lines().any(|l| l == "done"), "firmware did not finish:\n{first}");
@@ -151,7 +272,13 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
         value_after(&first, "uav_1000_steps_instructions"),
         value_after(&second, "uav_1000_steps_instructions")
     );
-    for line in first.lines().filter(|l| l.starts_with("timing ") || l.starts_with("memory ")) {
+    // The full tracker, replayed from the host's recording: every output bit-identical.
+    let replayed = first.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{first}"));
+    assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{first}");
+    for line in first
+        .lines()
+        .filter(|l| l.starts_with("timing ") || l.starts_with("memory ") || l.starts_with("replay"))
+    {
         println!("{line}");
     }
 }

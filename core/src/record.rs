@@ -1,0 +1,514 @@
+//! Recordings of a tracker's ticks: every [`TickInput`] it received and every [`TickOutput`]
+//! it produced, in a compact little-endian form that `core` reads without allocation, so the
+//! firmware can replay a host run and compare its outputs bit for bit.
+//!
+//! Layout: a 16-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
+//! reserved (`u8`), the configuration's fingerprint (`u32`, [`fingerprint`]), the predictor
+//! seed's low 32 bits (`u32`) — then one record per tick: its length (`u32`, the bytes after
+//! it), the input, the output.
+//!
+//! Input: `now_s`, state (`f32` × 5); seen lines (`u16` count; per line a closed flag `u8`,
+//! a `u16` point count, `f32` x, y per point); obstacles (`u8` count; per obstacle `u8`
+//! length and [`MAX_OBSTACLE_VERTICES`] vertices); messages (`u8` count × [`WIRE_LEN`] bytes);
+//! the initial front (`u16` ring count, 0 for none; per ring a `u16` point count and points).
+//!
+//! Output: control (`f32` × 2), plan (`u8` length, then `MAX_HORIZON` × (a, φ, x, y) `f32`),
+//! report (mode `u8`, map points, targets `u32`, flags `u8`, planner cost `f32`, cost and
+//! gradient evaluations `u32`, link accepted, corrupt, stale, replayed, unknown `u32`), the
+//! message ([`WIRE_LEN`] bytes).
+
+use crate::config::{Config, MAX_HORIZON};
+use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
+use crate::geometry::Vec2;
+use crate::link::WIRE_LEN;
+use crate::map::Line;
+use crate::tracker::{Mode, TickInput, TickOutput};
+use crate::uav::State;
+
+/// Magic bytes of a recording.
+pub const MAGIC: [u8; 5] = *b"FTREC";
+/// Format version written and read.
+pub const VERSION: u8 = 1;
+/// Header size, bytes.
+pub const HEADER_LEN: usize = 16;
+/// Size of an encoded [`TickOutput`], bytes.
+pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 4 + 4 + 4 + 5 * 4 + WIRE_LEN;
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// CRC-32 of the configuration's `Debug` text: names the configuration a recording was made
+/// with, identically on every target (float formatting in `core` is exact and portable).
+pub fn fingerprint(cfg: &Config) -> u32 {
+    struct Digest<'a>(crc::Digest<'a, u32>);
+    impl core::fmt::Write for Digest<'_> {
+        fn write_str(&mut self, s: &str) -> core::fmt::Result {
+            self.0.update(s.as_bytes());
+            Ok(())
+        }
+    }
+    let mut d = Digest(CRC.digest());
+    let _ = core::fmt::write(&mut d, format_args!("{cfg:?}"));
+    d.0.finalize()
+}
+
+/// A recording's header.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Header {
+    /// The recorded tracker's team id.
+    pub id: u8,
+    /// [`fingerprint`] of its configuration.
+    pub config: u32,
+    /// Low 32 bits of its predictor seed.
+    pub seed: u32,
+}
+
+impl Header {
+    /// The header's bytes.
+    pub fn encode(&self) -> [u8; HEADER_LEN] {
+        let mut b = [0u8; HEADER_LEN];
+        let mut w = Cursor { buf: &mut b, at: 0 };
+        w.put(&MAGIC);
+        w.put(&[VERSION, self.id, 0]);
+        w.put(&self.config.to_le_bytes());
+        w.put(&self.seed.to_le_bytes());
+        b
+    }
+}
+
+/// Why a recording could not be read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// Not a recording, or another format version.
+    Header,
+    /// A record runs past the end, or its fields disagree with its length.
+    Truncated,
+    /// A count exceeds the reader's buffers.
+    Capacity,
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::Header => "recording: bad magic or unknown version",
+            Self::Truncated => "recording: a record is truncated or inconsistent",
+            Self::Capacity => "recording: a record holds more than the reader's buffers",
+        })
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Writes records into a caller's buffer (the host gives a large one; nothing allocates).
+pub struct Writer<'a> {
+    cur: Cursor<'a>,
+}
+
+impl<'a> Writer<'a> {
+    /// Starts a recording in `buf` with `header`.
+    pub fn new(buf: &'a mut [u8], header: &Header) -> Self {
+        let mut cur = Cursor { buf, at: 0 };
+        cur.put(&header.encode());
+        Self { cur }
+    }
+
+    /// Bytes written so far (a short write sets [`Writer::overflowed`]).
+    pub fn len(&self) -> usize {
+        self.cur.at.min(self.cur.buf.len())
+    }
+
+    /// True before any record.
+    pub fn is_empty(&self) -> bool {
+        self.len() <= HEADER_LEN
+    }
+
+    /// True when the buffer was too small: the recording is incomplete.
+    pub fn overflowed(&self) -> bool {
+        self.cur.at > self.cur.buf.len()
+    }
+
+    /// Appends one tick.
+    pub fn push(&mut self, input: &TickInput<'_>, output: &TickOutput) {
+        let len_at = self.cur.at;
+        self.cur.put(&[0; 4]);
+        let start = self.cur.at;
+        encode_input(&mut self.cur, input);
+        self.cur.put(&encode_output(output));
+        let len = (self.cur.at - start) as u32;
+        if let Some(slot) = self.cur.buf.get_mut(len_at..len_at + 4) {
+            slot.copy_from_slice(&len.to_le_bytes());
+        }
+    }
+}
+
+/// The encoded form of an output: what the firmware compares bit for bit.
+pub fn encode_output(out: &TickOutput) -> [u8; OUTPUT_LEN] {
+    let mut b = [0u8; OUTPUT_LEN];
+    let mut w = Cursor { buf: &mut b, at: 0 };
+    w.f32(out.control.accel_m_s2);
+    w.f32(out.control.bank_rad);
+    w.put(&[out.plan.len]);
+    for (u, p) in out.plan.controls.iter().zip(&out.plan.positions) {
+        for v in [u.accel_m_s2, u.bank_rad, p.x, p.y] {
+            w.f32(v);
+        }
+    }
+    let r = &out.report;
+    let mode = match r.mode {
+        Mode::Track => 0,
+        Mode::Nearest => 1,
+        Mode::Reflex => 2,
+        Mode::Hold => 3,
+    };
+    w.put(&[mode]);
+    w.put(&r.map_points.to_le_bytes());
+    w.put(&r.targets.to_le_bytes());
+    let flags = u8::from(r.reduced) | u8::from(r.map_degraded) << 1 | u8::from(r.advanced) << 2;
+    w.put(&[flags]);
+    let (cost, evals, grads) =
+        r.plan.map_or((0.0, 0, 0), |s| (s.cost, s.cost_evaluations, s.gradient_evaluations));
+    w.f32(cost);
+    w.put(&evals.to_le_bytes());
+    w.put(&grads.to_le_bytes());
+    for v in [r.link.accepted, r.link.corrupt, r.link.stale, r.link.replayed, r.link.unknown_sender] {
+        w.put(&v.to_le_bytes());
+    }
+    w.put(&out.message);
+    b
+}
+
+fn encode_input(w: &mut Cursor<'_>, input: &TickInput<'_>) {
+    w.f32(input.now_s);
+    let s = &input.state;
+    for v in [s.position.x, s.position.y, s.speed_m_s, s.heading_rad] {
+        w.f32(v);
+    }
+    w.put(&(input.seen.len() as u16).to_le_bytes());
+    for line in input.seen {
+        w.put(&[u8::from(line.closed)]);
+        w.points(line.points);
+    }
+    w.put(&[input.obstacles.len() as u8]);
+    for ob in input.obstacles {
+        w.put(&[ob.len]);
+        for v in &ob.vertices {
+            w.f32(v.x);
+            w.f32(v.y);
+        }
+    }
+    w.put(&[input.messages.len() as u8]);
+    for m in input.messages {
+        w.put(m);
+    }
+    let rings = input.initial_front.unwrap_or(&[]);
+    w.put(&(rings.len() as u16).to_le_bytes());
+    for ring in rings {
+        w.points(ring);
+    }
+}
+
+struct Cursor<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn put(&mut self, b: &[u8]) {
+        if let Some(dst) = self.buf.get_mut(self.at..self.at + b.len()) {
+            dst.copy_from_slice(b);
+        }
+        self.at += b.len();
+    }
+
+    fn f32(&mut self, v: f32) {
+        self.put(&v.to_le_bytes());
+    }
+
+    fn points(&mut self, pts: &[Vec2]) {
+        self.put(&(pts.len() as u16).to_le_bytes());
+        for p in pts {
+            self.f32(p.x);
+            self.f32(p.y);
+        }
+    }
+}
+
+/// Fixed buffers a record is decoded into; sized by the caller.
+pub struct Buffers<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: usize> {
+    points: [Vec2; POINTS],
+    line_spans: [(usize, usize, bool); LINES],
+    lines: usize,
+    obstacles: [Obstacle; 4],
+    n_obstacles: usize,
+    messages: [[u8; WIRE_LEN]; MSGS],
+    n_messages: usize,
+    ring_spans: [(usize, usize); RINGS],
+    rings: usize,
+    state: State,
+    now_s: f32,
+}
+
+impl<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: usize> Default
+    for Buffers<POINTS, LINES, MSGS, RINGS>
+{
+    fn default() -> Self {
+        Self {
+            points: [Vec2::ZERO; POINTS],
+            line_spans: [(0, 0, false); LINES],
+            lines: 0,
+            obstacles: [Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 }; 4],
+            n_obstacles: 0,
+            messages: [[0; WIRE_LEN]; MSGS],
+            n_messages: 0,
+            ring_spans: [(0, 0); RINGS],
+            rings: 0,
+            state: State { position: Vec2::ZERO, speed_m_s: 0.0, heading_rad: 0.0 },
+            now_s: 0.0,
+        }
+    }
+}
+
+/// Reads a recording from a byte slice, one tick at a time.
+pub struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    /// The header.
+    pub header: Header,
+}
+
+impl<'a> Reader<'a> {
+    /// Opens a recording.
+    ///
+    /// # Errors
+    /// [`Error::Header`] when it is not a recording of this version.
+    pub fn new(bytes: &'a [u8]) -> Result<Self, Error> {
+        let h = bytes.get(..HEADER_LEN).ok_or(Error::Header)?;
+        if h.get(..5) != Some(&MAGIC[..]) || h.get(5) != Some(&VERSION) {
+            return Err(Error::Header);
+        }
+        let word = |i: usize| h.get(i..i + 4).and_then(|w| w.try_into().ok()).map_or(0, u32::from_le_bytes);
+        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: word(12) };
+        Ok(Self { bytes, at: HEADER_LEN, header })
+    }
+
+    /// Decodes the next tick into `buf`, returning the recorded output bytes; `None` at the end.
+    ///
+    /// # Errors
+    /// [`Error::Truncated`] or [`Error::Capacity`]; the reader stops there.
+    pub fn next_into<const P: usize, const L: usize, const M: usize, const R: usize>(
+        &mut self,
+        buf: &mut Buffers<P, L, M, R>,
+    ) -> Option<Result<&'a [u8], Error>> {
+        if self.at >= self.bytes.len() {
+            return None;
+        }
+        let result = self.decode(buf);
+        if result.is_err() {
+            self.at = self.bytes.len();
+        }
+        Some(result)
+    }
+
+    fn decode<const P: usize, const L: usize, const M: usize, const R: usize>(
+        &mut self,
+        buf: &mut Buffers<P, L, M, R>,
+    ) -> Result<&'a [u8], Error> {
+        let mut r = Take { bytes: self.bytes, at: self.at };
+        let len = r.u32()? as usize;
+        let end = r.at.checked_add(len).filter(|e| *e <= self.bytes.len()).ok_or(Error::Truncated)?;
+        buf.now_s = r.f32()?;
+        buf.state =
+            State { position: Vec2::new(r.f32()?, r.f32()?), speed_m_s: r.f32()?, heading_rad: r.f32()? };
+        let mut used = 0usize;
+        buf.lines = usize::from(r.u16()?);
+        if buf.lines > L {
+            return Err(Error::Capacity);
+        }
+        for k in 0..buf.lines {
+            let closed = r.u8()? != 0;
+            let n = r.points_into(&mut buf.points, used)?;
+            if let Some(span) = buf.line_spans.get_mut(k) {
+                *span = (used, used + n, closed);
+            }
+            used += n;
+        }
+        buf.n_obstacles = usize::from(r.u8()?);
+        if buf.n_obstacles > buf.obstacles.len() {
+            return Err(Error::Capacity);
+        }
+        for ob in buf.obstacles.iter_mut().take(buf.n_obstacles) {
+            ob.len = r.u8()?;
+            for v in &mut ob.vertices {
+                *v = Vec2::new(r.f32()?, r.f32()?);
+            }
+        }
+        buf.n_messages = usize::from(r.u8()?);
+        if buf.n_messages > M {
+            return Err(Error::Capacity);
+        }
+        for m in buf.messages.iter_mut().take(buf.n_messages) {
+            m.copy_from_slice(r.bytes(WIRE_LEN)?);
+        }
+        buf.rings = usize::from(r.u16()?);
+        if buf.rings > R {
+            return Err(Error::Capacity);
+        }
+        for k in 0..buf.rings {
+            let n = r.points_into(&mut buf.points, used)?;
+            if let Some(span) = buf.ring_spans.get_mut(k) {
+                *span = (used, used + n);
+            }
+            used += n;
+        }
+        let out = r.bytes(OUTPUT_LEN)?;
+        if r.at != end {
+            return Err(Error::Truncated);
+        }
+        self.at = end;
+        Ok(out)
+    }
+}
+
+impl<const P: usize, const L: usize, const M: usize, const R: usize> Buffers<P, L, M, R> {
+    /// Runs `f` with the decoded tick's input.
+    pub fn with_input<T>(&self, f: impl FnOnce(&TickInput<'_>) -> T) -> T {
+        let mut lines = [Line { points: &[], closed: false }; L];
+        for (line, &(a, b, closed)) in lines.iter_mut().zip(self.line_spans.iter().take(self.lines)) {
+            *line = Line { points: self.points.get(a..b).unwrap_or(&[]), closed };
+        }
+        let mut rings: [&[Vec2]; R] = [&[]; R];
+        for (ring, &(a, b)) in rings.iter_mut().zip(self.ring_spans.iter().take(self.rings)) {
+            *ring = self.points.get(a..b).unwrap_or(&[]);
+        }
+        let input = TickInput {
+            now_s: self.now_s,
+            state: self.state,
+            seen: lines.get(..self.lines).unwrap_or(&[]),
+            obstacles: self.obstacles.get(..self.n_obstacles).unwrap_or(&[]),
+            messages: self.messages.get(..self.n_messages).unwrap_or(&[]),
+            initial_front: if self.rings > 0 { rings.get(..self.rings) } else { None },
+        };
+        f(&input)
+    }
+}
+
+struct Take<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Take<'a> {
+    fn bytes(&mut self, n: usize) -> Result<&'a [u8], Error> {
+        let b = self.bytes.get(self.at..self.at + n).ok_or(Error::Truncated)?;
+        self.at += n;
+        Ok(b)
+    }
+
+    fn u8(&mut self) -> Result<u8, Error> {
+        Ok(self.bytes(1)?.first().copied().unwrap_or(0))
+    }
+
+    fn u16(&mut self) -> Result<u16, Error> {
+        let b = self.bytes(2)?.try_into().map_err(|_| Error::Truncated)?;
+        Ok(u16::from_le_bytes(b))
+    }
+
+    fn u32(&mut self) -> Result<u32, Error> {
+        let b = self.bytes(4)?.try_into().map_err(|_| Error::Truncated)?;
+        Ok(u32::from_le_bytes(b))
+    }
+
+    fn f32(&mut self) -> Result<f32, Error> {
+        Ok(f32::from_bits(self.u32()?))
+    }
+
+    fn points_into(&mut self, dst: &mut [Vec2], at: usize) -> Result<usize, Error> {
+        let n = usize::from(self.u16()?);
+        let slots = dst.get_mut(at..at + n).ok_or(Error::Capacity)?;
+        for p in slots {
+            *p = Vec2::new(self.f32()?, self.f32()?);
+        }
+        Ok(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracker::Tracker;
+
+    fn ring(r: f32) -> Vec<Vec2> {
+        (0..120)
+            .map(|i| {
+                let a = i as f32 / 120.0 * core::f32::consts::TAU;
+                Vec2::new(3000.0 + r * a.cos(), 3000.0 + r * a.sin())
+            })
+            .collect()
+    }
+
+    /// Records a short flight, reads it back, and replays it through a fresh tracker: every
+    /// output must come out byte for byte as recorded (what the firmware checks on target).
+    #[test]
+    fn record_read_back_and_replay_bit_for_bit() {
+        let cfg = Config::default();
+        let mut live = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 11).unwrap());
+        let model = crate::uav::Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
+        let fp = cfg.camera.footprint().unwrap();
+        let mut buf = vec![0u8; 4 << 20];
+        let header = Header { id: 0, config: fingerprint(&cfg), seed: 11 };
+        let mut w = Writer::new(&mut buf, &header);
+        let mut state = State { position: Vec2::new(3000.0, 3500.0), speed_m_s: 18.0, heading_rad: 0.0 };
+        let mut teammate = crate::link::Message::new(1, 0, 0, state);
+        let mut ob = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 3 };
+        ob.vertices[..3].copy_from_slice(&[
+            Vec2::new(3500.0, 3400.0),
+            Vec2::new(3560.0, 3400.0),
+            Vec2::new(3530.0, 3460.0),
+        ]);
+        for t in 300..420 {
+            let truth = ring(400.0 + 0.5 * (t as f32 - 300.0));
+            let view = fp.at(&state);
+            let seen: Vec<Vec2> = truth.iter().copied().filter(|p| view.contains(*p)).collect();
+            let lines = if seen.len() >= 2 { vec![Line { points: &seen, closed: false }] } else { vec![] };
+            teammate.sequence += 1;
+            teammate.time_ms = t * 1000;
+            let msgs = [teammate.encode()];
+            let initial = [&truth[..]];
+            let obstacles = if (350..360).contains(&t) { vec![ob] } else { vec![] };
+            let input = TickInput {
+                now_s: t as f32,
+                state,
+                seen: &lines,
+                obstacles: &obstacles,
+                messages: &msgs,
+                initial_front: (t == 300).then_some(&initial[..]),
+            };
+            let out = live.step(&input).unwrap();
+            w.push(&input, &out);
+            state = model.step(&state, out.control).unwrap();
+        }
+        assert!(!w.overflowed());
+        let len = w.len();
+        let bytes = &buf[..len];
+
+        let mut reader = Reader::new(bytes).unwrap();
+        assert_eq!(reader.header, header);
+        let mut replay = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 11).unwrap());
+        let mut b: Box<Buffers<2048, 16, 4, 4>> = Box::default();
+        let mut ticks = 0;
+        while let Some(rec) = reader.next_into(&mut b) {
+            let recorded = rec.unwrap();
+            let out = b.with_input(|input| replay.step(input).unwrap());
+            assert_eq!(&encode_output(&out)[..], recorded, "tick {ticks}");
+            ticks += 1;
+        }
+        assert_eq!(ticks, 120);
+        // A truncated recording is an error, not a panic.
+        let mut short = Reader::new(&bytes[..len - 7]).unwrap();
+        let mut last = None;
+        while let Some(r) = short.next_into(&mut b) {
+            last = Some(r.map(|_| ()));
+        }
+        assert_eq!(last, Some(Err(Error::Truncated)));
+        assert_eq!(Reader::new(b"nope").err(), Some(Error::Header));
+    }
+}
