@@ -72,7 +72,7 @@ fn main() -> ! {
 fn run() -> Result<(), core::fmt::Error> {
     let host = hio::hstdout().map_err(|()| core::fmt::Error)?;
     let mut out = LineWriter { host, buf: [0; 160], len: 0 };
-    writeln!(out, "firetrack firmware-example: cortex-m4f mps2-an386")?;
+    writeln!(out, "firetrack firmware-example")?;
     firetrack_tests::parity::run(&mut out)?;
 
     let mut syst = cortex_m::Peripherals::take().ok_or(core::fmt::Error)?.SYST;

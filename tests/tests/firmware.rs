@@ -126,33 +126,58 @@ fn seen_runs(ring: &[Vec2], view: &firetrack_core::camera::View) -> Vec<Vec<Vec2
     runs
 }
 
+/// The boards the firmware runs on under QEMU.
+#[derive(Clone, Copy, Debug)]
+enum Board {
+    /// MPS2-AN386, Cortex-M4F (the default build of `.cargo/config.toml`).
+    M4,
+    /// MPS2-AN500, Cortex-M7 (same target, `-C target-cpu=cortex-m7`).
+    M7,
+}
+
+impl Board {
+    fn qemu(self) -> [&'static str; 4] {
+        match self {
+            Board::M4 => ["-cpu", "cortex-m4", "-machine", "mps2-an386"],
+            Board::M7 => ["-cpu", "cortex-m7", "-machine", "mps2-an500"],
+        }
+    }
+}
+
 /// Builds the firmware (release) into its own target directory and returns the ELF.
-fn build_firmware(recording: &Path) -> PathBuf {
+fn build_firmware(recording: &Path, board: Board) -> PathBuf {
     let dir = firmware_dir();
-    let target_dir = dir.join("target");
+    let target_dir = dir.join(match board {
+        Board::M4 => "target",
+        Board::M7 => "target-m7",
+    });
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     // Cargo finds `.cargo/config.toml` (target, rustflags) from the working directory.
-    let status = Command::new(cargo)
-        .current_dir(&dir)
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(&dir)
         .args(["build", "--release", "--locked"])
         .env("CARGO_TARGET_DIR", &target_dir)
         .env("FIRETRACK_RECORDING", recording)
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
-        .env_remove("CARGO_BUILD_TARGET")
-        .status()
-        .expect("cannot run cargo to build the firmware");
+        .env_remove("CARGO_BUILD_TARGET");
+    if let Board::M7 = board {
+        // RUSTFLAGS replaces the config's rustflags: repeat the linker script.
+        cmd.env("RUSTFLAGS", "-C link-arg=-Tlink.x -C target-cpu=cortex-m7");
+    }
+    let status = cmd.status().expect("cannot run cargo to build the firmware");
     assert!(status.success(), "firmware build failed: {status}");
     target_dir.join("thumbv7em-none-eabihf/release/firetrack-firmware-example")
 }
 
 /// Runs the ELF under QEMU (MPS2-AN386, -icount shift=0) and returns (exit code, stdout).
-fn run_qemu(elf: &Path) -> (i32, String) {
+fn run_qemu(elf: &Path, board: Board) -> (i32, String) {
     let out_path = std::env::temp_dir().join(format!("firetrack-fw-{}.out", std::process::id()));
     // Output goes to a file: QEMU's semihosting write retries forever on a closed pipe.
     let out_file = std::fs::File::create(&out_path).expect("cannot create the QEMU output file");
     let mut child = Command::new("qemu-system-arm")
-        .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+        .args(board.qemu())
+        .arg("-nographic")
         .args(["-semihosting-config", "enable=on,target=native", "-icount", "shift=0", "-kernel"])
         .arg(elf)
         .stdin(Stdio::null())
@@ -219,8 +244,8 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     let rec_path = firmware_dir().join("target/recording.bin");
     std::fs::create_dir_all(rec_path.parent().unwrap()).unwrap();
     std::fs::write(&rec_path, &recording).unwrap();
-    let elf = build_firmware(&rec_path);
-    let (code, first) = run_qemu(&elf);
+    let elf = build_firmware(&rec_path, Board::M4);
+    let (code, first) = run_qemu(&elf, Board::M4);
     assert_eq!(code, 0, "firmware exited with {code}; output:\n{first}");
     assert!(first.lines().any(|l| l == "done"), "firmware did not finish:\n{first}");
 
@@ -261,7 +286,7 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     assert!(hi <= 20_000_000, "planning step took {hi} instructions");
     assert!(hi as f64 / lo as f64 <= 1.01, "planning steps vary: {lo}..{hi}");
 
-    let (code, second) = run_qemu(&elf);
+    let (code, second) = run_qemu(&elf, Board::M4);
     assert_eq!(code, 0);
     assert_eq!(
         value_after(&first, "uav_step_instructions"),
@@ -275,10 +300,28 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     // The full tracker, replayed from the host's recording: every output bit-identical.
     let replayed = first.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{first}"));
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{first}");
-    for line in first
-        .lines()
-        .filter(|l| l.starts_with("timing ") || l.starts_with("memory ") || l.starts_with("replay"))
-    {
-        println!("{line}");
+    let plan_counts = |t: &str| {
+        t.lines().filter(|l| l.starts_with("timing plan_step")).map(String::from).collect::<Vec<_>>()
+    };
+    assert_eq!(plan_counts(&first), plan_counts(&second), "planning counts differ between runs");
+    let reported = |t: &str| {
+        t.lines()
+            .filter(|l| l.starts_with("timing ") || l.starts_with("memory ") || l.starts_with("replay"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    for line in reported(&first) {
+        println!("m4 {line}");
+    }
+
+    // The Cortex-M7 build computes the same bits.
+    let elf7 = build_firmware(&rec_path, Board::M7);
+    let (code, m7) = run_qemu(&elf7, Board::M7);
+    assert_eq!(code, 0, "M7 firmware exited with {code}; output:\n{m7}");
+    assert_eq!(results(&m7), target_lines, "M7 results differ from the M4F's");
+    let replayed = m7.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{m7}"));
+    assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "M7: {m7}");
+    for line in reported(&m7) {
+        println!("m7 {line}");
     }
 }
