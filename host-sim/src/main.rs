@@ -28,6 +28,14 @@ enum Command {
         #[command(subcommand)]
         command: Box<cli::fire::Command>,
     },
+    /// Fly a team of UAVs over a fire, each with its own flight computer: metrics in
+    /// summary.json, an MCAP log for Foxglove, trajectory and control plots.
+    Simulate(Box<cli::simulate::SimulateArgs>),
+    /// Built-in scenarios as scenario files (TOML) for `simulate --config`.
+    Scenario {
+        #[command(subcommand)]
+        command: cli::scenario::Command,
+    },
 }
 
 #[derive(Subcommand)]
@@ -70,5 +78,7 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Fire { command } => cli::fire::run(*command),
+        Command::Simulate(args) => cli::simulate::run(*args),
+        Command::Scenario { command } => cli::scenario::run(command),
     }
 }

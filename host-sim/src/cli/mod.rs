@@ -6,3 +6,5 @@
 
 pub mod fire;
 pub mod output;
+pub mod scenario;
+pub mod simulate;

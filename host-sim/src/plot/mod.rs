@@ -1,4 +1,5 @@
-//! Plots for people: fire fronts at chosen times drawn over each other, as PNG or SVG.
+//! Plots for people: fire fronts at chosen times drawn over each other, and the simulation's
+//! trajectories and controls ([`sim`]), as PNG or SVG.
 //!
 //! Each front is drawn in its own colour (the Okabe–Ito palette, which stays distinct for
 //! colour-blind readers, while there are at most [`PALETTE`]`.len()` fronts; evenly spaced hues
@@ -26,6 +27,7 @@
 //! assert!(svg.contains("200 s"));
 //! ```
 
+pub mod sim;
 pub mod typeset;
 
 use std::fmt;

@@ -1,0 +1,372 @@
+//! `firetrack simulate`: fly a team of UAVs over a fire, each with its own flight computer;
+//! write the summary, the MCAP log and the plots.
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::builder::PossibleValuesParser;
+use clap::{ArgGroup, Args};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use firetrack_sim::fire::scenario::Scenario;
+use firetrack_sim::plot::sim::{Controls, Track};
+use firetrack_sim::plot::{self, Format, format_time_s};
+use firetrack_sim::sim::mcap_out::McapLog;
+use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
+use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
+use firetrack_sim::sim::summary::{Summary, Timings};
+use firetrack_sim::sim::truth::{Source, Truth};
+use firetrack_sim::sim::{self, Nothing, Observer, Outcome, Setup};
+
+use super::output::{Staged, commit_all};
+
+/// Boundaries of the trajectory plots' time windows, s (the dissertation's Figures 25, 28 and
+/// 39–42); the run's start and end close the first and last window.
+pub const WINDOW_BOUNDS_S: [f64; 3] = [2400.0, 6000.0, 10_800.0];
+
+const EXAMPLES: &str = "\
+Examples:
+  firetrack simulate --scenario three-zones --out run/
+  firetrack simulate --scenario three-zones --uavs 3 --policy greedy --seed 7 --out greedy/
+  firetrack simulate --fire three-zones.asc --end-s 6000 --quiet --out asc-run/
+  firetrack scenario show three-zones > mission.toml      # edit, then:
+  firetrack simulate --config mission.toml --out mission/";
+
+/// Options of `simulate`.
+#[derive(Args, Debug)]
+#[command(after_help = EXAMPLES)]
+#[command(group(ArgGroup::new("source").args(["scenario", "fire", "fronts"]).multiple(false)))]
+pub struct SimulateArgs {
+    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`).
+    #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
+    scenario: Option<String>,
+    /// Arrival-time raster (ESRI ASCII grid) to replay; contoured every 10 s.
+    #[arg(long, value_name = "FILE.asc")]
+    fire: Option<PathBuf>,
+    /// Fire fronts CSV (t_s,ring,x_m,y_m; plain or gzipped) to replay.
+    #[arg(long, value_name = "FILE.csv")]
+    fronts: Option<PathBuf>,
+    /// Scenario file (TOML, as `firetrack scenario show` prints): fire, UAVs, datalink,
+    /// obstacles, flight configuration. The flags here override it.
+    #[arg(long, value_name = "FILE.toml")]
+    config: Option<PathBuf>,
+    /// UAVs in the team, 1 to 8 [default: the scenario file's, else 2].
+    #[arg(long, value_name = "N", value_parser = parse_uavs)]
+    uavs: Option<usize>,
+    /// Last tick, s since ignition [default: the fire's horizon]. The run starts at 300 s.
+    #[arg(long = "end-s", value_name = "SECONDS", value_parser = parse_time)]
+    end_s: Option<f64>,
+    /// Seed of every random draw (camera disturbance, datalink faults, network initialisation)
+    /// [default: the scenario file's, else 1].
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// How every UAV chooses its control [default: the scenario file's, else firetrack].
+    #[arg(long, value_enum, value_name = "POLICY")]
+    policy: Option<Policy>,
+    /// Directory for summary.json, run.mcap and the plots (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write no plots (only summary.json and run.mcap).
+    #[arg(long)]
+    no_plots: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn parse_uavs(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_UAVS).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number of UAVs from 1 to {MAX_UAVS}, found `{}`", text.trim())),
+    }
+}
+
+fn parse_time(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a time >= 0 s, found `{}`", text.trim())),
+    }
+}
+
+/// The files a run writes into `--out`.
+struct Outputs {
+    dir: PathBuf,
+    summary: Staged,
+    mcap: Staged,
+}
+
+impl Outputs {
+    fn new(dir: &Path) -> Result<Self, String> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(format!("--out {}: is not a directory", dir.display()));
+        }
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("--out {}: cannot create the directory: {e}", dir.display()))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            summary: Staged::new("--out", &dir.join("summary.json"))?,
+            mcap: Staged::new("--out", &dir.join("run.mcap"))?,
+        })
+    }
+}
+
+/// Runs `simulate`.
+pub fn run(args: SimulateArgs) -> Result<(), String> {
+    let wall = Instant::now();
+    let file = match &args.config {
+        Some(p) => scenario_toml::load(p)?,
+        None => ScenarioFile::default(),
+    };
+    let source = if let Some(name) = &args.scenario {
+        Some(Source::Builtin(name.clone()))
+    } else if let Some(p) = &args.fire {
+        Some(Source::Asc(p.clone()))
+    } else {
+        args.fronts.as_ref().map(|p| Source::Fronts(p.clone()))
+    };
+    let over = Overrides { source, uavs: args.uavs, end_s: args.end_s, seed: args.seed, policy: args.policy };
+    if let Some(dir) = &args.out
+        && dir.exists()
+        && !dir.is_dir()
+    {
+        return Err(format!("--out {}: is not a directory", dir.display()));
+    }
+    let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
+    // The directory is made only once the run is known to be possible.
+    let outputs = args.out.as_deref().map(Outputs::new).transpose()?;
+    let (setup, mut truth) = (resolved.setup, resolved.truth);
+
+    let ticks = setup.ticks();
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::with_draw_target(Some(ticks), ProgressDrawTarget::stderr_with_hz(10));
+        let style = ProgressStyle::with_template("{prefix} [{wide_bar}] {pos}/{len} ticks {msg} {eta} left")
+            .map(|s| s.progress_chars("=> "))
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+        bar.set_style(style);
+        bar.set_prefix(setup.name.clone());
+        bar
+    };
+    let mut progress = |t_s: f64| {
+        bar.inc(1);
+        if (t_s as u64).is_multiple_of(60) {
+            bar.set_message(format!("(t = {} s),", format_time_s(t_s)));
+        }
+    };
+
+    let (outcome, log_finish_s) = match &outputs {
+        Some(out) => {
+            let f = File::create(out.mcap.path()).map_err(|e| out.mcap.failed(&e))?;
+            let mut log = McapLog::create(BufWriter::with_capacity(1 << 20, f), setup.uavs.len())
+                .map_err(|e| out.mcap.failed(&e))?;
+            let outcome = sim::run(&setup, &mut truth, &mut log as &mut dyn Observer, &mut progress)?;
+            let t = Instant::now();
+            let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
+            w.flush().map_err(|e| out.mcap.failed(&e))?;
+            (outcome, t.elapsed().as_secs_f64())
+        }
+        None => (sim::run(&setup, &mut truth, &mut Nothing, &mut progress)?, 0.0),
+    };
+    bar.finish_and_clear();
+
+    let t = Instant::now();
+    let plots = match &outputs {
+        Some(out) if !args.no_plots => draw_plots(&setup, &outcome, &mut truth, &out.dir)?,
+        _ => Vec::new(),
+    };
+    let plots_s = t.elapsed().as_secs_f64();
+
+    let simulated_s = setup.end_s - setup.start_s;
+    let wall_s = wall.elapsed().as_secs_f64();
+    let timings = Timings {
+        wall_s,
+        fire_s: resolved.fire_s,
+        run: outcome.timings,
+        log_finish_s,
+        plots_s,
+        fronts_extracted: truth.extraction_cost().0,
+        real_time_factor: simulated_s / wall_s.max(1e-9),
+        real_time_factor_loop: simulated_s / outcome.timings.loop_s.max(1e-9),
+    };
+    let summary = Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), timings);
+
+    let mut written = Vec::new();
+    if let Some(out) = outputs {
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+        out.summary.write_bytes(format!("{json}\n").as_bytes())?;
+        let mcap_bytes = std::fs::metadata(out.mcap.path()).map(|m| m.len()).unwrap_or(0);
+        written.push(format!("{} ({:.1} MB)", out.mcap.dest().display(), mcap_bytes as f64 / 1e6));
+        written.push(out.summary.dest().display().to_string());
+        let mut staged = vec![out.summary, out.mcap];
+        written.extend(plots.iter().map(|p| p.dest().display().to_string()));
+        staged.extend(plots);
+        commit_all(staged)?;
+    }
+    print_report(&setup, &summary, &written)
+}
+
+fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), String> {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let m = &s.metrics;
+    let policies = {
+        let mut p = s.scenario.policies.clone();
+        p.dedup();
+        p.join(", ")
+    };
+    let _ = writeln!(
+        o,
+        "{}: {} UAV(s) ({policies}), {} … {} s, seed {}: {} ticks in {:.2} s wall (real-time factor {:.0})",
+        setup.name,
+        setup.uavs.len(),
+        format_time_s(setup.start_s),
+        format_time_s(setup.end_s),
+        setup.seed,
+        s.scenario.ticks,
+        s.timings.wall_s,
+        s.timings.real_time_factor
+    );
+    let sep = m.min_separation_m.map_or_else(|| "-".to_owned(), |d| format!("{d:.0} m"));
+    let _ = writeln!(
+        o,
+        "  front freshness mean {:.1} % (last {:.1} %), no fire in view {:.1} % of the time, min separation {sep}",
+        100.0 * m.freshness.mean,
+        100.0 * m.freshness.last,
+        100.0 * m.no_fire_in_view_share
+    );
+    let _ = writeln!(
+        o,
+        "  obstacle incursions {}, control-limit violations {}, modes track {} / nearest {} / reflex {} / hold {}",
+        m.obstacle_incursions,
+        m.control_limit_violations,
+        m.modes.track,
+        m.modes.nearest,
+        m.modes.reflex,
+        m.modes.hold
+    );
+    let l = &s.datalink.link;
+    let r = &s.datalink.received;
+    let _ = writeln!(
+        o,
+        "  datalink: {} sent, {} delivered, {} dropped, {} corrupted; receivers accepted {}, rejected {} corrupt, {} stale, {} replayed",
+        l.sent, l.delivered, l.dropped, l.corrupted, r.accepted, r.corrupt, r.stale, r.replayed
+    );
+    for note in &s.notes {
+        let _ = writeln!(o, "  note: {note}");
+    }
+    for w in written {
+        let _ = writeln!(o, "wrote {w}");
+    }
+    super::scenario::print_out(&o)
+}
+
+/// The trajectory windows of a run from `start` to `end`: `[start, 2400, 6000, 10800, end]`
+/// with the bounds outside the run left out.
+pub fn windows(start_s: f64, end_s: f64) -> Vec<(f64, f64)> {
+    let mut bounds = vec![start_s];
+    bounds.extend(WINDOW_BOUNDS_S.iter().copied().filter(|&b| b > start_s && b < end_s));
+    bounds.push(end_s);
+    bounds.windows(2).map(|w| (w[0], w[1])).filter(|(a, b)| b > a).collect()
+}
+
+fn draw_plots(
+    setup: &Setup,
+    outcome: &Outcome,
+    truth: &mut Truth,
+    dir: &Path,
+) -> Result<Vec<Staged>, String> {
+    let mut out = Vec::new();
+    let n = setup.uavs.len();
+    let map = &setup.flight.map;
+    let mut extent: plot::Bounds = ((0.0, 0.0), (f64::from(map.width_m), f64::from(map.height_m)));
+    for p in outcome.tracks.iter().flatten() {
+        let (x, y) = (f64::from(p.state.position.x), f64::from(p.state.position.y));
+        extent = ((extent.0.0.min(x), extent.0.1.min(y)), (extent.1.0.max(x), extent.1.1.max(y)));
+    }
+    for (t0, t1) in windows(setup.start_s, setup.end_s) {
+        let front = truth.front_at(t1);
+        let tracks: Vec<Track> = outcome
+            .tracks
+            .iter()
+            .enumerate()
+            .map(|(k, track)| Track {
+                label: format!("uav{} ({})", k + 1, setup.uavs[k].policy.name()),
+                points_m: track
+                    .iter()
+                    .filter(|p| p.t_s >= t0 && p.t_s <= t1)
+                    .map(|p| (f64::from(p.state.position.x), f64::from(p.state.position.y)))
+                    .collect(),
+            })
+            .collect();
+        let obstacles: Vec<Vec<(f64, f64)>> = setup
+            .obstacles
+            .iter()
+            .filter(|o| o.from_s < t1 && o.to_s > t0)
+            .map(|o| o.vertices.iter().map(|v| (v[0], v[1])).collect())
+            .collect();
+        let name = format!("trajectories-{}-{}s.png", format_time_s(t0), format_time_s(t1));
+        let options = plot::Options {
+            format: Format::Png,
+            size_px: (1000, 800),
+            title: format!("{}: trajectories {} – {} s", setup.name, format_time_s(t0), format_time_s(t1)),
+            extent_m: Some(extent),
+        };
+        let bytes = plot::sim::trajectories(&front, &tracks, &obstacles, &options)
+            .map_err(|e| format!("{name}: {e}"))?;
+        let staged = Staged::new("--out", &dir.join(&name))?;
+        staged.write_bytes(&bytes)?;
+        out.push(staged);
+    }
+    let limits = setup.flight.uav.limits;
+    for (k, track) in outcome.tracks.iter().enumerate() {
+        if track.is_empty() {
+            continue;
+        }
+        let c = Controls {
+            label: format!("uav{}", k + 1),
+            colour: (k, n),
+            samples: track
+                .iter()
+                .map(|p| (p.t_s, f64::from(p.control.accel_m_s2), f64::from(p.control.bank_rad)))
+                .collect(),
+            accel_limits: (f64::from(limits.accel_min_m_s2), f64::from(limits.accel_max_m_s2)),
+            bank_max_rad: f64::from(limits.bank_max_rad),
+        };
+        let name = format!("controls-uav{}.png", k + 1);
+        let options = plot::Options {
+            format: Format::Png,
+            size_px: (1200, 700),
+            title: format!(
+                "{}: uav{} ({}) control variables",
+                setup.name,
+                k + 1,
+                setup.uavs[k].policy.name()
+            ),
+            extent_m: None,
+        };
+        let bytes = plot::sim::controls(&c, &options).map_err(|e| format!("{name}: {e}"))?;
+        let staged = Staged::new("--out", &dir.join(&name))?;
+        staged.write_bytes(&bytes)?;
+        out.push(staged);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_follow_the_dissertation() {
+        assert_eq!(
+            windows(300.0, 18_000.0),
+            vec![(300.0, 2400.0), (2400.0, 6000.0), (6000.0, 10_800.0), (10_800.0, 18_000.0)]
+        );
+        assert_eq!(windows(300.0, 1500.0), vec![(300.0, 1500.0)]);
+        assert_eq!(windows(300.0, 300.0), Vec::<(f64, f64)>::new());
+        assert!(parse_uavs("9").is_err() && parse_uavs("0").is_err() && parse_uavs("3") == Ok(3));
+    }
+}

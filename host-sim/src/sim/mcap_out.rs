@@ -1,0 +1,616 @@
+//! The run's log as MCAP, for Foxglove: the scene in a `map` frame and every UAV's state,
+//! control and report.
+//!
+//! Channels (JSON messages, `jsonschema` schemas; log time = simulated time since ignition):
+//!
+//! | topic | schema | when |
+//! | --- | --- | --- |
+//! | `/fire` | `foxglove.SceneUpdate` | every [`SCENE_INTERVAL_S`]: true front (line loops), active obstacles |
+//! | `/uavK/scene` | `foxglove.SceneUpdate` | every [`SCENE_INTERVAL_S`]: pose (arrow), footprint, planned path, belief map |
+//! | `/uavK/state` | `firetrack.UavState` | every tick |
+//! | `/uavK/control` | `firetrack.Control` | every tick |
+//! | `/uavK/report` | `firetrack.Report` | every tick |
+//! | `/metrics` | `firetrack.Metrics` | every [`SCENE_INTERVAL_S`] |
+//!
+//! `K` is the UAV's number, 1-based. The scene goes out every 10 s rather than every tick to
+//! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (about 10 MB).
+//! Chunks are zstd-compressed (level 1, the fastest) on the calling thread. Coordinates are written to 0.1 m.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use firetrack_core::Vec2;
+use firetrack_core::tracker::Mode;
+use serde::Serialize;
+
+use super::{Observer, Tick, UavTick};
+use crate::plot;
+
+/// Time between two scene updates, s.
+pub const SCENE_INTERVAL_S: f64 = 10.0;
+
+/// The Foxglove schema the scene channels carry.
+pub const SCENE_UPDATE_SCHEMA: &str = include_str!("../../schemas/foxglove/SceneUpdate.json");
+/// Schemas of the plain JSON channels: `(name, document)`.
+pub const FIRETRACK_SCHEMAS: [(&str, &str); 4] = [
+    ("firetrack.UavState", include_str!("../../schemas/firetrack/UavState.json")),
+    ("firetrack.Control", include_str!("../../schemas/firetrack/Control.json")),
+    ("firetrack.Report", include_str!("../../schemas/firetrack/Report.json")),
+    ("firetrack.Metrics", include_str!("../../schemas/firetrack/Metrics.json")),
+];
+
+/// The frame every scene entity is in.
+pub const FRAME: &str = "map";
+
+struct UavChannels {
+    scene: u16,
+    state: u16,
+    control: u16,
+    report: u16,
+}
+
+/// An MCAP log being written.
+pub struct McapLog<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    fire: u16,
+    metrics: u16,
+    uavs: Vec<UavChannels>,
+    sequence: BTreeMap<u16, u32>,
+    next_scene_s: Option<f64>,
+    freshness: f64,
+    colours: Vec<Colour>,
+    buf: Vec<u8>,
+}
+
+impl<W: Write + Seek> McapLog<W> {
+    /// Starts a log for a team of `uavs` on `w`.
+    ///
+    /// # Errors
+    /// The MCAP writer's message.
+    pub fn create(w: W, uavs: usize) -> Result<Self, String> {
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
+            .profile("")
+            .library(format!("firetrack {}", env!("CARGO_PKG_VERSION")));
+        let mut writer = options.create(w).map_err(err)?;
+        let scene = writer
+            .add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())
+            .map_err(err)?;
+        let mut ids = [0u16; 4];
+        for (id, (name, doc)) in ids.iter_mut().zip(FIRETRACK_SCHEMAS) {
+            *id = writer.add_schema(name, "jsonschema", doc.as_bytes()).map_err(err)?;
+        }
+        let [state, control, report, metrics] = ids;
+        let none = BTreeMap::new();
+        let fire = writer.add_channel(scene, "/fire", "json", &none).map_err(err)?;
+        let metrics = writer.add_channel(metrics, "/metrics", "json", &none).map_err(err)?;
+        let mut channels = Vec::with_capacity(uavs);
+        for k in 1..=uavs {
+            channels.push(UavChannels {
+                scene: writer.add_channel(scene, &format!("/uav{k}/scene"), "json", &none).map_err(err)?,
+                state: writer.add_channel(state, &format!("/uav{k}/state"), "json", &none).map_err(err)?,
+                control: writer
+                    .add_channel(control, &format!("/uav{k}/control"), "json", &none)
+                    .map_err(err)?,
+                report: writer.add_channel(report, &format!("/uav{k}/report"), "json", &none).map_err(err)?,
+            });
+        }
+        let colours = (0..uavs).map(|k| Colour::rgb(plot::colour(k, uavs), 1.0)).collect();
+        Ok(Self {
+            writer,
+            fire,
+            metrics,
+            uavs: channels,
+            sequence: BTreeMap::new(),
+            next_scene_s: None,
+            freshness: 0.0,
+            colours,
+            buf: Vec::with_capacity(1 << 16),
+        })
+    }
+
+    /// Ends the log: writes the summary and returns the writer's output.
+    ///
+    /// # Errors
+    /// The MCAP writer's message.
+    pub fn finish(mut self) -> Result<W, String> {
+        self.writer.finish().map_err(err)?;
+        Ok(self.writer.into_inner())
+    }
+
+    fn put<T: Serialize>(&mut self, channel: u16, t_s: f64, message: &T) -> Result<(), String> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, message).map_err(|e| e.to_string())?;
+        let seq = self.sequence.entry(channel).or_insert(0);
+        *seq += 1;
+        let time = nanos(t_s);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time: time,
+            publish_time: time,
+        };
+        self.writer.write_to_known_channel(&header, &self.buf).map_err(err)
+    }
+
+    fn uav_messages(&mut self, t_s: f64, u: &UavTick<'_>) -> Result<(), String> {
+        let ch = &self.uavs[u.id];
+        let (state_ch, control_ch, report_ch) = (ch.state, ch.control, ch.report);
+        let uav = u.id + 1;
+        let s = &u.state;
+        self.put(
+            state_ch,
+            t_s,
+            &StateMsg {
+                t_s,
+                uav,
+                x_m: dm(s.position.x),
+                y_m: dm(s.position.y),
+                speed_m_s: f64::from(s.speed_m_s),
+                heading_rad: f64::from(s.heading_rad),
+            },
+        )?;
+        let c = u.output.control;
+        let control = ControlMsg {
+            t_s,
+            uav,
+            accel_m_s2: f64::from(c.accel_m_s2),
+            bank_rad: f64::from(c.bank_rad),
+            within_limits: u.within_limits,
+        };
+        self.put(control_ch, t_s, &control)?;
+        let r = &u.output.report;
+        let retraining = r.predictor.and_then(|p| match p.slice.status {
+            firetrack_core::predict::Status::Finished(o) => {
+                Some(if o.swapped { "swapped" } else { "finished" })
+            }
+            _ => p.started.map(|_| "started"),
+        });
+        let report = ReportMsg {
+            t_s,
+            uav,
+            mode: match r.mode {
+                Mode::Track => "track",
+                Mode::Nearest => "nearest",
+                Mode::Reflex => "reflex",
+                Mode::Hold => "hold",
+            },
+            seen_points: u.seen_points,
+            map_points: r.map_points,
+            targets: r.targets,
+            reduced: r.reduced,
+            map_degraded: r.map_degraded,
+            advanced: r.advanced,
+            retraining,
+            obstacles: r.obstacles,
+            plan: r.plan.map(|p| PlanMsg {
+                iterations: p.iterations,
+                cost_evaluations: p.cost_evaluations,
+                gradient_evaluations: p.gradient_evaluations,
+                cost: Some(f64::from(p.cost)).filter(|c| c.is_finite()),
+                converged: p.exit == firetrack_core::plan::Exit::Converged,
+            }),
+            link: LinkMsg {
+                accepted: r.link.accepted,
+                corrupt: r.link.corrupt,
+                stale: r.link.stale,
+                replayed: r.link.replayed,
+                unknown_sender: r.link.unknown_sender,
+            },
+        };
+        self.put(report_ch, t_s, &report)
+    }
+
+    fn scene(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        let t_s = tick.t_s;
+        let stamp = Time::at(t_s);
+        // The fire: the true front and the obstacles that exist now.
+        let front_lines = tick.frame.rings().map(|r| Line::closed(r.iter().copied(), 6.0, FIRE)).collect();
+        let obstacle_lines = tick
+            .obstacles
+            .iter()
+            .map(|o| {
+                Line::closed(o.vertices.iter().map(|v| Vec2::new(v[0] as f32, v[1] as f32)), 4.0, OBSTACLE)
+            })
+            .collect();
+        let texts = tick
+            .obstacles
+            .iter()
+            .map(|o| {
+                let (sx, sy) = o.vertices.iter().fold((0.0, 0.0), |a, v| (a.0 + v[0], a.1 + v[1]));
+                let n = o.vertices.len().max(1) as f64;
+                Text::new(Vec2::new((sx / n) as f32, (sy / n) as f32), &o.name, OBSTACLE)
+            })
+            .collect();
+        let fire = SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![
+                Entity::new(stamp, "true_front", front_lines),
+                Entity { texts, ..Entity::new(stamp, "obstacles", obstacle_lines) },
+            ],
+        };
+        self.put(self.fire, t_s, &fire)?;
+
+        for u in tick.uavs {
+            let k = u.id + 1;
+            let colour = self.colours[u.id];
+            let s = &u.state;
+            let (sin, cos) = (0.5 * s.heading_rad).sin_cos();
+            let arrow = Arrow {
+                pose: Pose {
+                    position: P3::of(s.position, 200),
+                    orientation: Quaternion { x: 0.0, y: 0.0, z: f64::from(sin), w: f64::from(cos) },
+                },
+                shaft_length: 80.0,
+                shaft_diameter: 20.0,
+                head_length: 40.0,
+                head_diameter: 50.0,
+                color: colour,
+            };
+            let mut plan: Vec<Vec2> = vec![s.position];
+            plan.extend_from_slice(u.output.plan.positions());
+            let belief_colour = Colour { a: 0.8, ..colour };
+            let belief = u
+                .computer
+                .map()
+                .rings()
+                .map(|r| Line::closed(r.iter().map(|p| p.position), 3.0, belief_colour))
+                .collect();
+            let pose = Entity {
+                arrows: vec![arrow],
+                texts: vec![Text::new(s.position, &format!("uav{k}"), colour)],
+                ..Entity::new(stamp, &format!("uav{k}/pose"), Vec::new())
+            };
+            let update = SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![
+                    pose,
+                    Entity::new(
+                        stamp,
+                        &format!("uav{k}/footprint"),
+                        vec![Line::closed(u.footprint.iter().copied(), 3.0, colour)],
+                    ),
+                    Entity::new(
+                        stamp,
+                        &format!("uav{k}/plan"),
+                        vec![Line::strip(plan.iter().copied(), 4.0, colour)],
+                    ),
+                    Entity::new(stamp, &format!("uav{k}/belief"), belief),
+                ],
+            };
+            self.put(self.uavs[u.id].scene, t_s, &update)?;
+        }
+
+        let metrics = MetricsMsg {
+            t_s,
+            freshness: self.freshness,
+            fire_in_view: tick.fire_in_view,
+            no_fire_in_view_s: tick.no_fire_in_view_s,
+            min_separation_m: tick.min_separation_m,
+            uavs_flying: tick.uavs.len(),
+        };
+        self.put(self.metrics, t_s, &metrics)
+    }
+}
+
+impl<W: Write + Seek> Observer for McapLog<W> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        if let Some(f) = tick.freshness {
+            self.freshness = f;
+        }
+        for u in tick.uavs {
+            self.uav_messages(tick.t_s, u)?;
+        }
+        if self.next_scene_s.is_none_or(|t| tick.t_s + 1e-9 >= t) {
+            self.scene(tick)?;
+            let base = self.next_scene_s.unwrap_or(tick.t_s);
+            self.next_scene_s = Some(base + SCENE_INTERVAL_S);
+        }
+        Ok(())
+    }
+}
+
+fn err(e: mcap::McapError) -> String {
+    format!("MCAP: {e}")
+}
+
+fn nanos(t_s: f64) -> u64 {
+    (t_s.max(0.0) * 1e9).round() as u64
+}
+
+fn dm(v: f32) -> f64 {
+    (f64::from(v) * 10.0).round() / 10.0
+}
+
+// ---------------------------------------------------------------------------------------------
+// Messages. Field names and nesting follow the schemas exactly; empty arrays are written, as
+// the Foxglove schemas require every field.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Serialize)]
+struct StateMsg {
+    t_s: f64,
+    uav: usize,
+    x_m: f64,
+    y_m: f64,
+    speed_m_s: f64,
+    heading_rad: f64,
+}
+
+#[derive(Serialize)]
+struct ControlMsg {
+    t_s: f64,
+    uav: usize,
+    accel_m_s2: f64,
+    bank_rad: f64,
+    within_limits: bool,
+}
+
+#[derive(Serialize)]
+struct PlanMsg {
+    iterations: u32,
+    cost_evaluations: u32,
+    gradient_evaluations: u32,
+    cost: Option<f64>,
+    converged: bool,
+}
+
+#[derive(Serialize)]
+struct LinkMsg {
+    accepted: u32,
+    corrupt: u32,
+    stale: u32,
+    replayed: u32,
+    unknown_sender: u32,
+}
+
+#[derive(Serialize)]
+struct ReportMsg {
+    t_s: f64,
+    uav: usize,
+    mode: &'static str,
+    seen_points: usize,
+    map_points: u32,
+    targets: u32,
+    reduced: bool,
+    map_degraded: bool,
+    advanced: bool,
+    retraining: Option<&'static str>,
+    obstacles: u8,
+    plan: Option<PlanMsg>,
+    link: LinkMsg,
+}
+
+#[derive(Serialize)]
+struct MetricsMsg {
+    t_s: f64,
+    freshness: f64,
+    fire_in_view: bool,
+    no_fire_in_view_s: f64,
+    min_separation_m: Option<f64>,
+    uavs_flying: usize,
+}
+
+#[derive(Clone, Copy, Serialize)]
+struct Time {
+    sec: u64,
+    nsec: u32,
+}
+
+impl Time {
+    fn at(t_s: f64) -> Self {
+        let ns = nanos(t_s);
+        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
+    }
+
+    const ZERO: Self = Self { sec: 0, nsec: 0 };
+}
+
+#[derive(Clone, Copy, Serialize)]
+struct Colour {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+impl Colour {
+    fn rgb((r, g, b): (u8, u8, u8), a: f64) -> Self {
+        let c = |v: u8| (f64::from(v) / 255.0 * 1000.0).round() / 1000.0;
+        Self { r: c(r), g: c(g), b: c(b), a }
+    }
+}
+
+const FIRE: Colour = Colour { r: 0.9, g: 0.1, b: 0.0, a: 1.0 };
+const OBSTACLE: Colour = Colour { r: 0.1, g: 0.1, b: 0.1, a: 1.0 };
+
+#[derive(Clone, Copy, Serialize)]
+struct P3 {
+    x: f64,
+    y: f64,
+    /// Height, whole metres (written as an integer: cheaper, and a JSON number all the same).
+    z: i32,
+}
+
+impl P3 {
+    fn of(p: Vec2, z: i32) -> Self {
+        Self { x: dm(p.x), y: dm(p.y), z }
+    }
+}
+
+#[derive(Serialize)]
+struct Quaternion {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+#[derive(Serialize)]
+struct Pose {
+    position: P3,
+    orientation: Quaternion,
+}
+
+impl Pose {
+    fn identity() -> Self {
+        Self {
+            position: P3 { x: 0.0, y: 0.0, z: 0 },
+            orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 },
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Line {
+    /// 0 line strip, 1 line loop.
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<P3>,
+    color: Colour,
+    colors: [Colour; 0],
+    indices: [u32; 0],
+}
+
+impl Line {
+    fn new(kind: u8, points: impl Iterator<Item = Vec2>, thickness: f64, color: Colour) -> Self {
+        Self {
+            kind,
+            pose: Pose::identity(),
+            thickness,
+            scale_invariant: true,
+            points: points.map(|p| P3::of(p, 0)).collect(),
+            color,
+            colors: [],
+            indices: [],
+        }
+    }
+
+    fn closed(points: impl Iterator<Item = Vec2>, thickness: f64, color: Colour) -> Self {
+        Self::new(1, points, thickness, color)
+    }
+
+    fn strip(points: impl Iterator<Item = Vec2>, thickness: f64, color: Colour) -> Self {
+        Self::new(0, points, thickness, color)
+    }
+}
+
+#[derive(Serialize)]
+struct Arrow {
+    pose: Pose,
+    shaft_length: f64,
+    shaft_diameter: f64,
+    head_length: f64,
+    head_diameter: f64,
+    color: Colour,
+}
+
+#[derive(Serialize)]
+struct Text {
+    pose: Pose,
+    billboard: bool,
+    font_size: f64,
+    scale_invariant: bool,
+    color: Colour,
+    text: String,
+}
+
+impl Text {
+    fn new(at: Vec2, text: &str, color: Colour) -> Self {
+        Self {
+            pose: Pose { position: P3::of(at, 250), ..Pose::identity() },
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color,
+            text: text.to_owned(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct KeyValue {
+    key: String,
+    value: String,
+}
+
+#[derive(Serialize)]
+struct Entity {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: String,
+    lifetime: Time,
+    frame_locked: bool,
+    metadata: Vec<KeyValue>,
+    arrows: Vec<Arrow>,
+    cubes: [u8; 0],
+    spheres: [u8; 0],
+    cylinders: [u8; 0],
+    lines: Vec<Line>,
+    triangles: [u8; 0],
+    texts: Vec<Text>,
+    models: [u8; 0],
+}
+
+impl Entity {
+    fn new(timestamp: Time, id: &str, lines: Vec<Line>) -> Self {
+        Self {
+            timestamp,
+            frame_id: FRAME,
+            id: id.to_owned(),
+            lifetime: Time::ZERO,
+            frame_locked: false,
+            metadata: Vec::new(),
+            arrows: Vec::new(),
+            cubes: [],
+            spheres: [],
+            cylinders: [],
+            lines,
+            triangles: [],
+            texts: Vec::new(),
+            models: [],
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SceneUpdate {
+    deletions: Vec<u8>,
+    entities: Vec<Entity>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_split_into_seconds_and_nanoseconds() {
+        let t = Time::at(300.25);
+        assert_eq!((t.sec, t.nsec), (300, 250_000_000));
+        assert_eq!(nanos(-1.0), 0);
+    }
+
+    #[test]
+    fn an_entity_has_every_field_the_schema_requires() {
+        let schema: serde_json::Value = serde_json::from_str(SCENE_UPDATE_SCHEMA).unwrap();
+        let entity_schema = &schema["properties"]["entities"]["items"];
+        let e = Entity::new(Time::at(1.0), "x", vec![Line::closed([Vec2::ZERO].into_iter(), 1.0, FIRE)]);
+        let json = serde_json::to_value(&e).unwrap();
+        for key in entity_schema["required"].as_array().unwrap() {
+            assert!(json.get(key.as_str().unwrap()).is_some(), "entity lacks {key}");
+        }
+        let line_schema = &entity_schema["properties"]["lines"]["items"];
+        for key in line_schema["required"].as_array().unwrap() {
+            assert!(json["lines"][0].get(key.as_str().unwrap()).is_some(), "line lacks {key}");
+        }
+        for (name, doc) in FIRETRACK_SCHEMAS {
+            let v: serde_json::Value = serde_json::from_str(doc).unwrap();
+            assert_eq!(v["title"], name);
+        }
+    }
+}

@@ -1,0 +1,594 @@
+//! What a run is judged by: front freshness, time without fire in view, separation, obstacle
+//! incursions, control-limit violations, planner effort, modes, map size.
+//!
+//! **Front freshness** is the share of the true front that some UAV's camera has seen within the
+//! last [`FRESH_WINDOW_S`]. The true front is followed as material points: each point of a new
+//! frame takes the last-seen time of the nearest point of the frame before (within
+//! [`INHERIT_RADIUS_M`], else never seen), and every tick the points inside any footprint are
+//! seen now. The initial front handed to the trackers at the start does not count as seen:
+//! freshness starts at 0 and measures the cameras alone. It is sampled at every frame of the
+//! truth, and its mean is over those samples.
+
+use firetrack_core::Vec2;
+use firetrack_core::tracker::{LinkCounts, Mode, TickOutput};
+use serde::Serialize;
+
+use super::truth::Frame;
+
+/// How recently a front point must have been seen to be fresh, s.
+pub const FRESH_WINDOW_S: f64 = 300.0;
+/// Farthest a front point may lie from its predecessor on the frame before, m.
+pub const INHERIT_RADIUS_M: f32 = 90.0;
+
+/// The last time each point of the current true front was seen.
+#[derive(Debug, Default)]
+pub struct Freshness {
+    points: Vec<Vec2>,
+    last_seen: Vec<f64>,
+}
+
+impl Freshness {
+    /// Follows the front to a new frame: each new point inherits from its nearest old point.
+    pub fn new_frame(&mut self, frame: &Frame) {
+        let grid = Grid::of(&self.points);
+        let mut last_seen = Vec::with_capacity(frame.points.len());
+        for p in &frame.points {
+            let mut best = (INHERIT_RADIUS_M, f64::NEG_INFINITY);
+            for i in grid.near(*p) {
+                let d = self.points[i].distance(*p);
+                if d <= best.0 {
+                    best = (d, self.last_seen[i]);
+                }
+            }
+            last_seen.push(best.1);
+        }
+        self.points.clone_from(&frame.points);
+        self.last_seen = last_seen;
+    }
+
+    /// Marks the points of the current frame flagged in `inside` as seen at `t_s`.
+    pub fn mark(&mut self, inside: &[bool], t_s: f64) {
+        for (seen, inside) in self.last_seen.iter_mut().zip(inside) {
+            if *inside {
+                *seen = t_s;
+            }
+        }
+    }
+
+    /// The share of the current front seen within [`FRESH_WINDOW_S`] of `t_s` (0 without front).
+    pub fn share(&self, t_s: f64) -> f64 {
+        if self.last_seen.is_empty() {
+            return 0.0;
+        }
+        let fresh = self.last_seen.iter().filter(|s| t_s - **s <= FRESH_WINDOW_S).count();
+        fresh as f64 / self.last_seen.len() as f64
+    }
+}
+
+/// Points filed in square cells of [`INHERIT_RADIUS_M`] over their bounding box (a counting
+/// sort: one pass to count, one to place), for nearest-point queries within that radius.
+struct Grid {
+    origin: Vec2,
+    cols: i32,
+    rows: i32,
+    /// Cell `c` holds `order[starts[c]..starts[c + 1]]`.
+    starts: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl Grid {
+    fn of(points: &[Vec2]) -> Self {
+        let lo = points
+            .iter()
+            .fold(Vec2::new(f32::INFINITY, f32::INFINITY), |a, p| Vec2::new(a.x.min(p.x), a.y.min(p.y)));
+        let hi = points.iter().fold(Vec2::new(f32::NEG_INFINITY, f32::NEG_INFINITY), |a, p| {
+            Vec2::new(a.x.max(p.x), a.y.max(p.y))
+        });
+        if points.is_empty() || !(lo.is_finite() && hi.is_finite()) {
+            return Self { origin: Vec2::ZERO, cols: 0, rows: 0, starts: vec![0], order: Vec::new() };
+        }
+        let cols = ((hi.x - lo.x) / INHERIT_RADIUS_M) as i32 + 1;
+        let rows = ((hi.y - lo.y) / INHERIT_RADIUS_M) as i32 + 1;
+        let mut grid = Self {
+            origin: lo,
+            cols,
+            rows,
+            starts: vec![0; (cols * rows) as usize + 1],
+            order: vec![0; points.len()],
+        };
+        for p in points {
+            let c = grid.cell(*p);
+            grid.starts[c + 1] += 1;
+        }
+        for c in 1..grid.starts.len() {
+            grid.starts[c] += grid.starts[c - 1];
+        }
+        let mut next = grid.starts.clone();
+        for (i, p) in points.iter().enumerate() {
+            let c = grid.cell(*p);
+            grid.order[next[c] as usize] = i as u32;
+            next[c] += 1;
+        }
+        grid
+    }
+
+    fn cell(&self, p: Vec2) -> usize {
+        let c = (((p.x - self.origin.x) / INHERIT_RADIUS_M) as i32).clamp(0, self.cols - 1);
+        let r = (((p.y - self.origin.y) / INHERIT_RADIUS_M) as i32).clamp(0, self.rows - 1);
+        (r * self.cols + c) as usize
+    }
+
+    /// Indices of the points in the 3 × 3 cells about `p` (every point within the radius).
+    fn near(&self, p: Vec2) -> impl Iterator<Item = usize> + '_ {
+        let c = ((p.x - self.origin.x) / INHERIT_RADIUS_M).floor() as i32;
+        let r = ((p.y - self.origin.y) / INHERIT_RADIUS_M).floor() as i32;
+        (r - 1..=r + 1).filter(move |row| (0..self.rows).contains(row)).flat_map(move |row| {
+            let (c0, c1) = ((c - 1).max(0), (c + 1).min(self.cols - 1));
+            let (a, b) = if c0 <= c1 {
+                let base = (row * self.cols) as usize;
+                (self.starts[base + c0 as usize] as usize, self.starts[base + c1 as usize + 1] as usize)
+            } else {
+                (0, 0)
+            };
+            self.order[a..b].iter().map(|&i| i as usize)
+        })
+    }
+}
+
+/// How often each mode chose the control, ticks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ModeCounts {
+    /// Tracking the fire line (Algorithm 1).
+    pub track: u64,
+    /// Flying to the nearest predicted point (Algorithm 2).
+    pub nearest: u64,
+    /// The obstacle reflex.
+    pub reflex: u64,
+    /// Straight and level: empty map or no plan.
+    pub hold: u64,
+}
+
+impl ModeCounts {
+    fn add(&mut self, mode: Mode) {
+        match mode {
+            Mode::Track => self.track += 1,
+            Mode::Nearest => self.nearest += 1,
+            Mode::Reflex => self.reflex += 1,
+            Mode::Hold => self.hold += 1,
+        }
+    }
+
+    fn merge(&mut self, o: &Self) {
+        self.track += o.track;
+        self.nearest += o.nearest;
+        self.reflex += o.reflex;
+        self.hold += o.hold;
+    }
+}
+
+/// The planner's effort and result.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PlannerStats {
+    /// Ticks the planner ran.
+    pub ticks: u64,
+    /// Iterations, in total.
+    pub iterations: u64,
+    /// Cost-only evaluations, in total.
+    pub cost_evaluations: u64,
+    /// Cost-and-gradient evaluations, in total.
+    pub gradient_evaluations: u64,
+    /// Ticks that stopped on convergence (early-exit mode).
+    pub converged: u64,
+    /// Mean iterations per planned tick.
+    pub iterations_mean: f64,
+    /// Mean cost of the plans flown (finite costs only).
+    pub cost_mean: Option<f64>,
+    /// Least and greatest cost.
+    pub cost_min: Option<f64>,
+    /// Greatest cost.
+    pub cost_max: Option<f64>,
+    /// Plans whose cost was not finite.
+    pub cost_not_finite: u64,
+    #[serde(skip)]
+    cost_sum: f64,
+    #[serde(skip)]
+    cost_n: u64,
+}
+
+impl PlannerStats {
+    fn add(&mut self, s: &firetrack_core::plan::Status) {
+        self.ticks += 1;
+        self.iterations += u64::from(s.iterations);
+        self.cost_evaluations += u64::from(s.cost_evaluations);
+        self.gradient_evaluations += u64::from(s.gradient_evaluations);
+        if s.exit == firetrack_core::plan::Exit::Converged {
+            self.converged += 1;
+        }
+        let c = f64::from(s.cost);
+        if c.is_finite() {
+            self.cost_sum += c;
+            self.cost_n += 1;
+            self.cost_min = Some(self.cost_min.map_or(c, |m| m.min(c)));
+            self.cost_max = Some(self.cost_max.map_or(c, |m| m.max(c)));
+        } else {
+            self.cost_not_finite += 1;
+        }
+    }
+
+    fn merge(&mut self, o: &Self) {
+        self.ticks += o.ticks;
+        self.iterations += o.iterations;
+        self.cost_evaluations += o.cost_evaluations;
+        self.gradient_evaluations += o.gradient_evaluations;
+        self.converged += o.converged;
+        self.cost_not_finite += o.cost_not_finite;
+        self.cost_sum += o.cost_sum;
+        self.cost_n += o.cost_n;
+        self.cost_min = opt(self.cost_min, o.cost_min, f64::min);
+        self.cost_max = opt(self.cost_max, o.cost_max, f64::max);
+    }
+
+    fn finish(&mut self) {
+        self.iterations_mean = if self.ticks > 0 { self.iterations as f64 / self.ticks as f64 } else { 0.0 };
+        self.cost_mean = (self.cost_n > 0).then(|| self.cost_sum / self.cost_n as f64);
+    }
+}
+
+fn opt(a: Option<f64>, b: Option<f64>, f: fn(f64, f64) -> f64) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(f(x, y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// Size of the belief map.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MapStats {
+    /// Mean points over the ticks.
+    pub mean: f64,
+    /// Most points.
+    pub max: u32,
+    /// Points at the end.
+    pub last: u32,
+    /// Ticks VFL-FE reduced the targets.
+    pub reduced_ticks: u64,
+    /// Ticks the map was thinned, coarsened or refused part of an observation.
+    pub degraded_ticks: u64,
+    /// Ticks the predictor advanced the map.
+    pub advanced_ticks: u64,
+    #[serde(skip)]
+    sum: f64,
+    #[serde(skip)]
+    n: u64,
+}
+
+/// The predictor's retrainings.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct RetrainStats {
+    /// Retrainings started.
+    pub started: u64,
+    /// Retrainings finished.
+    pub finished: u64,
+    /// Finished retrainings whose network replaced the flying one.
+    pub swapped: u64,
+}
+
+/// The datalink as one tracker's receiver counted it, at the end of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ReceivedCounts {
+    /// Messages accepted.
+    pub accepted: u32,
+    /// Dropped as corrupt.
+    pub corrupt: u32,
+    /// Dropped as stale or from the future.
+    pub stale: u32,
+    /// Dropped as replays (not newer than the last accepted from that sender).
+    pub replayed: u32,
+    /// Dropped: unknown sender.
+    pub unknown_sender: u32,
+}
+
+impl From<LinkCounts> for ReceivedCounts {
+    fn from(c: LinkCounts) -> Self {
+        Self {
+            accepted: c.accepted,
+            corrupt: c.corrupt,
+            stale: c.stale,
+            replayed: c.replayed,
+            unknown_sender: c.unknown_sender,
+        }
+    }
+}
+
+impl ReceivedCounts {
+    fn merge(&mut self, o: &Self) {
+        self.accepted += o.accepted;
+        self.corrupt += o.corrupt;
+        self.stale += o.stale;
+        self.replayed += o.replayed;
+        self.unknown_sender += o.unknown_sender;
+    }
+}
+
+/// One UAV's record over the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct UavStats {
+    /// Team id (0-based; plots and logs say `uav1` for id 0).
+    pub id: usize,
+    /// Its policy.
+    pub policy: String,
+    /// Ticks it flew.
+    pub ticks: u64,
+    /// Ground distance flown, m.
+    pub distance_m: f64,
+    /// Seconds with a true fire point in its footprint.
+    pub fire_in_view_s: f64,
+    /// Controls returned outside the limits (before the model clamps them).
+    pub control_limit_violations: u64,
+    /// Ticks spent inside an active obstacle polygon.
+    pub obstacle_incursion_ticks: u64,
+    /// Entries into an active obstacle polygon.
+    pub obstacle_incursions: u64,
+    /// How the control was chosen (for greedy and loiter: the tracker's mode under the
+    /// baseline's control, which replaces all but the reflex).
+    pub modes: ModeCounts,
+    /// The planner.
+    pub planner: PlannerStats,
+    /// The belief map.
+    pub map_points: MapStats,
+    /// The predictor's retrainings.
+    pub retraining: RetrainStats,
+    /// What its receiver accepted and dropped.
+    pub received: ReceivedCounts,
+    /// When it failed, s (it flies no more and sends nothing), if it did.
+    pub failed_at_s: Option<f64>,
+    /// Its state at the end (or at its failure): x, y m, speed m/s, heading rad.
+    pub final_state: [f64; 4],
+    #[serde(skip)]
+    inside_obstacle: bool,
+}
+
+impl UavStats {
+    /// A record for UAV `id` under `policy`.
+    pub fn new(id: usize, policy: &str) -> Self {
+        Self { id, policy: policy.to_owned(), ..Self::default() }
+    }
+
+    /// Adds one tick: the output, whether the control was within the limits, whether fire was
+    /// in view, the distance flown, and whether the UAV is inside an active obstacle.
+    pub fn tick(
+        &mut self,
+        out: &TickOutput,
+        within_limits: bool,
+        saw_fire: bool,
+        step_m: f64,
+        in_obstacle: bool,
+    ) {
+        self.ticks += 1;
+        self.distance_m += step_m;
+        if saw_fire {
+            self.fire_in_view_s += 1.0;
+        }
+        if !within_limits {
+            self.control_limit_violations += 1;
+        }
+        if in_obstacle {
+            self.obstacle_incursion_ticks += 1;
+            if !self.inside_obstacle {
+                self.obstacle_incursions += 1;
+            }
+        }
+        self.inside_obstacle = in_obstacle;
+        let r = &out.report;
+        self.modes.add(r.mode);
+        if let Some(s) = &r.plan {
+            self.planner.add(s);
+        }
+        let m = &mut self.map_points;
+        m.sum += f64::from(r.map_points);
+        m.n += 1;
+        m.max = m.max.max(r.map_points);
+        m.last = r.map_points;
+        m.reduced_ticks += u64::from(r.reduced);
+        m.degraded_ticks += u64::from(r.map_degraded);
+        m.advanced_ticks += u64::from(r.advanced);
+        if let Some(p) = &r.predictor {
+            if p.started.is_some() {
+                self.retraining.started += 1;
+            }
+            if let firetrack_core::predict::Status::Finished(o) = p.slice.status {
+                self.retraining.finished += 1;
+                self.retraining.swapped += u64::from(o.swapped);
+            }
+        }
+        self.received = r.link.into();
+    }
+
+    /// Completes the means.
+    pub fn finish(&mut self) {
+        self.planner.finish();
+        let m = &mut self.map_points;
+        m.mean = if m.n > 0 { m.sum / m.n as f64 } else { 0.0 };
+    }
+}
+
+/// The front's freshness over the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FreshnessStats {
+    /// The window, s.
+    pub window_s: f64,
+    /// Mean share over the samples.
+    pub mean: f64,
+    /// Share at the end.
+    pub last: f64,
+    /// Greatest share.
+    pub max: f64,
+    /// Samples `[t_s, share]`, one per frame of the truth.
+    pub series: Vec<[f64; 2]>,
+}
+
+/// The team's metrics over the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct TeamMetrics {
+    /// Front freshness.
+    pub freshness: FreshnessStats,
+    /// Seconds with no true fire point in any UAV's footprint.
+    pub no_fire_in_view_s: f64,
+    /// The same, as a share of the run.
+    pub no_fire_in_view_share: f64,
+    /// Least distance between two flying UAVs, m (`null` with one UAV).
+    pub min_separation_m: Option<f64>,
+    /// When it happened, s.
+    pub min_separation_at_s: Option<f64>,
+    /// Ticks any UAV spent inside an active obstacle.
+    pub obstacle_incursion_ticks: u64,
+    /// Entries of UAVs into active obstacles.
+    pub obstacle_incursions: u64,
+    /// Controls returned outside the limits, all UAVs.
+    pub control_limit_violations: u64,
+    /// The planners, all UAVs.
+    pub planner: PlannerStats,
+    /// Modes, all UAVs.
+    pub modes: ModeCounts,
+    /// Mean belief-map points over UAVs and ticks, and the most any UAV held.
+    pub map_points_mean: f64,
+    /// Most points any map held.
+    pub map_points_max: u32,
+    /// Prediction accuracy against persistence (eq 15) over time: not computed by the
+    /// simulator yet (the predictor-evaluation module fills it in); always `null` for now.
+    pub prediction: Option<serde_json::Value>,
+}
+
+/// Accumulates the team metrics tick by tick.
+#[derive(Debug, Default)]
+pub struct Team {
+    /// The front's last-seen times.
+    pub freshness: Freshness,
+    metrics: TeamMetrics,
+    ticks: u64,
+}
+
+impl Team {
+    /// Records one tick's team facts: any fire in view, the flying UAVs' positions.
+    pub fn tick(&mut self, t_s: f64, fire_in_view: bool, positions: &[Vec2]) {
+        self.ticks += 1;
+        if !fire_in_view {
+            self.metrics.no_fire_in_view_s += 1.0;
+        }
+        for (i, a) in positions.iter().enumerate() {
+            for b in positions.iter().skip(i + 1) {
+                let d = f64::from(a.distance(*b));
+                if self.metrics.min_separation_m.is_none_or(|m| d < m) {
+                    self.metrics.min_separation_m = Some(d);
+                    self.metrics.min_separation_at_s = Some(t_s);
+                }
+            }
+        }
+    }
+
+    /// Samples the freshness at `t_s`; returns the share.
+    pub fn sample_freshness(&mut self, t_s: f64) -> f64 {
+        let share = self.freshness.share(t_s);
+        self.metrics.freshness.series.push([t_s, share]);
+        share
+    }
+
+    /// The least separation so far, m.
+    pub fn min_separation_m(&self) -> Option<f64> {
+        self.metrics.min_separation_m
+    }
+
+    /// Seconds without fire in view so far.
+    pub fn no_fire_in_view_s(&self) -> f64 {
+        self.metrics.no_fire_in_view_s
+    }
+
+    /// The team metrics, with the UAVs' records summed in.
+    pub fn finish(mut self, uavs: &[UavStats]) -> TeamMetrics {
+        let m = &mut self.metrics;
+        m.freshness.window_s = FRESH_WINDOW_S;
+        let series = &m.freshness.series;
+        m.freshness.mean = if series.is_empty() {
+            0.0
+        } else {
+            series.iter().map(|s| s[1]).sum::<f64>() / series.len() as f64
+        };
+        m.freshness.last = series.last().map_or(0.0, |s| s[1]);
+        m.freshness.max = series.iter().map(|s| s[1]).fold(0.0, f64::max);
+        m.no_fire_in_view_share = if self.ticks > 0 { m.no_fire_in_view_s / self.ticks as f64 } else { 0.0 };
+        let (mut sum, mut n) = (0.0, 0u64);
+        for u in uavs {
+            m.obstacle_incursion_ticks += u.obstacle_incursion_ticks;
+            m.obstacle_incursions += u.obstacle_incursions;
+            m.control_limit_violations += u.control_limit_violations;
+            m.planner.merge(&u.planner);
+            m.modes.merge(&u.modes);
+            m.map_points_max = m.map_points_max.max(u.map_points.max);
+            sum += u.map_points.sum;
+            n += u.map_points.n;
+        }
+        m.planner.finish();
+        m.map_points_mean = if n > 0 { sum / n as f64 } else { 0.0 };
+        self.metrics
+    }
+}
+
+/// The receivers' counts summed over the team.
+pub fn received_total(uavs: &[UavStats]) -> ReceivedCounts {
+    let mut total = ReceivedCounts::default();
+    for u in uavs {
+        total.merge(&u.received);
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fire::{Front, Ring};
+
+    fn frame(r: f64, n: usize) -> Frame {
+        let ring = Ring::new(
+            (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    (r * a.cos(), r * a.sin())
+                })
+                .collect(),
+        );
+        Frame::from_front(&Front { t_s: 0.0, rings: vec![ring] })
+    }
+
+    #[test]
+    fn freshness_follows_the_front_and_expires() {
+        let mut f = Freshness::default();
+        let a = frame(1000.0, 100);
+        f.new_frame(&a);
+        assert_eq!(f.share(0.0), 0.0);
+        // Seen: the first quarter.
+        let inside: Vec<bool> = (0..100).map(|i| i < 25).collect();
+        f.mark(&inside, 10.0);
+        assert_eq!(f.share(10.0), 0.25);
+        // The front grows by 20 m and gets more points: the same quarter is still fresh.
+        f.new_frame(&frame(1020.0, 120));
+        assert!((f.share(20.0) - 0.25).abs() < 0.02, "{}", f.share(20.0));
+        assert_eq!(f.share(10.0 + FRESH_WINDOW_S + 1.0), 0.0, "expired");
+        // A jump beyond the inheritance radius forgets everything.
+        f.new_frame(&frame(1200.0, 120));
+        assert_eq!(f.share(20.0), 0.0);
+    }
+
+    #[test]
+    fn separation_and_blind_time() {
+        let mut t = Team::default();
+        t.tick(300.0, true, &[Vec2::new(0.0, 0.0), Vec2::new(300.0, 400.0)]);
+        t.tick(301.0, false, &[Vec2::new(0.0, 0.0), Vec2::new(30.0, 40.0), Vec2::new(1000.0, 0.0)]);
+        t.tick(302.0, false, &[Vec2::new(0.0, 0.0)]);
+        assert_eq!(t.min_separation_m(), Some(50.0));
+        let m = t.finish(&[]);
+        assert_eq!(m.min_separation_at_s, Some(301.0));
+        assert_eq!(m.no_fire_in_view_s, 2.0);
+        assert!((m.no_fire_in_view_share - 2.0 / 3.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,474 @@
+//! `firetrack simulate`: a team of UAVs, each with its own flight computer, tracking a fire.
+//!
+//! One tick (`flight.uav.dt_s`, 1 s by default), in order:
+//!
+//! 1. the true front at `t` ([`truth`]: a raster contoured every 10 s, or recorded fronts);
+//! 2. per flying UAV, in id order: its camera sees the true front points inside its footprint
+//!    as lines ([`camera`]), optionally disturbed; the active obstacles overlapping its
+//!    footprint ([`obstacles`]); the datalink hands it the teammates' messages due now
+//!    ([`datalink`]: last tick's, unless dropped, delayed or corrupted). Those, its own state
+//!    and — on the first tick — the true front at the start (the dissertation assumes the first
+//!    300 s are known) are its whole [`TickInput`]; its [`policy::Pilot`] returns the control,
+//!    which core's UAV model integrates, and the message it broadcasts;
+//! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick.
+//!
+//! Nothing else passes between the simulator and a flight computer: the host never reads a
+//! tracker's internals to steer it (the metrics and the log read its belief map for display).
+//! A run is deterministic for its seed: every random draw comes from a [`rng`] stream derived
+//! from it.
+
+pub mod camera;
+pub mod datalink;
+pub mod mcap_out;
+pub mod metrics;
+pub mod obstacles;
+pub mod policy;
+pub mod rng;
+pub mod scenario_toml;
+pub mod summary;
+pub mod truth;
+
+use std::time::Instant;
+
+use firetrack_core::Vec2;
+use firetrack_core::config::Config;
+use firetrack_core::cost::Obstacle;
+use firetrack_core::link::WIRE_LEN;
+use firetrack_core::reflex;
+use firetrack_core::tracker::{self, TickInput, TickOutput};
+use firetrack_core::uav::{Control, Model, State};
+use serde::Serialize;
+
+use camera::Sighting;
+use datalink::{Datalink, LinkConfig, LinkStats};
+use metrics::{ReceivedCounts, Team, TeamMetrics, UavStats};
+use obstacles::TimedObstacle;
+use policy::{Computer, MAX_UAVS, Pilot, Policy};
+use rng::{SplitMix64, Stream};
+use truth::{Frame, Source, Truth};
+
+/// When a run starts by default, s: the dissertation assumes the first 300 s of fire are known.
+pub const DEFAULT_START_S: f64 = 300.0;
+
+/// One UAV of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UavSetup {
+    /// Its state at the start.
+    pub start: State,
+    /// How it chooses its control.
+    pub policy: Policy,
+    /// When it fails (stops flying and sending), s, if it does.
+    pub fail_at_s: Option<f64>,
+}
+
+/// A run, resolved: everything it needs besides the fire itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setup {
+    /// The scenario's name.
+    pub name: String,
+    /// Where the fire comes from.
+    pub source: Source,
+    /// First tick, s.
+    pub start_s: f64,
+    /// Last tick at or before this, s.
+    pub end_s: f64,
+    /// The run's seed.
+    pub seed: u64,
+    /// The UAVs, in team-id order.
+    pub uavs: Vec<UavSetup>,
+    /// The datalink's faults.
+    pub datalink: LinkConfig,
+    /// Radius of the uniform disturbance of every seen point, m (0: none).
+    pub disturbance_m: f64,
+    /// Obstacles and when they exist.
+    pub obstacles: Vec<TimedObstacle>,
+    /// The flight computers' configuration.
+    pub flight: Config,
+}
+
+impl Setup {
+    /// The tick times: `start_s`, `start_s + dt`, … up to `end_s`.
+    pub fn ticks(&self) -> u64 {
+        let dt = f64::from(self.flight.uav.dt_s);
+        ((self.end_s - self.start_s) / dt + 1e-9).floor() as u64 + 1
+    }
+}
+
+/// Which of the dissertation's experiments the starting states follow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Starts {
+    /// §3.4 (three zones): (4000, 5000), (5500, 2000) m at 18, 16 m/s, heading π/10, π/12.
+    Chapter3,
+    /// §4.1.2 (two zones): (2000, 5000), (5500, 2000) m at 18, 16 m/s, heading π/12, π/6.
+    Chapter4,
+}
+
+impl Starts {
+    /// The starts for a built-in scenario's name (`two-zones-*`: chapter 4), else chapter 3.
+    pub fn for_scenario(name: &str) -> Self {
+        if name.starts_with("two-zones") { Self::Chapter4 } else { Self::Chapter3 }
+    }
+}
+
+/// The starting state of UAV `k` of a team of `n`.
+///
+/// Teams of 1 to 3 take the dissertation's starts ([`Starts`]); a third UAV starts at
+/// (2000, 1500) m at 14 m/s heading −π/10 (the dissertation's third UAV). Larger teams start
+/// evenly on a circle of 2500 m (at most 45 % of the shorter map side) about the centre of the
+/// `width × height` map, the first due east, counter-clockwise, each heading along the circle
+/// (counter-clockwise), at 16 m/s.
+pub fn default_start(starts: Starts, k: usize, n: usize, width_m: f32, height_m: f32) -> State {
+    use std::f32::consts::PI;
+    let table: [(f32, f32, f32, f32); 3] = match starts {
+        Starts::Chapter3 => [
+            (4000.0, 5000.0, 18.0, PI / 10.0),
+            (5500.0, 2000.0, 16.0, PI / 12.0),
+            (2000.0, 1500.0, 14.0, -PI / 10.0),
+        ],
+        Starts::Chapter4 => [
+            (2000.0, 5000.0, 18.0, PI / 12.0),
+            (5500.0, 2000.0, 16.0, PI / 6.0),
+            (2000.0, 1500.0, 14.0, -PI / 10.0),
+        ],
+    };
+    if n <= table.len()
+        && let Some(&(x, y, v, th)) = table.get(k)
+    {
+        return State { position: Vec2::new(x, y), speed_m_s: v, heading_rad: th };
+    }
+    let a = k as f32 / n as f32 * std::f32::consts::TAU;
+    let r = 2500.0f32.min(0.45 * width_m.min(height_m));
+    let centre = Vec2::new(0.5 * width_m, 0.5 * height_m);
+    State {
+        position: centre + Vec2::new(r * a.cos(), r * a.sin()),
+        speed_m_s: 16.0,
+        heading_rad: firetrack_core::math::wrap_pi(a + 0.5 * PI),
+    }
+}
+
+/// One flying UAV in one tick, as the observer sees it.
+pub struct UavTick<'a> {
+    /// Team id.
+    pub id: usize,
+    /// Its state at the tick (before the control is flown).
+    pub state: State,
+    /// What its flight computer returned (the control is the policy's).
+    pub output: TickOutput,
+    /// The control was within the limits.
+    pub within_limits: bool,
+    /// Its footprint's corners.
+    pub footprint: [Vec2; 4],
+    /// True front points in its footprint.
+    pub seen_points: usize,
+    /// Its flight computer (for its belief map).
+    pub computer: &'a Computer,
+}
+
+/// One tick of the run, as the observer sees it.
+pub struct Tick<'a> {
+    /// Time, s.
+    pub t_s: f64,
+    /// Index of the tick, from 0.
+    pub index: u64,
+    /// The true front.
+    pub frame: &'a Frame,
+    /// A new frame of the truth began at this tick.
+    pub frame_changed: bool,
+    /// The obstacles that exist now.
+    pub obstacles: &'a [TimedObstacle],
+    /// The flying UAVs.
+    pub uavs: &'a [UavTick<'a>],
+    /// The front freshness, sampled at each new frame.
+    pub freshness: Option<f64>,
+    /// Some UAV saw fire this tick.
+    pub fire_in_view: bool,
+    /// The least separation so far, m.
+    pub min_separation_m: Option<f64>,
+    /// Seconds without fire in view so far.
+    pub no_fire_in_view_s: f64,
+}
+
+/// Sees every tick of a run (the MCAP log, progress).
+pub trait Observer {
+    /// Called once per tick, after every UAV has stepped.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String>;
+}
+
+/// An observer that does nothing.
+pub struct Nothing;
+
+impl Observer for Nothing {
+    fn tick(&mut self, _: &Tick<'_>) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// One UAV's state and control at one tick, for the plots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// Time, s.
+    pub t_s: f64,
+    /// State at the tick.
+    pub state: State,
+    /// The control flown from it.
+    pub control: Control,
+}
+
+/// Where the run's wall time went, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct LoopTimings {
+    /// The whole loop.
+    pub loop_s: f64,
+    /// Inside the flight computers' steps.
+    pub trackers_s: f64,
+    /// The truth: contouring the raster (or picking the recorded frame) and converting it.
+    pub truth_s: f64,
+    /// Cameras and obstacle tests.
+    pub camera_s: f64,
+    /// Following the true front from frame to frame for the freshness metric.
+    pub metrics_s: f64,
+    /// The observer (writing the log).
+    pub observer_s: f64,
+    /// Longest single flight-computer step, s.
+    pub step_max_s: f64,
+    /// Mean flight-computer step, s.
+    pub step_mean_s: f64,
+}
+
+/// What a run produced.
+pub struct Outcome {
+    /// The team's metrics.
+    pub team: TeamMetrics,
+    /// Each UAV's record.
+    pub uavs: Vec<UavStats>,
+    /// What the datalink did.
+    pub link: LinkStats,
+    /// What the receivers accepted and dropped, summed.
+    pub received: ReceivedCounts,
+    /// Each UAV's track.
+    pub tracks: Vec<Vec<TrackPoint>>,
+    /// Where the time went.
+    pub timings: LoopTimings,
+    /// Problems that did not stop the run (e.g. a tracker refusing the initial front).
+    pub notes: Vec<String>,
+    /// Ticks run.
+    pub ticks: u64,
+}
+
+/// What one UAV's step produced, before the observer sees it.
+struct Stepped {
+    id: usize,
+    state: State,
+    output: TickOutput,
+    within_limits: bool,
+    footprint: [Vec2; 4],
+    seen_points: usize,
+}
+
+struct Uav {
+    pilot: Pilot,
+    state: State,
+    alive: bool,
+    fail_at_s: Option<f64>,
+    sighting: Sighting,
+    rng: SplitMix64,
+    inbox: Vec<[u8; WIRE_LEN]>,
+    stats: UavStats,
+    track: Vec<TrackPoint>,
+}
+
+/// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
+///
+/// # Errors
+/// A one-line message naming the UAV and time when a flight computer refuses its input or
+/// returns an impossible control, or the observer's message.
+pub fn run(
+    setup: &Setup,
+    truth: &mut Truth,
+    observer: &mut dyn Observer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, String> {
+    let n = setup.uavs.len();
+    if n == 0 || n > MAX_UAVS {
+        return Err(format!("a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+    }
+    let model = Model::new(setup.flight.uav.limits, setup.flight.uav.dt_s).map_err(|e| e.to_string())?;
+    let footprint = setup.flight.camera.footprint().map_err(|e| e.to_string())?;
+    let limits = *model.limits();
+    let mut uavs = Vec::with_capacity(n);
+    for (k, u) in setup.uavs.iter().enumerate() {
+        let seed = SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64();
+        let pilot =
+            Pilot::new(u.policy, &setup.flight, k as u8, seed).map_err(|e| format!("uav{}: {e}", k + 1))?;
+        uavs.push(Uav {
+            pilot,
+            state: u.start,
+            alive: true,
+            fail_at_s: u.fail_at_s,
+            sighting: Sighting::default(),
+            rng: SplitMix64::stream(setup.seed, Stream::Camera(k)),
+            inbox: Vec::new(),
+            stats: UavStats::new(k, u.policy.name()),
+            track: Vec::with_capacity(setup.ticks() as usize),
+        });
+    }
+    let polygons: Vec<Obstacle> = setup.obstacles.iter().map(TimedObstacle::polygon).collect();
+    let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
+    let mut team = Team::default();
+    let mut timings = LoopTimings::default();
+    let mut notes = Vec::new();
+    let mut step_n = 0u64;
+    let dt = f64::from(setup.flight.uav.dt_s);
+    let started = Instant::now();
+    let ticks = setup.ticks();
+
+    for index in 0..ticks {
+        let t_s = setup.start_s + index as f64 * dt;
+        for (k, u) in uavs.iter_mut().enumerate() {
+            if u.alive && u.fail_at_s.is_some_and(|f| t_s >= f) {
+                u.alive = false;
+                u.stats.failed_at_s = Some(t_s);
+                link.drop_receiver(k);
+            }
+        }
+        let alive: Vec<bool> = uavs.iter().map(|u| u.alive).collect();
+        let t0 = Instant::now();
+        let (frame, frame_changed) = truth.at(t_s);
+        timings.truth_s += t0.elapsed().as_secs_f64();
+        if frame_changed {
+            let t = Instant::now();
+            team.freshness.new_frame(frame);
+            timings.metrics_s += t.elapsed().as_secs_f64();
+        }
+        let active: Vec<usize> =
+            (0..setup.obstacles.len()).filter(|&i| setup.obstacles[i].active(t_s)).collect();
+        let initial: Vec<&[Vec2]> = if index == 0 { frame.rings().collect() } else { Vec::new() };
+
+        let mut outputs: Vec<Stepped> = Vec::with_capacity(n);
+        let mut fire_in_view = false;
+        for (k, u) in uavs.iter_mut().enumerate() {
+            if !u.alive {
+                continue;
+            }
+            let t1 = Instant::now();
+            let view = footprint.at(&u.state);
+            u.sighting.look(frame, &view, setup.disturbance_m, &mut u.rng);
+            team.freshness.mark(u.sighting.inside(), t_s);
+            fire_in_view |= u.sighting.saw_fire();
+            let in_view: Vec<Obstacle> =
+                active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect();
+            let pos = u.state.position;
+            let in_obstacle =
+                active.iter().any(|&i| setup.obstacles[i].contains(f64::from(pos.x), f64::from(pos.y)));
+            timings.camera_s += t1.elapsed().as_secs_f64();
+            link.receive(k, index, &mut u.inbox);
+            let lines = u.sighting.lines();
+            let mut input = TickInput {
+                now_s: t_s as f32,
+                state: u.state,
+                seen: &lines,
+                obstacles: &in_view,
+                messages: &u.inbox,
+                initial_front: (index == 0).then_some(&initial[..]),
+            };
+            let t2 = Instant::now();
+            let mut result = u.pilot.step(&input);
+            if let Err(tracker::Error::InitialFront(e)) = result {
+                notes.push(format!(
+                    "uav{} refused the initial front at {t_s} s ({e}); it starts with an empty map",
+                    k + 1
+                ));
+                input.initial_front = None;
+                result = u.pilot.step(&input);
+            }
+            let elapsed = t2.elapsed().as_secs_f64();
+            timings.trackers_s += elapsed;
+            timings.step_max_s = timings.step_max_s.max(elapsed);
+            step_n += 1;
+            let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
+            let c = out.control;
+            let within = c.accel_m_s2.is_finite() && c.bank_rad.is_finite() && limits.admits(c);
+            let next = model
+                .step(&u.state, c)
+                .map_err(|e| format!("uav{} at {t_s} s: control {c:?} cannot be flown: {e}", k + 1))?;
+            let step_m = f64::from(next.position.distance(u.state.position));
+            u.stats.tick(&out, within, u.sighting.saw_fire(), step_m, in_obstacle);
+            u.track.push(TrackPoint { t_s, state: u.state, control: c });
+            outputs.push(Stepped {
+                id: k,
+                state: u.state,
+                output: out,
+                within_limits: within,
+                footprint: view.corners(),
+                seen_points: u.sighting.seen_points,
+            });
+            link.send(k, index, &out.message, &alive);
+            u.state = next;
+        }
+        let positions: Vec<Vec2> = outputs.iter().map(|o| o.state.position).collect();
+        team.tick(t_s, fire_in_view, &positions);
+        let freshness = frame_changed.then(|| team.sample_freshness(t_s));
+
+        let t3 = Instant::now();
+        let active_obstacles: Vec<TimedObstacle> =
+            active.iter().map(|&i| setup.obstacles[i].clone()).collect();
+        let views: Vec<UavTick<'_>> = outputs
+            .iter()
+            .map(|o| UavTick {
+                id: o.id,
+                state: o.state,
+                output: o.output,
+                within_limits: o.within_limits,
+                footprint: o.footprint,
+                seen_points: o.seen_points,
+                computer: uavs[o.id].pilot.computer(),
+            })
+            .collect();
+        observer.tick(&Tick {
+            t_s,
+            index,
+            frame,
+            frame_changed,
+            obstacles: &active_obstacles,
+            uavs: &views,
+            freshness,
+            fire_in_view,
+            min_separation_m: team.min_separation_m(),
+            no_fire_in_view_s: team.no_fire_in_view_s(),
+        })?;
+        timings.observer_s += t3.elapsed().as_secs_f64();
+        progress(t_s);
+    }
+    timings.loop_s = started.elapsed().as_secs_f64();
+    timings.step_mean_s = if step_n > 0 { timings.trackers_s / step_n as f64 } else { 0.0 };
+
+    let mut stats = Vec::with_capacity(n);
+    let mut tracks = Vec::with_capacity(n);
+    for u in uavs {
+        let mut s = u.stats;
+        let st = u.state;
+        s.final_state = [
+            f64::from(st.position.x),
+            f64::from(st.position.y),
+            f64::from(st.speed_m_s),
+            f64::from(st.heading_rad),
+        ];
+        s.finish();
+        stats.push(s);
+        tracks.push(u.track);
+    }
+    let received = metrics::received_total(&stats);
+    Ok(Outcome {
+        team: team.finish(&stats),
+        uavs: stats,
+        link: link.stats(),
+        received,
+        tracks,
+        timings,
+        notes,
+        ticks,
+    })
+}

@@ -1,0 +1,186 @@
+//! Obstacles: polygons that exist over a time window, and the built-in placement.
+//!
+//! The built-ins follow the dissertation (§3.4, §4.1.2): a triangle, a rectangle and a pentagon
+//! inside the fire zones from 6000 s to 7000 s. Each is centred on the true fire line at 6000 s:
+//! obstacle `k` on ring `k mod rings` (rings largest first), at the point farthest from the
+//! ring's centroid (the fire's head) when it is the first on its ring, else at the ring's point
+//! farthest from the obstacles already on it. That is where a tracking UAV flies.
+
+use firetrack_core::Vec2;
+use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
+use serde::{Deserialize, Serialize};
+
+use crate::fire::Front;
+
+/// When the built-in obstacles appear, s.
+pub const BUILTIN_FROM_S: f64 = 6000.0;
+/// When they disappear, s.
+pub const BUILTIN_TO_S: f64 = 7000.0;
+/// Circumradius of the built-in triangle and pentagon, m.
+pub const BUILTIN_RADIUS_M: f64 = 60.0;
+/// The built-in rectangle's sides, m.
+pub const BUILTIN_RECTANGLE_M: (f64, f64) = (120.0, 60.0);
+
+/// A polygon that exists from `from_s` until `to_s`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimedObstacle {
+    /// A name for logs and plots.
+    #[serde(default)]
+    pub name: String,
+    /// Vertices `[x, y]`, m, in order around the polygon (3 to 8 of them).
+    pub vertices: Vec<[f64; 2]>,
+    /// When it appears, s.
+    pub from_s: f64,
+    /// When it is gone, s.
+    pub to_s: f64,
+}
+
+impl TimedObstacle {
+    /// Whether it exists at `t_s`.
+    pub fn active(&self, t_s: f64) -> bool {
+        self.from_s <= t_s && t_s < self.to_s
+    }
+
+    /// The polygon as the flight computer takes it.
+    pub fn polygon(&self) -> Obstacle {
+        let mut ob = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 };
+        for (dst, v) in ob.vertices.iter_mut().zip(&self.vertices) {
+            *dst = Vec2::new(v[0] as f32, v[1] as f32);
+            ob.len += 1;
+        }
+        ob
+    }
+
+    /// Whether `(x, y)` lies inside the polygon (even-odd rule; the boundary counts as inside
+    /// only where the ray test says so).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let v = &self.vertices;
+        let mut inside = false;
+        for i in 0..v.len() {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+
+    /// The first problem with it, if any.
+    ///
+    /// # Errors
+    /// A sentence naming what is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.vertices.len();
+        if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
+            return Err(format!("has {n} vertices; an obstacle has 3 to {MAX_OBSTACLE_VERTICES}"));
+        }
+        if self.vertices.iter().flatten().any(|c| !c.is_finite())
+            || !self.from_s.is_finite()
+            || !self.to_s.is_finite()
+        {
+            return Err("holds a number that is not finite".to_owned());
+        }
+        if self.to_s <= self.from_s {
+            return Err(format!("ends ({} s) before it starts ({} s)", self.to_s, self.from_s));
+        }
+        Ok(())
+    }
+}
+
+fn regular(name: &str, centre: (f64, f64), sides: usize, radius_m: f64) -> TimedObstacle {
+    let vertices = (0..sides)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::TAU / sides as f64;
+            [round_dm(centre.0 + radius_m * a.cos()), round_dm(centre.1 + radius_m * a.sin())]
+        })
+        .collect();
+    TimedObstacle { name: name.to_owned(), vertices, from_s: BUILTIN_FROM_S, to_s: BUILTIN_TO_S }
+}
+
+fn rectangle(centre: (f64, f64)) -> TimedObstacle {
+    let (hw, hh) = (0.5 * BUILTIN_RECTANGLE_M.0, 0.5 * BUILTIN_RECTANGLE_M.1);
+    let (x, y) = centre;
+    let vertices = [[x - hw, y - hh], [x + hw, y - hh], [x + hw, y + hh], [x - hw, y + hh]]
+        .map(|[a, b]| [round_dm(a), round_dm(b)])
+        .to_vec();
+    TimedObstacle { name: "rectangle".to_owned(), vertices, from_s: BUILTIN_FROM_S, to_s: BUILTIN_TO_S }
+}
+
+fn round_dm(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
+}
+
+/// The built-in obstacles on `front` (the true front at [`BUILTIN_FROM_S`]); none without rings.
+pub fn builtin(front: &Front) -> Vec<TimedObstacle> {
+    let rings: Vec<&crate::fire::Ring> = front.rings.iter().filter(|r| r.len() >= 3).collect();
+    if rings.is_empty() {
+        return Vec::new();
+    }
+    let mut placed: Vec<Vec<(f64, f64)>> = vec![Vec::new(); rings.len()];
+    let mut out = Vec::new();
+    for k in 0..3 {
+        let r = k % rings.len();
+        let ring = rings[r];
+        let Some(c) = ring.centroid_m() else { continue };
+        let far_from: Vec<(f64, f64)> = if placed[r].is_empty() { vec![c] } else { placed[r].clone() };
+        let score = |p: &(f64, f64)| {
+            far_from.iter().map(|q| (p.0 - q.0).hypot(p.1 - q.1)).fold(f64::INFINITY, f64::min)
+        };
+        let Some(&at) = ring.points_m.iter().max_by(|a, b| score(a).total_cmp(&score(b))) else { continue };
+        placed[r].push(at);
+        out.push(match k {
+            0 => regular("triangle", at, 3, BUILTIN_RADIUS_M),
+            1 => rectangle(at),
+            _ => regular("pentagon", at, 5, BUILTIN_RADIUS_M),
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fire::Ring;
+
+    #[test]
+    fn shapes_sit_on_the_fire_line() {
+        let ring = |cx: f64| {
+            Ring::new(
+                (0..36)
+                    .map(|i| {
+                        let a = i as f64 * 10f64.to_radians();
+                        (cx + 500.0 * a.cos(), 1000.0 + 200.0 * a.sin())
+                    })
+                    .collect(),
+            )
+        };
+        let front = Front { t_s: 6000.0, rings: vec![ring(1000.0), ring(3000.0)] };
+        let obs = builtin(&front);
+        let names: Vec<&str> = obs.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["triangle", "rectangle", "pentagon"]);
+        assert_eq!(obs.iter().map(|o| o.vertices.len()).collect::<Vec<_>>(), [3, 4, 5]);
+        for o in &obs {
+            o.validate().unwrap();
+            assert!(o.active(6000.0) && o.active(6999.0) && !o.active(7000.0) && !o.active(5999.0));
+            let c = o.vertices.iter().fold((0.0, 0.0), |a, v| (a.0 + v[0], a.1 + v[1]));
+            let c = (c.0 / o.vertices.len() as f64, c.1 / o.vertices.len() as f64);
+            assert!(o.contains(c.0, c.1), "{} does not hold its centre", o.name);
+            assert_eq!(o.polygon().len as usize, o.vertices.len());
+        }
+        // The triangle and the pentagon share the first ring, at its two heads (x = 500 and 1500).
+        let x_of = |o: &TimedObstacle| o.vertices.iter().map(|v| v[0]).sum::<f64>() / o.vertices.len() as f64;
+        assert!((x_of(&obs[0]) - x_of(&obs[2])).abs() > 900.0);
+        assert!(builtin(&Front::default()).is_empty());
+    }
+
+    #[test]
+    fn bad_obstacles_are_named() {
+        let mut o = regular("t", (0.0, 0.0), 3, 10.0);
+        o.vertices.truncate(2);
+        assert!(o.validate().unwrap_err().contains("2 vertices"));
+        let mut o = regular("t", (0.0, 0.0), 3, 10.0);
+        o.to_s = o.from_s;
+        assert!(o.validate().is_err());
+    }
+}

@@ -1,0 +1,549 @@
+//! Scenario files: a whole run as TOML — fire, UAVs, datalink, obstacles and the flight
+//! computers' configuration — as `firetrack scenario show NAME` prints and `firetrack simulate
+//! --config FILE` reads.
+//!
+//! ```toml
+//! name = "three-zones"
+//! seed = 1
+//! start_s = 300.0
+//! end_s = 18000.0
+//!
+//! [fire]
+//! builtin = "three-zones"     # or: asc = "fire.asc", or: fronts = "fronts.csv.gz"
+//! frame_interval_s = 10.0
+//!
+//! [sensor]
+//! disturbance_m = 0.0
+//!
+//! [datalink]
+//! drop_rate = 0.0
+//! delay_ticks = 0
+//! jitter_ticks = 0
+//! corrupt_rate = 0.0
+//!
+//! [[uav]]
+//! x_m = 4000.0
+//! y_m = 5000.0
+//! speed_m_s = 18.0
+//! heading_rad = 0.3141592653589793
+//! policy = "firetrack"
+//!
+//! [[obstacles]]
+//! name = "triangle"
+//! vertices = [[3000.0, 4600.0], [2948.0, 4510.0], [3052.0, 4510.0]]
+//! from_s = 6000.0
+//! to_s = 7000.0
+//!
+//! [flight.cost]                # the flight computer's Config, as `firetrack config defaults`
+//! alpha = 0.9
+//! ```
+//!
+//! Every field may be left out: it takes its default (the fire then comes from the command
+//! line, the UAVs from the starting-state rule, the obstacles from the built-in placement).
+//! An unknown field is an error naming it and its line; an impossible value is an error naming
+//! the file and the field (`flight.cost.alpha`, `uav[2].speed_m_s`). Relative paths are read
+//! from the scenario file's directory.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use firetrack_core::Vec2;
+use firetrack_core::config::Config;
+use firetrack_core::uav::State;
+use serde::{Deserialize, Serialize};
+
+use super::datalink::LinkConfig;
+use super::obstacles::{self, TimedObstacle};
+use super::policy::{MAX_UAVS, Policy};
+use super::truth::{Source, Truth};
+use super::{DEFAULT_START_S, Setup, Starts, UavSetup, default_start};
+use crate::fire::scenario::Scenario;
+use crate::fire::{asc, fronts};
+
+/// The seed of a run that names none.
+pub const DEFAULT_SEED: u64 = 1;
+/// UAVs in a run that names no number.
+pub const DEFAULT_UAVS: usize = 2;
+/// Time between the true fronts contoured from a raster, s.
+pub const DEFAULT_FRAME_INTERVAL_S: f64 = 10.0;
+
+/// A scenario file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// The scenario's name (default: the built-in fire's name, or the fire file's stem).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The seed of every random draw.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// First tick, s (default 300: the dissertation assumes the first 300 s are known).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_s: Option<f64>,
+    /// Last tick, s (default: the fire's horizon).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_s: Option<f64>,
+    /// Where the fire comes from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fire: Option<FireTable>,
+    /// The cameras.
+    pub sensor: SensorTable,
+    /// The datalink's faults.
+    pub datalink: LinkConfig,
+    /// The UAVs, in team order (`[[uav]]`).
+    pub uav: Vec<UavTable>,
+    /// Obstacles (`[[obstacles]]`); left out: the built-in placement; `obstacles = []`: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<TimedObstacle>>,
+    /// The flight computers' configuration.
+    pub flight: Config,
+}
+
+/// The `[fire]` table: exactly one of `builtin`, `asc`, `fronts`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FireTable {
+    /// A built-in scenario's fire, generated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub builtin: Option<String>,
+    /// An arrival-time raster (ESRI ASCII grid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub asc: Option<PathBuf>,
+    /// A fronts CSV, plain or gzipped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fronts: Option<PathBuf>,
+    /// Time between the fronts contoured from a raster, s.
+    pub frame_interval_s: f64,
+}
+
+impl Default for FireTable {
+    fn default() -> Self {
+        Self { builtin: None, asc: None, fronts: None, frame_interval_s: DEFAULT_FRAME_INTERVAL_S }
+    }
+}
+
+/// The `[sensor]` table.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorTable {
+    /// Every seen fire point moves uniformly within a disc of this radius, m (0: exact).
+    pub disturbance_m: f64,
+}
+
+/// One `[[uav]]`: fields left out take the starting-state rule's values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UavTable {
+    /// Start east, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x_m: Option<f64>,
+    /// Start north, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_m: Option<f64>,
+    /// Start speed, m/s (within the flight limits).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_m_s: Option<f64>,
+    /// Start heading from east, counter-clockwise, rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_rad: Option<f64>,
+    /// Its policy (default `firetrack`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub policy: Option<Policy>,
+    /// When it fails, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fail_at_s: Option<f64>,
+}
+
+/// What the command line sets over a scenario file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// The fire.
+    pub source: Option<Source>,
+    /// Team size.
+    pub uavs: Option<usize>,
+    /// Last tick, s.
+    pub end_s: Option<f64>,
+    /// The seed.
+    pub seed: Option<u64>,
+    /// Every UAV's policy.
+    pub policy: Option<Policy>,
+}
+
+/// A resolved run: the setup, its truth, and how long loading the fire took.
+pub struct Resolved {
+    /// The run.
+    pub setup: Setup,
+    /// The fire.
+    pub truth: Truth,
+    /// Wall time to generate or read the fire, s.
+    pub fire_s: f64,
+}
+
+/// Parses a scenario file's text; `path` names it in errors.
+///
+/// # Errors
+/// One line: `FILE:LINE:COLUMN: reason (the line)` for bad TOML, unknown fields and values of
+/// the wrong type.
+pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, String> {
+    toml::from_str(text).map_err(|e| toml_error(path, text, &e))
+}
+
+/// Reads a scenario file.
+///
+/// # Errors
+/// One line naming the file and what is wrong.
+pub fn load(path: &Path) -> Result<ScenarioFile, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    parse(&text, path)
+}
+
+fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim().replace('\n', "; ");
+    let Some(span) = e.span() else { return format!("{}: {message}", path.display()) };
+    let before = text.get(..span.start).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let source = text.lines().nth(line - 1).unwrap_or("").trim();
+    format!("{}:{line}:{col}: {message} (in `{source}`)", path.display())
+}
+
+/// `core`'s configuration error with its field names under `flight.`.
+fn flight_error(path: &Path, e: &firetrack_core::config::Error) -> String {
+    // The message names fields between backticks; every one of them is a Config path.
+    let text = e.to_string();
+    let mut out = String::new();
+    for (i, part) in text.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if i % 2 == 1 {
+            out.push_str("flight.");
+        }
+        out.push_str(part);
+    }
+    format!("{}: {out}", path.display())
+}
+
+/// The built-in scenario `name` as a file: every value explicit, the UAVs of a team of `uavs`,
+/// the obstacles placed on its fire (which is generated for that).
+///
+/// # Errors
+/// A message for an unknown name.
+pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
+    let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
+    let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
+    let mut truth = Truth::from_raster(&raster, DEFAULT_FRAME_INTERVAL_S, Some(scenario.horizon_s))?;
+    let flight = Config::default();
+    let starts = Starts::for_scenario(name);
+    let uav = (0..uavs)
+        .map(|k| {
+            let s = default_start(starts, k, uavs, flight.map.width_m, flight.map.height_m);
+            UavTable {
+                x_m: Some(f64::from(s.position.x)),
+                y_m: Some(f64::from(s.position.y)),
+                speed_m_s: Some(f64::from(s.speed_m_s)),
+                heading_rad: Some(exact_heading(s.heading_rad)),
+                policy: Some(Policy::Firetrack),
+                fail_at_s: None,
+            }
+        })
+        .collect();
+    Ok(ScenarioFile {
+        name: Some(name.to_owned()),
+        seed: Some(DEFAULT_SEED),
+        start_s: Some(DEFAULT_START_S),
+        end_s: Some(scenario.horizon_s),
+        fire: Some(FireTable { builtin: Some(name.to_owned()), ..FireTable::default() }),
+        sensor: SensorTable::default(),
+        datalink: LinkConfig::default(),
+        uav,
+        obstacles: Some(obstacles::builtin(&truth.front_at(obstacles::BUILTIN_FROM_S))),
+        flight,
+    })
+}
+
+/// A heading as the shortest `f64` that reads back as the same `f32` (π/10 as 0.31415927,
+/// not 0.3141592741012573).
+fn exact_heading(h: f32) -> f64 {
+    h.to_string().parse().unwrap_or(f64::from(h))
+}
+
+fn unknown_scenario(name: &str) -> String {
+    format!("no built-in scenario `{name}` (there are: {})", Scenario::names().join(", "))
+}
+
+/// The file as TOML, with a comment saying what it is.
+///
+/// # Errors
+/// The serialiser's message (not expected).
+pub fn to_toml(file: &ScenarioFile) -> Result<String, String> {
+    let body = toml::to_string(file).map_err(|e| e.to_string())?;
+    let name = file.name.as_deref().unwrap_or("scenario");
+    Ok(format!(
+        "# firetrack scenario `{name}`: edit, then run it with `firetrack simulate --config FILE`.\n\
+         # Fields left out take their defaults; units are in the names (s, m, m_s, rad).\n\n{body}"
+    ))
+}
+
+/// Resolves a scenario file (read from `dir`, for relative paths) and the command line's
+/// overrides into a run: loads the fire, fills in defaults, checks every value.
+///
+/// # Errors
+/// One line naming the file (`origin`) and the field, or the fire file and its problem.
+pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> Result<Resolved, String> {
+    let where_ = origin.map_or_else(|| "scenario".to_owned(), |p| p.display().to_string());
+    let field = |name: &str, why: &str| format!("{where_}: field `{name}` {why}");
+    let dir = origin.and_then(Path::parent).unwrap_or(Path::new(""));
+    let fire = file.fire.clone().unwrap_or_default();
+    if !(fire.frame_interval_s.is_finite() && fire.frame_interval_s > 0.0) {
+        return Err(field("fire.frame_interval_s", "must be a positive number of seconds"));
+    }
+    let source = match &over.source {
+        Some(s) => s.clone(),
+        None => {
+            let given = [fire.builtin.is_some(), fire.asc.is_some(), fire.fronts.is_some()];
+            if given.iter().filter(|g| **g).count() > 1 {
+                return Err(field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
+            }
+            if let Some(name) = &fire.builtin {
+                Source::Builtin(name.clone())
+            } else if let Some(p) = &fire.asc {
+                Source::Asc(dir.join(p))
+            } else if let Some(p) = &fire.fronts {
+                Source::Fronts(dir.join(p))
+            } else {
+                return Err(match origin {
+                    Some(p) => format!(
+                        "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv, or a [fire] table in {}",
+                        p.display()
+                    ),
+                    None => "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv".to_owned(),
+                });
+            }
+        }
+    };
+
+    let flight = file.flight.clone();
+    if let Err(e) = flight.validate() {
+        return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
+    }
+    if let Err((name, why)) = file.datalink.validate() {
+        return Err(field(name, &why));
+    }
+    let disturbance_m = file.sensor.disturbance_m;
+    if !(disturbance_m.is_finite() && disturbance_m >= 0.0) {
+        return Err(field("sensor.disturbance_m", "must be a finite number of metres, at least 0"));
+    }
+
+    let started = Instant::now();
+    let (truth, name, starts) = load_fire(&source, fire.frame_interval_s)?;
+    let fire_s = started.elapsed().as_secs_f64();
+    let mut truth = truth;
+    let name = file.name.clone().unwrap_or(name);
+
+    let start_s = file.start_s.unwrap_or(DEFAULT_START_S);
+    if !(start_s.is_finite() && start_s >= 0.0) {
+        return Err(field("start_s", "must be a time of at least 0 s"));
+    }
+    let end_s = match (over.end_s, file.end_s) {
+        (Some(t), _) => t,
+        (None, Some(t)) => {
+            if !t.is_finite() {
+                return Err(field("end_s", "must be a finite time"));
+            }
+            t
+        }
+        (None, None) => truth.horizon_s(),
+    };
+    let dt = f64::from(flight.uav.dt_s);
+    if end_s < start_s {
+        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
+        return Err(format!("{what} {end_s} s is before the start, {start_s} s"));
+    }
+    if (end_s - start_s) / dt > 1.0e7 {
+        return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
+    }
+
+    let n = over.uavs.unwrap_or(if file.uav.is_empty() { DEFAULT_UAVS } else { file.uav.len() });
+    if n == 0 || n > MAX_UAVS {
+        let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
+        return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+    }
+    let limits = flight.uav.limits;
+    let mut uavs = Vec::with_capacity(n);
+    for k in 0..n {
+        let d = default_start(starts, k, n, flight.map.width_m, flight.map.height_m);
+        let t = file.uav.get(k).copied().unwrap_or_default();
+        let num = |v: Option<f64>, dflt: f32, what: &str| -> Result<f32, String> {
+            match v {
+                None => Ok(dflt),
+                Some(x) if x.is_finite() => Ok(x as f32),
+                Some(_) => Err(field(&format!("uav[{}].{what}", k + 1), "must be a finite number")),
+            }
+        };
+        let start = State {
+            position: Vec2::new(num(t.x_m, d.position.x, "x_m")?, num(t.y_m, d.position.y, "y_m")?),
+            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s")?,
+            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad")?,
+        };
+        if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
+            return Err(field(
+                &format!("uav[{}].speed_m_s", k + 1),
+                &format!(
+                    "{} m/s is outside the flight limits [{}, {}] m/s",
+                    start.speed_m_s, limits.speed_min_m_s, limits.speed_max_m_s
+                ),
+            ));
+        }
+        if let Some(f) = t.fail_at_s
+            && !f.is_finite()
+        {
+            return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
+        }
+        let policy = over.policy.or(t.policy).unwrap_or_default();
+        uavs.push(UavSetup { start, policy, fail_at_s: t.fail_at_s });
+    }
+
+    let obstacles = match &file.obstacles {
+        Some(list) => {
+            for (i, o) in list.iter().enumerate() {
+                o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
+            }
+            list.clone()
+        }
+        None if truth.horizon_s() >= obstacles::BUILTIN_FROM_S => {
+            obstacles::builtin(&truth.front_at(obstacles::BUILTIN_FROM_S))
+        }
+        None => Vec::new(),
+    };
+
+    let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
+    let setup = Setup {
+        name,
+        source,
+        start_s,
+        end_s,
+        seed,
+        uavs,
+        datalink: file.datalink,
+        disturbance_m,
+        obstacles,
+        flight,
+    };
+    Ok(Resolved { setup, truth, fire_s })
+}
+
+/// Loads the fire: the truth, a name for the run, and the starting-state rule.
+fn load_fire(source: &Source, frame_interval_s: f64) -> Result<(Truth, String, Starts), String> {
+    match source {
+        Source::Builtin(name) => {
+            let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
+            let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
+            let truth = Truth::from_raster(&raster, frame_interval_s, Some(scenario.horizon_s))
+                .map_err(|e| format!("scenario {name}: {e}"))?;
+            Ok((truth, name.clone(), Starts::for_scenario(name)))
+        }
+        Source::Asc(path) => {
+            let raster = asc::read_path(path).map_err(|e| e.to_string())?;
+            if raster.last_arrival_s().is_none() {
+                return Err(format!("{}: no cell ever burns: there is no fire to track", path.display()));
+            }
+            let truth = Truth::from_raster(&raster, frame_interval_s, None)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok((truth, stem(path), Starts::Chapter3))
+        }
+        Source::Fronts(path) => {
+            let list = fronts::read_path(path).map_err(|e| e.to_string())?;
+            let truth = Truth::from_fronts(list).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok((truth, stem(path), Starts::Chapter3))
+        }
+    }
+}
+
+fn stem(path: &Path) -> String {
+    let name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    name.trim_end_matches(".gz").trim_end_matches(".csv").trim_end_matches(".asc").to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_builtin_round_trips_through_toml() {
+        let file = builtin("three-zones", 2).unwrap();
+        let text = to_toml(&file).unwrap();
+        assert!(text.starts_with("# firetrack scenario `three-zones`"), "{text}");
+        assert!(text.contains("[[uav]]") && text.contains("[[obstacles]]") && text.contains("[flight.cost]"));
+        assert!(text.contains("heading_rad = 0.31415927"), "{text}");
+        let back = parse(&text, Path::new("s.toml")).unwrap();
+        assert_eq!(back, file);
+        assert_eq!(back.obstacles.as_ref().map(Vec::len), Some(3));
+    }
+
+    #[test]
+    fn missing_fields_take_defaults() {
+        let f = parse("[flight.cost]\nalpha = 0.5\n", Path::new("a.toml")).unwrap();
+        assert_eq!(f.flight.cost.alpha, 0.5);
+        assert_eq!(f.fire, None);
+        assert_eq!(f.obstacles, None);
+        let f = parse("[[uav]]\nx_m = 10.0\n", Path::new("a.toml")).unwrap();
+        assert_eq!(f.uav[0].x_m, Some(10.0));
+        assert_eq!(f.uav[0].speed_m_s, None);
+    }
+
+    #[test]
+    fn unknown_fields_and_bad_types_name_line_and_field() {
+        let e = parse("seed = 3\n[datalink]\ndrop_rat = 0.1\n", Path::new("typo.toml")).unwrap_err();
+        assert!(e.starts_with("typo.toml:3:1: unknown field `drop_rat`"), "{e}");
+        assert!(!e.contains('\n'));
+        let e = parse("[flight.cost]\nalpha = \"high\"\n", Path::new("t.toml")).unwrap_err();
+        assert!(e.starts_with("t.toml:2:") && e.contains("alpha = \"high\""), "{e}");
+        let e = parse("[[uav]]\npolicy = \"random\"\n", Path::new("p.toml")).unwrap_err();
+        assert!(e.contains("random") && e.contains("p.toml:2:"), "{e}");
+    }
+
+    #[test]
+    fn impossible_values_name_file_and_field() {
+        let over = Overrides { source: Some(Source::Builtin("nope".into())), ..Overrides::default() };
+        let file = parse("[flight.cost]\nalpha = 1.5\n", Path::new("a.toml")).unwrap();
+        let e = resolve(&file, Some(Path::new("a.toml")), &over).err().unwrap();
+        assert_eq!(e, "a.toml: config field `flight.cost.alpha` must lie in (0, 1]");
+        let file = parse("[datalink]\ndrop_rate = 2.0\n", Path::new("b.toml")).unwrap();
+        let e = resolve(&file, Some(Path::new("b.toml")), &over).err().unwrap();
+        assert!(e.starts_with("b.toml: field `datalink.drop_rate` must lie in [0, 1]"), "{e}");
+        let e = resolve(&ScenarioFile::default(), Some(Path::new("c.toml")), &Overrides::default())
+            .err()
+            .unwrap();
+        assert!(e.starts_with("no fire:") && e.contains("c.toml"), "{e}");
+        let e = resolve(&ScenarioFile::default(), None, &over).err().unwrap();
+        assert!(e.contains("no built-in scenario `nope`"), "{e}");
+    }
+
+    #[test]
+    fn resolution_fills_the_team_and_checks_it() {
+        let over = Overrides {
+            source: Some(Source::Builtin("three-zones".into())),
+            uavs: Some(3),
+            ..Overrides::default()
+        };
+        let file = parse("[[uav]]\nspeed_m_s = 20.0\npolicy = \"greedy\"\n", Path::new("u.toml")).unwrap();
+        let r = resolve(&file, Some(Path::new("u.toml")), &over).unwrap();
+        let s = &r.setup;
+        assert_eq!(s.uavs.len(), 3);
+        assert_eq!(s.uavs[0].start.speed_m_s, 20.0);
+        assert_eq!(s.uavs[0].start.position, Vec2::new(4000.0, 5000.0));
+        assert_eq!(s.uavs[0].policy, Policy::Greedy);
+        assert_eq!(s.uavs[2].start.position, Vec2::new(2000.0, 1500.0));
+        assert_eq!((s.start_s, s.end_s, s.seed), (300.0, 18_000.0, DEFAULT_SEED));
+        assert_eq!(s.obstacles.len(), 3);
+        let file = parse("[[uav]]\nspeed_m_s = 40.0\n", Path::new("v.toml")).unwrap();
+        let e = resolve(&file, Some(Path::new("v.toml")), &over).err().unwrap();
+        assert!(e.starts_with("v.toml: field `uav[1].speed_m_s` 40 m/s is outside"), "{e}");
+        let many = Overrides { uavs: Some(9), ..over.clone() };
+        assert!(resolve(&ScenarioFile::default(), None, &many).err().unwrap().starts_with("--uavs"));
+        let early = Overrides { end_s: Some(100.0), ..over };
+        assert!(resolve(&ScenarioFile::default(), None, &early).err().unwrap().starts_with("--end-s 100 s"));
+    }
+}

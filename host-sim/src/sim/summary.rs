@@ -1,0 +1,138 @@
+//! `summary.json`: what a run was and how it went.
+//!
+//! Everything except `timings` depends only on the scenario and the seed, so two runs with
+//! the same inputs write the same file apart from `timings`.
+
+use serde::Serialize;
+
+use super::datalink::{LinkConfig, LinkStats};
+use super::metrics::{ReceivedCounts, TeamMetrics, UavStats};
+use super::{LoopTimings, Outcome, Setup};
+
+/// The file's top level.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// The simulator's version.
+    pub firetrack: &'static str,
+    /// What was run.
+    pub scenario: ScenarioInfo,
+    /// The seed of every random draw.
+    pub seed: u64,
+    /// The team's metrics.
+    pub metrics: TeamMetrics,
+    /// Each UAV's record.
+    pub uavs: Vec<UavStats>,
+    /// The datalink.
+    pub datalink: DatalinkInfo,
+    /// Problems that did not stop the run.
+    pub notes: Vec<String>,
+    /// Where the wall time went (differs from run to run).
+    pub timings: Timings,
+}
+
+/// What was run.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScenarioInfo {
+    /// Its name.
+    pub name: String,
+    /// The fire source: `builtin NAME`, `asc FILE` or `fronts FILE`.
+    pub fire: String,
+    /// Time between true fronts, s.
+    pub frame_interval_s: f64,
+    /// The fire's horizon, s.
+    pub fire_horizon_s: f64,
+    /// First tick, s.
+    pub start_s: f64,
+    /// Last tick, s.
+    pub end_s: f64,
+    /// Control period, s.
+    pub dt_s: f64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Team size.
+    pub uavs: usize,
+    /// Each UAV's policy.
+    pub policies: Vec<String>,
+    /// Radius of the camera disturbance, m.
+    pub disturbance_m: f64,
+    /// The obstacles' names and windows: `name from_s–to_s`.
+    pub obstacles: Vec<String>,
+    /// The footprint, m: along and across the track.
+    pub footprint_m: [f64; 2],
+}
+
+/// The datalink: its faults, what it did, what the receivers made of it.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct DatalinkInfo {
+    /// The faults configured.
+    pub config: LinkConfig,
+    /// What the link did.
+    pub link: LinkStats,
+    /// What the receivers accepted and dropped, summed over the team.
+    pub received: ReceivedCounts,
+}
+
+/// Where the wall time went, s.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Timings {
+    /// The whole command.
+    pub wall_s: f64,
+    /// Generating or reading the fire.
+    pub fire_s: f64,
+    /// The simulation loop, and its parts.
+    #[serde(flatten)]
+    pub run: LoopTimings,
+    /// Finishing the MCAP log.
+    pub log_finish_s: f64,
+    /// Drawing the plots.
+    pub plots_s: f64,
+    /// Fronts contoured from the raster.
+    pub fronts_extracted: u64,
+    /// Simulated seconds per wall second, the whole command.
+    pub real_time_factor: f64,
+    /// Simulated seconds per wall second, the loop alone.
+    pub real_time_factor_loop: f64,
+}
+
+impl Summary {
+    /// The summary of `outcome`, a run of `setup` on a fire known to `fire_horizon_s`.
+    pub fn new(
+        setup: &Setup,
+        outcome: &Outcome,
+        fire_horizon_s: f64,
+        frame_interval_s: f64,
+        timings: Timings,
+    ) -> Self {
+        let fp = setup.flight.camera.footprint().ok();
+        let scenario = ScenarioInfo {
+            name: setup.name.clone(),
+            fire: setup.source.describe(),
+            frame_interval_s,
+            fire_horizon_s,
+            start_s: setup.start_s,
+            end_s: setup.end_s,
+            dt_s: f64::from(setup.flight.uav.dt_s),
+            ticks: outcome.ticks,
+            uavs: setup.uavs.len(),
+            policies: setup.uavs.iter().map(|u| u.policy.name().to_owned()).collect(),
+            disturbance_m: setup.disturbance_m,
+            obstacles: setup
+                .obstacles
+                .iter()
+                .map(|o| format!("{} {}–{} s", o.name, o.from_s, o.to_s))
+                .collect(),
+            footprint_m: fp
+                .map_or([0.0; 2], |f| [f64::from(f.along_track_m()), f64::from(f.across_track_m())]),
+        };
+        Self {
+            firetrack: env!("CARGO_PKG_VERSION"),
+            scenario,
+            seed: setup.seed,
+            metrics: outcome.team.clone(),
+            uavs: outcome.uavs.clone(),
+            datalink: DatalinkInfo { config: setup.datalink, link: outcome.link, received: outcome.received },
+            notes: outcome.notes.clone(),
+            timings,
+        }
+    }
+}

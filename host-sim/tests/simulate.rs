@@ -1,0 +1,463 @@
+//! `firetrack simulate` and `firetrack scenario` run as a user runs them: the built binary,
+//! short runs (a few hundred to 900 ticks, so the debug build stays fast), every output read
+//! back — summary.json with serde_json, run.mcap with the `mcap` crate.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use serde_json::Value;
+
+/// A directory under the system temp dir, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        static N: AtomicU32 = AtomicU32::new(0);
+        let dir = std::env::temp_dir().join(format!(
+            "firetrack-simulate-{name}-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn firetrack<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_firetrack")).args(args).output().unwrap()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "failed: {}\nstdout: {}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+/// The run's error: it must fail, and say so in one line starting `firetrack: ` (ours) or
+/// `error: ` (clap's, whose further lines are only the usage hint).
+fn fails(out: &Output) -> String {
+    assert!(!out.status.success(), "succeeded: {}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8(out.stderr.clone()).unwrap();
+    let first = err.lines().next().unwrap_or("").to_owned();
+    if first.starts_with("firetrack: ") {
+        assert_eq!(err.trim_end().lines().count(), 1, "more than one line: {err}");
+    } else {
+        assert!(first.starts_with("error: "), "{err}");
+    }
+    first
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn without_timings(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("timings");
+    v
+}
+
+/// A scenario file with a disturbed camera and a faulty link, so that every random stream is
+/// drawn from.
+fn faulty_config(dir: &Scratch) -> PathBuf {
+    let path = dir.path("faulty.toml");
+    fs::write(
+        &path,
+        "[sensor]\ndisturbance_m = 15.0\n\n[datalink]\ndrop_rate = 0.2\njitter_ticks = 2\ncorrupt_rate = 0.05\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn same_seed_same_summary_and_sane_metrics() {
+    let dir = Scratch::new("determinism");
+    let cfg = faulty_config(&dir);
+    let run = |name: &str, seed: &str| {
+        let out = dir.path(name);
+        let args =
+            ["simulate", "--scenario", "three-zones", "--config", p(&cfg), "--end-s", "1000", "--seed", seed];
+        // Plots only once: encoding PNGs is most of a short run's time in a debug build.
+        let plots: &[&str] = if name == "a" { &[] } else { &["--no-plots"] };
+        let stdout = ok(&firetrack(&[&args[..], plots, &["--quiet", "--out", p(&out)]].concat()));
+        assert!(stdout.starts_with("three-zones: 2 UAV(s) (firetrack), 300 … 1000 s, seed "), "{stdout}");
+        summary(&out)
+    };
+    let a = run("a", "7");
+    let b = run("b", "7");
+    let c = run("c", "8");
+    assert_eq!(without_timings(a.clone()), without_timings(b), "same seed, different summary");
+    assert_ne!(without_timings(a.clone()), without_timings(c), "the seed changes nothing");
+
+    let m = &a["metrics"];
+    let ticks = a["scenario"]["ticks"].as_u64().unwrap();
+    assert_eq!(ticks, 701);
+    assert_eq!(a["seed"], 7);
+    let fresh = m["freshness"]["mean"].as_f64().unwrap();
+    assert!(fresh > 0.05 && fresh <= 1.0, "freshness {fresh}");
+    assert!(m["freshness"]["series"].as_array().unwrap().len() >= 70);
+    assert!(m["min_separation_m"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["control_limit_violations"], 0);
+    assert!(m["prediction"].is_null(), "the place for prediction accuracy is there, empty");
+    let modes = &m["modes"];
+    let total: u64 = ["track", "nearest", "reflex", "hold"].iter().map(|k| modes[k].as_u64().unwrap()).sum();
+    assert_eq!(total, 2 * ticks);
+    assert!(m["planner"]["iterations"].as_u64().unwrap() > 0);
+    assert!(m["map_points_max"].as_u64().unwrap() > 0);
+    // The link dropped and corrupted messages; the receivers rejected the corrupt ones.
+    let link = &a["datalink"]["link"];
+    let received = &a["datalink"]["received"];
+    assert_eq!(link["sent"].as_u64().unwrap(), 2 * ticks);
+    assert!(link["dropped"].as_u64().unwrap() > 0 && link["corrupted"].as_u64().unwrap() > 0);
+    // Every corrupted copy that arrived was caught (a few may still be in flight at the end).
+    let (corrupt, corrupted) = (received["corrupt"].as_u64().unwrap(), link["corrupted"].as_u64().unwrap());
+    let in_flight = link["undelivered"].as_u64().unwrap();
+    assert!(corrupt <= corrupted && corrupt + in_flight >= corrupted, "{corrupt} of {corrupted}");
+    assert!(in_flight <= 2 * 3, "at most the last jitter's worth in flight");
+    assert!(received["accepted"].as_u64().unwrap() > ticks);
+    assert_eq!(a["uavs"].as_array().unwrap().len(), 2);
+    assert!(a["timings"]["real_time_factor"].as_f64().unwrap() > 0.0);
+    for k in 1..=2 {
+        assert!(dir.path("a").join(format!("controls-uav{k}.png")).exists());
+    }
+    assert!(dir.path("a").join("trajectories-300-1000s.png").exists());
+    assert!(!dir.path("b").join("controls-uav1.png").exists(), "--no-plots");
+    let names: Vec<String> =
+        fs::read_dir(dir.path("a")).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    assert!(names.iter().all(|n| !n.starts_with(".tmp")), "temporary left: {names:?}");
+}
+
+#[test]
+fn scenario_show_edit_and_run_it_back() {
+    let dir = Scratch::new("roundtrip");
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
+    assert!(shown.contains("builtin = \"three-zones\"") && shown.contains("[[obstacles]]"), "{shown}");
+    // Edit as a user would: end earlier, another seed, the second UAV greedy, a lossy link, a
+    // slower planner.
+    let edited = shown
+        .replace("end_s = 18000.0", "end_s = 900.0")
+        .replace("seed = 1", "seed = 42")
+        .replace("drop_rate = 0.0", "drop_rate = 0.5")
+        .replacen("policy = \"firetrack\"", "policy = \"firetrack\"\nfail_at_s = 800.0", 1);
+    let edited = {
+        let k = edited.rfind("policy = \"firetrack\"").unwrap();
+        format!("{}policy = \"greedy\"{}", &edited[..k], &edited[k + "policy = \"firetrack\"".len()..])
+    };
+    let edited = edited.replace("iterations = 8", "iterations = 6");
+    assert_ne!(edited, shown);
+    let file = dir.path("mission.toml");
+    fs::write(&file, &edited).unwrap();
+    let out = dir.path("run");
+    ok(&firetrack(&["simulate", "--config", p(&file), "--no-plots", "--quiet", "--out", p(&out)]));
+    let s = summary(&out);
+    assert_eq!(s["seed"], 42);
+    assert_eq!(s["scenario"]["end_s"], 900.0);
+    assert_eq!(s["scenario"]["fire"], "builtin three-zones");
+    assert_eq!(s["scenario"]["policies"], serde_json::json!(["firetrack", "greedy"]));
+    assert_eq!(s["datalink"]["config"]["drop_rate"], 0.5);
+    assert_eq!(s["uavs"][0]["failed_at_s"], 800.0);
+    assert_eq!(s["uavs"][0]["ticks"], 500);
+    let dropped = s["datalink"]["link"]["dropped"].as_f64().unwrap();
+    let addressed = s["datalink"]["link"]["addressed"].as_f64().unwrap();
+    assert!((dropped / addressed - 0.5).abs() < 0.1, "{dropped} of {addressed}");
+    let p0 = &s["uavs"][0]["planner"];
+    assert_eq!(p0["iterations"].as_u64().unwrap(), 6 * p0["ticks"].as_u64().unwrap());
+    assert_eq!(s["uavs"][1]["control_limit_violations"], 0);
+    // The flags override the file.
+    let out2 = dir.path("run2");
+    ok(&firetrack(&[
+        "simulate",
+        "--config",
+        p(&file),
+        "--end-s",
+        "400",
+        "--policy",
+        "loiter",
+        "--uavs",
+        "1",
+        "--no-plots",
+        "--quiet",
+        "--out",
+        p(&out2),
+    ]));
+    let s = summary(&out2);
+    assert_eq!((s["scenario"]["end_s"].as_f64(), s["scenario"]["uavs"].as_u64()), (Some(400.0), Some(1)));
+    assert_eq!(s["scenario"]["policies"], serde_json::json!(["loiter"]));
+    assert!(s["metrics"]["min_separation_m"].is_null());
+    // A file with only a few fields takes the defaults for the rest.
+    let small = dir.path("small.toml");
+    fs::write(&small, "[fire]\nbuiltin = \"two-zones-fast\"\n\n[flight.cost]\nalpha = 0.8\n").unwrap();
+    let stdout = ok(&firetrack(&["simulate", "--config", p(&small), "--end-s", "320"]));
+    assert!(stdout.starts_with("two-zones-fast: 2 UAV(s)"), "{stdout}");
+}
+
+#[test]
+fn bad_flags_and_files_are_one_line_errors_naming_what() {
+    let dir = Scratch::new("errors");
+    let sim = |extra: &[&str]| {
+        firetrack(&[&["simulate", "--scenario", "three-zones", "--end-s", "310"], extra].concat())
+    };
+    assert!(fails(&sim(&["--uavs", "0"])).contains("--uavs"));
+    assert!(fails(&sim(&["--uavs", "9"])).contains("--uavs"));
+    assert!(fails(&sim(&["--policy", "random"])).contains("--policy"));
+    assert!(fails(&firetrack(&["simulate", "--scenario", "four-zones"])).contains("--scenario"));
+    assert!(fails(&firetrack(&["simulate", "--end-s=-5", "--scenario", "three-zones"])).contains("--end-s"));
+    assert!(
+        fails(&firetrack(&["simulate", "--scenario", "three-zones", "--fire", "x.asc"])).contains("--fire")
+    );
+    let e = fails(&firetrack(&["simulate", "--scenario", "three-zones", "--end-s", "100"]));
+    assert!(e.contains("--end-s 100 s is before the start"), "{e}");
+    let e = fails(&firetrack(&["simulate", "--end-s", "400"]));
+    assert!(e.starts_with("firetrack: no fire: give --scenario"), "{e}");
+    let e = fails(&firetrack(&["simulate", "--fire", p(&dir.path("missing.asc"))]));
+    assert!(e.contains("missing.asc"), "{e}");
+
+    let write = |name: &str, text: &str| {
+        let path = dir.path(name);
+        fs::write(&path, text).unwrap();
+        path
+    };
+    let typo = write("typo.toml", "seed = 3\n\n[datalink]\ndrop_rat = 0.1\n");
+    let e = fails(&sim(&["--config", p(&typo)]));
+    assert!(e.contains("typo.toml:4:1: unknown field `drop_rat`"), "{e}");
+    let bad = write("bad.toml", "[flight.cost]\nalpha = 2.0\n");
+    let e = fails(&sim(&["--config", p(&bad)]));
+    assert!(e.ends_with("bad.toml: config field `flight.cost.alpha` must lie in (0, 1]"), "{e}");
+    let rate = write("rate.toml", "[datalink]\ndrop_rate = -0.5\n");
+    let e = fails(&sim(&["--config", p(&rate)]));
+    assert!(e.contains("rate.toml: field `datalink.drop_rate` must lie in [0, 1]"), "{e}");
+    let fast = write("fast.toml", "[[uav]]\n\n[[uav]]\nspeed_m_s = 99.0\n");
+    let e = fails(&sim(&["--config", p(&fast)]));
+    assert!(e.contains("field `uav[2].speed_m_s` 99 m/s is outside the flight limits"), "{e}");
+    let kind = write("kind.toml", "[[uav]]\nheading_rad = \"north\"\n");
+    let e = fails(&sim(&["--config", p(&kind)]));
+    assert!(e.contains("kind.toml:2:") && e.contains("heading_rad"), "{e}");
+    let ob =
+        write("ob.toml", "[[obstacles]]\nvertices = [[0.0, 0.0], [1.0, 1.0]]\nfrom_s = 0.0\nto_s = 10.0\n");
+    let e = fails(&sim(&["--config", p(&ob)]));
+    assert!(e.contains("field `obstacles[1]` has 2 vertices"), "{e}");
+    let e = fails(&sim(&["--config", p(&dir.path("none.toml"))]));
+    assert!(e.contains("none.toml: cannot read"), "{e}");
+    // --out naming a file, not a directory.
+    let file = write("plain", "");
+    assert!(fails(&sim(&["--out", p(&file)])).contains("is not a directory"));
+    assert!(fails(&firetrack(&["scenario", "show", "nowhere"])).contains("nowhere"));
+}
+
+#[test]
+fn the_mcap_log_reads_back_with_its_schemas() {
+    let dir = Scratch::new("mcap");
+    let out = dir.path("run");
+    ok(&firetrack(&[
+        "simulate",
+        "--scenario",
+        "two-zones-original",
+        "--end-s",
+        "400",
+        "--no-plots",
+        "--quiet",
+        "--out",
+        p(&out),
+    ]));
+    let bytes = fs::read(out.join("run.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let mut topics: BTreeMap<String, (String, String)> = BTreeMap::new();
+    for ch in summary.channels.values() {
+        let schema = ch.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(ch.message_encoding, "json");
+        let doc: Value = serde_json::from_slice(&schema.data).unwrap();
+        assert_eq!(doc["title"], schema.name.as_str(), "schema data is the named schema");
+        topics.insert(ch.topic.clone(), (schema.name.clone(), String::new()));
+    }
+    let expect = [
+        ("/fire", "foxglove.SceneUpdate"),
+        ("/metrics", "firetrack.Metrics"),
+        ("/uav1/scene", "foxglove.SceneUpdate"),
+        ("/uav1/state", "firetrack.UavState"),
+        ("/uav1/control", "firetrack.Control"),
+        ("/uav1/report", "firetrack.Report"),
+        ("/uav2/scene", "foxglove.SceneUpdate"),
+        ("/uav2/state", "firetrack.UavState"),
+        ("/uav2/control", "firetrack.Control"),
+        ("/uav2/report", "firetrack.Report"),
+    ];
+    assert_eq!(topics.keys().collect::<Vec<_>>(), {
+        let mut t: Vec<_> = expect.iter().map(|e| e.0).collect();
+        t.sort();
+        t
+    });
+    for (topic, schema) in expect {
+        assert_eq!(topics[topic].0, schema, "{topic}");
+    }
+    // The scene schema is Foxglove's own document.
+    let scene = summary.channels.values().find(|c| c.topic == "/fire").unwrap().schema.clone().unwrap();
+    let shipped = include_str!("../schemas/foxglove/SceneUpdate.json");
+    assert_eq!(std::str::from_utf8(&scene.data).unwrap(), shipped);
+
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut last_time = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let topic = m.channel.topic.clone();
+        *counts.entry(topic.clone()).or_default() += 1;
+        let v: Value = serde_json::from_slice(&m.data).unwrap();
+        let t = m.log_time;
+        assert!(last_time.insert(topic.clone(), t).is_none_or(|prev| prev <= t), "{topic} goes back in time");
+        match m.channel.schema.as_ref().unwrap().name.as_str() {
+            "foxglove.SceneUpdate" => {
+                assert!(v["deletions"].is_array());
+                for e in v["entities"].as_array().unwrap() {
+                    assert_eq!(e["frame_id"], "map");
+                    assert!(e["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000 <= t);
+                    for key in [
+                        "arrows",
+                        "cubes",
+                        "spheres",
+                        "cylinders",
+                        "lines",
+                        "triangles",
+                        "texts",
+                        "models",
+                        "metadata",
+                    ] {
+                        assert!(e[key].is_array(), "{topic}: entity lacks {key}");
+                    }
+                    for l in e["lines"].as_array().unwrap() {
+                        assert!(l["type"].as_u64().unwrap() <= 2);
+                        for q in l["points"].as_array().unwrap() {
+                            assert!(q["x"].is_number() && q["y"].is_number() && q["z"].is_number());
+                        }
+                    }
+                }
+                if topic == "/fire" {
+                    let front = &v["entities"][0];
+                    assert_eq!(front["id"], "true_front");
+                    assert!(!front["lines"].as_array().unwrap().is_empty(), "the fire burns from the start");
+                }
+            }
+            "firetrack.UavState" => {
+                for k in ["t_s", "x_m", "y_m", "speed_m_s", "heading_rad"] {
+                    assert!(v[k].is_number(), "{topic}: {k}");
+                }
+                assert!((11.0..=26.0).contains(&v["speed_m_s"].as_f64().unwrap()));
+            }
+            "firetrack.Control" => {
+                assert!(v["accel_m_s2"].is_number() && v["bank_rad"].is_number());
+                assert_eq!(v["within_limits"], true);
+            }
+            "firetrack.Report" => {
+                assert!(["track", "nearest", "reflex", "hold"].contains(&v["mode"].as_str().unwrap()));
+                assert!(v["map_points"].is_u64() && v["link"]["accepted"].is_u64());
+            }
+            "firetrack.Metrics" => {
+                let f = v["freshness"].as_f64().unwrap();
+                assert!((0.0..=1.0).contains(&f));
+            }
+            other => panic!("unexpected schema {other}"),
+        }
+    }
+    let ticks = 101;
+    for k in 1..=2 {
+        for kind in ["state", "control", "report"] {
+            assert_eq!(counts[&format!("/uav{k}/{kind}")], ticks, "one message per UAV per tick");
+        }
+        assert_eq!(counts[&format!("/uav{k}/scene")], 11, "a scene every 10 s");
+    }
+    assert_eq!(counts["/fire"], 11);
+    assert_eq!(counts["/metrics"], 11);
+    assert_eq!(summary.stats.unwrap().message_count, counts.values().sum::<u64>());
+}
+
+#[test]
+fn baselines_obstacles_and_replayed_fires() {
+    let dir = Scratch::new("baselines");
+    // Obstacles on the fire line where the UAVs fly early: the reflex acts, incursions count.
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
+    let head = shown.split("[[obstacles]]").next().unwrap().replace("end_s = 18000.0", "end_s = 600.0");
+    let flight = &shown[shown.find("[flight.uav]").unwrap()..];
+    // Squares of 200 m about the fire's three ignitions, from 300 s to 600 s.
+    let mut obstacles = String::new();
+    for (x, y) in [(3600.0, 4500.0), (4500.0, 2100.0), (3150.0, 3000.0)] {
+        obstacles.push_str(&format!(
+            "[[obstacles]]\nname = \"box\"\nvertices = [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]\nfrom_s = 300.0\nto_s = 600.0\n\n",
+            x - 100.0, y - 100.0, x + 100.0, y - 100.0, x + 100.0, y + 100.0, x - 100.0, y + 100.0
+        ));
+    }
+    let file = dir.path("boxes.toml");
+    fs::write(&file, format!("{head}{obstacles}{flight}")).unwrap();
+    for policy in ["firetrack", "literal", "greedy", "loiter"] {
+        let out = dir.path(policy);
+        ok(&firetrack(&[
+            "simulate",
+            "--config",
+            p(&file),
+            "--policy",
+            policy,
+            "--no-plots",
+            "--quiet",
+            "--out",
+            p(&out),
+        ]));
+        let s = summary(&out);
+        assert_eq!(s["scenario"]["policies"], serde_json::json!([policy, policy]));
+        assert_eq!(s["scenario"]["obstacles"].as_array().unwrap().len(), 3);
+        let m = &s["metrics"];
+        assert_eq!(m["control_limit_violations"], 0, "{policy}");
+        assert!(m["freshness"]["mean"].as_f64().unwrap() > 0.0, "{policy} saw nothing");
+        assert!(m["obstacle_incursions"].is_u64());
+        if policy == "greedy" || policy == "loiter" {
+            // Baselines replace the planner: no planner statistics beyond the reflex's none.
+            assert_eq!(m["planner"]["ticks"], 0, "{policy}");
+        } else {
+            assert!(m["planner"]["ticks"].as_u64().unwrap() > 0);
+        }
+    }
+
+    // Replayed fires: the reference ForeFire raster, and fronts extracted from it.
+    let asc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/fires/ff_three_zones_fm1.asc");
+    let out = dir.path("asc");
+    let args = ["simulate", "--fire", p(&asc), "--end-s", "500", "--no-plots", "--quiet", "--out", p(&out)];
+    let stdout = ok(&firetrack(&args));
+    assert!(stdout.starts_with("ff_three_zones_fm1: 2 UAV(s)"), "{stdout}");
+    assert!(summary(&out)["scenario"]["fire"].as_str().unwrap().starts_with("asc "));
+    let csv = dir.path("fronts.csv");
+    ok(&firetrack(&["fire", "fronts", p(&asc), "--dt", "10", "--end", "600", "--out", p(&csv)]));
+    let out = dir.path("fronts");
+    ok(&firetrack(&[
+        "simulate",
+        "--fronts",
+        p(&csv),
+        "--uavs",
+        "1",
+        "--no-plots",
+        "--quiet",
+        "--out",
+        p(&out),
+    ]));
+    let s = summary(&out);
+    assert_eq!(s["scenario"]["end_s"], 600.0, "the default end is the last frame");
+    assert_eq!(s["scenario"]["frame_interval_s"], 10.0);
+    assert!(s["scenario"]["obstacles"].as_array().unwrap().is_empty(), "the fire ends before 6000 s");
+}
