@@ -306,6 +306,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 let _ = self.obstacles.push(*ob);
             }
         }
+        // Forget an obstacle the footprint now covers whole while the camera no longer reports
+        // it: it is gone (smoke clears), and its penalty would otherwise stay for the mission.
+        self.obstacles
+            .retain(|ob| input.obstacles.contains(ob) || !ob.vertices().iter().all(|v| view.contains(*v)));
         let in_view = input.obstacles.iter().any(|ob| reflex::overlaps(&view, ob));
         if in_view && !self.obstacle_in_view {
             new_obstacle = true;
