@@ -28,6 +28,11 @@ enum Command {
         #[command(subcommand)]
         command: Box<cli::fire::Command>,
     },
+    /// Prediction accuracy under full observation: replay a fire, retrain the predictor on its
+    /// schedule, score its predictions Δp ahead (eq 15) against persistence, constant-rate
+    /// expansion and last-displacement extrapolation; write prediction.json and
+    /// prediction-error.png.
+    PredictEval(Box<cli::predict_eval::PredictEvalArgs>),
     /// Fly a team of UAVs over a fire, each with its own flight computer: metrics in
     /// summary.json, an MCAP log for Foxglove, trajectory and control plots.
     Simulate(Box<cli::simulate::SimulateArgs>),
@@ -80,5 +85,6 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Fire { command } => cli::fire::run(*command),
         Command::Simulate(args) => cli::simulate::run(*args),
         Command::Scenario { command } => cli::scenario::run(command),
+        Command::PredictEval(args) => cli::predict_eval::run(*args),
     }
 }

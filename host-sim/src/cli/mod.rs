@@ -6,5 +6,6 @@
 
 pub mod fire;
 pub mod output;
+pub mod predict_eval;
 pub mod scenario;
 pub mod simulate;

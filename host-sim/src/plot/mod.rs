@@ -1,5 +1,5 @@
-//! Plots for people: fire fronts at chosen times drawn over each other, and the simulation's
-//! trajectories and controls ([`sim`]), as PNG or SVG.
+//! Plots for people: fire fronts at chosen times drawn over each other, and line charts
+//! ([`lines`]), as PNG or SVG.
 //!
 //! Each front is drawn in its own colour (the Okabe–Ito palette, which stays distinct for
 //! colour-blind readers, while there are at most [`PALETTE`]`.len()` fronts; evenly spaced hues
@@ -27,6 +27,7 @@
 //! assert!(svg.contains("200 s"));
 //! ```
 
+pub mod lines;
 pub mod sim;
 pub mod typeset;
 
@@ -128,6 +129,8 @@ impl Options {
 pub enum Error {
     /// No front holds a ring: there is nothing to draw.
     NothingToDraw,
+    /// No series of a line chart holds a point that can be drawn.
+    NoPoints,
     /// Width or height outside [`MIN_SIDE_PX`]`..=`[`MAX_SIDE_PX`].
     BadSize {
         /// Width asked for, px.
@@ -154,6 +157,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::NothingToDraw => write!(f, "nothing to plot: no front has a ring"),
+            Self::NoPoints => write!(f, "nothing to plot: no series has a finite point"),
             Self::BadSize { width, height } => write!(
                 f,
                 "image size {width} × {height} px: each side must be {MIN_SIDE_PX} to {MAX_SIDE_PX} px"
