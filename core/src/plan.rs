@@ -146,18 +146,10 @@ impl Planner {
         let mut z = [0.0f32; N];
         let mut best = f32::INFINITY;
         let mut shifted = [0.0f32; N];
+        // Shift by one step; the last step repeats the previous plan's last one.
         for (k, v) in shifted.iter_mut().enumerate().take(2 * h) {
-            *v = self.warm.get(k + 2).copied().unwrap_or(0.0);
-        }
-        if let (Some(last_a), Some(last_b)) =
-            (self.warm.get(2 * h - 2).copied(), self.warm.get(2 * h - 1).copied())
-        {
-            if let Some(slot) = shifted.get_mut(2 * h - 2) {
-                *slot = last_a;
-            }
-            if let Some(slot) = shifted.get_mut(2 * h - 1) {
-                *slot = last_b;
-            }
+            let from = (k + 2).min(2 * h - 2 + k % 2);
+            *v = self.warm.get(from).copied().unwrap_or(0.0);
         }
         for seed in [None, Some(1.0f32), Some(0.0), Some(-1.0)] {
             let mut cand = match seed {
