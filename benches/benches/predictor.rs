@@ -8,7 +8,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use firetrack_core::Vec2;
 use firetrack_core::camera::FootprintSpec;
 use firetrack_core::config::{MapConfig, PredictorConfig};
-use firetrack_core::map::{Forecast, Line, Map};
+use firetrack_core::map::{Forecast, Frame, Line, Map};
 use firetrack_core::predict::{Predictor, Status};
 use firetrack_core::uav::State;
 use std::hint::black_box;
@@ -62,14 +62,19 @@ fn predictor(c: &mut Criterion) {
     let model = *trained.flying();
     let fixed = model.fixed();
     let points = fire(2000.0, 1000);
+    let frame = Frame::of(points.iter().copied());
     c.bench_function("predict: inference, 1000 points (f32, 8 lanes)", |b| {
-        b.iter_batched_ref(|| points.clone(), |p| model.forecast_batch(black_box(p)), BatchSize::SmallInput)
+        b.iter_batched_ref(
+            || points.clone(),
+            |p| model.forecast_batch(&frame, black_box(p)),
+            BatchSize::SmallInput,
+        )
     });
     c.bench_function("predict: inference, 1000 points (f32, one at a time)", |b| {
-        b.iter(|| black_box(&points).iter().map(|p| model.forecast(*p)).fold(0.0, |s, q| s + q.x))
+        b.iter(|| black_box(&points).iter().map(|p| model.forecast(&frame, *p)).fold(0.0, |s, q| s + q.x))
     });
     c.bench_function("predict: inference, 1000 points (Q16.16)", |b| {
-        b.iter(|| black_box(&points).iter().map(|p| fixed.forecast(*p)).fold(0.0, |s, q| s + q.x))
+        b.iter(|| black_box(&points).iter().map(|p| fixed.forecast(&frame, *p)).fold(0.0, |s, q| s + q.x))
     });
 
     // 880 points: below the 7/8 of capacity that resampling keeps, so a fold needs no thinning.

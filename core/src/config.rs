@@ -13,7 +13,7 @@
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
 //! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
 //! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
-//! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s |
+//! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s, and every 50 s (`predictor.retrain_every_s`; 0 = the dissertation's times only) |
 //! | §2.4 ΔK, Δk, prediction span | `predictor.history_s`, `predictor.sample_interval_s`, `predictor.span_s` | 100, 10, 100 s |
 //! | §2.4 observation disturbance | `predictor.training_disturbance_m` | 0 (off; the dissertation's experiments use 200 m) |
 //! | §3.4 v, a, φ limits | `uav.limits` | [11, 26] m/s, [−5, 5] m/s², ±π/3 (§4.1.2 and §5.3: ±π/12, the default) |
@@ -25,6 +25,11 @@
 //! Parameters the dissertation leaves open have documented choices: the zone weights
 //! `w1 > wγ > w2` (eq 39; 1.5, 1.0, 0.5), the horizon `H` (10 steps of 1 s) and the solver's
 //! bounded iteration counts (the dissertation ran MATLAB's `fmincon` for up to 3000 steps).
+//! Retraining every 50 s (at least 3000 sample gradients, 8 passes) rather than only at the
+//! dissertation's seven times: a network trained at 2000 s knows nothing of where the front
+//! is at 5000 s, and the retraining costs one 64-gradient slice per tick either way
+//! (`firetrack predict-eval`: on `three-zones` the mean error from 2000 s falls from 0.18× to
+//! 0.10× persistence's).
 
 use crate::camera::FootprintSpec;
 use crate::uav::Limits;
@@ -259,6 +264,9 @@ pub struct PredictorConfig {
     pub history_s: u32,
     /// Times at which a retraining starts, s since ignition, strictly increasing.
     pub retrain_at_s: heapless::Vec<u32, MAX_RETRAIN_TIMES>,
+    /// Also retrain whenever this long has passed since the last retraining started, s
+    /// (0 = only the schedule and the adaptive trigger, as in the dissertation).
+    pub retrain_every_s: u32,
     /// Uniform observation disturbance added to training inputs, up to this radius, m
     /// (0 = off; the dissertation's experiments use 200 m).
     pub training_disturbance_m: f32,
@@ -272,8 +280,12 @@ pub struct PredictorConfig {
     /// Also train on points of the later front that were predicted, not observed (the
     /// dissertation's map mixes both; off: only observed points are targets).
     pub train_on_predicted: bool,
-    /// Passes over the training pairs in one retraining.
+    /// Passes over the training pairs in one retraining (at least).
     pub epochs: u32,
+    /// More passes when there are few pairs: a retraining makes at least this many sample
+    /// gradients (a young fire's front has few points, and 16 passes over 60 pairs teach a
+    /// network nothing).
+    pub min_gradients: u32,
     /// Sample gradients averaged per optimiser step.
     pub batch_size: u32,
     /// Adam step size.
@@ -301,12 +313,14 @@ impl Default for PredictorConfig {
             sample_interval_s: 10,
             history_s: 100,
             retrain_at_s,
+            retrain_every_s: 50,
             training_disturbance_m: 0.0,
             displacement_scale_m: 100.0,
             pairing: Pairing::Nearest,
             pair_search_m: 300.0,
             train_on_predicted: false,
-            epochs: 16,
+            epochs: 8,
+            min_gradients: 3000,
             batch_size: 16,
             learning_rate: 3e-3,
             holdback_every: 8,

@@ -41,6 +41,7 @@
 use crate::camera::View;
 use crate::config::{self, MapConfig};
 use crate::geometry::Vec2;
+use crate::math;
 
 /// Most rings a map holds.
 pub const MAX_RINGS: usize = 64;
@@ -88,18 +89,84 @@ pub struct Line<'a> {
     pub closed: bool,
 }
 
+/// Where a group of fire points is: the centre and size of its zone. Fire spread depends on
+/// the direction of the front more than on where it is, so the predictor reads a point in its
+/// zone's frame: zones of different sizes under the same wind then look alike to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Mean position of the zone's points (the zone centre of §2.4), m.
+    pub centre: Vec2,
+    /// Root-mean-square distance of its points from the centre, at least [`Frame::MIN_RADIUS_M`], m.
+    pub radius_m: f32,
+}
+
+impl Frame {
+    /// Smallest radius a frame reports, m: a zone of one point still has a frame.
+    pub const MIN_RADIUS_M: f32 = 1.0;
+
+    /// The frame of `positions` (the frame at the origin for none), through [`FrameSum`].
+    pub fn of(positions: impl Iterator<Item = Vec2>) -> Self {
+        let mut sum = FrameSum::default();
+        for p in positions {
+            sum.add(p);
+        }
+        sum.frame()
+    }
+
+    /// A position as the network reads it: relative to the centre, in radii.
+    #[inline]
+    pub fn input(&self, p: Vec2) -> [f32; 2] {
+        let u = (p - self.centre) * (1.0 / self.radius_m);
+        [u.x, u.y]
+    }
+}
+
+/// A [`Frame`] being summed one point at a time (so that work on it can be sliced). Sums run
+/// from the first point, so kilometre coordinates lose no precision.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameSum {
+    origin: Vec2,
+    sum: Vec2,
+    sum_sq: f32,
+    count: u32,
+}
+
+impl FrameSum {
+    /// Adds a point.
+    pub fn add(&mut self, p: Vec2) {
+        if self.count == 0 {
+            self.origin = p;
+        }
+        let d = p - self.origin;
+        self.sum = self.sum + d;
+        self.sum_sq += d.norm_sq();
+        self.count += 1;
+    }
+
+    /// The frame of the points added.
+    pub fn frame(&self) -> Frame {
+        if self.count == 0 {
+            return Frame { centre: Vec2::ZERO, radius_m: Frame::MIN_RADIUS_M };
+        }
+        let k = 1.0 / self.count as f32;
+        let mean = self.sum * k;
+        let variance = (self.sum_sq * k - mean.norm_sq()).max(0.0);
+        Frame { centre: self.origin + mean, radius_m: math::sqrt(variance).max(Frame::MIN_RADIUS_M) }
+    }
+}
+
 /// Predicts where a fire point will be one span later: the network, or a baseline.
 pub trait Forecast {
     /// The span the forecast covers, s.
     fn span_s(&self) -> f32;
 
-    /// Where the fire point at `p` will be one span later.
-    fn forecast(&self, p: Vec2) -> Vec2;
+    /// Where the fire point at `p`, of the zone `frame`, will be one span later.
+    fn forecast(&self, frame: &Frame, p: Vec2) -> Vec2;
 
-    /// [`Forecast::forecast`] in place for several points (override to batch).
-    fn forecast_batch(&self, points: &mut [Vec2]) {
+    /// [`Forecast::forecast`] in place for several points of one zone (override to batch).
+    fn forecast_batch(&self, frame: &Frame, points: &mut [Vec2]) {
         for p in points {
-            *p = self.forecast(*p);
+            *p = self.forecast(frame, *p);
         }
     }
 }
@@ -116,7 +183,7 @@ impl Forecast for Persistence {
         self.span_s
     }
 
-    fn forecast(&self, p: Vec2) -> Vec2 {
+    fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
         p
     }
 }
@@ -622,7 +689,8 @@ impl<const N: usize> Map<N> {
                 .take_while(|p| (p.ring, p.zone) == key)
                 .count();
             let zone = self.points.get_mut(a..b).unwrap_or(&mut []);
-            let centre = centroid(zone);
+            let frame = Frame::of(zone.iter().map(|p| p.position));
+            let centre = frame.centre;
             for chunk in zone.chunks_mut(crate::nn::LANES) {
                 let mut buf = [Vec2::ZERO; crate::nn::LANES];
                 let mut from = [0.0f32; crate::nn::LANES];
@@ -637,7 +705,7 @@ impl<const N: usize> Map<N> {
                         count += 1;
                     }
                 }
-                forecast.forecast_batch(buf.get_mut(..count).unwrap_or(&mut []));
+                forecast.forecast_batch(&frame, buf.get_mut(..count).unwrap_or(&mut []));
                 let mut k = 0;
                 for p in chunk.iter_mut() {
                     let t = p.observed_s.max(since);
@@ -1215,8 +1283,13 @@ fn mean(points: impl Iterator<Item = Vec2>) -> Vec2 {
 
 /// Mean position of the points (the zone or ring centre of §2.4).
 fn centroid(points: &[Point]) -> Vec2 {
-    let Some(origin) = points.first().map(|p| p.position) else { return Vec2::ZERO };
-    origin + mean(points.iter().map(|p| p.position - origin))
+    centre_of(points.iter().map(|p| p.position))
+}
+
+/// Mean of `positions`, summed from the first (the origin for none).
+fn centre_of(positions: impl Iterator<Item = Vec2> + Clone) -> Vec2 {
+    let Some(origin) = positions.clone().next() else { return Vec2::ZERO };
+    origin + mean(positions.map(|p| p - origin))
 }
 
 /// A monotone stand-in for the angle of `v` in [0, 4), from +x counter-clockwise, with no
@@ -1654,7 +1727,7 @@ mod tests {
             fn span_s(&self) -> f32 {
                 100.0
             }
-            fn forecast(&self, p: Vec2) -> Vec2 {
+            fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
                 let d = p - Vec2::new(3000.0, 3000.0);
                 p + d * (self.0 / d.norm())
             }
@@ -1825,7 +1898,7 @@ mod tests {
         fn span_s(&self) -> f32 {
             100.0
         }
-        fn forecast(&self, p: Vec2) -> Vec2 {
+        fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
             let d = p - Vec2::new(3000.0, 3000.0);
             let n = d.norm().max(1.0);
             p + d * (100.0 * self.rate / n) + Vec2::new(-d.y, d.x) * (self.swirl / n * 100.0)

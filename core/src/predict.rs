@@ -6,9 +6,12 @@
 //! the flying network only if it predicts the held-back pairs better (double buffering).
 //!
 //! - **Model.** A fire point's position in, its position one span Δp later out, as
-//!   `p + s·net((p − c)/h)`: inputs normalised to the mission area (centre `c`, half-extent `h`,
-//!   `map.width_m`/`height_m`), outputs a displacement in units of `s`
-//!   (`predictor.displacement_scale_m`). A fresh network outputs zero: persistence.
+//!   `p + s·net((p − c)/r)`: the input is the point in its zone's [`Frame`] (centre `c`, RMS
+//!   radius `r`), the output a displacement in units of `s` (`predictor.displacement_scale_m`).
+//!   Spread depends on which way the front faces far more than on where it is, so in zone
+//!   frames every zone, small or large, looks alike, and a fire a tenth of the mission area
+//!   still spans the network's input range (normalised to the mission area, the network did
+//!   no better than persistence on `three-zones`). A fresh network outputs zero: persistence.
 //! - **History.** Every Δk (`predictor.sample_interval_s`) [`Predictor::record`] keeps a
 //!   quantised snapshot of the map (positions on a 16-bit grid over the mission area, 0.09 m
 //!   for 6 km; whether each point was observed during the last Δk). ΔK/Δk + 1 snapshots cover
@@ -17,14 +20,15 @@
 //!   snapshot at τ − Δp) is paired with its source on the front Δp earlier: the nearest point
 //!   of that front, or the one back along the later point's outward normal
 //!   (`predictor.pairing`), refined onto the front's edges; sources farther than
-//!   `predictor.pair_search_m` make no pair. Inputs may be disturbed uniformly within
+//!   `predictor.pair_search_m` make no pair; the input is the source in the frame of its
+//!   ring on the earlier front. Inputs may be disturbed uniformly within
 //!   `predictor.training_disturbance_m`. One pair in `predictor.holdback_every` is held back.
 //! - **Training.** Adam on `½‖net(x) − t‖²` over shuffled mini-batches for
-//!   `predictor.epochs` passes; after every pass the shadow is scored on the held-back pairs and
+//!   `predictor.epochs` passes, more when needed for `predictor.min_gradients`; after every pass the shadow is scored on the held-back pairs and
 //!   the best kept. [`Predictor::train_slice`] does a bounded slice of this work, so one
 //!   retraining spreads across control ticks.
 //! - **Schedule.** A retraining starts at each `predictor.retrain_at_s` time (deferred until
-//!   the history holds a span), and adaptively when the folds' smoothed disagreement between
+//!   the history holds a span), every `predictor.retrain_every_s`, and adaptively when the folds' smoothed disagreement between
 //!   observed points and the predicted belief exceeds `predictor.adaptive_threshold_m`.
 //!
 //! One tick of the tracker: fold observations into the map, then [`Predictor::step`] (records
@@ -34,8 +38,9 @@
 //!
 //! # Memory
 //! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 16, shuffle
-//! order 1024 × 2, three models and the gradient 4 × 4168 (+ normalisation), Adam 2 × 4168, a
-//! spatial hash for the earlier front 2·1024 + 2·1024 bytes: 108 520 bytes in all (printed by
+//! order 1024 × 2, three models and the gradient 4 × 4168, Adam 2 × 4168, a spatial hash for
+//! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24: 110 024 bytes on
+//! x86-64 in all (printed by
 //! `benches/benches/predictor.rs`). No heap.
 //!
 //! # Panics
@@ -45,7 +50,7 @@
 use crate::config;
 use crate::config::{MapConfig, Pairing, PredictorConfig};
 use crate::geometry::Vec2;
-use crate::map::{self, FoldReport, Forecast, Map};
+use crate::map::{self, FoldReport, Forecast, Frame, FrameSum, MAX_RINGS, Map};
 use crate::math;
 use crate::nn::{self, Adam, FixedMlp, LANES, Net, SplitMix64, Trace};
 
@@ -93,56 +98,16 @@ impl core::fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
-/// Position ↔ network units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Norm {
-    /// Centre of the mission area, m.
-    pub centre: Vec2,
-    /// Half its larger extent, m.
-    pub half_extent_m: f32,
-    /// Displacement per output unit, m.
-    pub scale_m: f32,
-}
-
-impl Norm {
-    /// From the mission area and the displacement scale.
-    pub fn new(map: &MapConfig, scale_m: f32) -> Self {
-        Self {
-            centre: Vec2::new(0.5 * map.width_m, 0.5 * map.height_m),
-            half_extent_m: 0.5 * map.width_m.max(map.height_m),
-            scale_m,
-        }
-    }
-
-    /// Network input for a position: within [−1, 1]² over the mission area.
-    #[inline]
-    pub fn input(&self, p: Vec2) -> [f32; 2] {
-        let u = (p - self.centre) * (1.0 / self.half_extent_m);
-        [u.x, u.y]
-    }
-
-    /// Network target for a move from `from` to `to`.
-    #[inline]
-    pub fn target(&self, from: Vec2, to: Vec2) -> [f32; 2] {
-        let d = (to - from) * (1.0 / self.scale_m);
-        [d.x, d.y]
-    }
-
-    /// Position one span after `p` given the network's output `y`.
-    #[inline]
-    pub fn output(&self, p: Vec2, y: [f32; 2]) -> Vec2 {
-        let [dx, dy] = y;
-        p + Vec2::new(dx, dy) * self.scale_m
-    }
-}
-
-/// A network with its normalisation: a [`Forecast`] of one span.
+/// A network with its output unit: a [`Forecast`] of one span. A point `p` of a zone with
+/// frame `f` moves to `p + s·net((p − c)/r)`: the input is the point in its zone's frame
+/// ([`Frame::input`]), the output a displacement in units of `s`
+/// (`predictor.displacement_scale_m`). A fresh network outputs zero: persistence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     /// The network.
     pub net: Net,
-    /// Its units.
-    pub norm: Norm,
+    /// Displacement per output unit, m.
+    pub scale_m: f32,
     /// The span it predicts, s.
     pub span_s: f32,
 }
@@ -150,14 +115,25 @@ pub struct Model {
 impl Model {
     /// The same model in Q16.16 ([`FixedModel`]).
     pub fn fixed(&self) -> FixedModel {
-        let n = &self.norm;
         FixedModel {
             net: FixedMlp::from_f32(&self.net),
-            centre_q: [nn::to_q(n.centre.x), nn::to_q(n.centre.y)],
-            inv_half_q32: (4_294_967_296.0f64 / f64::from(n.half_extent_m) + 0.5) as i64,
-            scale_q: nn::to_q(n.scale_m),
+            scale_q: nn::to_q(self.scale_m),
             span_s: self.span_s,
         }
+    }
+
+    /// Network target for a move from `from` to `to`.
+    #[inline]
+    fn target(&self, from: Vec2, to: Vec2) -> [f32; 2] {
+        let d = (to - from) * (1.0 / self.scale_m);
+        [d.x, d.y]
+    }
+
+    /// Position one span after `p` given the network's output `y`.
+    #[inline]
+    fn output(&self, p: Vec2, y: [f32; 2]) -> Vec2 {
+        let [dx, dy] = y;
+        p + Vec2::new(dx, dy) * self.scale_m
     }
 }
 
@@ -167,46 +143,67 @@ impl Forecast for Model {
     }
 
     #[inline]
-    fn forecast(&self, p: Vec2) -> Vec2 {
-        self.norm.output(p, self.net.forward(&self.norm.input(p)))
+    fn forecast(&self, frame: &Frame, p: Vec2) -> Vec2 {
+        self.output(p, self.net.forward(&frame.input(p)))
     }
 
     /// [`LANES`] points at a time through [`nn::Mlp::forward_lanes`]: the same bits as
     /// [`Forecast::forecast`], several times faster.
-    fn forecast_batch(&self, points: &mut [Vec2]) {
+    fn forecast_batch(&self, frame: &Frame, points: &mut [Vec2]) {
+        // Frame::input's reciprocal, once: the same operations, so the same bits.
+        let inv = 1.0 / frame.radius_m;
         for chunk in points.chunks_mut(LANES) {
             let mut x = [[0.0; LANES]; 2];
             let [xs, ys] = &mut x;
             for ((p, a), b) in chunk.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
-                [*a, *b] = self.norm.input(*p);
+                let u = (*p - frame.centre) * inv;
+                [*a, *b] = [u.x, u.y];
             }
             let [yx, yy] = self.net.forward_lanes(&x);
             for ((p, dx), dy) in chunk.iter_mut().zip(yx).zip(yy) {
-                *p = self.norm.output(*p, [dx, dy]);
+                *p = self.output(*p, [dx, dy]);
             }
         }
     }
 }
 
-/// A [`Model`] in Q16.16: positions in metres as Q16.16 (±32 km), the normalisation in
-/// integers (a Q0.32 reciprocal of the half-extent), the network in [`FixedMlp`]. Its gap to
-/// the `f32` model is tested on a trained network over a realistic front (≤ 0.5 m).
+/// A [`Model`] in Q16.16: positions in metres as Q16.16 (±32 km), the frame in integers (a
+/// Q16.32 reciprocal of the radius), the network in [`FixedMlp`]. Its gap to the `f32` model
+/// is tested on a trained network over a realistic front (≤ 0.5 m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedModel {
     net: FixedMlp,
-    centre_q: [i32; 2],
-    inv_half_q32: i64,
     scale_q: i32,
     span_s: f32,
 }
 
+/// A [`Frame`] in integers for [`FixedModel::forecast_q`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedFrame {
+    /// The centre, Q16.16 m.
+    pub centre_q: [i32; 2],
+    /// 2³² / radius, radius in metres.
+    pub inv_radius_q32: i64,
+}
+
+impl FixedFrame {
+    /// The frame in integers: the radius rounded to Q16.16, its reciprocal by integer division.
+    pub fn new(frame: &Frame) -> Self {
+        let r_q = i64::from(nn::to_q(frame.radius_m)).max(1);
+        Self {
+            centre_q: [nn::to_q(frame.centre.x), nn::to_q(frame.centre.y)],
+            inv_radius_q32: (1i64 << 48) / r_q,
+        }
+    }
+}
+
 impl FixedModel {
-    /// Position one span after `p`, both in Q16.16 metres, integers only.
-    pub fn forecast_q(&self, p: [i32; 2]) -> [i32; 2] {
+    /// Position one span after `p` of the zone `frame`, both in Q16.16 metres, integers only.
+    pub fn forecast_q(&self, frame: &FixedFrame, p: [i32; 2]) -> [i32; 2] {
         let u = [0, 1].map(|k| {
-            let (pk, ck) = (p.get(k).copied().unwrap_or(0), self.centre_q.get(k).copied().unwrap_or(0));
+            let (pk, ck) = (p.get(k).copied().unwrap_or(0), frame.centre_q.get(k).copied().unwrap_or(0));
             let d = i64::from(pk) - i64::from(ck);
-            let u = d.saturating_mul(self.inv_half_q32).saturating_add(1 << 31) >> 32;
+            let u = d.saturating_mul(frame.inv_radius_q32).saturating_add(1 << 31) >> 32;
             u.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         });
         let y = self.net.forward(&u);
@@ -224,16 +221,24 @@ impl Forecast for FixedModel {
         self.span_s
     }
 
-    fn forecast(&self, p: Vec2) -> Vec2 {
-        let [x, y] = self.forecast_q([nn::to_q(p.x), nn::to_q(p.y)]);
+    fn forecast(&self, frame: &Frame, p: Vec2) -> Vec2 {
+        let [x, y] = self.forecast_q(&FixedFrame::new(frame), [nn::to_q(p.x), nn::to_q(p.y)]);
         Vec2::new(nn::from_q(x), nn::from_q(y))
+    }
+
+    fn forecast_batch(&self, frame: &Frame, points: &mut [Vec2]) {
+        let frame = FixedFrame::new(frame);
+        for p in points {
+            let [x, y] = self.forecast_q(&frame, [nn::to_q(p.x), nn::to_q(p.y)]);
+            *p = Vec2::new(nn::from_q(x), nn::from_q(y));
+        }
     }
 }
 
 /// A training pair in network units.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pair {
-    /// Normalised source position (disturbed when configured).
+    /// Source position in its zone's frame (disturbed when configured).
     pub input: [f32; 2],
     /// Displacement to the later point, in output units.
     pub target: [f32; 2],
@@ -251,6 +256,11 @@ pub enum Trigger {
     Disagreement {
         /// The smoothed disagreement, m.
         error_m: f32,
+    },
+    /// `predictor.retrain_every_s` had passed since the last retraining started.
+    Periodic {
+        /// The period, s.
+        every_s: u32,
     },
     /// [`Predictor::start_retrain`] was called directly.
     Manual,
@@ -374,6 +384,8 @@ struct Job {
     flying_loss: f32,
     best_loss: f32,
     epochs_done: u32,
+    /// Passes this retraining makes (set once the pairs are built).
+    epochs: u32,
 }
 
 /// Most (later, earlier) snapshot pairs in one window.
@@ -401,11 +413,10 @@ struct Snapshot<const N: usize> {
 /// Never.
 ///
 /// # Memory
-/// 108 520 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
+/// 110 024 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
 #[derive(Clone, Debug)]
 pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize = 1024> {
     config: PredictorConfig,
-    norm: Norm,
     quant: Vec2,
     flying: Model,
     shadow: Model,
@@ -423,12 +434,15 @@ pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize 
     train_count: usize,
     heads: [u16; BUCKETS],
     next: [u16; N],
+    /// Frames of the rings of the earlier front being paired, summed as its points are filed.
+    frames: [FrameSum; MAX_RINGS],
     cell_m: f32,
     phase: Phase,
     job: Option<Job>,
     schedule_next: usize,
     disagreement_m: Option<f32>,
     last_adaptive_s: f32,
+    last_start_s: f32,
     last_now_s: f32,
     last_outcome: Option<Outcome>,
 }
@@ -450,8 +464,11 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             return Err(Error::HistoryCapacity.into());
         }
         let mut rng = SplitMix64::new(seed);
-        let norm = Norm::new(map, config.displacement_scale_m);
-        let flying = Model { net: Net::init(&mut rng), norm, span_s: config.span_s as f32 };
+        let flying = Model {
+            net: Net::init(&mut rng),
+            scale_m: config.displacement_scale_m,
+            span_s: config.span_s as f32,
+        };
         let empty = Snapshot {
             t_s: f32::NEG_INFINITY,
             seq: 0,
@@ -463,7 +480,6 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         };
         Ok(Self {
             config: config.clone(),
-            norm,
             quant: Vec2::new(map.width_m / 65_535.0, map.height_m / 65_535.0),
             flying,
             shadow: flying,
@@ -481,12 +497,14 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             train_count: 0,
             heads: [NIL; BUCKETS],
             next: [NIL; N],
+            frames: [FrameSum::default(); MAX_RINGS],
             cell_m: (0.25 * config.pair_search_m).max(1.0),
             phase: Phase::Idle,
             job: None,
             schedule_next: 0,
             disagreement_m: None,
             last_adaptive_s: f32::NEG_INFINITY,
+            last_start_s: f32::NEG_INFINITY,
             last_now_s: f32::NEG_INFINITY,
             last_outcome: None,
         })
@@ -546,7 +564,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                 while self.config.retrain_at_s.get(self.schedule_next).is_some_and(|&t| t as f32 <= now_s) {
                     self.schedule_next += 1;
                 }
-            } else {
+            } else if let Trigger::Disagreement { .. } = trigger {
                 self.last_adaptive_s = now_s;
             }
         }
@@ -618,6 +636,10 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         {
             return Some(Trigger::Schedule { at_s });
         }
+        let every_s = self.config.retrain_every_s;
+        if every_s > 0 && now_s - self.last_start_s >= every_s as f32 - 1e-3 {
+            return Some(Trigger::Periodic { every_s });
+        }
         let threshold = self.config.adaptive_threshold_m;
         match self.disagreement_m {
             Some(error_m)
@@ -678,9 +700,10 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             })
             .sum();
         let stride = candidates.div_ceil(P).max(1);
+        self.last_start_s = now_s;
         self.pairs.clear();
         self.shadow = self.flying;
-        self.best = self.flying;
+        self.best = self.shadow;
         self.adam.reset();
         self.job = Some(Job {
             trigger,
@@ -692,6 +715,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             flying_loss: f32::INFINITY,
             best_loss: f32::INFINITY,
             epochs_done: 0,
+            epochs: self.config.epochs,
         });
         self.phase = Phase::Pairing { window: 0, filed: 0, cursor: 0 };
         Ok(())
@@ -737,6 +761,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                         let upto = (filed + 8).min(earlier_len);
                         if filed == 0 {
                             self.heads = [NIL; BUCKETS];
+                            self.frames = [FrameSum::default(); MAX_RINGS];
                         }
                         self.file_points(earlier, filed, upto);
                         self.phase = Phase::Pairing { window, filed: upto, cursor };
@@ -758,9 +783,11 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                 Phase::Baseline { cursor, sum } => {
                     let Some(index) = self.held_index(cursor) else {
                         let loss = sum / self.held_count().max(1) as f32;
+                        let (floor, n) = (self.config.min_gradients, self.train_count.max(1) as u32);
                         if let Some(j) = self.job.as_mut() {
                             j.flying_loss = loss;
                             j.best_loss = loss;
+                            j.epochs = self.config.epochs.max(floor.div_ceil(n));
                         }
                         self.phase = Phase::Shuffle { epoch: 0, done: 0 };
                         continue;
@@ -768,12 +795,13 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                     if ticks + 3 > allowance {
                         break;
                     }
-                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.flying, p));
+                    // The shadow is still the flying network, in this retraining's units.
+                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.shadow, p));
                     self.phase = Phase::Baseline { cursor: cursor + 1, sum: sum + loss };
                     ticks += 3;
                 }
                 Phase::Shuffle { epoch, done } => {
-                    if epoch >= self.config.epochs {
+                    if epoch >= self.job.as_ref().map_or(0, |j| j.epochs) {
                         return self.finish(End::Completed, gradients, ticks);
                     }
                     if done == 0 {
@@ -881,7 +909,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         if swapped {
             core::mem::swap(&mut self.flying, &mut self.best);
         }
-        let to_m = |loss: f32| math::sqrt(2.0 * loss) * self.norm.scale_m;
+        let to_m = |loss: f32| math::sqrt(2.0 * loss) * self.flying.scale_m;
         let outcome = Outcome {
             trigger: job.trigger,
             started_s: job.started_s,
@@ -948,8 +976,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     /// Neighbours (previous, next) of point `k` on its ring in snapshot `slot`.
     fn neighbours(&self, slot: usize, k: usize) -> (usize, usize) {
         let table = self.history.get(slot).map_or(&[][..], |s| s.rings.as_slice());
-        let r = table.partition_point(|&(s, _)| usize::from(s) <= k);
-        let Some(&(start, end)) = r.checked_sub(1).and_then(|r| table.get(r)) else { return (k, k) };
+        let Some(&(start, end)) = table.get(self.ring_of(slot, k)) else { return (k, k) };
         let (start, end) = (usize::from(start), usize::from(end));
         let prev = if k <= start { end.saturating_sub(1) } else { k - 1 };
         let next = if k + 1 >= end { start } else { k + 1 };
@@ -965,9 +992,21 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         (h >> 22) as usize % BUCKETS
     }
 
+    /// Index of the ring of snapshot `slot` that point `k` lies on.
+    fn ring_of(&self, slot: usize, k: usize) -> usize {
+        let table = self.history.get(slot).map_or(&[][..], |s| s.rings.as_slice());
+        table.partition_point(|&(s, _)| usize::from(s) <= k).saturating_sub(1)
+    }
+
+    /// Files points `from..upto` of snapshot `slot` in the spatial hash and their rings' frames.
     fn file_points(&mut self, slot: usize, from: usize, upto: usize) {
         for k in from..upto {
-            let b = Self::bucket(self.cell(self.position(slot, k)));
+            let p = self.position(slot, k);
+            let ring = self.ring_of(slot, k);
+            if let Some(sum) = self.frames.get_mut(ring) {
+                sum.add(p);
+            }
+            let b = Self::bucket(self.cell(p));
             if let (Some(head), Some(next)) = (self.heads.get_mut(b), self.next.get_mut(k)) {
                 *next = *head;
                 *head = k as u16;
@@ -1002,14 +1041,16 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                 }
             }
         };
-        let Some(mut source) = source else { return };
+        let Some((mut source, vertex)) = source else { return };
+        // The source's zone frame, before the disturbance: where the point really is.
+        let Some(frame) = self.frames.get(self.ring_of(earlier, vertex)).map(FrameSum::frame) else { return };
         let radius = self.config.training_disturbance_m;
         if radius > 0.0 {
             let r = radius * math::sqrt(nn::unit(&mut self.rng));
             let (s, c) = math::sin_cos(core::f32::consts::TAU * nn::unit(&mut self.rng));
             source = source + Vec2::new(c, s) * r;
         }
-        let pair = Pair { input: self.norm.input(source), target: self.norm.target(source, p) };
+        let pair = Pair { input: frame.input(source), target: self.flying.target(source, p) };
         let _ = self.pairs.push(pair);
     }
 
@@ -1030,7 +1071,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         }
     }
 
-    fn nearest_source(&self, earlier: usize, p: Vec2) -> Option<Vec2> {
+    fn nearest_source(&self, earlier: usize, p: Vec2) -> Option<(Vec2, usize)> {
         let reach_sq = self.config.pair_search_m * self.config.pair_search_m;
         let mut best: Option<(f32, usize)> = None;
         self.candidates(p, |k| {
@@ -1053,12 +1094,12 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                 out_d = d;
             }
         }
-        Some(out)
+        Some((out, k))
     }
 
     /// The earlier front's crossing of the ray from `p` back along `-n` (outward normal `n`),
     /// searched on the edges at the candidate vertex most in line with the ray.
-    fn normal_source(&self, earlier: usize, p: Vec2, n: Vec2) -> Option<Vec2> {
+    fn normal_source(&self, earlier: usize, p: Vec2, n: Vec2) -> Option<(Vec2, usize)> {
         let reach = self.config.pair_search_m;
         let mut best: Option<(f32, usize)> = None;
         self.candidates(p, |k| {
@@ -1079,10 +1120,10 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             if let Some(hit) = ray_hits_segment(p, -n, q, self.position(earlier, other))
                 && hit.distance(p) <= reach
             {
-                return Some(hit);
+                return Some((hit, k));
             }
         }
-        Some(q)
+        Some((q, k))
     }
 }
 
@@ -1142,7 +1183,8 @@ mod tests {
     }
 
     fn mean_error(forecast: &impl Forecast, from: &[Vec2], truth: &[Vec2]) -> f32 {
-        from.iter().map(|p| distance_to_polyline(forecast.forecast(*p), truth)).sum::<f32>()
+        let frame = Frame::of(from.iter().copied());
+        from.iter().map(|p| distance_to_polyline(forecast.forecast(&frame, *p), truth)).sum::<f32>()
             / from.len() as f32
     }
 
@@ -1201,15 +1243,18 @@ mod tests {
         assert!(trained < 0.3 * persistence, "trained {trained} m vs persistence {persistence} m");
         // Fixed point: within 0.5 m of f32 on every point of the front.
         let fixed = p.flying().fixed();
-        let gap =
-            from.iter().map(|q| fixed.forecast(*q).distance(p.flying().forecast(*q))).fold(0.0f32, f32::max);
+        let frame = Frame::of(from.iter().copied());
+        let gap = from
+            .iter()
+            .map(|q| fixed.forecast(&frame, *q).distance(p.flying().forecast(&frame, *q)))
+            .fold(0.0f32, f32::max);
         println!("fixed-point gap: {gap:.4} m");
         assert!(gap <= 0.5, "fixed-point gap {gap} m");
         // Batched inference gives the same bits as one point at a time.
         let mut batch = from.clone();
-        p.flying().forecast_batch(&mut batch);
+        p.flying().forecast_batch(&frame, &mut batch);
         for (b, q) in batch.iter().zip(&from) {
-            assert_eq!(*b, p.flying().forecast(*q));
+            assert_eq!(*b, p.flying().forecast(&frame, *q));
         }
     }
 
@@ -1272,11 +1317,13 @@ mod tests {
                 p.train_slice(1);
             }
             assert_eq!(p.pairs.len(), 220);
-            let h = p.norm.half_extent_m;
+            // The inner circle's frame: its centre, its radius.
+            let f = p.frames[0].frame();
+            assert!(f.centre.distance(c) < 0.05 && (f.radius_m - 1000.0).abs() < 0.5, "{f:?}");
             let mut worst = 0.0f32;
             for pair in &p.pairs {
-                let source = c + Vec2::new(pair.input[0], pair.input[1]) * h;
-                let later = source + Vec2::new(pair.target[0], pair.target[1]) * p.norm.scale_m;
+                let source = f.centre + Vec2::new(pair.input[0], pair.input[1]) * f.radius_m;
+                let later = source + Vec2::new(pair.target[0], pair.target[1]) * p.flying.scale_m;
                 // Sources lie on the inner polygon (within its 0.11 m sag), 50 m inward, radially.
                 let r = (source - c).norm();
                 assert!((r - 1000.0).abs() < 0.5, "{pairing:?}: source radius {r}");
@@ -1305,7 +1352,8 @@ mod tests {
                 p.train_slice(1);
             }
         }
-        let h = quiet.norm.half_extent_m;
+        assert_eq!(quiet.frames, noisy.frames);
+        let h = quiet.frames[0].frame().radius_m;
         let mut farthest = 0.0f32;
         for (a, b) in quiet.pairs.iter().zip(&noisy.pairs) {
             let d = Vec2::new(a.input[0] - b.input[0], a.input[1] - b.input[1]).norm() * h;
@@ -1314,7 +1362,7 @@ mod tests {
             // The target still points at the same later point.
             let later = |q: &Pair| {
                 Vec2::new(q.input[0], q.input[1]) * h
-                    + Vec2::new(q.target[0], q.target[1]) * quiet.norm.scale_m
+                    + Vec2::new(q.target[0], q.target[1]) * quiet.flying.scale_m
             };
             assert!(later(a).distance(later(b)) < 0.05);
         }
@@ -1323,7 +1371,7 @@ mod tests {
 
     #[test]
     fn schedule_waits_for_history_and_adaptive_trigger_fires() {
-        let config = PredictorConfig { epochs: 1, ..PredictorConfig::default() };
+        let config = PredictorConfig { epochs: 1, retrain_every_s: 0, ..PredictorConfig::default() };
         let mut p = predictor(&config, 6);
         let mut m = map();
         let mut started = Vec::new();
@@ -1353,6 +1401,19 @@ mod tests {
         // Refused calls change nothing.
         assert_eq!(p.step(f32::NAN, &m, 1), Err(Error::NonFiniteTime));
         assert_eq!(p.step(100.0, &m, 1), Err(Error::TimeWentBackwards));
+        // Periodic: due once the period has passed since the last start, whatever its trigger.
+        let every = PredictorConfig { retrain_every_s: 50, retrain_at_s: heapless::Vec::new(), ..config };
+        let mut p = predictor(&every, 6);
+        let mut started = Vec::new();
+        for t in 300..=560 {
+            let t = t as f32;
+            m.load_front(t, &[&fire(f64::from(t), 300)]).unwrap();
+            if let Some(trigger) = p.step(t, &m, 10_000).unwrap().started {
+                started.push((t, trigger));
+            }
+        }
+        let periodic = Trigger::Periodic { every_s: 50 };
+        assert_eq!(started, vec![(400.0, periodic), (450.0, periodic), (500.0, periodic), (550.0, periodic)]);
     }
 
     #[test]
@@ -1375,6 +1436,6 @@ mod tests {
         assert_eq!(p.start_retrain(), Err(Error::NotEnoughHistory));
         // The fresh flying network is persistence.
         let q = Vec2::new(1234.0, 4321.0);
-        assert_eq!(p.flying().forecast(q), q);
+        assert_eq!(p.flying().forecast(&Frame::of(core::iter::once(q)), q), q);
     }
 }

@@ -6,7 +6,7 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use firetrack_core::config::MapConfig;
-use firetrack_core::map::{Forecast, Persistence};
+use firetrack_core::map::{Forecast, Frame, Persistence};
 use firetrack_sim::fire::Ring;
 use firetrack_sim::predict_eval::accuracy::{self, Grid, Region};
 use firetrack_sim::predict_eval::{self, baselines};
@@ -114,7 +114,7 @@ fn extrapolation_follows_a_drifting_ellipse() {
     let far = Ring::new(vec![(100.0, 100.0), (130.0, 100.0), (130.0, 130.0)]);
     let lonely = baselines::Extrapolation::new(e, std::slice::from_ref(&far), 100.0, 100.0, &options);
     let p = firetrack_core::geometry::Vec2::new(100.0, 100.0);
-    assert_eq!(lonely.forecast(p), p);
+    assert_eq!(lonely.forecast(&Frame::of(std::iter::once(p)), p), p);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -183,7 +183,9 @@ fn short_three_zones_replay() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     println!("{stdout}");
-    assert!(stdout.contains("retrain   1000 s (scheduled 1000 s): 35 pairs"), "{stdout}");
+    // The scheduled retraining waits for the periodic one running at 1000 s.
+    assert!(stdout.contains("retrain   1010 s (scheduled 1000 s): 35 pairs"), "{stdout}");
+    assert!(stdout.contains("periodic retrainings (every 50 s): "), "{stdout}");
     assert!(stdout.contains("wrote ") && stdout.contains("prediction.json"), "{stdout}");
 
     let json: serde_json::Value =
@@ -213,9 +215,11 @@ fn short_three_zones_replay() {
             assert!(!r[key].is_null(), "{key} missing in {r}");
         }
     }
-    // The first retraining that swapped in a network (1000 s: 300 s has too few pairs).
+    // The first retraining that swapped in a network (950 s: the fronts before have too few
+    // points for the 32 pairs a retraining needs).
     let first = train.iter().find(|r| r["swapped"] == true).unwrap();
-    assert_eq!(first["t_s"].as_f64(), Some(1000.0));
+    assert_eq!(first["t_s"].as_f64(), Some(950.0));
+    assert!(train.iter().take_while(|r| r["swapped"] != true).all(|r| r["end"] == "too_few_pairs"));
     assert!(first["loss_after_m"].as_f64() < first["loss_before_m"].as_f64());
     // From then on the network beats persistence.
     let after: Vec<&serde_json::Value> = evals.iter().filter(|e| e["network_from_s"].is_number()).collect();
@@ -227,7 +231,9 @@ fn short_three_zones_replay() {
         nn += 1.0 - a;
         pers += 1.0 - b;
     }
-    assert!(nn < 0.95 * pers, "mean error: network {nn}, persistence {pers}");
+    // Well below it: 0.13 of its error over 1000–2500 s when this was written; the issue's
+    // target for a whole run is 0.3.
+    assert!(nn < 0.3 * pers, "mean error: network {nn}, persistence {pers}");
     // Before any network is trained, the flying one is persistence exactly.
     let e600 = &evals[0];
     assert_eq!(e600["network_from_s"], serde_json::Value::Null);

@@ -68,7 +68,7 @@ pub struct PredictEvalArgs {
     /// Sample gradients of training per 1 s tick (the tracker's budget).
     #[arg(long, value_name = "N", default_value_t = TRAIN_BUDGET, value_parser = clap::value_parser!(u32).range(1..))]
     train_budget: u32,
-    /// Print only the final summary, not each retraining.
+    /// Print only the final summary, not the retrainings.
     #[arg(long)]
     quiet: bool,
 }
@@ -102,11 +102,24 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
         ..predict_eval::Options::default()
     };
     let quiet = args.quiet;
+    // Periodic retrainings (every `predictor.retrain_every_s`) are many: one line for them.
     let report = predict_eval::run(&mut truth, &options, |r| {
-        if !quiet {
+        if !quiet && r.trigger != "periodic" {
             println!("{}", train_line(r));
         }
     })?;
+    let periodic: Vec<&TrainRecord> = report.train.iter().filter(|r| r.trigger == "periodic").collect();
+    if !quiet && !periodic.is_empty() {
+        let count = |end: &str| periodic.iter().filter(|r| r.end == end).count();
+        println!(
+            "periodic retrainings (every {} s): {}, {} swapped in, {} with too few pairs, {:.0} ms wall in all",
+            format_time_s(periodic.first().map_or(0.0, |r| r.trigger_value)),
+            periodic.len(),
+            periodic.iter().filter(|r| r.swapped).count(),
+            count("too_few_pairs"),
+            periodic.iter().map(|r| r.wall_ms).sum::<f64>()
+        );
+    }
     if report.evaluations.is_empty() {
         return Err(format!(
             "{}: nothing evaluated: the replay ends at {} s, before the first evaluation at {} s",

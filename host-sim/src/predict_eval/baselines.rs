@@ -22,7 +22,7 @@
 use std::collections::HashMap;
 
 use firetrack_core::geometry::Vec2;
-use firetrack_core::map::Forecast;
+use firetrack_core::map::{Forecast, Frame};
 
 use crate::fire::Ring;
 
@@ -267,7 +267,7 @@ impl Forecast for Expansion {
         self.span_s
     }
 
-    fn forecast(&self, p: Vec2) -> Vec2 {
+    fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
         let q = to_f64(p);
         let mut scratch = Vec::new();
         let Some((_, r)) = self.later.closest(q, &mut scratch) else { return p };
@@ -304,7 +304,7 @@ impl Forecast for Extrapolation {
         self.span_s
     }
 
-    fn forecast(&self, p: Vec2) -> Vec2 {
+    fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
         let q = to_f64(p);
         let mut near = Vec::new();
         self.later.index.nearest(q, self.neighbours, &mut near);

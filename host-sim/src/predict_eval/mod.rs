@@ -505,6 +505,7 @@ fn trigger_text(t: Trigger) -> (String, f64) {
     match t {
         Trigger::Schedule { at_s } => ("schedule".to_owned(), f64::from(at_s)),
         Trigger::Disagreement { error_m } => ("disagreement".to_owned(), f64::from(error_m)),
+        Trigger::Periodic { every_s } => ("periodic".to_owned(), f64::from(every_s)),
         Trigger::Manual => ("manual".to_owned(), 0.0),
     }
 }
