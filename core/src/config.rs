@@ -273,6 +273,12 @@ pub struct PredictorConfig {
     /// The network's output unit: one unit of output is this displacement over a span, m
     /// (a front spreading at 1 m/s moves 100 m in the default span).
     pub displacement_scale_m: f32,
+    /// Training pairs of earlier retrainings are kept this long, s: a UAV sees a few dozen
+    /// front points per Δk, too few to train on from one window alone.
+    pub pair_memory_s: u32,
+    /// Kept pairs top a retraining's own up to this many (newest first); a window with more
+    /// pairs of its own trains on those alone (recent pairs predict better).
+    pub pair_target: u32,
     /// How a later front point finds its source on the earlier front.
     pub pairing: Pairing,
     /// Farthest a source may lie from its later point, m; farther points make no pair.
@@ -316,6 +322,8 @@ impl Default for PredictorConfig {
             retrain_every_s: 50,
             training_disturbance_m: 0.0,
             displacement_scale_m: 100.0,
+            pair_memory_s: 300,
+            pair_target: 256,
             pairing: Pairing::Nearest,
             pair_search_m: 300.0,
             train_on_predicted: false,

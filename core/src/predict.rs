@@ -242,6 +242,10 @@ pub struct Pair {
     pub input: [f32; 2],
     /// Displacement to the later point, in output units.
     pub target: [f32; 2],
+    /// Time of the later front, s.
+    pub t_s: f32,
+    /// Held back to judge networks, never trained on.
+    pub held: bool,
 }
 
 /// Why a retraining started.
@@ -432,6 +436,8 @@ pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize 
     pairs: heapless::Vec<Pair, P>,
     order: [u16; P],
     train_count: usize,
+    /// Pairs made so far: every `holdback_every`-th is held back.
+    pair_serial: u32,
     heads: [u16; BUCKETS],
     next: [u16; N],
     /// Frames of the rings of the earlier front being paired, summed as its points are filed.
@@ -495,6 +501,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             pairs: heapless::Vec::new(),
             order: [0; P],
             train_count: 0,
+            pair_serial: 0,
             heads: [NIL; BUCKETS],
             next: [NIL; N],
             frames: [FrameSum::default(); MAX_RINGS],
@@ -701,7 +708,18 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             .sum();
         let stride = candidates.div_ceil(P).max(1);
         self.last_start_s = now_s;
-        self.pairs.clear();
+        // Pairs of the last `pair_memory_s` top this window's up to `pair_target` (their inputs
+        // are in the frames they were made in, so they stay valid), the oldest dropped first:
+        // recent pairs predict better, but a UAV sees too few points in one window.
+        let cutoff = now_s - self.config.pair_memory_s as f32;
+        self.pairs.retain(|p| p.t_s >= cutoff);
+        let incoming = candidates.div_ceil(stride);
+        let target = incoming.max(self.config.pair_target as usize).min(P);
+        let excess = (self.pairs.len() + incoming).saturating_sub(target).min(self.pairs.len());
+        let keep = self.pairs.len() - excess;
+        self.pairs.copy_within(excess.., 0);
+        self.pairs.truncate(keep);
+        self.train_count = 0;
         self.shadow = self.flying;
         self.best = self.shadow;
         self.adam.reset();
@@ -740,8 +758,21 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                     let entry =
                         self.job.as_ref().and_then(|j| j.window.get(..j.windows)).and_then(|w| w.get(window));
                     let Some(&(later, earlier, ls, es)) = entry else {
-                        // All pairs built.
-                        self.train_count = self.pairs.len() - self.held_count();
+                        // All pairs built: training pairs first in `order`, then the held-back.
+                        let mut n = 0;
+                        for held in [false, true] {
+                            for (i, pair) in self.pairs.iter().enumerate() {
+                                if pair.held == held {
+                                    if let Some(slot) = self.order.get_mut(n) {
+                                        *slot = i as u16;
+                                    }
+                                    n += 1;
+                                }
+                            }
+                            if !held {
+                                self.train_count = n;
+                            }
+                        }
                         if (self.train_count as u32) < self.config.min_pairs {
                             return self.finish(End::TooFewPairs, gradients, ticks);
                         }
@@ -803,18 +834,6 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                 Phase::Shuffle { epoch, done } => {
                     if epoch >= self.job.as_ref().map_or(0, |j| j.epochs) {
                         return self.finish(End::Completed, gradients, ticks);
-                    }
-                    if done == 0 {
-                        // Training pairs are those not held back, in order; then shuffled.
-                        let mut n = 0;
-                        for i in 0..self.pairs.len() {
-                            if i % self.holdback_every() != self.holdback_every() - 1 {
-                                if let Some(slot) = self.order.get_mut(n) {
-                                    *slot = i as u16;
-                                }
-                                n += 1;
-                            }
-                        }
                     }
                     if ticks + 1 > allowance {
                         break;
@@ -944,14 +963,13 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     }
 
     fn held_count(&self) -> usize {
-        self.pairs.len() / self.holdback_every()
+        self.pairs.len() - self.train_count
     }
 
     /// Index of the `k`-th held-back pair.
     fn held_index(&self, k: usize) -> Option<usize> {
-        let every = self.holdback_every();
-        let i = k * every + every - 1;
-        (i < self.pairs.len()).then_some(i)
+        let at = self.train_count + k;
+        (at < self.pairs.len()).then(|| self.order.get(at).map(|&i| usize::from(i))).flatten()
     }
 
     fn latest(&self) -> Option<&Snapshot<N>> {
@@ -1027,6 +1045,9 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         if !take || self.pairs.is_full() {
             return;
         }
+        let every = self.holdback_every() as u32;
+        self.pair_serial = self.pair_serial.wrapping_add(1);
+        let held = self.pair_serial.is_multiple_of(every);
         let p = self.position(later, k);
         let source = match self.config.pairing {
             Pairing::Nearest => self.nearest_source(earlier, p),
@@ -1050,7 +1071,8 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             let (s, c) = math::sin_cos(core::f32::consts::TAU * nn::unit(&mut self.rng));
             source = source + Vec2::new(c, s) * r;
         }
-        let pair = Pair { input: frame.input(source), target: self.flying.target(source, p) };
+        let t_s = snap.t_s;
+        let pair = Pair { input: frame.input(source), target: self.flying.target(source, p), t_s, held };
         let _ = self.pairs.push(pair);
     }
 

@@ -27,7 +27,7 @@ use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teammate, Terms};
 use crate::geometry::Vec2;
 use crate::link::{self, Message, WIRE_LEN};
-use crate::map::{self, Line, Map};
+use crate::map::{self, Line, Map, Persistence};
 use crate::plan::{self, Plan, Planner};
 use crate::predict::{self, Predictor};
 use crate::reduce;
@@ -159,6 +159,13 @@ impl core::fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+/// What [`Tracker::update_belief`] did.
+struct Belief {
+    map_degraded: bool,
+    predictor: Option<predict::StepReport>,
+    advanced: bool,
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Mate {
     last: Option<Message>,
@@ -247,51 +254,9 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         if let Some(front) = input.initial_front {
             self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
         }
-        self.last_now_s = input.now_s;
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
-        let mut map_degraded = false;
-
-        // 1–2: teammates' messages, then every observation into the map.
-        for bytes in input.messages {
-            self.receive(bytes, now_ms);
-        }
         let view = self.footprint.at(&input.state);
-        if !input.seen.is_empty() {
-            map_degraded |= self.fold(input.now_s, &view, input.seen);
-        }
-        for k in 0..TEAM {
-            let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
-            if msg.time_ms + 1500 < now_ms || usize::from(msg.sender) == usize::from(self.id) {
-                continue; // only fresh observations (this tick's or the last one's)
-            }
-            let mate_view = self.footprint.at(&msg.state);
-            let mut lines: heapless::Vec<Line<'_>, { link::OBS_LINES }> = heapless::Vec::new();
-            for (points, closed) in msg.lines() {
-                let _ = lines.push(Line { points, closed });
-            }
-            if !lines.is_empty() {
-                map_degraded |= self.fold(input.now_s, &mate_view, &lines);
-            }
-            // Fold each message's observations once.
-            if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
-                slot.observed_len = 0;
-                slot.lines_len = 0;
-            }
-        }
-
-        // 3: predictor, advance every Δk, resample.
-        let predictor = self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok();
-        let dk = self.cfg.predictor.sample_interval_s as f32;
-        let mut advanced = false;
-        if !self.map.is_empty() && input.now_s - self.advanced_at_s >= dk {
-            // The map advances by one span per call; the flying network forecasts Δp ahead,
-            // so each Δk call moves the unobserved points by the Δk share of it.
-            if self.map.advance(self.predictor.flying(), input.now_s).is_ok() {
-                advanced = true;
-            }
-            self.advanced_at_s = input.now_s;
-            map_degraded |= self.map.resample().coarsened;
-        }
+        let Belief { map_degraded, predictor, advanced } = self.update_belief(input, true);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
@@ -336,6 +301,77 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         // 7: the broadcast.
         let message = self.message(now_ms, &input.state, &plan, input.seen);
         Ok(TickOutput { control, plan, report, message })
+    }
+
+    /// Steps 1–3 of [`Tracker::step`] without the predictor: observations folded, the map
+    /// advanced by persistence (an unobserved point stays where it was last seen) and
+    /// resampled; nothing is planned or broadcast. A twin tracker given the same inputs holds
+    /// the belief *without* prediction that the host scores the predictor against.
+    ///
+    /// # Errors
+    /// As [`Tracker::step`]; the tracker is then unchanged.
+    pub fn step_unpredicted(&mut self, input: &TickInput<'_>) -> Result<(), Error> {
+        self.validate(input)?;
+        if let Some(front) = input.initial_front {
+            self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
+        }
+        self.update_belief(input, false);
+        Ok(())
+    }
+
+    /// Steps 1–3: teammates' messages, every observation into the map, then the predictor
+    /// (or persistence), the advance every Δk and resampling.
+    fn update_belief(&mut self, input: &TickInput<'_>, predict: bool) -> Belief {
+        self.last_now_s = input.now_s;
+        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
+        let mut map_degraded = false;
+
+        // 1–2: teammates' messages, then every observation into the map.
+        for bytes in input.messages {
+            self.receive(bytes, now_ms);
+        }
+        let view = self.footprint.at(&input.state);
+        if !input.seen.is_empty() {
+            map_degraded |= self.fold(input.now_s, &view, input.seen);
+        }
+        for k in 0..TEAM {
+            let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
+            if msg.time_ms + 1500 < now_ms || usize::from(msg.sender) == usize::from(self.id) {
+                continue; // only fresh observations (this tick's or the last one's)
+            }
+            let mate_view = self.footprint.at(&msg.state);
+            let mut lines: heapless::Vec<Line<'_>, { link::OBS_LINES }> = heapless::Vec::new();
+            for (points, closed) in msg.lines() {
+                let _ = lines.push(Line { points, closed });
+            }
+            if !lines.is_empty() {
+                map_degraded |= self.fold(input.now_s, &mate_view, &lines);
+            }
+            // Fold each message's observations once.
+            if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
+                slot.observed_len = 0;
+                slot.lines_len = 0;
+            }
+        }
+
+        // 3: predictor, advance every Δk, resample.
+        let predictor =
+            if predict { self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok() } else { None };
+        let dk = self.cfg.predictor.sample_interval_s as f32;
+        let mut advanced = false;
+        if !self.map.is_empty() && input.now_s - self.advanced_at_s >= dk {
+            // The map advances by one span per call; the flying network forecasts Δp ahead,
+            // so each Δk call moves the unobserved points by the Δk share of it.
+            let moved = if predict {
+                self.map.advance(self.predictor.flying(), input.now_s)
+            } else {
+                self.map.advance(&Persistence { span_s: self.cfg.predictor.span_s as f32 }, input.now_s)
+            };
+            advanced = moved.is_ok();
+            self.advanced_at_s = input.now_s;
+            map_degraded |= self.map.resample().coarsened;
+        }
+        Belief { map_degraded, predictor, advanced }
     }
 
     fn validate(&self, input: &TickInput<'_>) -> Result<(), Error> {

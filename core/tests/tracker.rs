@@ -200,3 +200,58 @@ fn two_uavs_share_the_datalink_and_drop_bad_messages() {
     assert!(link.accepted >= 590, "{link:?}");
     assert!(link.corrupt >= 10 && link.replayed >= 10, "{link:?}");
 }
+
+/// Shoelace area of every ring of a tracker's map, m².
+fn belief_area(t: &Tracker) -> f32 {
+    t.map()
+        .rings()
+        .map(|ring| {
+            let n = ring.len();
+            (0..n).map(|k| ring[k].position.cross(ring[(k + 1) % n].position)).sum::<f32>() * 0.5
+        })
+        .sum()
+}
+
+#[test]
+fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
+    let start = State { position: Vec2::new(3000.0, 5200.0), speed_m_s: 18.0, heading_rad: -1.0 };
+    let cfg = Config::default();
+    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 7).unwrap());
+    let mut twin = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 7).unwrap());
+    let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
+    let footprint = cfg.camera.footprint().unwrap();
+    let mut state = start;
+    let mut identical_until = None;
+    for t in 300..1500 {
+        let ring = fire(t as f32);
+        let initial: Vec<&[Vec2]> = vec![&ring[..]];
+        let runs = seen_runs(&ring, &footprint, &state);
+        let lines: Vec<Line<'_>> = runs.iter().map(|r| Line { points: r, closed: false }).collect();
+        let input = TickInput {
+            now_s: t as f32,
+            state,
+            seen: &lines,
+            obstacles: &[],
+            messages: &[],
+            initial_front: (t == 300).then_some(&initial[..]),
+        };
+        let out = tracker.step(&input).unwrap();
+        twin.step_unpredicted(&input).unwrap();
+        let swapped = tracker.predictor().last_outcome().is_some_and(|o| o.swapped);
+        if !swapped {
+            // A fresh network is persistence: the two beliefs are the same bit for bit.
+            assert_eq!(tracker.map().points(), twin.map().points(), "t = {t}");
+        } else if identical_until.is_none() {
+            identical_until = Some(t);
+        }
+        state = model.step(&state, out.control).unwrap();
+    }
+    let (predicted, unpredicted) = (belief_area(&tracker), belief_area(&twin));
+    let truth = std::f32::consts::PI * (400.0f32 + 0.5 * 1499.0).powi(2);
+    println!(
+        "identical until {identical_until:?} s; area at 1499 s: truth {truth:.0}, predicted {predicted:.0}, unpredicted {unpredicted:.0} m²"
+    );
+    assert!(identical_until.is_some(), "no network was ever swapped in");
+    // The unobserved parts of the front grow only in the predicted belief.
+    assert!(predicted > unpredicted && (truth - predicted).abs() < (truth - unpredicted).abs());
+}

@@ -74,7 +74,9 @@ fn summary(dir: &Path) -> Value {
 }
 
 fn without_timings(mut v: Value) -> Value {
-    v.as_object_mut().unwrap().remove("timings");
+    for key in ["timings", "wall_time_s", "real_time_factor"] {
+        v.as_object_mut().unwrap().remove(key);
+    }
     v
 }
 
@@ -110,16 +112,55 @@ fn same_seed_same_summary_and_sane_metrics() {
     assert_eq!(without_timings(a.clone()), without_timings(b), "same seed, different summary");
     assert_ne!(without_timings(a.clone()), without_timings(c), "the seed changes nothing");
 
-    let m = &a["metrics"];
+    // The headline keys are at the top level.
+    let m = &a;
+    for key in [
+        "scenario",
+        "policy",
+        "seed",
+        "uavs",
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+        "min_separation_m",
+        "obstacle_incursions",
+        "control_limit_violations",
+        "no_fire_in_view_s",
+        "front_freshness",
+        "prediction",
+        "planner",
+        "datalink",
+    ] {
+        assert!(!a[key].is_null(), "summary.json lacks `{key}`");
+    }
+    assert_eq!(a["policy"], "firetrack");
+    assert_eq!(a["sim_time_s"], 700.0);
     let ticks = a["scenario"]["ticks"].as_u64().unwrap();
     assert_eq!(ticks, 701);
     assert_eq!(a["seed"], 7);
-    let fresh = m["freshness"]["mean"].as_f64().unwrap();
+    let fresh = m["front_freshness"]["mean"].as_f64().unwrap();
     assert!(fresh > 0.05 && fresh <= 1.0, "freshness {fresh}");
-    assert!(m["freshness"]["series"].as_array().unwrap().len() >= 70);
+    assert!(m["front_freshness"]["series"].as_array().unwrap().len() >= 70);
     assert!(m["min_separation_m"].as_f64().unwrap() > 0.0);
     assert_eq!(m["control_limit_violations"], 0);
-    assert!(m["prediction"].is_null(), "the place for prediction accuracy is there, empty");
+    // The belief scored every 100 s from 600 s, with and without prediction.
+    let prediction = m["prediction"].as_array().unwrap();
+    let times: Vec<f64> = prediction.iter().map(|p| p["t_s"].as_f64().unwrap()).collect();
+    assert_eq!(times, [600.0, 700.0, 800.0, 900.0, 1000.0]);
+    for p in prediction {
+        for key in ["accuracy", "unpredicted_accuracy"] {
+            let a = p[key].as_f64().unwrap();
+            assert!(a > 0.0 && a <= 1.0, "{key} {a} at {}", p["t_s"]);
+        }
+    }
+    for key in [
+        "cost_evaluations_mean",
+        "cost_evaluations_max",
+        "gradient_evaluations_mean",
+        "gradient_evaluations_max",
+    ] {
+        assert!(m["planner"][key].as_f64().unwrap() > 0.0, "planner.{key}");
+    }
     let modes = &m["modes"];
     let total: u64 = ["track", "nearest", "reflex", "hold"].iter().map(|k| modes[k].as_u64().unwrap()).sum();
     assert_eq!(total, 2 * ticks);
@@ -137,7 +178,7 @@ fn same_seed_same_summary_and_sane_metrics() {
     assert!(in_flight <= 2 * 3, "at most the last jitter's worth in flight");
     assert!(received["accepted"].as_u64().unwrap() > ticks);
     assert_eq!(a["uavs"].as_array().unwrap().len(), 2);
-    assert!(a["timings"]["real_time_factor"].as_f64().unwrap() > 0.0);
+    assert!(a["real_time_factor"].as_f64().unwrap() > 0.0);
     for k in 1..=2 {
         assert!(dir.path("a").join(format!("controls-uav{k}.png")).exists());
     }
@@ -204,7 +245,7 @@ fn scenario_show_edit_and_run_it_back() {
     let s = summary(&out2);
     assert_eq!((s["scenario"]["end_s"].as_f64(), s["scenario"]["uavs"].as_u64()), (Some(400.0), Some(1)));
     assert_eq!(s["scenario"]["policies"], serde_json::json!(["loiter"]));
-    assert!(s["metrics"]["min_separation_m"].is_null());
+    assert!(s["min_separation_m"].is_null());
     // A file with only a few fields takes the defaults for the rest.
     let small = dir.path("small.toml");
     fs::write(&small, "[fire]\nbuiltin = \"two-zones-fast\"\n\n[flight.cost]\nalpha = 0.8\n").unwrap();
@@ -423,9 +464,9 @@ fn baselines_obstacles_and_replayed_fires() {
         let s = summary(&out);
         assert_eq!(s["scenario"]["policies"], serde_json::json!([policy, policy]));
         assert_eq!(s["scenario"]["obstacles"].as_array().unwrap().len(), 3);
-        let m = &s["metrics"];
+        let m = &s;
         assert_eq!(m["control_limit_violations"], 0, "{policy}");
-        assert!(m["freshness"]["mean"].as_f64().unwrap() > 0.0, "{policy} saw nothing");
+        assert!(m["front_freshness"]["mean"].as_f64().unwrap() > 0.0, "{policy} saw nothing");
         assert!(m["obstacle_incursions"].is_u64());
         if policy == "greedy" || policy == "loiter" {
             // Baselines replace the planner: no planner statistics beyond the reflex's none.

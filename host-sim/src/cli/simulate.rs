@@ -182,16 +182,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     let simulated_s = setup.end_s - setup.start_s;
     let wall_s = wall.elapsed().as_secs_f64();
     let timings = Timings {
-        wall_s,
         fire_s: resolved.fire_s,
         run: outcome.timings,
         log_finish_s,
         plots_s,
         fronts_extracted: truth.extraction_cost().0,
-        real_time_factor: simulated_s / wall_s.max(1e-9),
         real_time_factor_loop: simulated_s / outcome.timings.loop_s.max(1e-9),
     };
-    let summary = Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), timings);
+    let summary =
+        Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), wall_s, timings);
 
     let mut written = Vec::new();
     if let Some(out) = outputs {
@@ -226,9 +225,25 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         format_time_s(setup.end_s),
         setup.seed,
         s.scenario.ticks,
-        s.timings.wall_s,
-        s.timings.real_time_factor
+        s.wall_time_s,
+        s.real_time_factor
     );
+    let later: Vec<_> = m.prediction.iter().filter(|p| p.t_s >= 2000.0).collect();
+    if !later.is_empty() {
+        let mean = |f: fn(&&firetrack_sim::sim::prediction::Sample) -> f64| {
+            later.iter().map(f).sum::<f64>() / later.len() as f64
+        };
+        let lowest = later.iter().map(|p| p.accuracy).fold(f64::INFINITY, f64::min);
+        let better = later.iter().filter(|p| p.accuracy > p.unpredicted_accuracy).count();
+        let _ = writeln!(
+            o,
+            "  belief accuracy from 2000 s: mean {:.2} % (lowest {:.2} %), without prediction {:.2} %; higher at {better} of {} scores",
+            100.0 * mean(|p| p.accuracy),
+            100.0 * lowest,
+            100.0 * mean(|p| p.unpredicted_accuracy),
+            later.len()
+        );
+    }
     let sep = m.min_separation_m.map_or_else(|| "-".to_owned(), |d| format!("{d:.0} m"));
     let _ = writeln!(
         o,

@@ -181,6 +181,14 @@ pub struct PlannerStats {
     pub converged: u64,
     /// Mean iterations per planned tick.
     pub iterations_mean: f64,
+    /// Mean cost-only evaluations per planned tick.
+    pub cost_evaluations_mean: f64,
+    /// Most cost-only evaluations in one tick.
+    pub cost_evaluations_max: u32,
+    /// Mean cost-and-gradient evaluations per planned tick.
+    pub gradient_evaluations_mean: f64,
+    /// Most cost-and-gradient evaluations in one tick.
+    pub gradient_evaluations_max: u32,
     /// Mean cost of the plans flown (finite costs only).
     pub cost_mean: Option<f64>,
     /// Least and greatest cost.
@@ -201,6 +209,8 @@ impl PlannerStats {
         self.iterations += u64::from(s.iterations);
         self.cost_evaluations += u64::from(s.cost_evaluations);
         self.gradient_evaluations += u64::from(s.gradient_evaluations);
+        self.cost_evaluations_max = self.cost_evaluations_max.max(s.cost_evaluations);
+        self.gradient_evaluations_max = self.gradient_evaluations_max.max(s.gradient_evaluations);
         if s.exit == firetrack_core::plan::Exit::Converged {
             self.converged += 1;
         }
@@ -220,6 +230,8 @@ impl PlannerStats {
         self.iterations += o.iterations;
         self.cost_evaluations += o.cost_evaluations;
         self.gradient_evaluations += o.gradient_evaluations;
+        self.cost_evaluations_max = self.cost_evaluations_max.max(o.cost_evaluations_max);
+        self.gradient_evaluations_max = self.gradient_evaluations_max.max(o.gradient_evaluations_max);
         self.converged += o.converged;
         self.cost_not_finite += o.cost_not_finite;
         self.cost_sum += o.cost_sum;
@@ -229,7 +241,10 @@ impl PlannerStats {
     }
 
     fn finish(&mut self) {
-        self.iterations_mean = if self.ticks > 0 { self.iterations as f64 / self.ticks as f64 } else { 0.0 };
+        let per_tick = |total: u64| if self.ticks > 0 { total as f64 / self.ticks as f64 } else { 0.0 };
+        self.iterations_mean = per_tick(self.iterations);
+        self.cost_evaluations_mean = per_tick(self.cost_evaluations);
+        self.gradient_evaluations_mean = per_tick(self.gradient_evaluations);
         self.cost_mean = (self.cost_n > 0).then(|| self.cost_sum / self.cost_n as f64);
     }
 }
@@ -431,7 +446,8 @@ pub struct FreshnessStats {
 /// The team's metrics over the run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct TeamMetrics {
-    /// Front freshness.
+    /// Front freshness: the share of true front points seen in the last 300 s.
+    #[serde(rename = "front_freshness")]
     pub freshness: FreshnessStats,
     /// Seconds with no true fire point in any UAV's footprint.
     pub no_fire_in_view_s: f64,
@@ -455,9 +471,9 @@ pub struct TeamMetrics {
     pub map_points_mean: f64,
     /// Most points any map held.
     pub map_points_max: u32,
-    /// Prediction accuracy against persistence (eq 15) over time: not computed by the
-    /// simulator yet (the predictor-evaluation module fills it in); always `null` for now.
-    pub prediction: Option<serde_json::Value>,
+    /// The team's belief against the truth (eq 15), with and without prediction, every
+    /// 100 s from 600 s ([`super::prediction`]).
+    pub prediction: Vec<super::prediction::Sample>,
 }
 
 /// Accumulates the team metrics tick by tick.
@@ -505,8 +521,9 @@ impl Team {
     }
 
     /// The team metrics, with the UAVs' records summed in.
-    pub fn finish(mut self, uavs: &[UavStats]) -> TeamMetrics {
+    pub fn finish(mut self, uavs: &[UavStats], prediction: Vec<super::prediction::Sample>) -> TeamMetrics {
         let m = &mut self.metrics;
+        m.prediction = prediction;
         m.freshness.window_s = FRESH_WINDOW_S;
         let series = &m.freshness.series;
         m.freshness.mean = if series.is_empty() {
@@ -586,7 +603,7 @@ mod tests {
         t.tick(301.0, false, &[Vec2::new(0.0, 0.0), Vec2::new(30.0, 40.0), Vec2::new(1000.0, 0.0)]);
         t.tick(302.0, false, &[Vec2::new(0.0, 0.0)]);
         assert_eq!(t.min_separation_m(), Some(50.0));
-        let m = t.finish(&[]);
+        let m = t.finish(&[], Vec::new());
         assert_eq!(m.min_separation_at_s, Some(301.0));
         assert_eq!(m.no_fire_in_view_s, 2.0);
         assert!((m.no_fire_in_view_share - 2.0 / 3.0).abs() < 1e-12);

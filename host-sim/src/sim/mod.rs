@@ -23,6 +23,7 @@ pub mod mcap_out;
 pub mod metrics;
 pub mod obstacles;
 pub mod policy;
+pub mod prediction;
 pub mod rng;
 pub mod scenario_toml;
 pub mod summary;
@@ -318,6 +319,8 @@ pub fn run(
     let polygons: Vec<Obstacle> = setup.obstacles.iter().map(TimedObstacle::polygon).collect();
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
+    let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
+    let mut scorer = prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), 0, twin_seed)?;
     let mut timings = LoopTimings::default();
     let mut notes = Vec::new();
     let mut step_n = 0u64;
@@ -389,6 +392,11 @@ pub fn run(
             timings.step_max_s = timings.step_max_s.max(elapsed);
             step_n += 1;
             let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
+            if k == 0 {
+                let t = Instant::now();
+                scorer.observe(&input)?;
+                timings.metrics_s += t.elapsed().as_secs_f64();
+            }
             let c = out.control;
             let within = c.accel_m_s2.is_finite() && c.bank_rad.is_finite() && limits.admits(c);
             let next = model
@@ -407,6 +415,11 @@ pub fn run(
             });
             link.send(k, index, &out.message, &alive);
             u.state = next;
+        }
+        if uavs[0].alive {
+            let t = Instant::now();
+            scorer.score(t_s, uavs[0].pilot.computer().map(), frame);
+            timings.metrics_s += t.elapsed().as_secs_f64();
         }
         let positions: Vec<Vec2> = outputs.iter().map(|o| o.state.position).collect();
         team.tick(t_s, fire_in_view, &positions);
@@ -462,7 +475,7 @@ pub fn run(
     }
     let received = metrics::received_total(&stats);
     Ok(Outcome {
-        team: team.finish(&stats),
+        team: team.finish(&stats, scorer.finish()),
         uavs: stats,
         link: link.stats(),
         received,

@@ -1,7 +1,11 @@
 //! `summary.json`: what a run was and how it went.
 //!
-//! Everything except `timings` depends only on the scenario and the seed, so two runs with
-//! the same inputs write the same file apart from `timings`.
+//! The headline figures are top-level keys (`policy`, `sim_time_s`, `wall_time_s`,
+//! `real_time_factor`, `min_separation_m`, `obstacle_incursions`, `control_limit_violations`,
+//! `no_fire_in_view_s`, `front_freshness`, `prediction`, `planner`, `datalink`), the detail
+//! beside them. Everything except `wall_time_s`, `real_time_factor` and `timings` depends only
+//! on the scenario and the seed, so two runs with the same inputs write the same file apart
+//! from those.
 
 use serde::Serialize;
 
@@ -18,7 +22,16 @@ pub struct Summary {
     pub scenario: ScenarioInfo,
     /// The seed of every random draw.
     pub seed: u64,
+    /// The team's policy (`mixed` when the UAVs fly different ones).
+    pub policy: String,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall time of the whole command, s (differs from run to run).
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second, the whole command (differs from run to run).
+    pub real_time_factor: f64,
     /// The team's metrics.
+    #[serde(flatten)]
     pub metrics: TeamMetrics,
     /// Each UAV's record.
     pub uavs: Vec<UavStats>,
@@ -75,8 +88,6 @@ pub struct DatalinkInfo {
 /// Where the wall time went, s.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Timings {
-    /// The whole command.
-    pub wall_s: f64,
     /// Generating or reading the fire.
     pub fire_s: f64,
     /// The simulation loop, and its parts.
@@ -88,19 +99,19 @@ pub struct Timings {
     pub plots_s: f64,
     /// Fronts contoured from the raster.
     pub fronts_extracted: u64,
-    /// Simulated seconds per wall second, the whole command.
-    pub real_time_factor: f64,
     /// Simulated seconds per wall second, the loop alone.
     pub real_time_factor_loop: f64,
 }
 
 impl Summary {
-    /// The summary of `outcome`, a run of `setup` on a fire known to `fire_horizon_s`.
+    /// The summary of `outcome`, a run of `setup` on a fire known to `fire_horizon_s` that
+    /// took `wall_time_s` in all.
     pub fn new(
         setup: &Setup,
         outcome: &Outcome,
         fire_horizon_s: f64,
         frame_interval_s: f64,
+        wall_time_s: f64,
         timings: Timings,
     ) -> Self {
         let fp = setup.flight.camera.footprint().ok();
@@ -124,10 +135,18 @@ impl Summary {
             footprint_m: fp
                 .map_or([0.0; 2], |f| [f64::from(f.along_track_m()), f64::from(f.across_track_m())]),
         };
+        let mut policies = scenario.policies.clone();
+        policies.dedup();
+        let policy = if policies.len() == 1 { policies.swap_remove(0) } else { "mixed".to_owned() };
+        let sim_time_s = setup.end_s - setup.start_s;
         Self {
             firetrack: env!("CARGO_PKG_VERSION"),
             scenario,
             seed: setup.seed,
+            policy,
+            sim_time_s,
+            wall_time_s,
+            real_time_factor: sim_time_s / wall_time_s.max(1e-9),
             metrics: outcome.team.clone(),
             uavs: outcome.uavs.clone(),
             datalink: DatalinkInfo { config: setup.datalink, link: outcome.link, received: outcome.received },
