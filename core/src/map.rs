@@ -59,6 +59,9 @@ const NIL: u16 = u16::MAX;
 const MAX_REPAIR_ROUNDS: usize = 8;
 /// Spacing increases (×1.25 each) tried when resampling would overfill the map.
 const MAX_SPACING_ROUNDS: usize = 24;
+/// Resampling keeps a ring as it was when the result would enclose less than this share of
+/// its area.
+const KEPT_AREA_SHARE: f32 = 0.5;
 /// Consecutive points closer than this are one point, m.
 const SAME_POINT_M: f32 = 1e-3;
 
@@ -799,7 +802,11 @@ impl<const N: usize> Map<N> {
                     break;
                 };
                 let slice = self.scratch.get(start..).unwrap_or(&[]);
-                if check_new_edges(&mut self.grid, slice, start).is_ok() {
+                // A ring of a few points (a young fire seen at 30 m) would lose its shape to a
+                // merge: a triangle whose two close corners merge is a sliver that no forecast
+                // can grow again. Such a ring is kept as it is.
+                let shape_kept = area2(slice) >= KEPT_AREA_SHARE * area2(ring);
+                if shape_kept && check_new_edges(&mut self.grid, slice, start).is_ok() {
                     attempt.inserted += inserted;
                     attempt.merged += merged;
                 } else {
@@ -1517,6 +1524,35 @@ mod tests {
     }
 
     /// A counter-clockwise ellipse of `n` points.
+    #[test]
+    fn resampling_keeps_a_young_fires_few_point_ring_in_shape() {
+        // A three-point ring, as a 30 m contour gives a small fire (seen in a simulate run):
+        // one edge of 48 m gets a midpoint, two corners 19 m apart merge, and the three points
+        // left lie on a line, a sliver no forecast can grow again. Jittered, so that rounding
+        // lets some slivers through the ring checks.
+        let mut rng = SplitMix64::new(11);
+        let mut map: Map = Map::new(&config()).unwrap();
+        for _ in 0..400 {
+            let mut jitter = |x: f32| x + 0.5 * (unit(&mut rng) - 0.5);
+            let tri = [(3173.25, 3016.13), (3129.71, 3036.98), (3158.1, 3004.9)]
+                .map(|(x, y)| Vec2::new(jitter(x), jitter(y)));
+            map.load_front(0.0, &[&tri]).unwrap();
+            // Predicted points, as the ring of a fire nobody watches is.
+            map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+            let before = area2(map.points());
+            let report = map.resample();
+            let after = area2(map.points());
+            assert!(after >= 0.5 * before && map.len() >= 3, "area {after} of {before}, {report:?}");
+        }
+        // A large ring resamples as usual.
+        let big = ellipse((3000.0, 3000.0), 800.0, 500.0, 100);
+        map.load_front(0.0, &[&big]).unwrap();
+        let before = area2(map.points());
+        let report = map.resample();
+        assert_eq!(report.rings_kept, 0, "{report:?}");
+        assert!((area2(map.points()) / before - 1.0).abs() < 0.01);
+    }
+
     fn ellipse(c: (f64, f64), a: f64, b: f64, n: usize) -> Vec<Vec2> {
         (0..n)
             .map(|k| {
