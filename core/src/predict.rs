@@ -37,9 +37,9 @@
 //! [`Map::advance`](crate::map::Map::advance) with [`Predictor::flying`] every Δk.
 //!
 //! # Memory
-//! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 16, shuffle
+//! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 24, shuffle
 //! order 1024 × 2, three models and the gradient 4 × 4168, Adam 2 × 4168, a spatial hash for
-//! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24: 110 024 bytes on
+//! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24: 118 224 bytes on
 //! x86-64 in all (printed by
 //! `benches/benches/predictor.rs`). No heap.
 //!
@@ -417,7 +417,7 @@ struct Snapshot<const N: usize> {
 /// Never.
 ///
 /// # Memory
-/// 110 024 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
+/// 118 224 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
 #[derive(Clone, Debug)]
 pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize = 1024> {
     config: PredictorConfig,
