@@ -99,6 +99,50 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
         dx
     }
 
+    /// True when no weight or bias is NaN or infinite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.w.as_flattened().iter().chain(&self.b).all(|p| p.is_finite())
+    }
+
+    /// Multiplies every weight and bias by `k`.
+    #[inline]
+    pub fn scale(&mut self, k: f32) {
+        for p in self.w.as_flattened_mut().iter_mut().chain(&mut self.b) {
+            *p *= k;
+        }
+    }
+
+    /// [`Dense::backward`] for the first `count` of [`LANES`] samples side by side: each
+    /// gradient entry adds the lanes' terms in lane order and each `Wᵀ·dz` sums rows in row
+    /// order, so the result has the same bits as `count` calls of [`Dense::backward`] in turn.
+    #[inline]
+    pub fn backward_lanes(
+        &self,
+        x: &[[f32; LANES]; IN],
+        dz: &[[f32; LANES]; OUT],
+        count: usize,
+        grad: &mut Self,
+    ) -> [[f32; LANES]; IN] {
+        let count = count.min(LANES);
+        let mut dx = [[0.0f32; LANES]; IN];
+        for (((row, grow), gb), d) in self.w.iter().zip(&mut grad.w).zip(&mut grad.b).zip(dz) {
+            let d = d.get(..count).unwrap_or(&[]);
+            for v in d {
+                *gb += v;
+            }
+            for (((w, gw), xi), dxi) in row.iter().zip(grow.iter_mut()).zip(x).zip(dx.iter_mut()) {
+                for (v, xl) in d.iter().zip(xi) {
+                    *gw += v * xl;
+                }
+                for (dl, v) in dxi.iter_mut().zip(d) {
+                    *dl += w * v;
+                }
+            }
+        }
+        dx
+    }
+
     /// Glorot-uniform weights `U(±√(6 / (IN + OUT)))`, zero biases.
     pub fn init<R: Rng + ?Sized>(rng: &mut R) -> Self {
         let limit = math::sqrt(6.0 / (IN + OUT) as f32);
@@ -152,6 +196,20 @@ pub struct Trace<const H: usize, const D: usize> {
 impl<const H: usize, const D: usize> Trace<H, D> {
     /// All zeros.
     pub const ZERO: Self = Self { first: [0.0; H], rest: [[0.0; H]; D] };
+}
+
+/// [`Trace`] for [`LANES`] samples side by side (`[neuron][lane]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceLanes<const H: usize, const D: usize> {
+    /// Output of the first hidden layer.
+    pub first: [[f32; LANES]; H],
+    /// Outputs of the other hidden layers.
+    pub rest: [[[f32; LANES]; H]; D],
+}
+
+impl<const H: usize, const D: usize> TraceLanes<H, D> {
+    /// All zeros.
+    pub const ZERO: Self = Self { first: [[0.0; LANES]; H], rest: [[[0.0; LANES]; H]; D] };
 }
 
 impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, H, D, OUT> {
@@ -225,6 +283,51 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
         self.input.backward(x, &dz, &mut grad.input);
     }
 
+    /// [`Mlp::forward_lanes`], keeping the hidden activations in `trace` (the same bits as
+    /// [`Mlp::forward_trace`] per lane).
+    #[inline]
+    pub fn forward_trace_lanes(
+        &self,
+        x: &[[f32; LANES]; IN],
+        trace: &mut TraceLanes<H, D>,
+    ) -> [[f32; LANES]; OUT] {
+        let mut h = self.input.affine_lanes(x);
+        tanh_lanes(&mut h);
+        trace.first = h;
+        for (layer, out) in self.hidden.iter().zip(trace.rest.iter_mut()) {
+            h = layer.affine_lanes(&h);
+            tanh_lanes(&mut h);
+            *out = h;
+        }
+        self.output.affine_lanes(&h)
+    }
+
+    /// [`Mlp::backward`] for the first `count` lanes of a [`Mlp::forward_trace_lanes`] pass:
+    /// the same bits in `grad` as `count` calls of [`Mlp::backward`], lane after lane.
+    pub fn backward_lanes(
+        &self,
+        x: &[[f32; LANES]; IN],
+        trace: &TraceLanes<H, D>,
+        dy: &[[f32; LANES]; OUT],
+        count: usize,
+        grad: &mut Self,
+    ) {
+        let last = trace.rest.last().unwrap_or(&trace.first);
+        let mut dh = self.output.backward_lanes(last, dy, count, &mut grad.output);
+        for l in (0..D).rev() {
+            let (Some(layer), Some(g), Some(out)) =
+                (self.hidden.get(l), grad.hidden.get_mut(l), trace.rest.get(l))
+            else {
+                continue;
+            };
+            let input = l.checked_sub(1).and_then(|k| trace.rest.get(k)).unwrap_or(&trace.first);
+            let dz = tanh_backward_lanes(&dh, out);
+            dh = layer.backward_lanes(input, &dz, count, g);
+        }
+        let dz = tanh_backward_lanes(&dh, &trace.first);
+        self.input.backward_lanes(x, &dz, count, &mut grad.input);
+    }
+
     /// Every weight and bias, in layer order.
     pub fn params(&self) -> impl Iterator<Item = &f32> {
         self.input.params().chain(self.hidden.iter().flat_map(Dense::params)).chain(self.output.params())
@@ -240,7 +343,16 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
 
     /// True when no parameter is NaN or infinite.
     pub fn is_finite(&self) -> bool {
-        self.params().all(|p| p.is_finite())
+        self.input.is_finite() && self.hidden.iter().all(Dense::is_finite) && self.output.is_finite()
+    }
+
+    /// Multiplies every parameter by `k`.
+    pub fn scale(&mut self, k: f32) {
+        self.input.scale(k);
+        for layer in &mut self.hidden {
+            layer.scale(k);
+        }
+        self.output.scale(k);
     }
 }
 
@@ -256,6 +368,16 @@ fn tanh_lanes<const H: usize>(h: &mut [[f32; LANES]; H]) {
 fn tanh_backward<const H: usize>(dh: &[f32; H], y: &[f32; H]) -> [f32; H] {
     let mut dz = [0.0; H];
     for ((z, d), v) in dz.iter_mut().zip(dh).zip(y) {
+        *z = d * (1.0 - v * v);
+    }
+    dz
+}
+
+/// [`tanh_backward`] lane by lane.
+#[inline]
+fn tanh_backward_lanes<const H: usize>(dh: &[[f32; LANES]; H], y: &[[f32; LANES]; H]) -> [[f32; LANES]; H] {
+    let mut dz = [[0.0; LANES]; H];
+    for ((z, d), v) in dz.as_flattened_mut().iter_mut().zip(dh.as_flattened()).zip(y.as_flattened()) {
         *z = d * (1.0 - v * v);
     }
     dz
@@ -279,11 +401,11 @@ pub struct Adam<const IN: usize, const H: usize, const D: usize, const OUT: usiz
 
 impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Adam<IN, H, D, OUT> {
     /// First-moment decay.
-    pub const BETA1: f32 = 0.9;
+    pub const BETA1: f32 = ADAM_BETA1;
     /// Second-moment decay.
-    pub const BETA2: f32 = 0.999;
+    pub const BETA2: f32 = ADAM_BETA2;
     /// Denominator floor.
-    pub const EPSILON: f32 = 1e-8;
+    pub const EPSILON: f32 = ADAM_EPSILON;
 
     /// Zero moments.
     pub const NEW: Self = Self { m: Mlp::ZERO, v: Mlp::ZERO, beta1_t: 1.0, beta2_t: 1.0, steps: 0 };
@@ -304,12 +426,44 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Adam<IN,
         self.beta2_t *= Self::BETA2;
         self.steps = self.steps.saturating_add(1);
         let step = rate * math::sqrt(1.0 - self.beta2_t) / (1.0 - self.beta1_t);
-        let params = net.params_mut().zip(grad.params());
-        for ((p, g), (m, v)) in params.zip(self.m.params_mut().zip(self.v.params_mut())) {
-            *m = Self::BETA1 * *m + (1.0 - Self::BETA1) * g;
-            *v = Self::BETA2 * *v + (1.0 - Self::BETA2) * (g * g);
-            *p -= step * *m / (math::sqrt(*v) + Self::EPSILON);
+        // Layer by layer over flat slices (the loops vectorise; one iterator chain over all
+        // parameters did not): the same operations per parameter, so the same bits.
+        adam_dense(&mut net.input, &grad.input, &mut self.m.input, &mut self.v.input, step);
+        let hidden = net.hidden.iter_mut().zip(&grad.hidden);
+        for ((p, g), (m, v)) in hidden.zip(self.m.hidden.iter_mut().zip(self.v.hidden.iter_mut())) {
+            adam_dense(p, g, m, v, step);
         }
+        adam_dense(&mut net.output, &grad.output, &mut self.m.output, &mut self.v.output, step);
+    }
+}
+
+fn adam_dense<const IN: usize, const OUT: usize>(
+    p: &mut Dense<IN, OUT>,
+    g: &Dense<IN, OUT>,
+    m: &mut Dense<IN, OUT>,
+    v: &mut Dense<IN, OUT>,
+    step: f32,
+) {
+    adam_slice(
+        p.w.as_flattened_mut(),
+        g.w.as_flattened(),
+        m.w.as_flattened_mut(),
+        v.w.as_flattened_mut(),
+        step,
+    );
+    adam_slice(&mut p.b, &g.b, &mut m.b, &mut v.b, step);
+}
+
+const ADAM_BETA1: f32 = 0.9;
+const ADAM_BETA2: f32 = 0.999;
+const ADAM_EPSILON: f32 = 1e-8;
+
+#[inline]
+fn adam_slice(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], step: f32) {
+    for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+        *m = ADAM_BETA1 * *m + (1.0 - ADAM_BETA1) * g;
+        *v = ADAM_BETA2 * *v + (1.0 - ADAM_BETA2) * (g * g);
+        *p -= step * *m / (math::sqrt(*v) + ADAM_EPSILON);
     }
 }
 
@@ -591,6 +745,32 @@ mod tests {
             let s = net.forward(&[x[0][lane], x[1][lane]]);
             assert_eq!(s[0].to_bits(), y[0][lane].to_bits());
             assert_eq!(s[1].to_bits(), y[1][lane].to_bits());
+        }
+    }
+
+    #[test]
+    fn batched_training_gives_the_same_bits_as_one_sample_at_a_time() {
+        let mut rng = SplitMix64::new(12);
+        let mut net = Net::init(&mut rng);
+        net.output = Dense::init(&mut rng);
+        let x: [[f32; LANES]; 2] =
+            core::array::from_fn(|_| core::array::from_fn(|_| unit(&mut rng) * 2.0 - 1.0));
+        let dy: [[f32; LANES]; 2] = core::array::from_fn(|_| core::array::from_fn(|_| unit(&mut rng) - 0.5));
+        for count in [1, 5, LANES] {
+            let mut trace = TraceLanes::ZERO;
+            let y = net.forward_trace_lanes(&x, &mut trace);
+            let mut lanes = Net::ZERO;
+            net.backward_lanes(&x, &trace, &dy, count, &mut lanes);
+            let mut one = Net::ZERO;
+            for lane in 0..count {
+                let mut t = Trace::ZERO;
+                let ys = net.forward_trace(&[x[0][lane], x[1][lane]], &mut t);
+                assert_eq!([ys[0].to_bits(), ys[1].to_bits()], [y[0][lane].to_bits(), y[1][lane].to_bits()]);
+                net.backward(&[x[0][lane], x[1][lane]], &t, &[dy[0][lane], dy[1][lane]], &mut one);
+            }
+            let bits = |n: &Net| n.params().map(|p| p.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&lanes), bits(&one), "{count} lanes");
+            assert!(lanes.params().any(|p| *p != 0.0));
         }
     }
 

@@ -52,7 +52,7 @@ use crate::config::{MapConfig, Pairing, PredictorConfig};
 use crate::geometry::Vec2;
 use crate::map::{self, FoldReport, Forecast, Frame, FrameSum, MAX_RINGS, Map};
 use crate::math;
-use crate::nn::{self, Adam, FixedMlp, LANES, Net, SplitMix64, Trace};
+use crate::nn::{self, Adam, FixedMlp, LANES, Net, SplitMix64, TraceLanes};
 
 /// Work units a slice's budget counts in: one sample-gradient evaluation (forward and
 /// backward through [`Net`], about 4 500 flops) is [`UNIT`] ticks; one source search of a
@@ -427,7 +427,7 @@ pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize 
     best: Model,
     grad: Net,
     adam: Adam<2, 10, 9, 2>,
-    trace: Trace<10, 9>,
+    trace: TraceLanes<10, 9>,
     rng: SplitMix64,
     history: [Snapshot<N>; S],
     history_next: usize,
@@ -492,7 +492,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             best: flying,
             grad: Net::ZERO,
             adam: Adam::NEW,
-            trace: Trace::ZERO,
+            trace: TraceLanes::ZERO,
             rng,
             history: core::array::from_fn(|_| empty.clone()),
             history_next: 0,
@@ -862,25 +862,43 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                         self.phase = Phase::Validate { epoch, cursor: 0, sum: 0.0 };
                         continue;
                     }
-                    if ticks + UNIT > allowance {
+                    // Up to LANES samples side by side, never across a batch or the budget:
+                    // the same bits as one at a time, whatever the slicing.
+                    let count = LANES
+                        .min(self.train_count - cursor)
+                        .min((self.config.batch_size - in_batch) as usize)
+                        .min(((allowance - ticks) / UNIT) as usize);
+                    if count == 0 {
                         break;
                     }
-                    let index = usize::from(self.order.get(cursor).copied().unwrap_or(0));
-                    if let Some(pair) = self.pairs.get(index).copied() {
-                        let y = self.shadow.net.forward_trace(&pair.input, &mut self.trace);
-                        let dy = [y[0] - pair.target[0], y[1] - pair.target[1]];
-                        self.shadow.net.backward(&pair.input, &self.trace, &dy, &mut self.grad);
+                    let (mut x, mut t) = ([[0.0f32; LANES]; 2], [[0.0f32; LANES]; 2]);
+                    let picked = self.order.get(cursor..cursor + count).unwrap_or(&[]);
+                    for (l, &index) in picked.iter().enumerate() {
+                        let pair = self.pairs.get(usize::from(index)).copied().unwrap_or_default();
+                        let lanes = x.iter_mut().zip(t.iter_mut());
+                        for ((xk, tk), (&input, &target)) in lanes.zip(pair.input.iter().zip(&pair.target)) {
+                            if let (Some(a), Some(b)) = (xk.get_mut(l), tk.get_mut(l)) {
+                                (*a, *b) = (input, target);
+                            }
+                        }
                     }
-                    gradients += 1;
-                    ticks += UNIT;
-                    let in_batch = in_batch + 1;
+                    let mut dy = self.shadow.net.forward_trace_lanes(&x, &mut self.trace);
+                    for (d, tk) in dy.iter_mut().zip(&t) {
+                        for (v, target) in d.iter_mut().zip(tk) {
+                            *v -= target;
+                        }
+                    }
+                    self.shadow.net.backward_lanes(&x, &self.trace, &dy, count, &mut self.grad);
+                    gradients += count as u32;
+                    ticks += count as u32 * UNIT;
+                    let (cursor, in_batch) = (cursor + count, in_batch + count as u32);
                     if in_batch >= self.config.batch_size {
                         if !self.optimiser_step(in_batch) {
                             return self.finish(End::Diverged, gradients, ticks);
                         }
-                        self.phase = Phase::Train { epoch, cursor: cursor + 1, in_batch: 0 };
+                        self.phase = Phase::Train { epoch, cursor, in_batch: 0 };
                     } else {
-                        self.phase = Phase::Train { epoch, cursor: cursor + 1, in_batch };
+                        self.phase = Phase::Train { epoch, cursor, in_batch };
                     }
                 }
                 Phase::Validate { epoch, cursor, sum } => {
@@ -946,10 +964,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
 
     /// One Adam step with the batch's mean gradient; false when it is not finite.
     fn optimiser_step(&mut self, in_batch: u32) -> bool {
-        let k = 1.0 / in_batch as f32;
-        for g in self.grad.params_mut() {
-            *g *= k;
-        }
+        self.grad.scale(1.0 / in_batch as f32);
         if !self.grad.is_finite() {
             return false;
         }
