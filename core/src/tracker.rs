@@ -38,9 +38,9 @@ use crate::uav::{self, Control, Model, State};
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
-/// Sample-gradient evaluations of retraining per tick: about 10–15 k instructions each on the
-/// M4F, so a slice stays near 1 M instructions; a 1000-pair, 16-epoch retraining spreads over
-/// about 220 ticks.
+/// Sample-gradient evaluations of retraining per tick: a tick with a slice costs ≈ 2.4 M more
+/// instructions on the M4F (median 4.45 M against 2.05 M, the firmware's replay), so a tick
+/// stays far inside the 20 M budget; a 3000-gradient retraining spreads over 47 ticks.
 pub const TRAIN_BUDGET: u32 = 64;
 
 /// What the UAV's sensors and radio give the flight computer this tick.

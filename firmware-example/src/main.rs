@@ -182,9 +182,10 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     let mut tracker: Tracker =
         Tracker::new(&cfg, reader.header.id, u64::from(reader.header.seed)).map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
-    // Per tick: (mode, instructions).
+    // Per tick: (mode, and whether it ran a training slice; instructions).
     let mut counts = [(0u8, 0u32); MAX_TICKS];
     let (mut n_ticks, mut mismatches) = (0usize, 0usize);
+    let (mut training_ticks, mut most_gradients) = (0usize, 0u32);
     while let Some(rec) = reader.next_into(&mut buf) {
         let Ok(recorded) = rec else { return writeln!(out, "replay error record {n_ticks}") };
         let mut result = None;
@@ -196,19 +197,35 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
                 writeln!(out, "replay mismatch tick {n_ticks}")?;
             }
         }
+        let gradients = output.report.predictor.map_or(0, |p| p.slice.gradients);
+        if gradients > 0 {
+            training_ticks += 1;
+            most_gradients = most_gradients.max(gradients);
+        }
         let mode = match output.report.mode {
             Mode::Track => 0,
-            Mode::Nearest => 1,
-            Mode::Reflex => 2,
-            Mode::Hold => 3,
-        };
+            Mode::Nearest => 2,
+            Mode::Reflex => 4,
+            Mode::Hold => 6,
+        } + u8::from(gradients > 0);
         if let Some(slot) = counts.get_mut(n_ticks) {
             *slot = (mode, t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK);
         }
         n_ticks += 1;
     }
     writeln!(out, "replay ticks {n_ticks} mismatches {mismatches}")?;
-    for (mode, name) in [(0u8, "track"), (1, "nearest"), (2, "reflex"), (3, "hold")] {
+    writeln!(out, "replay_training ticks {training_ticks} most_gradients {most_gradients}")?;
+    let kinds = [
+        (0u8, "track"),
+        (1, "track_training"),
+        (2, "nearest"),
+        (3, "nearest_training"),
+        (4, "reflex"),
+        (5, "reflex_training"),
+        (6, "hold"),
+        (7, "hold_training"),
+    ];
+    for (mode, name) in kinds {
         let mut these = [0u32; MAX_TICKS];
         let mut n = 0usize;
         for &(m, c) in counts.iter().take(n_ticks.min(MAX_TICKS)) {

@@ -300,6 +300,13 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     // The full tracker, replayed from the host's recording: every output bit-identical.
     let replayed = first.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{first}"));
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{first}");
+    // Retraining runs in flight, and no slice exceeds its budget.
+    let training =
+        first.lines().find(|l| l.starts_with("replay_training")).unwrap_or_else(|| panic!("{first}"));
+    let fields: Vec<u32> = training.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+    let [ticks, most] = fields[..] else { panic!("{training}") };
+    assert!(ticks > 0, "no tick trained: {training}");
+    assert!(most <= firetrack_core::tracker::TRAIN_BUDGET, "{training}");
     let plan_counts = |t: &str| {
         t.lines().filter(|l| l.starts_with("timing plan_step")).map(String::from).collect::<Vec<_>>()
     };
