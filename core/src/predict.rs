@@ -22,14 +22,19 @@
 //!   (`predictor.pairing`), refined onto the front's edges; sources farther than
 //!   `predictor.pair_search_m` make no pair; the input is the source in the frame of its
 //!   ring on the earlier front. Inputs may be disturbed uniformly within
-//!   `predictor.training_disturbance_m`. One pair in `predictor.holdback_every` is held back.
+//!   `predictor.training_disturbance_m`. One pair in `predictor.holdback_every` is held back
+//!   (flagged when made). Pairs of the last `predictor.pair_memory_s` top a retraining's own
+//!   up to `predictor.pair_target` (a UAV sees ~20 front points per Δk, too few alone).
 //! - **Training.** Adam on `½‖net(x) − t‖²` over shuffled mini-batches for
-//!   `predictor.epochs` passes, more when needed for `predictor.min_gradients`; after every pass the shadow is scored on the held-back pairs and
-//!   the best kept. [`Predictor::train_slice`] does a bounded slice of this work, so one
-//!   retraining spreads across control ticks.
+//!   `predictor.epochs` passes, more when needed for `predictor.min_gradients`; after every
+//!   pass the shadow is scored on the held-back pairs and the best kept. Samples go through
+//!   the network [`LANES`] at a time, with the same bits as one at a time.
+//!   [`Predictor::train_slice`] does a bounded slice of this work, so one retraining spreads
+//!   across control ticks.
 //! - **Schedule.** A retraining starts at each `predictor.retrain_at_s` time (deferred until
-//!   the history holds a span), every `predictor.retrain_every_s`, and adaptively when the folds' smoothed disagreement between
-//!   observed points and the predicted belief exceeds `predictor.adaptive_threshold_m`.
+//!   the history holds a span), every `predictor.retrain_every_s`, and adaptively when the
+//!   folds' smoothed disagreement between observed points and the predicted belief exceeds
+//!   `predictor.adaptive_threshold_m`.
 //!
 //! One tick of the tracker: fold observations into the map, then [`Predictor::step`] (records
 //! a snapshot every Δk — *before* the map is advanced, so that the snapshot still knows which
@@ -39,9 +44,8 @@
 //! # Memory
 //! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 24, shuffle
 //! order 1024 × 2, three models and the gradient 4 × 4168, Adam 2 × 4168, a spatial hash for
-//! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24: 118 224 bytes on
-//! x86-64 in all (printed by
-//! `benches/benches/predictor.rs`). No heap.
+//! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24, the lane trace
+//! 3200: 121 024 bytes on x86-64 in all (printed by `benches/benches/predictor.rs`). No heap.
 //!
 //! # Panics
 //! Never.
@@ -417,7 +421,7 @@ struct Snapshot<const N: usize> {
 /// Never.
 ///
 /// # Memory
-/// 118 224 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
+/// 121 024 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
 #[derive(Clone, Debug)]
 pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize = 1024> {
     config: PredictorConfig,
