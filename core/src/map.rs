@@ -1290,13 +1290,8 @@ fn mean(points: impl Iterator<Item = Vec2>) -> Vec2 {
 
 /// Mean position of the points (the zone or ring centre of §2.4).
 fn centroid(points: &[Point]) -> Vec2 {
-    centre_of(points.iter().map(|p| p.position))
-}
-
-/// Mean of `positions`, summed from the first (the origin for none).
-fn centre_of(positions: impl Iterator<Item = Vec2> + Clone) -> Vec2 {
-    let Some(origin) = positions.clone().next() else { return Vec2::ZERO };
-    origin + mean(positions.map(|p| p - origin))
+    let Some(origin) = points.first().map(|p| p.position) else { return Vec2::ZERO };
+    origin + mean(points.iter().map(|p| p.position - origin))
 }
 
 /// A monotone stand-in for the angle of `v` in [0, 4), from +x counter-clockwise, with no

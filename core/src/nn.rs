@@ -10,8 +10,10 @@
 //!   inputs side by side. Both add the products of a neuron in the same order (`Σ wᵢxᵢ` from
 //!   `i = 0`, then the bias), so the batched form gives the same bits as the scalar one while
 //!   vectorising across inputs; `tanh` is [`math::tanh`].
-//! - Training: [`Mlp::forward_trace`] keeps the activations, [`Mlp::backward`] accumulates the
-//!   gradient of `½‖y − t‖²` into a network-shaped buffer, [`Adam`] steps with fixed memory.
+//! - Training: [`Mlp::forward_trace_lanes`] keeps the activations of [`LANES`] samples,
+//!   [`Mlp::backward_lanes`] accumulates the gradient of `½‖y − t‖²` into a network-shaped
+//!   buffer with the same bits as one sample at a time (the one-sample forms are the tests'
+//!   reference), [`Adam`] steps with fixed memory.
 //! - Initialisation from a seed: [`Mlp::init`] draws Glorot-uniform weights from any
 //!   [`rand_core::Rng`] ([`SplitMix64`] is provided) and zeroes the output layer, so a fresh
 //!   network predicts zero displacement — persistence — until it is trained.
@@ -19,7 +21,7 @@
 //!   accumulators and a table `tanh` ([`tanh_q`], error ≤ [`TANH_Q_ERROR`]).
 //!
 //! # Memory
-//! `size_of::<Net>()` is 1042 `f32` = 4168 bytes; [`Trace`] of `Net` 110 `f32`; [`Adam`] of
+//! `size_of::<Net>()` is 1042 `f32` = 4168 bytes; [`TraceLanes`] of `Net` 800 `f32`; [`Adam`] of
 //! `Net` two networks plus 12 bytes; [`FixedMlp`] of `Net` 4168 bytes. The `tanh` table is
 //! 513 `i32` in flash.
 //!
@@ -86,6 +88,8 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
     }
 
     /// Backward pass of the affine map: adds `dz·xᵀ` and `dz` to `grad`, returns `Wᵀ·dz`.
+    /// One sample at a time: the reference [`Dense::backward_lanes`] is tested against.
+    #[cfg(test)]
     #[inline]
     pub fn backward(&self, x: &[f32; IN], dz: &[f32; OUT], grad: &mut Self) -> [f32; IN] {
         let mut dx = [0.0; IN];
@@ -113,9 +117,9 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
         }
     }
 
-    /// [`Dense::backward`] for the first `count` of [`LANES`] samples side by side: each
+    /// The backward pass for the first `count` of [`LANES`] samples side by side: each
     /// gradient entry adds the lanes' terms in lane order and each `Wᵀ·dz` sums rows in row
-    /// order, so the result has the same bits as `count` calls of [`Dense::backward`] in turn.
+    /// order, so the result has the same bits as `count` one-sample passes in turn.
     #[inline]
     pub fn backward_lanes(
         &self,
@@ -173,7 +177,7 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
 ///
 /// # Memory
 /// [`Mlp::PARAMS`] `f32` inline (4168 bytes for [`Net`]); inference uses `2·H` `f32` of stack
-/// (`2·H·LANES` batched), training a [`Trace`] of `(D + 1)·H` `f32`.
+/// (`2·H·LANES` batched), training a [`TraceLanes`] of `(D + 1)·H·LANES` `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mlp<const IN: usize = 2, const H: usize = 10, const D: usize = 9, const OUT: usize = 2> {
     /// First hidden layer, `IN → H`.
@@ -184,7 +188,9 @@ pub struct Mlp<const IN: usize = 2, const H: usize = 10, const D: usize = 9, con
     pub output: Dense<H, OUT>,
 }
 
-/// The hidden activations of one forward pass, kept for the backward pass.
+/// The hidden activations of one forward pass, kept for the backward pass (the one-sample
+/// reference of [`TraceLanes`]).
+#[cfg(test)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trace<const H: usize, const D: usize> {
     /// Output of the first hidden layer.
@@ -193,12 +199,14 @@ pub struct Trace<const H: usize, const D: usize> {
     pub rest: [[f32; H]; D],
 }
 
+#[cfg(test)]
 impl<const H: usize, const D: usize> Trace<H, D> {
     /// All zeros.
     pub const ZERO: Self = Self { first: [0.0; H], rest: [[0.0; H]; D] };
 }
 
-/// [`Trace`] for [`LANES`] samples side by side (`[neuron][lane]`).
+/// The hidden activations of [`LANES`] forward passes side by side (`[neuron][lane]`), kept
+/// for the backward pass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TraceLanes<const H: usize, const D: usize> {
     /// Output of the first hidden layer.
@@ -253,6 +261,7 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
     }
 
     /// [`Mlp::forward`], keeping the hidden activations in `trace` (same bits).
+    #[cfg(test)]
     #[inline]
     pub fn forward_trace(&self, x: &[f32; IN], trace: &mut Trace<H, D>) -> [f32; OUT] {
         trace.first = self.input.affine(x).map(math::tanh);
@@ -265,7 +274,9 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
     }
 
     /// Adds to `grad` the gradient of a loss whose derivative with respect to the output is
-    /// `dy`, at the input `x` whose forward pass filled `trace`.
+    /// `dy`, at the input `x` whose forward pass filled `trace`: one sample at a time, the
+    /// reference [`Mlp::backward_lanes`] (what training runs) is tested against.
+    #[cfg(test)]
     pub fn backward(&self, x: &[f32; IN], trace: &Trace<H, D>, dy: &[f32; OUT], grad: &mut Self) {
         let last = trace.rest.last().unwrap_or(&trace.first);
         let mut dh = self.output.backward(last, dy, &mut grad.output);
@@ -284,7 +295,7 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
     }
 
     /// [`Mlp::forward_lanes`], keeping the hidden activations in `trace` (the same bits as
-    /// [`Mlp::forward_trace`] per lane).
+    /// a one-sample pass per lane).
     #[inline]
     pub fn forward_trace_lanes(
         &self,
@@ -302,8 +313,9 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
         self.output.affine_lanes(&h)
     }
 
-    /// [`Mlp::backward`] for the first `count` lanes of a [`Mlp::forward_trace_lanes`] pass:
-    /// the same bits in `grad` as `count` calls of [`Mlp::backward`], lane after lane.
+    /// Adds to `grad` the gradient of a loss whose derivative with respect to the output is
+    /// `dy`, for the first `count` lanes of a [`Mlp::forward_trace_lanes`] pass: the same bits
+    /// as `count` one-sample passes, lane after lane.
     pub fn backward_lanes(
         &self,
         x: &[[f32; LANES]; IN],
@@ -364,6 +376,7 @@ fn tanh_lanes<const H: usize>(h: &mut [[f32; LANES]; H]) {
 }
 
 /// `dh ⊙ (1 − y²)`: tanh's derivative from its output.
+#[cfg(test)]
 #[inline]
 fn tanh_backward<const H: usize>(dh: &[f32; H], y: &[f32; H]) -> [f32; H] {
     let mut dz = [0.0; H];
@@ -373,7 +386,7 @@ fn tanh_backward<const H: usize>(dh: &[f32; H], y: &[f32; H]) -> [f32; H] {
     dz
 }
 
-/// [`tanh_backward`] lane by lane.
+/// `dh ⊙ (1 − y²)` lane by lane: tanh's derivative from its output.
 #[inline]
 fn tanh_backward_lanes<const H: usize>(dh: &[[f32; LANES]; H], y: &[[f32; LANES]; H]) -> [[f32; LANES]; H] {
     let mut dz = [[0.0; LANES]; H];

@@ -256,7 +256,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let view = self.footprint.at(&input.state);
-        let Belief { map_degraded, predictor, advanced } = self.update_belief(input, true);
+        let Belief { map_degraded, predictor, advanced } = self.update_belief(input, &view, now_ms, true);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
@@ -315,24 +315,23 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         if let Some(front) = input.initial_front {
             self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
         }
-        self.update_belief(input, false);
+        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
+        self.update_belief(input, &self.footprint.at(&input.state), now_ms, false);
         Ok(())
     }
 
     /// Steps 1–3: teammates' messages, every observation into the map, then the predictor
     /// (or persistence), the advance every Δk and resampling.
-    fn update_belief(&mut self, input: &TickInput<'_>, predict: bool) -> Belief {
+    fn update_belief(&mut self, input: &TickInput<'_>, view: &View, now_ms: u32, predict: bool) -> Belief {
         self.last_now_s = input.now_s;
-        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let mut map_degraded = false;
 
         // 1–2: teammates' messages, then every observation into the map.
         for bytes in input.messages {
             self.receive(bytes, now_ms);
         }
-        let view = self.footprint.at(&input.state);
         if !input.seen.is_empty() {
-            map_degraded |= self.fold(input.now_s, &view, input.seen);
+            map_degraded |= self.fold(input.now_s, view, input.seen);
         }
         for k in 0..TEAM {
             let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };

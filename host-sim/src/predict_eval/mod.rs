@@ -448,7 +448,8 @@ fn load(map: &mut Map, t_s: f64, front: &Front) -> bool {
     }
 }
 
-fn belief_rings(map: &Map) -> Rings {
+/// A map's rings as point lists, m.
+pub(crate) fn belief_rings(map: &Map) -> Rings {
     map.rings()
         .map(|r| r.iter().map(|p| (f64::from(p.position.x), f64::from(p.position.y))).collect())
         .collect()
@@ -486,7 +487,8 @@ pub fn advance_front(
     Ok(belief_rings(&m).into_iter().map(Ring::new).collect())
 }
 
-fn region(rings: &[Vec<(f64, f64)>]) -> Region {
+/// The burned region of a front's point lists.
+pub(crate) fn region(rings: &[Vec<(f64, f64)>]) -> Region {
     Region::from_point_rings(rings.iter().map(Vec::as_slice))
 }
 

@@ -16,7 +16,8 @@ use serde::Serialize;
 
 use super::policy::Computer;
 use super::truth::Frame;
-use crate::predict_eval::accuracy::{self, Grid, Region};
+use crate::predict_eval::accuracy::{self, Grid};
+use crate::predict_eval::{belief_rings, region};
 
 /// First scored time, s.
 pub const FROM_S: f64 = 600.0;
@@ -73,13 +74,11 @@ impl Scorer {
             return;
         }
         self.next_s += EVERY_S;
-        let true_region =
-            region_of(truth.rings().map(|r| r.iter().map(|p| (f64::from(p.x), f64::from(p.y)))));
+        let true_rings: Vec<Vec<(f64, f64)>> =
+            truth.rings().map(|r| r.iter().map(|p| (f64::from(p.x), f64::from(p.y))).collect()).collect();
+        let true_region = region(&true_rings);
         let score = |map: &Map<1024>| {
-            let r = region_of(
-                map.rings()
-                    .map(|ring| ring.iter().map(|p| (f64::from(p.position.x), f64::from(p.position.y)))),
-            );
+            let r = region(&belief_rings(map));
             let grid = Grid::covering(&r, &true_region, CELL_M, (0.0, 0.0));
             accuracy::compare(&r, &true_region, &grid).accuracy
         };
@@ -96,9 +95,4 @@ impl Scorer {
     pub fn finish(self) -> Vec<Sample> {
         self.samples
     }
-}
-
-fn region_of<R: Iterator<Item = (f64, f64)>>(rings: impl Iterator<Item = R>) -> Region {
-    let rings: Vec<Vec<(f64, f64)>> = rings.map(Iterator::collect).collect();
-    Region::from_point_rings(rings.iter().map(Vec::as_slice))
 }
