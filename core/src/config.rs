@@ -11,6 +11,7 @@
 //! | §3.4 ω (eq 36) | `cost.staleness_growth` | 0.8 |
 //! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
+//! | (ours) margin added to d_s in eq 41 | `cost.separation_margin_m` | 25 m |
 //! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
 //! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
 //! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s, and every 50 s (`predictor.retrain_every_s`; 0 = the dissertation's times only) |
@@ -450,8 +451,15 @@ pub struct CostConfig {
     pub obstacle_clearance_m: f32,
     /// Minimum separation from teammates (d_s, eq 41), m.
     pub safe_distance_m: f32,
+    /// Added to d_s where the collision term starts: the flown track lags the plan and a
+    /// teammate's plan is a tick old, so a plan that keeps exactly d_s flies a few metres
+    /// inside it (196 m with no margin on `three-zones`), m.
+    pub separation_margin_m: f32,
     /// Collision penalty weight (μ, eq 42).
     pub collision_weight: f32,
+    /// A zone no UAV has seen for this long draws the team's nearest UAV to it (0 = never;
+    /// the dissertation has no such rule), s.
+    pub relocate_after_s: f32,
     /// Obstacle penalty weight (λ, eq 43).
     pub obstacle_weight: f32,
     /// Weight of the zone with the most unobserved points (w1, eq 39).
@@ -481,7 +489,9 @@ impl Default for CostConfig {
             observed_reward_floor_m: 10.0,
             obstacle_clearance_m: 150.0,
             safe_distance_m: 200.0,
+            separation_margin_m: 25.0,
             collision_weight: 10.0,
+            relocate_after_s: 600.0,
             obstacle_weight: 50.0,
             zone_weight_max: 1.5,
             zone_weight_mid: 1.0,
@@ -507,7 +517,9 @@ impl CostConfig {
         finite("cost.staleness_cap", self.staleness_cap)?;
         require("cost.staleness_cap", self.staleness_cap >= 1.0, Problem::OutOfRange("[1, f32::MAX]"))?;
         positive("cost.safe_distance_m", self.safe_distance_m)?;
+        non_negative("cost.separation_margin_m", self.separation_margin_m)?;
         non_negative("cost.collision_weight", self.collision_weight)?;
+        non_negative("cost.relocate_after_s", self.relocate_after_s)?;
         non_negative("cost.obstacle_weight", self.obstacle_weight)?;
         non_negative("cost.zone_weight_min", self.zone_weight_min)?;
         finite("cost.zone_weight_mid", self.zone_weight_mid)?;

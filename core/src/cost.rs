@@ -19,8 +19,9 @@
 //!   Targets beyond the horizon's reach enter through the exact second-order expansion of their
 //!   summed distance about the UAV's position, so their cost is `O(1)` per stage.
 //! - **Observed targets** (eq 35): reward `−c / √(r² + ε²)` (ε keeps it finite at r = 0).
-//! - **Collision** (eq 41–42): `μ·min(0, d − d_s)²` *added* (the printed minus would reward
-//!   collisions), against each teammate's broadcast plan at the same stage.
+//! - **Collision** (eq 41–42): `μ·min(0, d − d_s − margin)²` *added* (the printed minus would
+//!   reward collisions), against each teammate's broadcast plan at the same stage; the margin
+//!   (`cost.separation_margin_m`) keeps the *flown* separation above d_s.
 //! - **Obstacles** (eq 43): `λ·max(0, d₀ − d_signed)²` from each remembered polygon's signed
 //!   distance (negative inside): bounded below by 0 and growing into the polygon. The printed
 //!   `−λ·Σ dist(vertex)` is unbounded below; selectable.
@@ -188,11 +189,11 @@ pub struct Terms {
     reward_floor_sq: f32,
     staleness_growth: f32,
     // Fire-line edges: end points and length; padding has weight 0.
-    edge_a: [Vec2; MAX_EDGES],
-    edge_b: [Vec2; MAX_EDGES],
+    edge_a: Points<MAX_EDGES>,
+    edge_b: Points<MAX_EDGES>,
     edge_len: [f32; MAX_EDGES],
     // Exact targets: distance weight (unobserved, normalised) and reward weight (observed).
-    near_pos: [Vec2; MAX_NEAR],
+    near_pos: Points<MAX_NEAR>,
     near_dist_w: [f32; MAX_NEAR],
     near_reward_w: [f32; MAX_NEAR],
     near: usize,
@@ -273,10 +274,10 @@ impl Terms {
             softness_m: cfg.line_softness_m,
             reward_floor_sq: cfg.observed_reward_floor_m * cfg.observed_reward_floor_m,
             staleness_growth: cfg.staleness_growth,
-            edge_a: [Vec2::ZERO; MAX_EDGES],
-            edge_b: [Vec2::ZERO; MAX_EDGES],
+            edge_a: Points::ZERO,
+            edge_b: Points::ZERO,
             edge_len: [0.0; MAX_EDGES],
-            near_pos: [Vec2::ZERO; MAX_NEAR],
+            near_pos: Points::ZERO,
             near_dist_w: [0.0; MAX_NEAR],
             near_reward_w: [0.0; MAX_NEAR],
             near: 0,
@@ -288,7 +289,7 @@ impl Terms {
             line_constant: 0.0,
             mates: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
             mates_len: 0,
-            safe_distance_m: cfg.safe_distance_m,
+            safe_distance_m: cfg.safe_distance_m + cfg.separation_margin_m,
             collision_weight: cfg.collision_weight,
             obstacles: [pad; MAX_OBSTACLES],
             obstacles_len: 0,
@@ -314,13 +315,10 @@ impl Terms {
             } else {
                 continue;
             };
-            if let (Some(ea), Some(eb), Some(len), Some(ex)) = (
-                self.edge_a.get_mut(slot),
-                self.edge_b.get_mut(slot),
-                self.edge_len.get_mut(slot),
-                excess.get_mut(slot),
-            ) {
-                (*ea, *eb, *len, *ex) = (a, b, a.distance(b), e);
+            if let (Some(len), Some(ex)) = (self.edge_len.get_mut(slot), excess.get_mut(slot)) {
+                (*len, *ex) = (a.distance(b), e);
+                self.edge_a.set(slot, a);
+                self.edge_b.set(slot, b);
             }
             if kept == MAX_EDGES || slot == worst {
                 (worst, worst_excess) = (0, f32::NEG_INFINITY);
@@ -339,8 +337,8 @@ impl Terms {
         let p = scene.position;
         if let Objective::Nearest(goal) = scene.objective {
             // Eq 44: distance to one point, exactly.
-            if let (Some(pos), Some(w)) = (self.near_pos.get_mut(0), self.near_dist_w.get_mut(0)) {
-                *pos = goal;
+            if let Some(w) = self.near_dist_w.get_mut(0) {
+                self.near_pos.set(0, goal);
                 *w = 1.0;
             }
             self.coverage.near_targets = 1;
@@ -396,12 +394,10 @@ impl Terms {
             let w = if observed { 0.0 } else { weight(t) };
             total += w;
             if selected.get(near).is_some_and(|&(k, _)| k == i) {
-                if let (Some(pos), Some(dw), Some(rw)) = (
-                    self.near_pos.get_mut(near),
-                    self.near_dist_w.get_mut(near),
-                    self.near_reward_w.get_mut(near),
-                ) {
-                    *pos = t.position;
+                if let (Some(dw), Some(rw)) =
+                    (self.near_dist_w.get_mut(near), self.near_reward_w.get_mut(near))
+                {
+                    self.near_pos.set(near, t.position);
                     *dw = w;
                     *rw = if observed { cfg.observed_reward } else { 0.0 };
                 }
@@ -462,12 +458,24 @@ impl Terms {
     /// Cost of being at `p` at stage `j` (1-based), and its gradient with respect to `p`.
     /// Work depends only on the table sizes.
     pub fn stage(&self, p: Vec2, j: usize) -> (f32, Vec2) {
+        self.evaluate::<true>(p, j)
+    }
+
+    /// The cost of [`stage`](Self::stage) alone, bit for bit, without the gradient's work
+    /// (the planner's line search needs only values).
+    pub fn stage_cost(&self, p: Vec2, j: usize) -> f32 {
+        self.evaluate::<false>(p, j).0
+    }
+
+    /// The stage cost, and its gradient when `GRAD` (zero otherwise). The value never depends
+    /// on `GRAD`: gradient work only reads what the value computed.
+    fn evaluate<const GRAD: bool>(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         let (mut cost, mut grad) = (0.0f32, Vec2::ZERO);
         let mut add = |c: f32, g: Vec2| {
             cost += c;
             grad = grad + g;
         };
-        let (explore, explore_grad) = self.explore(p);
+        let (explore, explore_grad) = self.explore::<GRAD>(p);
         match self.objective {
             Objective::Nearest(_) => add(explore, explore_grad),
             Objective::Track => {
@@ -477,7 +485,7 @@ impl Terms {
                 };
                 match self.form_line {
                     Form::Intended => {
-                        let (line, line_grad) = self.fire_line(p);
+                        let (line, line_grad) = self.fire_line::<GRAD>(p);
                         add(self.line_weight * line, line_grad * self.line_weight);
                         add(factor * explore, explore_grad * factor);
                     }
@@ -485,7 +493,7 @@ impl Terms {
                         add(2.0 * factor * explore - self.line_constant, explore_grad * (2.0 * factor))
                     }
                 }
-                let (reward, reward_grad) = self.reward(p);
+                let (reward, reward_grad) = self.reward::<GRAD>(p);
                 add(reward, reward_grad);
             }
         }
@@ -497,44 +505,44 @@ impl Terms {
     }
 
     /// Softmax-weighted mean edge excess and its gradient.
-    fn fire_line(&self, p: Vec2) -> (f32, Vec2) {
-        let n = self.edges;
-        let mut e = [0.0f32; MAX_EDGES];
-        let mut ge = [Vec2::ZERO; MAX_EDGES];
-        let mut e_min = f32::INFINITY;
-        for k in 0..n {
-            let (a, b, len) = (
-                self.edge_a.get(k).copied().unwrap_or_default(),
-                self.edge_b.get(k).copied().unwrap_or_default(),
-                self.edge_len.get(k).copied().unwrap_or(0.0),
-            );
-            let (da, db) = (p - a, p - b);
-            let (ra, rb) = (da.norm(), db.norm());
-            let ua = if ra > 0.0 { da * (1.0 / ra) } else { Vec2::ZERO };
-            let ub = if rb > 0.0 { db * (1.0 / rb) } else { Vec2::ZERO };
-            let excess = (ra + rb - len).max(0.0);
-            if let (Some(ek), Some(gk)) = (e.get_mut(k), ge.get_mut(k)) {
-                *ek = excess;
-                *gk = ua + ub;
-            }
-            e_min = e_min.min(excess);
-        }
+    ///
+    /// The per-edge work runs over every slot of the fixed tables (padding included, so the
+    /// loops have a constant trip count and vectorise on the host); the sums read the live
+    /// slots in order, so the bits do not depend on how the per-edge part was computed.
+    fn fire_line<const GRAD: bool>(&self, p: Vec2) -> (f32, Vec2) {
+        let n = self.edges.min(MAX_EDGES);
         if n == 0 {
             return (0.0, Vec2::ZERO);
         }
+        let (da, db) = (self.edge_a.from(p), self.edge_b.from(p));
+        let (ra, rb) = (da.norms(), db.norms());
+        let mut e = [0.0f32; MAX_EDGES];
+        for (((ek, ra), rb), len) in e.iter_mut().zip(&ra).zip(&rb).zip(&self.edge_len) {
+            *ek = (ra + rb - len).max(0.0);
+        }
+        let mut ge = [Vec2::ZERO; MAX_EDGES];
+        if GRAD {
+            let (ua, ub) = (da.scaled(&ra.map(inverse_or_zero)), db.scaled(&rb.map(inverse_or_zero)));
+            for (k, gk) in ge.iter_mut().enumerate() {
+                *gk = ua.get(k) + ub.get(k);
+            }
+        }
         let (e, ge) = (e.get(..n).unwrap_or(&[]), ge.get(..n).unwrap_or(&[]));
+        let e_min = e.iter().fold(f32::INFINITY, |m, &ek| m.min(ek));
         let inv_tau = 1.0 / self.softness_m;
         let mut pi = [0.0f32; MAX_EDGES];
-        let mut z = 0.0f32;
         for (w, ek) in pi.iter_mut().zip(e) {
             *w = math::exp(-(ek - e_min) * inv_tau);
-            z += *w;
         }
+        let z = pi.iter().take(n).fold(0.0f32, |z, w| z + w);
         let inv_z = 1.0 / z;
         let mut value = 0.0f32;
         for (w, ek) in pi.iter_mut().zip(e) {
             *w *= inv_z;
             value += *w * ek;
+        }
+        if !GRAD {
+            return (value, Vec2::ZERO);
         }
         // d/de_k Σ π e = π_k (1 − (e_k − value)/τ)
         let mut grad = Vec2::ZERO;
@@ -545,31 +553,45 @@ impl Terms {
     }
 
     /// Weighted distance to the unobserved targets: exact near, expanded far.
-    fn explore(&self, p: Vec2) -> (f32, Vec2) {
+    fn explore<const GRAD: bool>(&self, p: Vec2) -> (f32, Vec2) {
         let d = p - self.origin;
         let h = &self.far_hess;
         let hd = Vec2::new(h[0] * d.x + h[1] * d.y, h[1] * d.x + h[2] * d.y);
         let mut value = self.far_value + self.far_grad.dot(d) + 0.5 * d.dot(hd);
         let mut grad = self.far_grad + hd;
-        for (pos, w) in self.near_pos.iter().zip(&self.near_dist_w).take(self.near) {
-            let dp = p - *pos;
-            let r = dp.norm();
-            value += w * r;
-            if r > 0.0 {
-                grad = grad + dp * (w / r);
+        // Per target over every slot (constant trip count), then the sums in order.
+        let dp = self.near_pos.from(p);
+        let r = dp.norms();
+        for (w, rk) in self.near_dist_w.iter().zip(&r).take(self.near) {
+            value += w * rk;
+        }
+        if GRAD {
+            let mut s = [0.0f32; MAX_NEAR];
+            for ((sk, w), rk) in s.iter_mut().zip(&self.near_dist_w).zip(&r) {
+                *sk = if *rk > 0.0 { w / rk } else { 0.0 };
+            }
+            for (k, rk) in r.iter().enumerate().take(self.near) {
+                if *rk > 0.0 {
+                    grad = grad + dp.get(k) * s.get(k).copied().unwrap_or(0.0);
+                }
             }
         }
         (value, grad)
     }
 
     /// Eq 35 with the floor ε: `−c / √(r² + ε²)`.
-    fn reward(&self, p: Vec2) -> (f32, Vec2) {
+    fn reward<const GRAD: bool>(&self, p: Vec2) -> (f32, Vec2) {
         let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
-        for (pos, c) in self.near_pos.iter().zip(&self.near_reward_w).take(self.near) {
-            let dp = p - *pos;
-            let inv = 1.0 / math::sqrt(dp.norm_sq() + self.reward_floor_sq);
-            value -= c * inv;
-            grad = grad + dp * (c * inv * inv * inv);
+        let dp = self.near_pos.from(p);
+        let mut inv = dp.norms_sq();
+        for ik in &mut inv {
+            *ik = 1.0 / math::sqrt(*ik + self.reward_floor_sq);
+        }
+        for (k, (ik, c)) in inv.iter().zip(&self.near_reward_w).enumerate().take(self.near) {
+            value -= c * ik;
+            if GRAD {
+                grad = grad + dp.get(k) * (c * ik * ik * ik);
+            }
         }
         (value, grad)
     }
@@ -617,6 +639,62 @@ impl Terms {
         }
         (value, grad)
     }
+}
+
+/// `N` points stored as separate `x` and `y` arrays, so that the per-point work of a stage
+/// runs as fixed-length loops the host vectorises; each point's arithmetic is exactly that of
+/// [`Vec2`] (same operations, same order), so the bits match the target's scalar code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Points<const N: usize> {
+    x: [f32; N],
+    y: [f32; N],
+}
+
+impl<const N: usize> Points<N> {
+    const ZERO: Self = Self { x: [0.0; N], y: [0.0; N] };
+
+    fn set(&mut self, k: usize, v: Vec2) {
+        if let (Some(x), Some(y)) = (self.x.get_mut(k), self.y.get_mut(k)) {
+            (*x, *y) = (v.x, v.y);
+        }
+    }
+
+    fn get(&self, k: usize) -> Vec2 {
+        Vec2::new(self.x.get(k).copied().unwrap_or(0.0), self.y.get(k).copied().unwrap_or(0.0))
+    }
+
+    /// `p − self[k]` for every `k`.
+    fn from(&self, p: Vec2) -> Self {
+        Self { x: self.x.map(|x| p.x - x), y: self.y.map(|y| p.y - y) }
+    }
+
+    /// `|self[k]|²`, as [`Vec2::norm_sq`].
+    fn norms_sq(&self) -> [f32; N] {
+        let mut out = [0.0f32; N];
+        for ((o, x), y) in out.iter_mut().zip(&self.x).zip(&self.y) {
+            *o = x * x + y * y;
+        }
+        out
+    }
+
+    /// `|self[k]|`, as [`Vec2::norm`].
+    fn norms(&self) -> [f32; N] {
+        self.norms_sq().map(math::sqrt)
+    }
+
+    /// `self[k] · s[k]`.
+    fn scaled(&self, s: &[f32; N]) -> Self {
+        let mut out = *self;
+        for ((x, y), s) in out.x.iter_mut().zip(&mut out.y).zip(s) {
+            (*x, *y) = (*x * s, *y * s);
+        }
+        out
+    }
+}
+
+/// `1 / r`, or 0 for `r ≤ 0` (a unit vector's scale; zero where the direction is undefined).
+fn inverse_or_zero(r: f32) -> f32 {
+    if r > 0.0 { 1.0 / r } else { 0.0 }
 }
 
 /// Signed distance from `p` to the polygon's boundary (negative inside) and its gradient.

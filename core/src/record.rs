@@ -2,10 +2,10 @@
 //! it produced, in a compact little-endian form that `core` reads without allocation, so the
 //! firmware can replay a host run and compare its outputs bit for bit.
 //!
-//! Layout: a 16-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
+//! Layout: a 20-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
 //! reserved (`u8`), the configuration's fingerprint (`u32`, [`fingerprint`]), the predictor
-//! seed's low 32 bits (`u32`) — then one record per tick: its length (`u32`, the bytes after
-//! it), the input, the output.
+//! seed (`u64`; version 1 held its low 32 bits, too few to replay a simulator run) — then one
+//! record per tick: its length (`u32`, the bytes after it), the input, the output.
 //!
 //! Input: `now_s`, state (`f32` × 5); seen lines (`u16` count; per line a closed flag `u8`,
 //! a `u16` point count, `f32` x, y per point); obstacles (`u8` count; per obstacle `u8`
@@ -28,9 +28,9 @@ use crate::uav::State;
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 /// Header size, bytes.
-pub const HEADER_LEN: usize = 16;
+pub const HEADER_LEN: usize = 20;
 /// Size of an encoded [`TickOutput`], bytes.
 pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 4 + 4 + 4 + 5 * 4 + WIRE_LEN;
 
@@ -58,8 +58,8 @@ pub struct Header {
     pub id: u8,
     /// [`fingerprint`] of its configuration.
     pub config: u32,
-    /// Low 32 bits of its predictor seed.
-    pub seed: u32,
+    /// Its predictor seed.
+    pub seed: u64,
 }
 
 impl Header {
@@ -158,6 +158,7 @@ pub fn encode_output(out: &TickOutput) -> [u8; OUTPUT_LEN] {
         Mode::Nearest => 1,
         Mode::Reflex => 2,
         Mode::Hold => 3,
+        Mode::Relocate => 4,
     };
     w.put(&[mode]);
     w.put(&r.map_points.to_le_bytes());
@@ -286,7 +287,8 @@ impl<'a> Reader<'a> {
             return Err(Error::Header);
         }
         let word = |i: usize| h.get(i..i + 4).and_then(|w| w.try_into().ok()).map_or(0, u32::from_le_bytes);
-        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: word(12) };
+        let seed = h.get(12..20).and_then(|w| w.try_into().ok()).map_or(0, u64::from_le_bytes);
+        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed };
         Ok(Self { bytes, at: HEADER_LEN, header })
     }
 

@@ -69,6 +69,9 @@ pub enum Mode {
     Track,
     /// No UAV of the team sees fire: flying to the nearest predicted point (Algorithm 2).
     Nearest,
+    /// A zone nobody has seen for `cost.relocate_after_s`, and this UAV is the team's nearest
+    /// to it: flying to its nearest predicted point.
+    Relocate,
     /// An obstacle entered the footprint: the local reflex.
     Reflex,
     /// The map is empty or planning failed: straight and level, holding speed.
@@ -471,6 +474,46 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         (m, true)
     }
 
+    /// Where to relocate, if this UAV should: the zone the team has not seen for longest,
+    /// once that exceeds `cost.relocate_after_s`, is served by the team member nearest to it
+    /// (ties to the lower id). Without this a UAV never leaves the line it tracks (the
+    /// fire-line term outweighs the normalised exploration pull), and with fewer UAVs than
+    /// zones a zone can go unseen for the whole mission.
+    fn relocation(
+        &self,
+        state: &State,
+        targets: &[Target],
+        nearest_of: &dyn Fn(Option<u16>, Vec2) -> (f32, Vec2),
+    ) -> Option<Vec2> {
+        let after_s = self.cfg.cost.relocate_after_s;
+        if after_s <= 0.0 {
+            return None;
+        }
+        // Per zone: the time since any of its points was seen.
+        let mut unseen_s = [f32::INFINITY; MAX_ZONES];
+        for t in targets {
+            if let Some(u) = unseen_s.get_mut(usize::from(t.zone)) {
+                *u = u.min(t.unobserved_s);
+            }
+        }
+        let (zone, stalest) = unseen_s
+            .iter()
+            .enumerate()
+            .filter(|(_, u)| u.is_finite())
+            .fold((0usize, f32::NEG_INFINITY), |(bz, bu), (z, &u)| if u > bu { (z, u) } else { (bz, bu) });
+        if stalest <= after_s {
+            return None;
+        }
+        let zone = u16::try_from(zone).ok()?;
+        let (own_d, goal) = nearest_of(Some(zone), state.position);
+        let closer_mate =
+            self.mates.iter().enumerate().filter_map(|(k, m)| Some((k, m.last?))).any(|(k, m)| {
+                let d = nearest_of(Some(zone), m.state.position).0;
+                d < own_d || (d == own_d && k < usize::from(self.id))
+            });
+        (!closer_mate).then_some(goal)
+    }
+
     fn team_views(&self, own: &View) -> heapless::Vec<View, 8> {
         let mut views = heapless::Vec::new();
         let _ = views.push(*own);
@@ -535,20 +578,25 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let mut weights = [self.cfg.cost.zone_weight_mid; MAX_ZONES];
         cost::zone_weights(&self.cfg.cost, unobserved.get(..zones).unwrap_or(&[]), &mut weights);
-        let objective = if team_sees_fire {
-            Objective::Track
-        } else {
-            let nearest = targets
-                .iter()
-                .map(|t| t.position)
-                .fold((f32::INFINITY, state.position), |(best, bp), p| {
-                    let d = p.distance(state.position);
+        let nearest_of = |zone: Option<u16>, q: Vec2| {
+            targets.iter().filter(|t| zone.is_none_or(|z| t.zone == z)).map(|t| t.position).fold(
+                (f32::INFINITY, q),
+                |(best, bp), p| {
+                    let d = p.distance(q);
                     if d < best { (d, p) } else { (best, bp) }
-                })
-                .1;
-            Objective::Nearest(nearest)
+                },
+            )
         };
-        report.mode = if team_sees_fire { Mode::Track } else { Mode::Nearest };
+        // Relocation first: on its way the UAV sees no fire, and Algorithm 2 alone would send
+        // it back to the nearest one, the fire it left.
+        let (objective, mode) = if let Some(goal) = self.relocation(state, targets, &nearest_of) {
+            (Objective::Nearest(goal), Mode::Relocate)
+        } else if !team_sees_fire {
+            (Objective::Nearest(nearest_of(None, state.position).1), Mode::Nearest)
+        } else {
+            (Objective::Track, Mode::Track)
+        };
+        report.mode = mode;
 
         let mut teammates: heapless::Vec<Teammate, TEAM> = heapless::Vec::new();
         for m in self.mates.iter().filter_map(|m| m.last) {

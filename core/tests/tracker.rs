@@ -6,7 +6,7 @@ use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
 use firetrack_core::link::{Message, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{Error, TickInput, Tracker};
+use firetrack_core::tracker::{Error, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
@@ -47,7 +47,11 @@ fn seen_runs(ring: &[Vec2], fp: &Footprint, state: &State) -> Vec<Vec<Vec2>> {
     runs.into_iter().filter(|r| r.len() >= 2).collect()
 }
 
+/// The true fronts at `t_s`, one ring each.
+type Fire = fn(f32) -> Vec<Vec<Vec2>>;
+
 struct Flight {
+    fire: Fire,
     trackers: Vec<Box<Tracker>>,
     states: Vec<State>,
     model: Model,
@@ -57,8 +61,12 @@ struct Flight {
 
 impl Flight {
     fn new(starts: &[State]) -> Self {
-        let cfg = Config::default();
+        Self::over(|t| vec![fire(t)], starts, Config::default())
+    }
+
+    fn over(fire: Fire, starts: &[State], cfg: Config) -> Self {
         Flight {
+            fire,
             trackers: (0..starts.len())
                 .map(|i| Box::new(Tracker::new(&cfg, i as u8, 7 + i as u64).unwrap()))
                 .collect(),
@@ -74,14 +82,22 @@ impl Flight {
         t: f32,
         tamper: impl Fn(usize, &mut Vec<[u8; WIRE_LEN]>),
     ) -> Vec<firetrack_core::tracker::TickOutput> {
-        let ring = fire(t);
-        let initial: Vec<&[Vec2]> = vec![&ring[..]];
+        let rings = (self.fire)(t);
+        let initial: Vec<&[Vec2]> = rings.iter().map(|r| &r[..]).collect();
         let mut outs = Vec::new();
         let mut sent = Vec::new();
         for (i, tr) in self.trackers.iter_mut().enumerate() {
-            let runs = seen_runs(&ring, &self.footprint, &self.states[i]);
+            let runs: Vec<(Vec<Vec2>, bool)> = rings
+                .iter()
+                .flat_map(|ring| {
+                    seen_runs(ring, &self.footprint, &self.states[i]).into_iter().map(|r| {
+                        let closed = r.len() == ring.len();
+                        (r, closed)
+                    })
+                })
+                .collect();
             let lines: Vec<Line<'_>> =
-                runs.iter().map(|r| Line { points: r, closed: r.len() == ring.len() }).collect();
+                runs.iter().map(|(r, closed)| Line { points: r, closed: *closed }).collect();
             let mut inbox = std::mem::take(&mut self.inbox[i]);
             tamper(i, &mut inbox);
             let input = TickInput {
@@ -254,4 +270,92 @@ fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
     assert!(identical_until.is_some(), "no network was ever swapped in");
     // The unobserved parts of the front grow only in the predicted belief.
     assert!(predicted > unpredicted && (truth - predicted).abs() < (truth - unpredicted).abs());
+}
+
+/// Two fires 3 km apart: a large circle at `CENTRE` and a small one east of it.
+fn two_fires(t_s: f32) -> Vec<Vec<Vec2>> {
+    let small = Vec2::new(6000.0, 3000.0);
+    let r = 150.0 + 0.2 * t_s;
+    let east = (0..60)
+        .map(|i| {
+            let a = i as f32 / 60.0 * std::f32::consts::TAU;
+            small + Vec2::new(r * a.cos(), r * a.sin())
+        })
+        .collect();
+    vec![fire(t_s), east]
+}
+
+/// Seconds from 300 s until UAV `k` first sees the small eastern fire, if it does by `end_s`.
+fn first_sight_of_east(f: &mut Flight, k: usize, end_s: u32) -> (Option<u32>, Vec<Mode>) {
+    let mut modes = Vec::new();
+    for t in 300..end_s {
+        let outs = f.tick(t as f32, |_, _| {});
+        modes.push(outs[k].report.mode);
+        let view = f.footprint.at(&f.states[k]);
+        if two_fires(t as f32)[1].iter().any(|p| view.contains(*p)) {
+            return (Some(t), modes);
+        }
+    }
+    (None, modes)
+}
+
+#[test]
+fn a_zone_nobody_sees_draws_the_nearest_uav_after_the_relocation_time() {
+    let on_west = State { position: Vec2::new(3000.0, 3400.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    // Without the rule the UAV tracks the fire it is on and never looks east.
+    let mut cfg = Config::default();
+    cfg.cost.relocate_after_s = 0.0;
+    let mut f = Flight::over(two_fires, &[on_west], cfg);
+    let (seen, modes) = first_sight_of_east(&mut f, 0, 2000);
+    assert_eq!(seen, None, "saw the eastern fire without relocating");
+    assert!(!modes.contains(&Mode::Relocate));
+
+    // With it, the eastern zone (seen by nobody since 300 s) draws it once the relocation
+    // time has passed. 450 s rather than the default 600: by 900 s the network, trained on
+    // the western fire (2.5 times faster), has grown the eastern belief so far beyond the
+    // true front that the UAV circles the predicted line without finding fire.
+    let mut cfg = Config::default();
+    cfg.cost.relocate_after_s = 450.0;
+    let after = 300 + cfg.cost.relocate_after_s as u32;
+    let mut f = Flight::over(two_fires, &[on_west], cfg);
+    let (seen, modes) = first_sight_of_east(&mut f, 0, 2000);
+    let first_relocate =
+        modes.iter().position(|m| *m == Mode::Relocate).expect("never relocated") as u32 + 300;
+    let mut counts = std::collections::BTreeMap::new();
+    for m in &modes[(first_relocate - 300) as usize..] {
+        *counts.entry(format!("{m:?}")).or_insert(0) += 1;
+    }
+    println!(
+        "relocating from {first_relocate} s, eastern fire in view at {seen:?} s; modes after {counts:?}; at {:?}",
+        f.states[0]
+    );
+    assert!((after..=after + 5).contains(&first_relocate), "relocated at {first_relocate} s");
+    // 2.5 km at ≤ 26 m/s, the footprint reaching ~180 m ahead: at least ~90 s on the way.
+    assert!(seen.is_some_and(|t| t > first_relocate + 40 && t < first_relocate + 400), "{seen:?}");
+}
+
+#[test]
+fn of_two_uavs_only_the_one_nearer_the_unseen_zone_relocates() {
+    let west = State { position: Vec2::new(2500.0, 3000.0), speed_m_s: 18.0, heading_rad: 1.5 };
+    let east = State { position: Vec2::new(3500.0, 3000.0), speed_m_s: 18.0, heading_rad: -1.5 };
+    let mut cfg = Config::default();
+    cfg.cost.relocate_after_s = 450.0;
+    let mut f = Flight::over(two_fires, &[west, east], cfg);
+    let mut relocating = [0u32; 2];
+    for t in 300..900 {
+        let outs = f.tick(t as f32, |_, _| {});
+        for (k, out) in outs.iter().enumerate() {
+            relocating[k] += u32::from(out.report.mode == Mode::Relocate);
+        }
+        if relocating.iter().sum::<u32>() > 0 {
+            // On the first relocating tick, exactly one UAV relocates: the one nearer the east.
+            let d: Vec<f32> =
+                f.states.iter().map(|s| s.position.distance(Vec2::new(6000.0, 3000.0))).collect();
+            let nearer = if d[0] < d[1] { 0 } else { 1 };
+            assert_eq!(relocating[1 - nearer], 0, "both relocated at {t} s (distances {d:?})");
+            assert_eq!(relocating[nearer], 1);
+            return;
+        }
+    }
+    panic!("nobody relocated by 900 s");
 }

@@ -180,7 +180,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         return writeln!(out, "replay error config fingerprint {:08x}", reader.header.config);
     }
     let mut tracker: Tracker =
-        Tracker::new(&cfg, reader.header.id, u64::from(reader.header.seed)).map_err(|_| core::fmt::Error)?;
+        Tracker::new(&cfg, reader.header.id, reader.header.seed).map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
     // Per tick: (mode, and whether it ran a training slice; instructions).
     let mut counts = [(0u8, 0u32); MAX_TICKS];
@@ -207,6 +207,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
             Mode::Nearest => 2,
             Mode::Reflex => 4,
             Mode::Hold => 6,
+            Mode::Relocate => 8,
         } + u8::from(gradients > 0);
         if let Some(slot) = counts.get_mut(n_ticks) {
             *slot = (mode, t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK);
@@ -224,6 +225,8 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         (5, "reflex_training"),
         (6, "hold"),
         (7, "hold_training"),
+        (8, "relocate"),
+        (9, "relocate_training"),
     ];
     for (mode, name) in kinds {
         let mut these = [0u32; MAX_TICKS];

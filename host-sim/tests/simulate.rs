@@ -129,7 +129,8 @@ fn same_seed_same_summary_and_sane_metrics() {
         assert!(m["planner"][key].as_f64().unwrap() > 0.0, "planner.{key}");
     }
     let modes = &m["modes"];
-    let total: u64 = ["track", "nearest", "reflex", "hold"].iter().map(|k| modes[k].as_u64().unwrap()).sum();
+    let total: u64 =
+        ["track", "nearest", "relocate", "reflex", "hold"].iter().map(|k| modes[k].as_u64().unwrap()).sum();
     assert_eq!(total, 2 * ticks);
     assert!(m["planner"]["iterations"].as_u64().unwrap() > 0);
     assert!(m["map_points_max"].as_u64().unwrap() > 0);
@@ -468,4 +469,48 @@ fn baselines_obstacles_and_replayed_fires() {
     assert_eq!(s["scenario"]["end_s"], 600.0, "the default end is the last frame");
     assert_eq!(s["scenario"]["frame_interval_s"], 10.0);
     assert!(s["scenario"]["obstacles"].as_array().unwrap().is_empty(), "the fire ends before 6000 s");
+}
+
+/// Replays `bytes` through a fresh tracker of the team size `TEAM`, returning the ticks and
+/// how many outputs differ from the recorded ones.
+fn replay<const TEAM: usize>(bytes: &[u8]) -> (usize, usize) {
+    use firetrack_core::config::Config;
+    use firetrack_core::record::{self, Buffers, Reader};
+    use firetrack_core::tracker::Tracker;
+    let cfg = Config::default();
+    let mut reader = Reader::new(bytes).unwrap();
+    assert_eq!(
+        reader.header.config,
+        record::fingerprint(&cfg),
+        "three-zones flies the default configuration"
+    );
+    let mut tracker =
+        Box::new(Tracker::<1024, TEAM>::new(&cfg, reader.header.id, reader.header.seed).unwrap());
+    let mut buf: Box<Buffers<2048, 16, 8, 8>> = Box::default();
+    let (mut ticks, mut mismatches) = (0, 0);
+    while let Some(rec) = reader.next_into(&mut buf) {
+        let recorded = rec.unwrap().to_vec();
+        let out = buf.with_input(|input| tracker.step(input)).unwrap();
+        mismatches += usize::from(record::encode_output(&out)[..] != recorded[..]);
+        ticks += 1;
+    }
+    (ticks, mismatches)
+}
+
+#[test]
+fn record_inputs_writes_uav1s_ticks_and_they_replay_bit_for_bit() {
+    let dir = Scratch::new("record");
+    let rec = dir.path("uav1.rec");
+    let args =
+        ["simulate", "--scenario", "three-zones", "--uavs", "2", "--end-s", "420", "--quiet", "--no-plots"];
+    let out = firetrack(&[&args[..], &["--record-inputs", p(&rec), "--out", p(&dir.path("run"))]].concat());
+    assert!(ok(&out).contains("uav1's ticks"));
+    let bytes = fs::read(&rec).unwrap();
+    // The host's trackers hold 8 teammates, the firmware's 3: both replay it exactly.
+    assert_eq!(replay::<8>(&bytes), (121, 0));
+    assert_eq!(replay::<3>(&bytes), (121, 0));
+    // A policy that overrides the tracker's control cannot be replayed, and says so.
+    let err = fails(&firetrack(&[&args[..], &["--policy", "greedy", "--record-inputs", p(&rec)]].concat()));
+    assert!(err.contains("--record-inputs") && err.contains("greedy"), "{err}");
+    assert_eq!(fs::read(&rec).unwrap(), bytes, "the refused run left the earlier recording as it was");
 }

@@ -74,6 +74,10 @@ pub struct SimulateArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Write UAV 1's every flight-computer input and output to FILE, in the recording format
+    /// the firmware replays (`firetrack_core::record`).
+    #[arg(long, value_name = "FILE")]
+    record_inputs: Option<PathBuf>,
 }
 
 fn parse_uavs(text: &str) -> Result<usize, String> {
@@ -136,7 +140,9 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
     // The directory is made only once the run is known to be possible.
     let outputs = args.out.as_deref().map(Outputs::new).transpose()?;
-    let (setup, mut truth) = (resolved.setup, resolved.truth);
+    let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
+    let (mut setup, mut truth) = (resolved.setup, resolved.truth);
+    setup.record_inputs = recording.is_some();
 
     let ticks = setup.ticks();
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
@@ -193,6 +199,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), wall_s, timings);
 
     let mut written = Vec::new();
+    if let (Some(staged), Some(bytes)) = (recording, &outcome.recording) {
+        staged.write_bytes(bytes)?;
+        written.push(format!(
+            "{} (uav1's ticks, {:.1} MB)",
+            staged.dest().display(),
+            bytes.len() as f64 / 1e6
+        ));
+        commit_all(vec![staged])?;
+    }
     if let Some(out) = outputs {
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
         out.summary.write_bytes(format!("{json}\n").as_bytes())?;
@@ -254,11 +269,12 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     );
     let _ = writeln!(
         o,
-        "  obstacle incursions {}, control-limit violations {}, modes track {} / nearest {} / reflex {} / hold {}",
+        "  obstacle incursions {}, control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
         m.obstacle_incursions,
         m.control_limit_violations,
         m.modes.track,
         m.modes.nearest,
+        m.modes.relocate,
         m.modes.reflex,
         m.modes.hold
     );

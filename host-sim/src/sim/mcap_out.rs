@@ -176,6 +176,7 @@ impl<W: Write + Seek> McapLog<W> {
                 Mode::Nearest => "nearest",
                 Mode::Reflex => "reflex",
                 Mode::Hold => "hold",
+                Mode::Relocate => "relocate",
             },
             seen_points: u.seen_points,
             map_points: r.map_points,

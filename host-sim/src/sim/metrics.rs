@@ -146,6 +146,8 @@ pub struct ModeCounts {
     pub reflex: u64,
     /// Straight and level: empty map or no plan.
     pub hold: u64,
+    /// Flying to a zone nobody has seen for `cost.relocate_after_s`.
+    pub relocate: u64,
 }
 
 impl ModeCounts {
@@ -155,6 +157,7 @@ impl ModeCounts {
             Mode::Nearest => self.nearest += 1,
             Mode::Reflex => self.reflex += 1,
             Mode::Hold => self.hold += 1,
+            Mode::Relocate => self.relocate += 1,
         }
     }
 
@@ -163,6 +166,7 @@ impl ModeCounts {
         self.nearest += o.nearest;
         self.reflex += o.reflex;
         self.hold += o.hold;
+        self.relocate += o.relocate;
     }
 }
 

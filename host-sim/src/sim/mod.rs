@@ -24,6 +24,7 @@ pub mod metrics;
 pub mod obstacles;
 pub mod policy;
 pub mod prediction;
+pub mod recording;
 pub mod rng;
 pub mod scenario_toml;
 pub mod summary;
@@ -85,6 +86,8 @@ pub struct Setup {
     pub obstacles: Vec<TimedObstacle>,
     /// The flight computers' configuration.
     pub flight: Config,
+    /// Record UAV 1's ticks ([`recording`]) into [`Outcome::recording`].
+    pub record_inputs: bool,
 }
 
 impl Setup {
@@ -257,6 +260,8 @@ pub struct Outcome {
     pub notes: Vec<String>,
     /// Ticks run.
     pub ticks: u64,
+    /// UAV 1's recorded ticks, when [`Setup::record_inputs`] asked for them.
+    pub recording: Option<Vec<u8>>,
 }
 
 /// What one UAV's step produced, before the observer sees it.
@@ -321,6 +326,18 @@ pub fn run(
     let mut team = Team::default();
     let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
     let mut scorer = prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), 0, twin_seed)?;
+    // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
+    if setup.record_inputs
+        && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
+    {
+        return Err(format!(
+            "--record-inputs records UAV 1's flight computer, whose control the {} policy replaces; use firetrack or literal",
+            setup.uavs[0].policy.name()
+        ));
+    }
+    let mut recorder = setup
+        .record_inputs
+        .then(|| recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), twin_seed));
     let mut timings = LoopTimings::default();
     let mut notes = Vec::new();
     let mut step_n = 0u64;
@@ -393,6 +410,9 @@ pub fn run(
             step_n += 1;
             let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
             if k == 0 {
+                if let Some(r) = recorder.as_mut() {
+                    r.push(&input, &out)?;
+                }
                 let t = Instant::now();
                 scorer.observe(&input)?;
                 timings.metrics_s += t.elapsed().as_secs_f64();
@@ -483,5 +503,6 @@ pub fn run(
         timings,
         notes,
         ticks,
+        recording: recorder.map(recording::Recorder::finish),
     })
 }

@@ -429,6 +429,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         disturbance_m,
         obstacles,
         flight,
+        record_inputs: false,
     };
     Ok(Resolved { setup, truth, fire_s })
 }

@@ -1,0 +1,46 @@
+//! `simulate --record-inputs`: UAV 1's ticks — every input its flight computer received and
+//! every output it produced — in `core`'s recording format ([`firetrack_core::record`]), which
+//! the firmware replays without allocation and compares bit for bit.
+
+use firetrack_core::config::Config;
+use firetrack_core::record::{HEADER_LEN, Header, Writer, fingerprint};
+use firetrack_core::tracker::{TickInput, TickOutput};
+
+/// Largest encoded tick accepted: far above a tick's seen lines, messages and initial front.
+const MAX_TICK_BYTES: usize = 1 << 20;
+
+/// A recording being built in memory.
+pub struct Recorder {
+    header: Header,
+    bytes: Vec<u8>,
+    scratch: Vec<u8>,
+}
+
+impl Recorder {
+    /// A recording of team member 0 flying `cfg` with predictor seed `seed`.
+    pub fn new(cfg: &Config, seed: u64) -> Self {
+        let header = Header { id: 0, config: fingerprint(cfg), seed };
+        Self { header, bytes: header.encode().to_vec(), scratch: vec![0; MAX_TICK_BYTES] }
+    }
+
+    /// Appends one tick.
+    ///
+    /// # Errors
+    /// A tick whose encoding exceeds 1 MiB.
+    pub fn push(&mut self, input: &TickInput<'_>, output: &TickOutput) -> Result<(), String> {
+        // core's writer starts every buffer with a header: encode the tick after one, keep the tick.
+        let mut w = Writer::new(&mut self.scratch, &self.header);
+        w.push(input, output);
+        if w.overflowed() {
+            return Err(format!("recording: the tick at {} s exceeds {MAX_TICK_BYTES} bytes", input.now_s));
+        }
+        let end = w.len();
+        self.bytes.extend_from_slice(&self.scratch[HEADER_LEN..end]);
+        Ok(())
+    }
+
+    /// The recording's bytes.
+    pub fn finish(self) -> Vec<u8> {
+        self.bytes
+    }
+}
