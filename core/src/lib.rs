@@ -9,6 +9,8 @@
 //! - [`math`]: single-precision kernels (`sqrt`, `sin_cos`, `tan`) that give the same bits on
 //!   the host and on a Cortex-M4F;
 //! - [`geometry`]: points and vectors in the local ENU ground frame;
+//! - [`frame`]: ENU (ours) and NED (the autopilots') as distinct types; heading ↔ course;
+//! - [`geo`]: WGS84 latitude/longitude ↔ the local frame about a chosen origin;
 //! - [`camera`]: the camera footprint and the field-of-view test (eq 21–25);
 //! - [`uav`]: the UAV kinematics (eq 16–20);
 //! - [`map`]: the fire belief map: rings of fire points, observations folded in, zones (eq 38);
@@ -34,6 +36,8 @@
 pub mod camera;
 pub mod config;
 pub mod cost;
+pub mod frame;
+pub mod geo;
 pub mod geometry;
 pub mod link;
 pub mod map;
@@ -62,6 +66,8 @@ pub enum Error {
     Predict(predict::Error),
     /// The tracker refused a tick's input.
     Tracker(tracker::Error),
+    /// A geographic origin was refused.
+    Geo(geo::Error),
 }
 
 impl core::fmt::Display for Error {
@@ -72,6 +78,7 @@ impl core::fmt::Display for Error {
             Self::Map(e) => e.fmt(f),
             Self::Predict(e) => e.fmt(f),
             Self::Tracker(e) => e.fmt(f),
+            Self::Geo(e) => e.fmt(f),
         }
     }
 }
@@ -84,6 +91,7 @@ impl core::error::Error for Error {
             Self::Map(e) => Some(e),
             Self::Predict(e) => Some(e),
             Self::Tracker(e) => Some(e),
+            Self::Geo(e) => Some(e),
         }
     }
 }
@@ -109,5 +117,11 @@ impl From<map::Error> for Error {
 impl From<predict::Error> for Error {
     fn from(e: predict::Error) -> Self {
         Self::Predict(e)
+    }
+}
+
+impl From<geo::Error> for Error {
+    fn from(e: geo::Error) -> Self {
+        Self::Geo(e)
     }
 }
