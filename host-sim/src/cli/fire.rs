@@ -9,7 +9,7 @@ use clap::{ArgGroup, Args, Subcommand};
 use firetrack_sim::fire::contour::{self, Extractor};
 use firetrack_sim::fire::fronts::{self, Precision};
 use firetrack_sim::fire::fuel::{FuelModel, MAX_MOISTURE};
-use firetrack_sim::fire::geojson::{self, Crs, GeoOrigin};
+use firetrack_sim::fire::geojson::{self, Crs, GeoOrigin, Geodetic};
 use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::fire::spread::{self, Grid, Ignition, MAX_CELLS, WindSegment};
 use firetrack_sim::fire::{Front, Raster, asc};
@@ -360,7 +360,7 @@ fn parse_extent(text: &str) -> Result<Bounds, String> {
 
 fn parse_geo_origin(text: &str) -> Result<GeoOrigin, String> {
     let [lat, lon] = numbers::<2>(text, ',', "LAT,LON in degrees such as 40.0,-105.3")?;
-    GeoOrigin::new(lat, lon, (0.0, 0.0)).map_err(|e| e.to_string())
+    GeoOrigin::new(Geodetic { lat_deg: lat, lon_deg: lon, alt_m: 0.0 }, (0.0, 0.0)).map_err(|e| e.to_string())
 }
 
 // ---------------------------------------------------------------------------------------------

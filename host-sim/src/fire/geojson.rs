@@ -13,12 +13,8 @@
 //! ignition or as an ISO-8601 date-time taken relative to a given ignition time. Features of
 //! equal time are merged into one front; fronts come out sorted by time.
 //!
-//! **WGS84 ↔ local**: geodetic → ECEF → ENU about the origin, in `f64`. The local frame is the
-//! origin's tangent plane and a point's height above it is dropped, so a position `d` from the
-//! origin is its orthogonal projection onto the plane: horizontal distances shrink by about
-//! `d³ / 6R²`, **4 mm at 10 km** (0.4 ppm), while the dropped height is about `d² / 2R`,
-//! 7.8 m at 10 km — irrelevant on a flat map, but the reason not to use this frame for
-//! fires tens of kilometres across.
+//! **WGS84 ↔ local**: [`firetrack_core::geo`], the origin's tangent plane (4.1 mm short at
+//! 10 km; its module docs give the error budget).
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
@@ -31,148 +27,9 @@ use ::geojson::{
 use std::fmt;
 use std::path::Path;
 
-/// WGS84 semi-major axis, m.
-pub const WGS84_A_M: f64 = 6_378_137.0;
-/// WGS84 flattening.
-pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
-const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
-/// Fixed iteration counts: each step gains ~(d/R)² or better, so these are far past converged
-/// for any point within a few hundred kilometres; fixed so the work is bounded.
-const GEODETIC_ITERATIONS: usize = 10;
-const ELLIPSOID_ITERATIONS: usize = 6;
-
-/// The tie between WGS84 and the local frame: where (lat0, lon0) sits in local metres.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GeoOrigin {
-    lat0_deg: f64,
-    lon0_deg: f64,
-    local_m: (f64, f64),
-    ecef0_m: [f64; 3],
-    /// sin/cos of the origin's latitude and longitude.
-    sin_lat: f64,
-    cos_lat: f64,
-    sin_lon: f64,
-    cos_lon: f64,
-}
-
-/// An origin outside WGS84's range.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BadOrigin {
-    /// Latitude given, degrees.
-    pub lat0_deg: f64,
-    /// Longitude given, degrees.
-    pub lon0_deg: f64,
-}
-
-impl fmt::Display for BadOrigin {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "geographic origin (lat {}°, lon {}°) out of range, or it or its local position not finite",
-            self.lat0_deg, self.lon0_deg
-        )
-    }
-}
-
-impl std::error::Error for BadOrigin {}
-
-impl GeoOrigin {
-    /// The origin at geodetic (`lat0_deg`, `lon0_deg`), ellipsoid height 0, placed at
-    /// `local_m` in the local frame.
-    ///
-    /// # Errors
-    /// [`BadOrigin`] for non-finite values or a latitude / longitude out of range.
-    pub fn new(lat0_deg: f64, lon0_deg: f64, local_m: (f64, f64)) -> Result<Self, BadOrigin> {
-        let ok = lat0_deg.is_finite()
-            && lon0_deg.is_finite()
-            && lat0_deg.abs() <= 90.0
-            && lon0_deg.abs() <= 180.0
-            && local_m.0.is_finite()
-            && local_m.1.is_finite();
-        if !ok {
-            return Err(BadOrigin { lat0_deg, lon0_deg });
-        }
-        let (sin_lat, cos_lat) = lat0_deg.to_radians().sin_cos();
-        let (sin_lon, cos_lon) = lon0_deg.to_radians().sin_cos();
-        Ok(Self {
-            lat0_deg,
-            lon0_deg,
-            local_m,
-            ecef0_m: geodetic_to_ecef(lat0_deg, lon0_deg, 0.0),
-            sin_lat,
-            cos_lat,
-            sin_lon,
-            cos_lon,
-        })
-    }
-
-    /// Latitude and longitude of the origin, degrees.
-    pub fn lat_lon_deg(&self) -> (f64, f64) {
-        (self.lat0_deg, self.lon0_deg)
-    }
-
-    /// East, north, up of geodetic (`lat_deg`, `lon_deg`, `h_m`) relative to the origin, m.
-    pub fn enu_m(&self, lat_deg: f64, lon_deg: f64, h_m: f64) -> [f64; 3] {
-        let p = geodetic_to_ecef(lat_deg, lon_deg, h_m);
-        let d = [p[0] - self.ecef0_m[0], p[1] - self.ecef0_m[1], p[2] - self.ecef0_m[2]];
-        let (sf, cf, sl, cl) = (self.sin_lat, self.cos_lat, self.sin_lon, self.cos_lon);
-        [
-            -sl * d[0] + cl * d[1],
-            -sf * cl * d[0] - sf * sl * d[1] + cf * d[2],
-            cf * cl * d[0] + cf * sl * d[1] + sf * d[2],
-        ]
-    }
-
-    /// Local position of a point on the ellipsoid at (`lon_deg`, `lat_deg`), m.
-    pub fn to_local(&self, lon_deg: f64, lat_deg: f64) -> (f64, f64) {
-        let [e, n, _] = self.enu_m(lat_deg, lon_deg, 0.0);
-        (self.local_m.0 + e, self.local_m.1 + n)
-    }
-
-    /// (`lon_deg`, `lat_deg`) of the point on the ellipsoid whose tangent-plane projection is
-    /// local (`x_m`, `y_m`): the inverse of [`GeoOrigin::to_local`].
-    pub fn to_wgs84(&self, x_m: f64, y_m: f64) -> (f64, f64) {
-        let (e, n) = (x_m - self.local_m.0, y_m - self.local_m.1);
-        let (sf, cf, sl, cl) = (self.sin_lat, self.cos_lat, self.sin_lon, self.cos_lon);
-        // Walk down the plane's normal until the point is on the ellipsoid (h = 0).
-        let mut u = 0.0;
-        let (mut lat, mut lon) = (self.lat0_deg, self.lon0_deg);
-        for _ in 0..ELLIPSOID_ITERATIONS {
-            let x = self.ecef0_m[0] - sl * e - sf * cl * n + cf * cl * u;
-            let y = self.ecef0_m[1] + cl * e - sf * sl * n + cf * sl * u;
-            let z = self.ecef0_m[2] + cf * n + sf * u;
-            let (la, lo, h) = ecef_to_geodetic([x, y, z]);
-            (lat, lon) = (la, lo);
-            u -= h;
-        }
-        (lon, lat)
-    }
-}
-
-/// WGS84 geodetic (degrees, m above the ellipsoid) to Earth-centred Earth-fixed, m.
-pub fn geodetic_to_ecef(lat_deg: f64, lon_deg: f64, h_m: f64) -> [f64; 3] {
-    let (sf, cf) = lat_deg.to_radians().sin_cos();
-    let (sl, cl) = lon_deg.to_radians().sin_cos();
-    let n = WGS84_A_M / (1.0 - WGS84_E2 * sf * sf).sqrt();
-    [(n + h_m) * cf * cl, (n + h_m) * cf * sl, (n * (1.0 - WGS84_E2) + h_m) * sf]
-}
-
-/// Earth-centred Earth-fixed (m) to WGS84 geodetic (lat °, lon °, h m), by fixed-point
-/// iteration on the latitude; the height formula has no `1/cos φ`, so it holds at the poles.
-pub fn ecef_to_geodetic(p: [f64; 3]) -> (f64, f64, f64) {
-    let [x, y, z] = p;
-    let r = x.hypot(y);
-    let lon = y.atan2(x);
-    let mut lat = z.atan2(r * (1.0 - WGS84_E2));
-    for _ in 0..GEODETIC_ITERATIONS {
-        let s = lat.sin();
-        let n = WGS84_A_M / (1.0 - WGS84_E2 * s * s).sqrt();
-        lat = (z + WGS84_E2 * n * s).atan2(r);
-    }
-    let (s, c) = lat.sin_cos();
-    let h = r * c + z * s - WGS84_A_M * (1.0 - WGS84_E2 * s * s).sqrt();
-    (lat.to_degrees(), lon.to_degrees(), h)
-}
+/// The tie between WGS84 and the local frame: core's tangent-plane origin (one conversion for
+/// the flight computer and the host).
+pub use firetrack_core::geo::{Geodetic, Origin as GeoOrigin};
 
 /// The coordinates a file is in.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -189,7 +46,7 @@ impl Crs {
     pub fn to_local(&self, a: f64, b: f64) -> (f64, f64) {
         match self {
             Crs::Local => (a, b),
-            Crs::Wgs84(o) => o.to_local(a, b),
+            Crs::Wgs84(o) => o.to_local(Geodetic { lat_deg: b, lon_deg: a, alt_m: 0.0 }),
         }
     }
 
@@ -197,7 +54,10 @@ impl Crs {
     pub fn from_local(&self, x_m: f64, y_m: f64) -> (f64, f64) {
         match self {
             Crs::Local => (x_m, y_m),
-            Crs::Wgs84(o) => o.to_wgs84(x_m, y_m),
+            Crs::Wgs84(o) => {
+                let g = o.to_wgs84(x_m, y_m);
+                (g.lon_deg, g.lat_deg)
+            }
         }
     }
 }
@@ -610,67 +470,15 @@ mod tests {
     }
 
     #[test]
-    fn enu_against_hand_computed_values_at_the_equator() {
-        let o = GeoOrigin::new(0.0, 0.0, (0.0, 0.0)).expect("valid");
-        // North: at the equator the ENU north axis is ECEF z, so n = N(φ)(1 − e²) sin φ with
-        // N(φ) = a / √(1 − e² sin² φ), φ = 0.01°: 1105.7427 m (hand-computed). The brief's
-        // "≈ 1111.9 m" is the spherical figure (R = 6371 km): WGS84's meridian is flatter there.
-        let (_, n) = o.to_local(0.0, 0.01);
-        assert!((n - 1105.7427).abs() < 1e-3, "{n}");
-        // East: on the equator e = a sin λ, λ = 0.01°: 1113.1949 m.
-        let (e, _) = o.to_local(0.01, 0.0);
-        assert!((e - 1113.1949).abs() < 1e-3, "{e}");
-        // The local position of the origin is honoured.
-        let shifted = GeoOrigin::new(0.0, 0.0, (3000.0, 3000.0)).expect("valid");
-        let (x, y) = shifted.to_local(0.01, 0.0);
-        assert!((x - 4113.1949).abs() < 1e-3 && (y - 3000.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn enu_at_mid_latitude_matches_the_meridian_radius() {
-        // 45° N: 0.001° north is M·Δφ with the meridian radius
-        // M = a(1 − e²)/(1 − e² sin² φ)^{3/2}
-        // = 6 367 381.8 m, so 111.1318 m (hand-computed; the tangent-plane projection differs
-        // by well under a micrometre at this distance).
-        let o = GeoOrigin::new(45.0, 7.0, (0.0, 0.0)).expect("valid");
-        let (e, n) = o.to_local(7.0, 45.001);
-        assert!(e.abs() < 1e-6, "{e}");
-        assert!((n - 111.1318).abs() < 1e-3, "{n}");
-    }
-
-    #[test]
-    fn local_wgs84_round_trip_within_a_millimetre_over_10_km() {
-        let o = GeoOrigin::new(42.3, 9.15, (3000.0, 3000.0)).expect("valid");
-        for &(x, y) in &[(3000.0, 3000.0), (13_000.0, 3000.0), (-7000.0, 10_000.0), (10_000.0, -4000.0)] {
-            let (lon, lat) = o.to_wgs84(x, y);
-            let (x2, y2) = o.to_local(lon, lat);
-            assert!((x2 - x).abs() < 1e-3 && (y2 - y).abs() < 1e-3, "({x}, {y}) -> ({x2}, {y2})");
-        }
-        // ECEF round trip, including a pole.
-        for &(lat, lon, h) in &[(42.3, 9.15, 120.0), (-33.9, 151.2, 0.0), (90.0, 0.0, 10.0)] {
-            let (lat2, lon2, h2) = ecef_to_geodetic(geodetic_to_ecef(lat, lon, h));
-            assert!((lat2 - lat).abs() < 1e-9 && (h2 - h).abs() < 1e-6, "{lat2} {h2}");
-            if lat < 90.0 {
-                assert!((lon2 - lon).abs() < 1e-9);
-            }
-        }
-    }
-
-    #[test]
-    fn tangent_plane_error_at_10_km_is_millimetres() {
-        // A point 10 km east along the equator (arc a·λ): the projection is a·sin λ, short by
-        // a(λ − sin λ) ≈ d³/6a² = 4.1 mm.
-        let o = GeoOrigin::new(0.0, 0.0, (0.0, 0.0)).expect("valid");
-        let lambda = 10_000.0 / WGS84_A_M;
-        let (e, _) = o.to_local(lambda.to_degrees(), 0.0);
-        let shortfall = 10_000.0 - e;
-        assert!((shortfall - 0.0041).abs() < 0.0002, "{shortfall}");
-    }
-
-    #[test]
-    fn bad_origin_rejected() {
-        assert!(GeoOrigin::new(91.0, 0.0, (0.0, 0.0)).is_err());
-        assert!(GeoOrigin::new(0.0, f64::NAN, (0.0, 0.0)).is_err());
+    fn crs_reads_lon_lat_and_writes_it_back() {
+        // GeoJSON's order is [lon, lat]: 0.01° of longitude on the equator is 1113.2 m east.
+        let crs = Crs::Wgs84(
+            GeoOrigin::new(Geodetic { lat_deg: 0.0, lon_deg: 0.0, alt_m: 0.0 }, (0.0, 0.0)).expect("valid"),
+        );
+        let (x, y) = crs.to_local(0.01, 0.0);
+        assert!((x - 1113.1949).abs() < 1e-3 && y.abs() < 1e-9, "({x}, {y})");
+        let (lon, lat) = crs.from_local(x, y);
+        assert!((lon - 0.01).abs() < 1e-12 && lat.abs() < 1e-12);
     }
 
     #[test]
@@ -698,7 +506,10 @@ mod tests {
         let back = parse(&text, "mem", &ReadOptions::default()).expect("reads");
         assert_eq!(back, fronts);
 
-        let crs = Crs::Wgs84(GeoOrigin::new(42.3, 9.15, (3000.0, 3000.0)).expect("valid"));
+        let crs = Crs::Wgs84(
+            GeoOrigin::new(Geodetic { lat_deg: 42.3, lon_deg: 9.15, alt_m: 0.0 }, (3000.0, 3000.0))
+                .expect("valid"),
+        );
         let text = to_string(&fronts, &crs).expect("exports");
         let back = parse(&text, "mem", &ReadOptions { crs, ..ReadOptions::default() }).expect("reads");
         assert_eq!(back.len(), 2);

@@ -206,7 +206,7 @@ fn parts<P: Copy>(
 
 #[cfg(test)]
 mod tests {
-    use super::geojson::GeoOrigin;
+    use super::geojson::{GeoOrigin, Geodetic};
     use super::*;
     use ::shapefile::dbase::{FieldName, TableWriterBuilder};
     use ::shapefile::{Polygon, PolylineZ, Writer};
@@ -277,14 +277,15 @@ mod tests {
     fn polylines_in_wgs84_with_minutes() {
         let dir = temp_dir("line");
         let path = dir.join("perims.shp");
-        let origin = GeoOrigin::new(42.3, 9.15, (3000.0, 3000.0)).expect("valid");
+        let origin = GeoOrigin::new(Geodetic { lat_deg: 42.3, lon_deg: 9.15, alt_m: 0.0 }, (3000.0, 3000.0))
+            .expect("valid");
         let square =
             [(3000.0, 3000.0), (3600.0, 3000.0), (3600.0, 3600.0), (3000.0, 3600.0), (3000.0, 3000.0)];
         let points: Vec<PointZ> = square
             .iter()
             .map(|&(x, y)| {
-                let (lon, lat) = origin.to_wgs84(x, y);
-                PointZ::new(lon, lat, 0.0, ::shapefile::NO_DATA)
+                let g = origin.to_wgs84(x, y);
+                PointZ::new(g.lon_deg, g.lat_deg, 0.0, ::shapefile::NO_DATA)
             })
             .collect();
         let table = TableWriterBuilder::new().add_numeric_field(field("ELAPSED"), 10, 0);
