@@ -69,6 +69,17 @@ pub struct NedVelocity<T = f32> {
     pub down_m_s: T,
 }
 
+/// An acceleration in a local north-east-down frame, m/s².
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NedAcceleration {
+    /// North, m/s².
+    pub north_m_s2: f32,
+    /// East, m/s².
+    pub east_m_s2: f32,
+    /// Down, m/s².
+    pub down_m_s2: f32,
+}
+
 impl<T: Neg<Output = T>> From<Enu<T>> for Ned<T> {
     #[inline]
     fn from(p: Enu<T>) -> Self {

@@ -22,6 +22,8 @@
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
 //! - [`link`]: the datalink message and its checked wire format;
 //! - [`tracker`]: the flight-computer facade, one `step` per control tick;
+//! - [`autopilot`]: the tick's control as PX4 offboard and ArduPlane GUIDED setpoints, streamed;
+//! - [`mavlink`]: the MAVLink 2 frames those setpoints travel in;
 //! - [`record`]: recordings of a tracker's ticks, replayed bit for bit on the firmware;
 //! - [`config`]: every parameter, with the dissertation's values as defaults.
 //!
@@ -33,6 +35,7 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
 )]
 
+pub mod autopilot;
 pub mod camera;
 pub mod config;
 pub mod cost;
@@ -42,6 +45,7 @@ pub mod geometry;
 pub mod link;
 pub mod map;
 pub mod math;
+pub mod mavlink;
 pub mod nn;
 pub mod plan;
 pub mod predict;
