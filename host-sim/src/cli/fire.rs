@@ -358,7 +358,7 @@ fn parse_extent(text: &str) -> Result<Bounds, String> {
     Ok(((x0, y0), (x1, y1)))
 }
 
-fn parse_geo_origin(text: &str) -> Result<GeoOrigin, String> {
+pub(super) fn parse_geo_origin(text: &str) -> Result<GeoOrigin, String> {
     let [lat, lon] = numbers::<2>(text, ',', "LAT,LON in degrees such as 40.0,-105.3")?;
     GeoOrigin::new(Geodetic { lat_deg: lat, lon_deg: lon, alt_m: 0.0 }, (0.0, 0.0)).map_err(|e| e.to_string())
 }

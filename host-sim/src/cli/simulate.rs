@@ -17,9 +17,11 @@ use firetrack_sim::sim::mcap_out::McapLog;
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
 use firetrack_sim::sim::summary::{Summary, Timings};
+use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
-use firetrack_sim::sim::{self, Nothing, Observer, Outcome, Setup};
+use firetrack_sim::sim::{self, Observer, Outcome, Setup};
 
+use super::interfaces::{InterfaceArgs, Interfaces};
 use super::output::{Staged, commit_all};
 
 /// Boundaries of the trajectory plots' time windows, s (the dissertation's Figures 25, 28 and
@@ -74,6 +76,8 @@ pub struct SimulateArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    interfaces: InterfaceArgs,
 }
 
 fn parse_uavs(text: &str) -> Result<usize, String> {
@@ -137,6 +141,7 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     // The directory is made only once the run is known to be possible.
     let outputs = args.out.as_deref().map(Outputs::new).transpose()?;
     let (setup, mut truth) = (resolved.setup, resolved.truth);
+    let mut interfaces = Interfaces::open(&args.interfaces, &setup, outputs.is_some())?;
 
     let ticks = setup.ticks();
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
@@ -162,13 +167,17 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
             let f = File::create(out.mcap.path()).map_err(|e| out.mcap.failed(&e))?;
             let mut log = McapLog::create(BufWriter::with_capacity(1 << 20, f), setup.uavs.len())
                 .map_err(|e| out.mcap.failed(&e))?;
-            let outcome = sim::run(&setup, &mut truth, &mut log as &mut dyn Observer, &mut progress)?;
+            if let Some(map) = interfaces.map(&setup) {
+                log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
+            }
+            let mut both = Both(&mut log, interfaces.observer());
+            let outcome = sim::run(&setup, &mut truth, &mut both as &mut dyn Observer, &mut progress)?;
             let t = Instant::now();
             let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
             w.flush().map_err(|e| out.mcap.failed(&e))?;
             (outcome, t.elapsed().as_secs_f64())
         }
-        None => (sim::run(&setup, &mut truth, &mut Nothing, &mut progress)?, 0.0),
+        None => (sim::run(&setup, &mut truth, interfaces.observer(), &mut progress)?, 0.0),
     };
     bar.finish_and_clear();
 
@@ -203,6 +212,10 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         written.extend(plots.iter().map(|p| p.dest().display().to_string()));
         staged.extend(plots);
         commit_all(staged)?;
+    }
+    if let Some((staged, line)) = interfaces.finish()? {
+        staged.commit()?;
+        written.push(line);
     }
     print_report(&setup, &summary, &written)
 }

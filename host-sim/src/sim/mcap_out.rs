@@ -12,6 +12,9 @@
 //! | `/uavK/report` | `firetrack.Report` | every tick |
 //! | `/metrics` | `firetrack.Metrics` | every [`SCENE_INTERVAL_S`] |
 //!
+//! With a geographic origin ([`McapLog::add_map`]) the log also carries the map channels of
+//! [`super::map_out`] (`foxglove.LocationFix`, `foxglove.GeoJSON`) for Foxglove's Map panel.
+//!
 //! `K` is the UAV's number, 1-based. The scene goes out every 10 s rather than every tick to
 //! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (about 10 MB).
 //! Chunks are zstd-compressed (level 1, the fastest) on the calling thread. Coordinates are written to 0.1 m.
@@ -23,6 +26,7 @@ use firetrack_core::Vec2;
 use firetrack_core::tracker::Mode;
 use serde::Serialize;
 
+use super::map_out::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map};
 use super::{Observer, Tick, UavTick};
 use crate::plot;
 
@@ -42,6 +46,14 @@ pub const FIRETRACK_SCHEMAS: [(&str, &str); 4] = [
 /// The frame every scene entity is in.
 pub const FRAME: &str = "map";
 
+/// The map channels and what they need.
+struct MapChannels {
+    map: Map,
+    fire: u16,
+    fix: Vec<u16>,
+    uav: Vec<u16>,
+}
+
 struct UavChannels {
     scene: u16,
     state: u16,
@@ -60,6 +72,7 @@ pub struct McapLog<W: Write + Seek> {
     freshness: f64,
     colours: Vec<Colour>,
     buf: Vec<u8>,
+    map: Option<MapChannels>,
 }
 
 impl<W: Write + Seek> McapLog<W> {
@@ -108,7 +121,55 @@ impl<W: Write + Seek> McapLog<W> {
             freshness: 0.0,
             colours,
             buf: Vec::with_capacity(1 << 16),
+            map: None,
         })
+    }
+
+    /// Adds the map channels: `map` turns local positions into WGS84.
+    ///
+    /// # Errors
+    /// The MCAP writer's message.
+    pub fn add_map(&mut self, map: Map) -> Result<(), String> {
+        let w = &mut self.writer;
+        let fix_schema = w
+            .add_schema("foxglove.LocationFix", "jsonschema", LOCATION_FIX_SCHEMA.as_bytes())
+            .map_err(err)?;
+        let geo_schema =
+            w.add_schema("foxglove.GeoJSON", "jsonschema", GEOJSON_SCHEMA.as_bytes()).map_err(err)?;
+        let none = BTreeMap::new();
+        let fire = w.add_channel(geo_schema, "/map/fire", "json", &none).map_err(err)?;
+        let (mut fix, mut uav) = (Vec::new(), Vec::new());
+        for k in 1..=self.uavs.len() {
+            fix.push(w.add_channel(fix_schema, &format!("/uav{k}/fix"), "json", &none).map_err(err)?);
+            uav.push(w.add_channel(geo_schema, &format!("/uav{k}/map"), "json", &none).map_err(err)?);
+        }
+        self.map = Some(MapChannels { map, fire, fix, uav });
+        Ok(())
+    }
+
+    fn map_fixes(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        let Some(mut m) = self.map.take() else { return Ok(()) };
+        let mut result = Ok(());
+        for u in tick.uavs {
+            let fix = m.map.fix(tick.t_s, u);
+            if let Some(&ch) = m.fix.get(u.id) {
+                result = result.and_then(|()| self.put(ch, tick.t_s, &fix));
+            }
+        }
+        self.map = Some(m);
+        result
+    }
+
+    fn map_scene(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        let Some(m) = self.map.take() else { return Ok(()) };
+        let mut result = self.put(m.fire, tick.t_s, &m.map.fire(tick.frame.rings()));
+        for u in tick.uavs {
+            if let Some(&ch) = m.uav.get(u.id) {
+                result = result.and_then(|()| self.put(ch, tick.t_s, &m.map.uav(u)));
+            }
+        }
+        self.map = Some(m);
+        result
     }
 
     /// Ends the log: writes the summary and returns the writer's output.
@@ -303,8 +364,10 @@ impl<W: Write + Seek> Observer for McapLog<W> {
         for u in tick.uavs {
             self.uav_messages(tick.t_s, u)?;
         }
+        self.map_fixes(tick)?;
         if self.next_scene_s.is_none_or(|t| tick.t_s + 1e-9 >= t) {
             self.scene(tick)?;
+            self.map_scene(tick)?;
             let base = self.next_scene_s.unwrap_or(tick.t_s);
             self.next_scene_s = Some(base + SCENE_INTERVAL_S);
         }
@@ -393,14 +456,15 @@ struct MetricsMsg {
     uavs_flying: usize,
 }
 
+/// A Foxglove `time`: seconds and nanoseconds.
 #[derive(Clone, Copy, Serialize)]
-struct Time {
+pub(crate) struct Time {
     sec: u64,
     nsec: u32,
 }
 
 impl Time {
-    fn at(t_s: f64) -> Self {
+    pub(crate) fn at(t_s: f64) -> Self {
         let ns = nanos(t_s);
         Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
     }

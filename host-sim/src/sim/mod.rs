@@ -19,6 +19,7 @@
 
 pub mod camera;
 pub mod datalink;
+pub mod map_out;
 pub mod mcap_out;
 pub mod metrics;
 pub mod obstacles;
@@ -27,6 +28,7 @@ pub mod prediction;
 pub mod rng;
 pub mod scenario_toml;
 pub mod summary;
+pub mod tlog;
 pub mod truth;
 
 use std::time::Instant;

@@ -1,0 +1,126 @@
+//! The setpoint stream each UAV's companion computer would send its autopilot, as a MAVLink
+//! telemetry log (`.tlog`).
+//!
+//! Every UAV gets a [`core::autopilot::Stream`](firetrack_core::autopilot::Stream) with system
+//! id `K` (its 1-based number) and the companion's component id 191; each tick its control and
+//! state become core's frames (setpoints at 4 Hz, heartbeat, speed command, mode switch).
+//!
+//! The file is what QGroundControl, MAVProxy and pymavlink write and open: for each frame an
+//! 8-byte big-endian timestamp, microseconds since the Unix epoch, then the raw MAVLink frame.
+//! The timestamps are the simulated time since ignition counted from the epoch (a tool shows
+//! 1970-01-01), the same zero as the MCAP log's; a tick's frames from all UAVs are written in
+//! time order, so the log never goes back in time.
+
+use std::io::Write;
+
+use firetrack_core::autopilot::{Config, Kind, Sink, Stream};
+use firetrack_core::config::Config as FlightConfig;
+use firetrack_core::mavlink::Frame;
+
+use super::{Observer, Tick};
+
+/// Flight altitude of a configuration: the camera's, else the dissertation's 200 m.
+pub fn flight_altitude_m(flight: &FlightConfig) -> f32 {
+    match flight.camera {
+        firetrack_core::camera::FootprintSpec::Camera { altitude_m, .. } => altitude_m,
+        firetrack_core::camera::FootprintSpec::Extents { .. } => 200.0,
+    }
+}
+
+/// What a telemetry log received.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TlogCounts {
+    /// Frames written.
+    pub frames: u64,
+    /// Setpoint frames among them.
+    pub setpoints: u64,
+    /// Ticks whose roll or airspeed had to be clamped to the autopilot's limits.
+    pub clamped_ticks: u64,
+}
+
+/// A telemetry log being written: an [`Observer`] of the run.
+pub struct TlogLog<W: Write> {
+    w: W,
+    streams: Vec<Stream>,
+    dt_s: f32,
+    counts: TlogCounts,
+    pending: Pending,
+}
+
+/// One tick's records (timestamp, then frame), all UAVs, before they are put in time order.
+#[derive(Default)]
+struct Pending(Vec<(u64, Vec<u8>)>);
+
+impl Sink for Pending {
+    fn send(&mut self, t_s: f32, frame: &Frame) {
+        let micros = (f64::from(t_s).max(0.0) * 1e6).round() as u64;
+        self.0.push((micros, frame.as_bytes().to_vec()));
+    }
+}
+
+impl<W: Write> TlogLog<W> {
+    /// A log for `uavs` UAVs talking to `kind` autopilots, ticks of `flight.uav.dt_s`.
+    pub fn new(w: W, uavs: usize, kind: Kind, flight: &FlightConfig) -> Self {
+        let altitude_m = flight_altitude_m(flight);
+        let streams =
+            (1..=uavs).map(|k| Stream::new(Config::new(kind, k.min(255) as u8, altitude_m))).collect();
+        Self { w, streams, dt_s: flight.uav.dt_s, counts: TlogCounts::default(), pending: Pending::default() }
+    }
+
+    /// What was written.
+    pub fn counts(&self) -> TlogCounts {
+        self.counts
+    }
+
+    /// Ends the log and returns the writer.
+    ///
+    /// # Errors
+    /// The first write error.
+    pub fn finish(mut self) -> Result<W, String> {
+        self.w.flush().map_err(|e| e.to_string())?;
+        Ok(self.w)
+    }
+}
+
+impl<W: Write> Observer for TlogLog<W> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        self.pending.0.clear();
+        for u in tick.uavs {
+            let Some(stream) = self.streams.get_mut(u.id) else { continue };
+            let sent = stream
+                .tick(tick.t_s as f32, self.dt_s, &u.state, u.output.control, &mut self.pending)
+                .map_err(|e| format!("uav{} at {} s: {e}", u.id + 1, tick.t_s))?;
+            self.counts.frames += u64::from(sent.frames);
+            self.counts.setpoints += u64::from(sent.setpoints);
+            self.counts.clamped_ticks += u64::from(sent.guidance.clamped);
+        }
+        // Stable: frames of one UAV at one instant keep their order.
+        self.pending.0.sort_by_key(|(micros, _)| *micros);
+        for (micros, frame) in &self.pending.0 {
+            self.w
+                .write_all(&micros.to_be_bytes())
+                .and_then(|()| self.w.write_all(frame))
+                .map_err(|e| format!("telemetry log: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Two observers in turn.
+pub struct Both<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
+
+impl Observer for Both<'_> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        self.0.tick(tick)?;
+        self.1.tick(tick)
+    }
+}
+
+/// The autopilot named on the command line.
+pub fn parse_kind(text: &str) -> Result<Kind, String> {
+    match text.trim().to_ascii_lowercase().as_str() {
+        "px4" => Ok(Kind::Px4),
+        "ardupilot" | "arduplane" => Ok(Kind::ArduPlane),
+        other => Err(format!("expected px4 or ardupilot, found `{other}`")),
+    }
+}
