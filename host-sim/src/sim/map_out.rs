@@ -75,7 +75,7 @@ impl Map {
         [round7(g.lon_deg), round7(g.lat_deg)]
     }
 
-    /// The UAV's fix at `t_s`; its trail grows every [`TRAIL_STEP_S`].
+    /// The UAV's fix at `t_s`; its trail gains a point every 10 s.
     pub fn fix(&mut self, t_s: f64, u: &UavTick<'_>) -> LocationFix {
         let s = &u.state;
         let g = self.origin.from_enu(Enu::from(Enu::from_ground(s.position, self.altitude_m as f32)));
