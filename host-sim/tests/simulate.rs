@@ -514,3 +514,37 @@ fn record_inputs_writes_uav1s_ticks_and_they_replay_bit_for_bit() {
     assert!(err.contains("--record-inputs") && err.contains("greedy"), "{err}");
     assert_eq!(fs::read(&rec).unwrap(), bytes, "the refused run left the earlier recording as it was");
 }
+
+#[test]
+fn an_obstacle_appearing_over_a_uav_is_not_an_incursion() {
+    let dir = Scratch::new("appeared");
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
+    // A 200 m square around UAV 1's start (4000, 5000), there from the first tick.
+    let file = dir.path("over.toml");
+    fs::write(
+        &file,
+        format!(
+            "{shown}\n[[obstacles]]\nname = \"over uav1\"\nvertices = [[3900.0, 4900.0], [4100.0, 4900.0], [4100.0, 5100.0], [3900.0, 5100.0]]\nfrom_s = 300.0\nto_s = 400.0\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.path("run");
+    ok(&firetrack(&[
+        "simulate",
+        "--config",
+        p(&file),
+        "--end-s",
+        "420",
+        "--no-plots",
+        "--quiet",
+        "--out",
+        p(&out),
+    ]));
+    let s = summary(&out);
+    let over = s["uavs"][0]["obstacle_appeared_over_ticks"].as_u64().unwrap();
+    // 100 m to the edge at 11–26 m/s.
+    assert!((4..=10).contains(&over), "{over} ticks inside");
+    assert_eq!(s["obstacle_appeared_over_ticks"].as_u64().unwrap(), over);
+    assert_eq!(s["obstacle_incursions"], 0);
+    assert_eq!(s["obstacle_incursion_ticks"], 0);
+}

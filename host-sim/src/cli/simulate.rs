@@ -282,8 +282,9 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     );
     let _ = writeln!(
         o,
-        "  obstacle incursions {}, control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
+        "  obstacle incursions {} (and {} ticks inside obstacles that appeared over a UAV), control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
         m.obstacle_incursions,
+        m.obstacle_appeared_over_ticks,
         m.control_limit_violations,
         m.modes.track,
         m.modes.nearest,

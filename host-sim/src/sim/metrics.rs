@@ -349,6 +349,9 @@ pub struct UavStats {
     pub obstacle_incursion_ticks: u64,
     /// Entries into an active obstacle polygon.
     pub obstacle_incursions: u64,
+    /// Ticks inside an obstacle that appeared on top of the UAV, until it got out (not
+    /// incursions: nothing could have avoided them).
+    pub obstacle_appeared_over_ticks: u64,
     /// How the control was chosen (for greedy and loiter: the tracker's mode under the
     /// baseline's control, which replaces all but the reflex).
     pub modes: ModeCounts,
@@ -368,6 +371,17 @@ pub struct UavStats {
     inside_obstacle: bool,
 }
 
+/// Where a UAV is relative to the active obstacles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    /// Outside them all.
+    Clear,
+    /// Inside one it flew into.
+    Entered,
+    /// Inside only obstacles that appeared on top of it.
+    AppearedOver,
+}
+
 impl UavStats {
     /// A record for UAV `id` under `policy`.
     pub fn new(id: usize, policy: &str) -> Self {
@@ -375,15 +389,19 @@ impl UavStats {
     }
 
     /// Adds one tick: the output, whether the control was within the limits, whether fire was
-    /// in view, the distance flown, and whether the UAV is inside an active obstacle.
+    /// in view, the distance flown, and where the UAV is relative to the active obstacles.
     pub fn tick(
         &mut self,
         out: &TickOutput,
         within_limits: bool,
         saw_fire: bool,
         step_m: f64,
-        in_obstacle: bool,
+        contact: Contact,
     ) {
+        let in_obstacle = contact == Contact::Entered;
+        if contact == Contact::AppearedOver {
+            self.obstacle_appeared_over_ticks += 1;
+        }
         self.ticks += 1;
         self.distance_m += step_m;
         if saw_fire {
@@ -465,6 +483,8 @@ pub struct TeamMetrics {
     pub obstacle_incursion_ticks: u64,
     /// Entries of UAVs into active obstacles.
     pub obstacle_incursions: u64,
+    /// Ticks UAVs spent inside obstacles that appeared on top of them (not incursions).
+    pub obstacle_appeared_over_ticks: u64,
     /// Controls returned outside the limits, all UAVs.
     pub control_limit_violations: u64,
     /// The planners, all UAVs.
@@ -542,6 +562,7 @@ impl Team {
         for u in uavs {
             m.obstacle_incursion_ticks += u.obstacle_incursion_ticks;
             m.obstacle_incursions += u.obstacle_incursions;
+            m.obstacle_appeared_over_ticks += u.obstacle_appeared_over_ticks;
             m.control_limit_violations += u.control_limit_violations;
             m.planner.merge(&u.planner);
             m.modes.merge(&u.modes);

@@ -45,7 +45,7 @@ use serde::Serialize;
 
 use camera::Sighting;
 use datalink::{Datalink, LinkConfig, LinkStats};
-use metrics::{ReceivedCounts, Team, TeamMetrics, UavStats};
+use metrics::{Contact, ReceivedCounts, Team, TeamMetrics, UavStats};
 use obstacles::TimedObstacle;
 use policy::{Computer, MAX_UAVS, Pilot, Policy};
 use rng::{SplitMix64, Stream};
@@ -286,6 +286,8 @@ struct Uav {
     inbox: Vec<[u8; WIRE_LEN]>,
     stats: UavStats,
     track: Vec<TrackPoint>,
+    /// Per obstacle: it appeared on top of this UAV, which has not got out of it yet.
+    appeared_over: Vec<bool>,
 }
 
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
@@ -321,6 +323,7 @@ pub fn run(
             inbox: Vec::new(),
             stats: UavStats::new(k, u.policy.name()),
             track: Vec::with_capacity(setup.ticks() as usize),
+            appeared_over: vec![false; setup.obstacles.len()],
         });
     }
     let polygons: Vec<Obstacle> = setup.obstacles.iter().map(TimedObstacle::polygon).collect();
@@ -383,8 +386,20 @@ pub fn run(
             let in_view: Vec<Obstacle> =
                 active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect();
             let pos = u.state.position;
-            let in_obstacle =
-                active.iter().any(|&i| setup.obstacles[i].contains(f64::from(pos.x), f64::from(pos.y)));
+            let mut contact = Contact::Clear;
+            for &i in &active {
+                let ob = &setup.obstacles[i];
+                let inside = ob.contains(f64::from(pos.x), f64::from(pos.y));
+                if inside && !ob.active(t_s - dt) {
+                    u.appeared_over[i] = true;
+                }
+                u.appeared_over[i] &= inside;
+                if inside && !u.appeared_over[i] {
+                    contact = Contact::Entered;
+                } else if inside && contact == Contact::Clear {
+                    contact = Contact::AppearedOver;
+                }
+            }
             timings.camera_s += t1.elapsed().as_secs_f64();
             link.receive(k, index, &mut u.inbox);
             let lines = u.sighting.lines();
@@ -425,7 +440,7 @@ pub fn run(
                 .step(&u.state, c)
                 .map_err(|e| format!("uav{} at {t_s} s: control {c:?} cannot be flown: {e}", k + 1))?;
             let step_m = f64::from(next.position.distance(u.state.position));
-            u.stats.tick(&out, within, u.sighting.saw_fire(), step_m, in_obstacle);
+            u.stats.tick(&out, within, u.sighting.saw_fire(), step_m, contact);
             u.track.push(TrackPoint { t_s, state: u.state, control: c });
             outputs.push(Stepped {
                 id: k,
