@@ -5,47 +5,13 @@
 //! ≤ 200 µs; `core` RAM ≤ 256 KiB in all (map, networks, optimiser, history, planner, team).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use firetrack_benches::predictor::{Full, fire, run, started};
 use firetrack_core::Vec2;
 use firetrack_core::camera::FootprintSpec;
-use firetrack_core::config::{MapConfig, PredictorConfig};
+use firetrack_core::config::MapConfig;
 use firetrack_core::map::{Forecast, Frame, Line, Map};
-use firetrack_core::predict::{Predictor, Status};
 use firetrack_core::uav::State;
 use std::hint::black_box;
-
-/// An ellipse drifting east and growing 0.6 / 0.35 m/s along x / y: `n` points at time `t`.
-fn fire(t: f64, n: usize) -> Vec<Vec2> {
-    let (cx, cy) = (2500.0 + 0.25 * t, 3000.0);
-    let (a, b) = (1200.0 + 0.6 * t, 800.0 + 0.35 * t);
-    (0..n)
-        .map(|k| {
-            let th = std::f64::consts::TAU * k as f64 / n as f64;
-            Vec2::new((cx + a * th.cos()) as f32, (cy + b * th.sin()) as f32)
-        })
-        .collect()
-}
-
-type Full = Predictor<1024, 11, 1024>;
-
-/// A predictor with fronts of 1000 points at 1900 s and 2000 s, its retraining started.
-fn started() -> Box<Full> {
-    let mut predictor = Box::new(Full::new(&PredictorConfig::default(), &MapConfig::default(), 1).unwrap());
-    let mut map: Box<Map> = Box::new(Map::new(&MapConfig::default()).unwrap());
-    for t in [1900.0, 2000.0] {
-        map.load_front(t as f32, &[&fire(t, 1000)]).unwrap();
-        predictor.record(t as f32, &map).unwrap();
-    }
-    predictor.start_retrain().unwrap();
-    predictor
-}
-
-fn run(predictor: &mut Full) -> firetrack_core::predict::Outcome {
-    loop {
-        if let Status::Finished(o) = predictor.train_slice(u32::MAX).status {
-            return o;
-        }
-    }
-}
 
 fn predictor(c: &mut Criterion) {
     let base = started();
