@@ -585,7 +585,11 @@ impl Terms {
         let dp = self.near_pos.from(p);
         let mut inv = dp.norms_sq();
         for ik in &mut inv {
-            *ik = 1.0 / math::sqrt(*ik + self.reward_floor_sq);
+            *ik += self.reward_floor_sq;
+        }
+        let mut inv = math::sqrt_each(inv);
+        for ik in &mut inv {
+            *ik = 1.0 / *ik;
         }
         for (k, (ik, c)) in inv.iter().zip(&self.near_reward_w).enumerate().take(self.near) {
             value -= c * ik;
@@ -679,7 +683,7 @@ impl<const N: usize> Points<N> {
 
     /// `|self[k]|`, as [`Vec2::norm`].
     fn norms(&self) -> [f32; N] {
-        self.norms_sq().map(math::sqrt)
+        math::sqrt_each(self.norms_sq())
     }
 
     /// `self[k] · s[k]`.

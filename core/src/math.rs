@@ -36,6 +36,47 @@ pub fn sqrt(x: f32) -> f32 {
     }
 }
 
+/// [`sqrt`] of every element: the same bits, four at a time with SSE's `sqrtps` on x86-64
+/// (the host simulator spends a third of its time in the planner's per-target distances;
+/// `libm::sqrtf` is one `sqrtss` that the compiler cannot vectorise).
+#[inline]
+pub fn sqrt_each<const N: usize>(x: [f32; N]) -> [f32; N] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut out = x;
+        let mut chunks = out.chunks_exact_mut(4);
+        for c in &mut chunks {
+            if let Ok(four) = <&mut [f32; 4]>::try_from(c) {
+                *four = sse::sqrt4(*four);
+            }
+        }
+        for v in chunks.into_remainder() {
+            *v = sqrt(*v);
+        }
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x.map(sqrt)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod sse {
+    /// `sqrtps`: IEEE-754 correctly rounded in each lane, as `sqrtss` and `vsqrt.f32` are.
+    #[inline]
+    pub fn sqrt4(x: [f32; 4]) -> [f32; 4] {
+        use core::arch::x86_64::{_mm_loadu_ps, _mm_sqrt_ps, _mm_storeu_ps};
+        let mut out = [0.0f32; 4];
+        // SAFETY: SSE is part of the x86-64 baseline, so these instructions exist on every
+        // x86-64 CPU; the unaligned load and store touch exactly the four floats of `x` and
+        // `out`.
+        unsafe { _mm_storeu_ps(out.as_mut_ptr(), _mm_sqrt_ps(_mm_loadu_ps(x.as_ptr()))) };
+        out
+    }
+}
+
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 mod hw {
