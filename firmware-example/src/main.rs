@@ -186,6 +186,8 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     let mut counts = [(0u8, 0u32); MAX_TICKS];
     let (mut n_ticks, mut mismatches) = (0usize, 0usize);
     let (mut training_ticks, mut most_gradients) = (0usize, 0u32);
+    // The setpoints this UAV's companion would stream to PX4 and ArduPlane (issue 9).
+    let mut setpoints = firetrack_tests::setpoints::Setpoints::default();
     while let Some(rec) = reader.next_into(&mut buf) {
         let Ok(recorded) = rec else { return writeln!(out, "replay error record {n_ticks}") };
         let mut result = None;
@@ -197,6 +199,8 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
                 writeln!(out, "replay mismatch tick {n_ticks}")?;
             }
         }
+        let (now_s, state) = buf.with_input(|input| (input.now_s, input.state));
+        setpoints.tick(now_s, cfg.uav.dt_s, &state, output.control);
         let gradients = output.report.predictor.map_or(0, |p| p.slice.gradients);
         if gradients > 0 {
             training_ticks += 1;
@@ -216,6 +220,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     }
     writeln!(out, "replay ticks {n_ticks} mismatches {mismatches}")?;
     writeln!(out, "replay_training ticks {training_ticks} most_gradients {most_gradients}")?;
+    setpoints.report(out)?;
     let kinds = [
         (0u8, "track"),
         (1, "track_training"),

@@ -2,7 +2,10 @@
 //! links the same code the host tests run.
 //!
 //! - [`parity`]: the fixed sequence that the host and the Cortex-M firmware both run, compared
-//!   bit for bit by `tests/firmware.rs`.
+//!   bit for bit by `tests/firmware.rs`;
+//! - [`setpoints`]: the autopilot setpoint streams built from a replay's outputs, digested so the
+//!   firmware's frames compare with the host's.
 #![no_std]
 
 pub mod parity;
+pub mod setpoints;

@@ -31,7 +31,7 @@ fn firmware_dir() -> PathBuf {
 /// gradients spent.
 const TICKS_END: u32 = 480;
 
-fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32) {
+fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     let cfg = Config::default();
     let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 2024).unwrap());
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
@@ -52,6 +52,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32) {
     let mut modes = Vec::new();
     let (mut reduced, mut gradients) = (false, 0u32);
     let mut obstacle = None;
+    let mut setpoints = firetrack_tests::setpoints::Setpoints::default();
     for t in 300..TICKS_END {
         let now = t as f32;
         let ring = truth(now);
@@ -98,6 +99,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32) {
         };
         let out = tracker.step(&input).unwrap();
         w.push(&input, &out);
+        setpoints.tick(now, cfg.uav.dt_s, &state, out.control);
         modes.push(out.report.mode);
         reduced |= out.report.reduced;
         gradients += out.report.predictor.map_or(0, |p| p.slice.gradients);
@@ -106,7 +108,9 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32) {
     assert!(!w.overflowed());
     let len = w.len();
     buf.truncate(len);
-    (buf, modes, reduced, gradients)
+    let mut expected_setpoints = String::new();
+    setpoints.report(&mut expected_setpoints).unwrap();
+    (buf, modes, reduced, gradients, expected_setpoints)
 }
 
 /// The camera's view of a true ring: its runs of points inside the footprint, in ring order.
@@ -235,7 +239,7 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
         eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
         return;
     }
-    let (recording, modes, reduced, gradients) = golden_recording();
+    let (recording, modes, reduced, gradients, expected_setpoints) = golden_recording();
     assert!(modes.contains(&Mode::Nearest) && modes.contains(&Mode::Reflex) && modes.contains(&Mode::Track));
     assert!(reduced, "the recording never ran VFL-FE");
     // Under partial observation the scheduled retraining at 300 s (run at 400 s) finds too few
@@ -307,13 +311,17 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     let [ticks, most] = fields[..] else { panic!("{training}") };
     assert!(ticks > 0, "no tick trained: {training}");
     assert!(most <= firetrack_core::tracker::TRAIN_BUDGET, "{training}");
+    // The setpoints it would stream to PX4 and ArduPlane: the host's, byte for byte.
+    let streamed = first.lines().find(|l| l.starts_with("setpoints ")).unwrap_or_else(|| panic!("{first}"));
+    assert_eq!(streamed, expected_setpoints.trim_end(), "setpoint frames differ from the host's");
+    assert!(expected_setpoints.contains("refused 0") && !expected_setpoints.contains("frames 0 "));
     let plan_counts = |t: &str| {
         t.lines().filter(|l| l.starts_with("timing plan_step")).map(String::from).collect::<Vec<_>>()
     };
     assert_eq!(plan_counts(&first), plan_counts(&second), "planning counts differ between runs");
     let reported = |t: &str| {
         t.lines()
-            .filter(|l| l.starts_with("timing ") || l.starts_with("memory ") || l.starts_with("replay"))
+            .filter(|l| ["timing ", "memory ", "replay", "setpoints "].iter().any(|p| l.starts_with(p)))
             .map(String::from)
             .collect::<Vec<_>>()
     };
@@ -328,6 +336,7 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     assert_eq!(results(&m7), target_lines, "M7 results differ from the M4F's");
     let replayed = m7.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{m7}"));
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "M7: {m7}");
+    assert!(m7.lines().any(|l| l == streamed), "M7 setpoints differ: {m7}");
     for line in reported(&m7) {
         println!("m7 {line}");
     }
