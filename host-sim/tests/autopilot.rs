@@ -302,14 +302,20 @@ fn arduplane_roll_setpoints_decode_and_match_the_controls() {
 }
 
 #[test]
-fn origin_needs_a_log_and_bad_values_are_refused() {
+fn bad_origin_and_autopilot_values_are_refused() {
     let dir = Scratch::new("bad");
     let tlog = dir.path("x.tlog");
-    let run =
-        firetrack(&["simulate", "--scenario", "three-zones", "--end-s", "310", "--origin", "42.3,9.15"]);
-    assert!(!run.status.success());
-    assert!(String::from_utf8_lossy(&run.stderr).contains("--origin"));
-    let run = firetrack(&["simulate", "--scenario", "three-zones", "--end-s", "310", "--origin", "95,9"]);
+    let run = firetrack(&[
+        "simulate",
+        "--scenario",
+        "three-zones",
+        "--end-s",
+        "310",
+        "--origin",
+        "95,9",
+        "--out",
+        p(&dir.path("run")),
+    ]);
     assert!(
         String::from_utf8_lossy(&run.stderr).contains("latitude"),
         "{}",
@@ -328,7 +334,7 @@ fn origin_needs_a_log_and_bad_values_are_refused() {
     ]);
     assert!(String::from_utf8_lossy(&run.stderr).contains("px4 or ardupilot"));
     assert!(dir.names().is_empty(), "nothing written: {:?}", dir.names());
-    // Without --out the tlog alone is written.
+    // The tlog is written beside the run's directory, and nothing else.
     let run = firetrack(&[
         "simulate",
         "--scenario",
@@ -336,9 +342,12 @@ fn origin_needs_a_log_and_bad_values_are_refused() {
         "--end-s",
         "310",
         "--quiet",
+        "--no-plots",
         "--mavlink-out",
         p(&tlog),
+        "--out",
+        p(&dir.path("run")),
     ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert_eq!(dir.names(), vec!["x.tlog".to_owned()]);
+    assert_eq!(dir.names(), vec!["run".to_owned(), "x.tlog".to_owned()]);
 }

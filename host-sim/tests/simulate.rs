@@ -217,7 +217,15 @@ fn scenario_show_edit_and_run_it_back() {
     // A file with only a few fields takes the defaults for the rest.
     let small = dir.path("small.toml");
     fs::write(&small, "[fire]\nbuiltin = \"two-zones-fast\"\n\n[flight.cost]\nalpha = 0.8\n").unwrap();
-    let stdout = ok(&firetrack(&["simulate", "--config", p(&small), "--end-s", "320"]));
+    let stdout = ok(&firetrack(&[
+        "simulate",
+        "--config",
+        p(&small),
+        "--end-s",
+        "320",
+        "--out",
+        p(&dir.path("small")),
+    ]));
     assert!(stdout.starts_with("two-zones-fast: 2 UAV(s)"), "{stdout}");
 }
 
@@ -237,7 +245,9 @@ fn bad_flags_and_files_are_one_line_errors_naming_what() {
     );
     let e = fails(&firetrack(&["simulate", "--scenario", "three-zones", "--end-s", "100"]));
     assert!(e.contains("--end-s 100 s is before the start"), "{e}");
-    let e = fails(&firetrack(&["simulate", "--end-s", "400"]));
+    let no_fire = dir.path("no-fire.toml");
+    fs::write(&no_fire, "[flight.cost]\nalpha = 0.8\n").unwrap();
+    let e = fails(&firetrack(&["simulate", "--config", p(&no_fire), "--end-s", "400"]));
     assert!(e.starts_with("firetrack: no fire: give --scenario"), "{e}");
     let e = fails(&firetrack(&["simulate", "--fire", p(&dir.path("missing.asc"))]));
     assert!(e.contains("missing.asc"), "{e}");
@@ -510,7 +520,9 @@ fn record_inputs_writes_uav1s_ticks_and_they_replay_bit_for_bit() {
     assert_eq!(replay::<8>(&bytes), (121, 0));
     assert_eq!(replay::<3>(&bytes), (121, 0));
     // A policy that overrides the tracker's control cannot be replayed, and says so.
-    let err = fails(&firetrack(&[&args[..], &["--policy", "greedy", "--record-inputs", p(&rec)]].concat()));
+    let greedy_out = dir.path("greedy");
+    let greedy = ["--policy", "greedy", "--record-inputs", p(&rec), "--out", p(&greedy_out)];
+    let err = fails(&firetrack(&[&args[..], &greedy[..]].concat()));
     assert!(err.contains("--record-inputs") && err.contains("greedy"), "{err}");
     assert_eq!(fs::read(&rec).unwrap(), bytes, "the refused run left the earlier recording as it was");
 }
@@ -547,4 +559,22 @@ fn an_obstacle_appearing_over_a_uav_is_not_an_incursion() {
     assert_eq!(s["obstacle_appeared_over_ticks"].as_u64().unwrap(), over);
     assert_eq!(s["obstacle_incursions"], 0);
     assert_eq!(s["obstacle_incursion_ticks"], 0);
+}
+
+#[test]
+fn with_no_arguments_it_flies_three_zones_with_two_uavs_into_firetrack_run() {
+    let dir = Scratch::new("noargs");
+    // Only --end-s (to keep the debug build quick) and --quiet; the output directory defaults
+    // to ./firetrack-run under the working directory.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_firetrack"))
+        .args(["simulate", "--end-s", "330", "--quiet", "--no-plots"])
+        .current_dir(dir.path(""))
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    assert!(stdout.starts_with("three-zones: 2 UAV(s) (firetrack), 300 … 330 s"), "{stdout}");
+    let s = summary(&dir.path("firetrack-run"));
+    assert_eq!(s["policy"], "firetrack");
+    assert_eq!(s["uavs"].as_array().unwrap().len(), 2);
+    assert!(dir.path("firetrack-run/run.mcap").is_file());
 }

@@ -28,6 +28,9 @@ use super::output::{Staged, commit_all};
 /// 39–42); the run's start and end close the first and last window.
 pub const WINDOW_BOUNDS_S: [f64; 3] = [2400.0, 6000.0, 10_800.0];
 
+/// What `firetrack simulate` flies with no fire given and no scenario file.
+const DEFAULT_SCENARIO: &str = "three-zones";
+
 const EXAMPLES: &str = "\
 Examples:
   firetrack simulate --scenario three-zones --out run/
@@ -41,7 +44,8 @@ Examples:
 #[command(after_help = EXAMPLES)]
 #[command(group(ArgGroup::new("source").args(["scenario", "fire", "fronts"]).multiple(false)))]
 pub struct SimulateArgs {
-    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`).
+    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`) [default, with
+    /// no --fire, --fronts or --config: three-zones].
     #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
     scenario: Option<String>,
     /// Arrival-time raster (ESRI ASCII grid) to replay; contoured every 10 s.
@@ -68,8 +72,8 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, value_name = "POLICY")]
     policy: Option<Policy>,
     /// Directory for summary.json, run.mcap and the plots (created if missing).
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
+    #[arg(long, value_name = "DIR", default_value = "firetrack-run")]
+    out: PathBuf,
     /// Write no plots (only summary.json and run.mcap).
     #[arg(long)]
     no_plots: bool,
@@ -131,19 +135,21 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         Some(Source::Builtin(name.clone()))
     } else if let Some(p) = &args.fire {
         Some(Source::Asc(p.clone()))
+    } else if let Some(p) = &args.fronts {
+        Some(Source::Fronts(p.clone()))
+    } else if args.config.is_none() {
+        // `firetrack simulate` alone: the dissertation's chapter 3 fire.
+        Some(Source::Builtin(DEFAULT_SCENARIO.to_owned()))
     } else {
-        args.fronts.as_ref().map(|p| Source::Fronts(p.clone()))
+        None
     };
     let over = Overrides { source, uavs: args.uavs, end_s: args.end_s, seed: args.seed, policy: args.policy };
-    if let Some(dir) = &args.out
-        && dir.exists()
-        && !dir.is_dir()
-    {
-        return Err(format!("--out {}: is not a directory", dir.display()));
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(format!("--out {}: is not a directory", args.out.display()));
     }
     let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
     // The directory is made only once the run is known to be possible.
-    let outputs = args.out.as_deref().map(Outputs::new).transpose()?;
+    let outputs = Some(Outputs::new(&args.out)?);
     let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
     let (mut setup, mut truth) = (resolved.setup, resolved.truth);
     setup.record_inputs = recording.is_some();
