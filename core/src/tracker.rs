@@ -479,22 +479,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// (ties to the lower id). Without this a UAV never leaves the line it tracks (the
     /// fire-line term outweighs the normalised exploration pull), and with fewer UAVs than
     /// zones a zone can go unseen for the whole mission.
-    fn relocation(
-        &self,
-        state: &State,
-        targets: &[Target],
-        nearest_of: &dyn Fn(Option<u16>, Vec2) -> (f32, Vec2),
-    ) -> Option<Vec2> {
+    fn relocation(&self, state: &State, targets: &[Target], unseen_s: &[f32]) -> Option<Vec2> {
         let after_s = self.cfg.cost.relocate_after_s;
         if after_s <= 0.0 {
             return None;
-        }
-        // Per zone: the time since any of its points was seen.
-        let mut unseen_s = [f32::INFINITY; MAX_ZONES];
-        for t in targets {
-            if let Some(u) = unseen_s.get_mut(usize::from(t.zone)) {
-                *u = u.min(t.unobserved_s);
-            }
         }
         let (zone, stalest) = unseen_s
             .iter()
@@ -505,10 +493,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             return None;
         }
         let zone = u16::try_from(zone).ok()?;
-        let (own_d, goal) = nearest_of(Some(zone), state.position);
+        let (own_d, goal) = nearest(targets, Some(zone), state.position);
         let closer_mate =
             self.mates.iter().enumerate().filter_map(|(k, m)| Some((k, m.last?))).any(|(k, m)| {
-                let d = nearest_of(Some(zone), m.state.position).0;
+                let d = nearest(targets, Some(zone), m.state.position).0;
                 d < own_d || (d == own_d && k < usize::from(self.id))
             });
         (!closer_mate).then_some(goal)
@@ -560,9 +548,11 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             return (Control::default(), hold(state));
         }
 
-        // Zone weights (eq 39) and Algorithm 2's test, over the whole team's footprints.
+        // Zone weights (eq 39), Algorithm 2's test over the whole team's footprints, and per
+        // zone the time since any of its points was seen (relocation), in one pass.
         let views = self.team_views(view);
         let mut unobserved = [0u32; MAX_ZONES];
+        let mut unseen_s = [f32::INFINITY; MAX_ZONES];
         let mut zones = 0usize;
         let mut team_sees_fire = false;
         for t in targets {
@@ -574,25 +564,20 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 if !seen && let Some(c) = unobserved.get_mut(z) {
                     *c += 1;
                 }
+                if let Some(u) = unseen_s.get_mut(z) {
+                    *u = u.min(t.unobserved_s);
+                }
             }
         }
         let mut weights = [self.cfg.cost.zone_weight_mid; MAX_ZONES];
         cost::zone_weights(&self.cfg.cost, unobserved.get(..zones).unwrap_or(&[]), &mut weights);
-        let nearest_of = |zone: Option<u16>, q: Vec2| {
-            targets.iter().filter(|t| zone.is_none_or(|z| t.zone == z)).map(|t| t.position).fold(
-                (f32::INFINITY, q),
-                |(best, bp), p| {
-                    let d = p.distance(q);
-                    if d < best { (d, p) } else { (best, bp) }
-                },
-            )
-        };
         // Relocation first: on its way the UAV sees no fire, and Algorithm 2 alone would send
         // it back to the nearest one, the fire it left.
-        let (objective, mode) = if let Some(goal) = self.relocation(state, targets, &nearest_of) {
+        let relocate = self.relocation(state, targets, unseen_s.get(..zones).unwrap_or(&[]));
+        let (objective, mode) = if let Some(goal) = relocate {
             (Objective::Nearest(goal), Mode::Relocate)
         } else if !team_sees_fire {
-            (Objective::Nearest(nearest_of(None, state.position).1), Mode::Nearest)
+            (Objective::Nearest(nearest(targets, None, state.position).1), Mode::Nearest)
         } else {
             (Objective::Track, Mode::Track)
         };
@@ -663,3 +648,15 @@ impl From<Error> for crate::Error {
 /// Keeps `uav` in the module graph for the docs' links.
 #[allow(unused_imports)]
 use uav as _;
+
+/// The target nearest to `q` (of `zone` only, if given) and its distance; `q` itself at
+/// infinite distance when there is none.
+fn nearest(targets: &[Target], zone: Option<u16>, q: Vec2) -> (f32, Vec2) {
+    targets.iter().filter(|t| zone.is_none_or(|z| t.zone == z)).map(|t| t.position).fold(
+        (f32::INFINITY, q),
+        |(best, bp), p| {
+            let d = p.distance(q);
+            if d < best { (d, p) } else { (best, bp) }
+        },
+    )
+}

@@ -38,14 +38,11 @@ pub struct Interfaces {
 }
 
 impl Interfaces {
-    /// Opens the outputs the options ask for; `has_mcap` says whether `--out` gives a log.
+    /// Opens the outputs the options ask for.
     ///
     /// # Errors
     /// A one-line message naming the flag.
-    pub fn open(args: &InterfaceArgs, setup: &Setup, has_mcap: bool) -> Result<Self, String> {
-        if args.origin.is_some() && !has_mcap {
-            return Err("--origin georeferences the MCAP log: it needs --out".to_owned());
-        }
+    pub fn open(args: &InterfaceArgs, setup: &Setup) -> Result<Self, String> {
         let tlog = match &args.mavlink_out {
             Some(path) => {
                 let staged = Staged::new("--mavlink-out", path)?;

@@ -149,11 +149,11 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     }
     let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
     // The directory is made only once the run is known to be possible.
-    let outputs = Some(Outputs::new(&args.out)?);
+    let out = Outputs::new(&args.out)?;
     let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
     let (mut setup, mut truth) = (resolved.setup, resolved.truth);
     setup.record_inputs = recording.is_some();
-    let mut interfaces = Interfaces::open(&args.interfaces, &setup, outputs.is_some())?;
+    let mut interfaces = Interfaces::open(&args.interfaces, &setup)?;
 
     let ticks = setup.ticks();
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
@@ -174,30 +174,22 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         }
     };
 
-    let (outcome, log_finish_s) = match &outputs {
-        Some(out) => {
-            let f = File::create(out.mcap.path()).map_err(|e| out.mcap.failed(&e))?;
-            let mut log = McapLog::create(BufWriter::with_capacity(1 << 20, f), setup.uavs.len())
-                .map_err(|e| out.mcap.failed(&e))?;
-            if let Some(map) = interfaces.map(&setup) {
-                log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
-            }
-            let mut both = Both(&mut log, interfaces.observer());
-            let outcome = sim::run(&setup, &mut truth, &mut both as &mut dyn Observer, &mut progress)?;
-            let t = Instant::now();
-            let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
-            w.flush().map_err(|e| out.mcap.failed(&e))?;
-            (outcome, t.elapsed().as_secs_f64())
-        }
-        None => (sim::run(&setup, &mut truth, interfaces.observer(), &mut progress)?, 0.0),
-    };
+    let f = File::create(out.mcap.path()).map_err(|e| out.mcap.failed(&e))?;
+    let mut log = McapLog::create(BufWriter::with_capacity(1 << 20, f), setup.uavs.len())
+        .map_err(|e| out.mcap.failed(&e))?;
+    if let Some(map) = interfaces.map(&setup) {
+        log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
+    }
+    let mut both = Both(&mut log, interfaces.observer());
+    let outcome = sim::run(&setup, &mut truth, &mut both as &mut dyn Observer, &mut progress)?;
+    let t = Instant::now();
+    let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
+    w.flush().map_err(|e| out.mcap.failed(&e))?;
+    let log_finish_s = t.elapsed().as_secs_f64();
     bar.finish_and_clear();
 
     let t = Instant::now();
-    let plots = match &outputs {
-        Some(out) if !args.no_plots => draw_plots(&setup, &outcome, &mut truth, &out.dir)?,
-        _ => Vec::new(),
-    };
+    let plots = if args.no_plots { Vec::new() } else { draw_plots(&setup, &outcome, &mut truth, &out.dir)? };
     let plots_s = t.elapsed().as_secs_f64();
 
     let simulated_s = setup.end_s - setup.start_s;
@@ -223,17 +215,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         ));
         commit_all(vec![staged])?;
     }
-    if let Some(out) = outputs {
-        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-        out.summary.write_bytes(format!("{json}\n").as_bytes())?;
-        let mcap_bytes = std::fs::metadata(out.mcap.path()).map(|m| m.len()).unwrap_or(0);
-        written.push(format!("{} ({:.1} MB)", out.mcap.dest().display(), mcap_bytes as f64 / 1e6));
-        written.push(out.summary.dest().display().to_string());
-        let mut staged = vec![out.summary, out.mcap];
-        written.extend(plots.iter().map(|p| p.dest().display().to_string()));
-        staged.extend(plots);
-        commit_all(staged)?;
-    }
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    out.summary.write_bytes(format!("{json}\n").as_bytes())?;
+    let mcap_bytes = std::fs::metadata(out.mcap.path()).map(|m| m.len()).unwrap_or(0);
+    written.push(format!("{} ({:.1} MB)", out.mcap.dest().display(), mcap_bytes as f64 / 1e6));
+    written.push(out.summary.dest().display().to_string());
+    let mut staged = vec![out.summary, out.mcap];
+    written.extend(plots.iter().map(|p| p.dest().display().to_string()));
+    staged.extend(plots);
+    commit_all(staged)?;
     if let Some((staged, line)) = interfaces.finish()? {
         staged.commit()?;
         written.push(line);
