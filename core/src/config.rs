@@ -462,6 +462,12 @@ pub struct CostConfig {
     pub relocate_after_s: f32,
     /// Obstacle penalty weight (λ, eq 43).
     pub obstacle_weight: f32,
+    /// Within this distance of a remembered obstacle, and inside it, a second, steeper
+    /// penalty: the clearance term alone prices a stage inside the polygon barely above one at
+    /// its edge, so a fast pass through could cost less than a slow turn around it, m.
+    pub obstacle_keep_out_m: f32,
+    /// Weight of the keep-out penalty (0 = none; the dissertation has none).
+    pub obstacle_keep_out_weight: f32,
     /// Weight of the zone with the most unobserved points (w1, eq 39).
     pub zone_weight_max: f32,
     /// Weight of the zones between (wγ, eq 39).
@@ -493,6 +499,8 @@ impl Default for CostConfig {
             collision_weight: 10.0,
             relocate_after_s: 600.0,
             obstacle_weight: 50.0,
+            obstacle_keep_out_m: 30.0,
+            obstacle_keep_out_weight: 5000.0,
             zone_weight_max: 1.5,
             zone_weight_mid: 1.0,
             zone_weight_min: 0.5,
@@ -521,6 +529,8 @@ impl CostConfig {
         non_negative("cost.collision_weight", self.collision_weight)?;
         non_negative("cost.relocate_after_s", self.relocate_after_s)?;
         non_negative("cost.obstacle_weight", self.obstacle_weight)?;
+        non_negative("cost.obstacle_keep_out_m", self.obstacle_keep_out_m)?;
+        non_negative("cost.obstacle_keep_out_weight", self.obstacle_keep_out_weight)?;
         non_negative("cost.zone_weight_min", self.zone_weight_min)?;
         finite("cost.zone_weight_mid", self.zone_weight_mid)?;
         finite("cost.zone_weight_max", self.zone_weight_max)?;

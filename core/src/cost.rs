@@ -23,8 +23,11 @@
 //!   reward collisions), against each teammate's broadcast plan at the same stage; the margin
 //!   (`cost.separation_margin_m`) keeps the *flown* separation above d_s.
 //! - **Obstacles** (eq 43): `λ·max(0, d₀ − d_signed)²` from each remembered polygon's signed
-//!   distance (negative inside): bounded below by 0 and growing into the polygon. The printed
-//!   `−λ·Σ dist(vertex)` is unbounded below; selectable.
+//!   distance (negative inside): bounded below by 0 and growing into the polygon, plus a
+//!   steeper `κ·max(0, d_k − d_signed)²` within the keep-out distance `d_k`, so that a stage
+//!   inside costs far more than one in the clearance band (otherwise passing through fast can
+//!   cost less than turning around slowly). The printed `−λ·Σ dist(vertex)` is unbounded
+//!   below; selectable.
 //! - **Nearest-target mode** (eq 44, Algorithm 2): `|p − b_near|` only, plus collision and
 //!   obstacle terms, which stay on for safety.
 
@@ -213,6 +216,8 @@ pub struct Terms {
     obstacles_len: usize,
     obstacle_weight: f32,
     clearance_m: f32,
+    keep_out_weight: f32,
+    keep_out_m: f32,
     coverage: Coverage,
 }
 
@@ -295,6 +300,8 @@ impl Terms {
             obstacles_len: 0,
             obstacle_weight: cfg.obstacle_weight,
             clearance_m: cfg.obstacle_clearance_m,
+            keep_out_weight: cfg.obstacle_keep_out_weight,
+            keep_out_m: cfg.obstacle_keep_out_m,
             coverage: Coverage::default(),
         }
     }
@@ -455,7 +462,8 @@ impl Terms {
         self.coverage
     }
 
-    /// Cost of being at `p` at stage `j` (1-based), and its gradient with respect to `p`.
+    /// Cost of being at `p` at stage `j` (1-based), and its gradient with respect to `p`,
+    /// but for the obstacle terms, which depend on the step ([`obstacle_step`](Self::obstacle_step)).
     /// Work depends only on the table sizes.
     pub fn stage(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         self.evaluate::<true>(p, j)
@@ -465,6 +473,36 @@ impl Terms {
     /// (the planner's line search needs only values).
     pub fn stage_cost(&self, p: Vec2, j: usize) -> f32 {
         self.evaluate::<false>(p, j).0
+    }
+
+    /// Whether any obstacle is remembered (else [`obstacle_step`](Self::obstacle_step) is 0).
+    pub fn has_obstacles(&self) -> bool {
+        self.obstacles_len > 0
+    }
+
+    /// The obstacle terms of one step of the plan, from `from` to `to`, a step `share` of the
+    /// longest one (its speed over `V_max`): the cost and its gradients with respect to
+    /// `from`, `to` and `share`.
+    ///
+    /// The intended form is charged per metre flown, sampled at the step's midpoint and end:
+    /// charged per second (per stage), a fast pass through the clearance band costs less than
+    /// a slow turn around the obstacle, and at 26 m/s a polygon corner fits between two stage
+    /// positions. Per metre, slowing down near an obstacle pays, which also tightens the turn
+    /// (its radius grows with v²). The literal form is eq 43 at the stage position only.
+    pub fn obstacle_step(&self, from: Vec2, to: Vec2, share: f32) -> (f32, Vec2, Vec2, f32) {
+        match self.form_obstacle {
+            Form::Intended => {
+                let (c_mid, g_mid) = self.obstacle((from + to) * 0.5);
+                let (c_end, g_end) = self.obstacle(to);
+                let value = 0.5 * (c_mid + c_end);
+                let half = 0.5 * share;
+                (value * share, g_mid * (0.5 * half), (g_mid * 0.5 + g_end) * half, value)
+            }
+            Form::Literal => {
+                let (c, g) = self.obstacle(to);
+                (c, Vec2::ZERO, g, 0.0)
+            }
+        }
     }
 
     /// The stage cost, and its gradient when `GRAD` (zero otherwise). The value never depends
@@ -498,8 +536,6 @@ impl Terms {
             }
         }
         let (c, g) = self.collision(p, j);
-        add(c, g);
-        let (c, g) = self.obstacle(p);
         add(c, g);
         (cost, grad)
     }
@@ -626,8 +662,10 @@ impl Terms {
                 Form::Intended => {
                     let (sd, g) = signed_distance(ob, p);
                     let short = (self.clearance_m - sd).max(0.0);
-                    value += k * short * short;
-                    grad = grad - g * (2.0 * k * short);
+                    let deep = (self.keep_out_m - sd).max(0.0);
+                    let kk = self.keep_out_weight;
+                    value += k * short * short + kk * deep * deep;
+                    grad = grad - g * (2.0 * (k * short + kk * deep));
                 }
                 Form::Literal => {
                     for v in ob.vertices.iter().take(usize::from(ob.len)) {

@@ -8,6 +8,8 @@
 //! The projection also keeps every planned speed inside `[V_min, V_max]` by limiting the
 //! acceleration, so the model's speed clamp never flattens the cost.
 //!
+//! The obstacle terms are charged per step, by its length ([`Terms::obstacle_step`]).
+//!
 //! In [`Work::Constant`] the solver runs exactly `K` iterations of exactly `L` trial steps,
 //! whatever the data: the step's work depends only on the buffer sizes.
 //!
@@ -307,9 +309,16 @@ impl<'a> Evaluator<'a> {
     pub fn cost(&self, z: &[f32; N]) -> f32 {
         let mut s = *self.state;
         let mut total = 0.0f32;
+        let obstacles = self.terms.has_obstacles();
+        let per_speed = 1.0 / self.model.limits().speed_max_m_s;
         for j in 0..self.h {
+            let from = s;
             s = self.model.propagate(&s, self.control(z, j));
-            total += self.stage_weight(j + 1) * self.terms.stage_cost(s.position, j + 1);
+            let mut c = self.terms.stage_cost(s.position, j + 1);
+            if obstacles {
+                c += self.terms.obstacle_step(from.position, s.position, from.speed_m_s * per_speed).0;
+            }
+            total += self.stage_weight(j + 1) * c;
         }
         if total.is_finite() { total } else { f32::INFINITY }
     }
@@ -322,12 +331,26 @@ impl<'a> Evaluator<'a> {
         let half_a = 0.5 * (lim.accel_max_m_s2 - lim.accel_min_m_s2);
         let mut states = [*self.state; MAX_HORIZON + 1];
         let mut dl = [Vec2::ZERO; MAX_HORIZON + 1];
+        // Gradient of the cost with respect to the speed of state j (its step's length).
+        let mut dv = [0.0f32; MAX_HORIZON + 1];
         let mut total = 0.0f32;
+        let obstacles = self.terms.has_obstacles();
+        let per_speed = 1.0 / lim.speed_max_m_s;
         for j in 0..self.h {
             let prev = states.get(j).copied().unwrap_or(*self.state);
             let next = self.model.propagate(&prev, self.control(z, j));
-            let (c, g) = self.terms.stage(next.position, j + 1);
+            let (mut c, mut g) = self.terms.stage(next.position, j + 1);
             let w = self.stage_weight(j + 1);
+            if obstacles {
+                let (co, g_from, g_to, g_share) =
+                    self.terms.obstacle_step(prev.position, next.position, prev.speed_m_s * per_speed);
+                c += co;
+                g = g + g_to;
+                if let (Some(d), Some(v)) = (dl.get_mut(j), dv.get_mut(j)) {
+                    *d = *d + g_from * w;
+                    *v = g_share * per_speed * w;
+                }
+            }
             total += w * c;
             if let (Some(slot), Some(d)) = (states.get_mut(j + 1), dl.get_mut(j + 1)) {
                 *slot = next;
@@ -357,7 +380,7 @@ impl<'a> Evaluator<'a> {
             }
             let lv_prev = lx * dt * cos + ly * dt * sin + lv - lt * GRAVITY_M_S2 * dt * tan / (v * v);
             let lt_prev = -lx * v * dt * sin + ly * v * dt * cos + lt;
-            lv = lv_prev;
+            lv = lv_prev + dv.get(j).copied().unwrap_or(0.0);
             lt = lt_prev;
         }
         total
@@ -445,9 +468,10 @@ mod tests {
         }
         let teammates = vec![Teammate { plan, len: 10 }];
         let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
-        // Near enough for its clearance to matter, too far to be entered: the cost stays smooth.
+        // Near enough for its clearance to matter (and the step-length charge with it: seed 9
+        // fails without its speed gradient), too far to be entered: the cost stays smooth.
         let bearing = rng.range(-3.1, 3.1);
-        let o = state.position + Vec2::new(380.0 * bearing.cos(), 380.0 * bearing.sin());
+        let o = state.position + Vec2::new(300.0 * bearing.cos(), 300.0 * bearing.sin());
         for (k, v) in vertices.iter_mut().take(4).enumerate() {
             let a = k as f32 * core::f32::consts::FRAC_PI_2;
             *v = o + Vec2::new(60.0 * a.cos(), 60.0 * a.sin());
@@ -583,5 +607,36 @@ mod tests {
         let slow = State { speed_m_s: 5.0, ..case.state };
         assert_eq!(planner.plan(&case.model, &slow, &t), Err(Error::BadState));
         assert_eq!(planner.warm, warm);
+    }
+
+    /// Like a graze seen on `three-zones` (3 UAVs, 6015 s): 21 m/s at the 15° bank limit, an
+    /// obstacle 70 m ahead that needs a 25 m sidestep to pass. Charged per stage (per second),
+    /// the plan cut 6.5 m into its corner at stage 4; charged per metre flown, it brakes into
+    /// a tighter turn and stays out.
+    #[test]
+    fn near_an_obstacle_ahead_the_plan_brakes_and_stays_out() {
+        const OB_X: f32 = 70.0;
+        const OB_Y: f32 = 25.0;
+        let model = Model::new(Limits::CHAPTERS_4_5, 1.0).unwrap();
+        let state = State { position: Vec2::ZERO, speed_m_s: 21.0, heading_rad: 0.0 };
+        let mut rng = Rng(7);
+        let targets = ring(Vec2::new(1500.0, 0.0), 300.0, 60, 0, &mut rng);
+        let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+        vertices[..4].copy_from_slice(&[
+            Vec2::new(OB_X, -OB_Y),
+            Vec2::new(OB_X + 100.0, -OB_Y),
+            Vec2::new(OB_X + 100.0, 80.0),
+            Vec2::new(OB_X, 80.0),
+        ]);
+        let case =
+            Case { model, state, targets, teammates: vec![], obstacles: vec![Obstacle { vertices, len: 4 }] };
+        let t = terms(&case, &CostConfig::default());
+        let (plan, _) = Planner::new(PlannerConfig::default()).plan(&case.model, &case.state, &t).unwrap();
+        let first = plan.first();
+        assert!(first.accel_m_s2 < 0.0, "accelerates toward the obstacle: {first:?}");
+        for (j, p) in plan.positions().iter().enumerate() {
+            let (sd, _) = crate::cost::signed_distance(&case.obstacles[0], *p);
+            assert!(sd > 0.0, "stage {} inside the obstacle: {p:?} ({sd} m)", j + 1);
+        }
     }
 }
