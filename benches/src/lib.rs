@@ -7,11 +7,14 @@ pub mod tracker {
     use firetrack_core::Vec2;
     use firetrack_core::camera::Footprint;
     use firetrack_core::config::Config;
-    use firetrack_core::link::{Message, WIRE_LEN};
+    use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
     use firetrack_core::map::Line;
     use firetrack_core::tracker::{TickInput, TickOutput, Tracker};
     use firetrack_core::uav::{Control, Model, State};
     use std::hint::black_box;
+
+    /// The benches' mission key (teammates' messages are sealed under it).
+    const KEY: [u8; KEY_LEN] = [0x5a; KEY_LEN];
 
     /// The first tick: it carries the known initial front (`TickInput::initial_front`).
     const FIRST_S: u32 = 300;
@@ -65,7 +68,7 @@ pub mod tracker {
                 radius_m,
                 team,
                 // Boxed: the tracker is ~180 KiB.
-                tracker: Box::new(Tracker::new(&cfg, 0, 1).unwrap()),
+                tracker: Box::new(Tracker::new(&cfg, &Key::new(&KEY), 0, 1).unwrap()),
                 state: State {
                     position: Vec2::new(3000.0 + radius_m, 3000.0),
                     speed_m_s: 18.0,
@@ -81,6 +84,7 @@ pub mod tracker {
             let view = self.footprint.at(&self.state);
             let seen = self.truth.iter().copied().filter(|p| view.contains(*p)).collect();
             let (t, r) = (self.t, self.radius_m);
+            let key = Key::new(&KEY);
             let messages = (1..self.team)
                 .map(|k| {
                     let a = k as f32 * 2.0;
@@ -91,7 +95,7 @@ pub mod tracker {
                     };
                     let mut m = Message::new(k as u8, t, t * 1000, mate);
                     m.plan_len = 10;
-                    m.encode()
+                    m.encode(&key)
                 })
                 .collect();
             Tick { now_s: t as f32, state: self.state, seen, messages }

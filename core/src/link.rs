@@ -1,15 +1,16 @@
-//! The datalink message each UAV broadcasts once per tick, and its fixed-size wire format.
+//! The datalink message each UAV broadcasts once per tick, and its fixed-size, authenticated
+//! wire format.
 //!
 //! A message carries what teammates need: the sender's state (for the collision term and to
 //! place its footprint), its planned trajectory (eq 41–42 against each stage) and a bounded
 //! batch of the fire line it observed this tick (folded into the teammates' belief maps).
 //!
-//! Wire format, version 1, little-endian, exactly [`WIRE_LEN`] bytes:
+//! Wire format, version 2, little-endian, exactly [`WIRE_LEN`] bytes:
 //!
 //! | bytes | field |
 //! | --- | --- |
 //! | 0–1 | magic `b"FT"` |
-//! | 2 | version (1) |
+//! | 2 | version (2) |
 //! | 3 | sender id |
 //! | 4–7 | sequence number (`u32`, +1 per message) |
 //! | 8–11 | send time, ms since ignition (`u32`) |
@@ -18,11 +19,24 @@
 //! | 29 … | plan positions (`f32` x, y) × `PLAN_LEN` (unused slots zero) |
 //! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask |
 //! | … | observed points (`f32` x, y) × `OBS_LEN`, line ends (`u8`, exclusive) × `OBS_LINES` |
-//! | last 4 | CRC-32 (IEEE) of every byte before it |
+//! | next [`TAG_LEN`] | tag: HMAC-SHA256 under the mission [`Key`] of every byte before it, its leftmost 16 bytes |
+//! | last 4 | CRC-32 (IEEE) of every byte before it, the tag included |
+//!
+//! The tag proves a message was written by a holder of the mission key; the CRC stays so
+//! that a receiver tells a message damaged in transit ([`DecodeError::Checksum`], counted
+//! *corrupt*) from one that arrived intact but was not sealed under its key
+//! ([`DecodeError::Mac`], counted as a forgery), for four bytes and a table lookup per byte.
+//! 128 bits of tag is what RFC 2104 §5 allows truncation to; a forger's chance per attempt
+//! is 2⁻¹²⁸. The tag is compared in constant time (`hmac`'s `verify_truncated_left`).
 //!
 //! Decoding checks everything and returns a typed [`DecodeError`]; a message is never half
-//! trusted. Authentication (a MAC under a per-mission key) and replay protection are added on
-//! top by the receiver's link state.
+//! trusted. Whether the sender belongs to the team, and replay protection (a sequence number
+//! newer than the sender's last accepted one), are the receiver's: see
+//! [`crate::tracker::LinkCounts`]. The key is shared by the team, so the tag authenticates
+//! "a team member", not which one: a compromised UAV could speak for its teammates.
+
+use hmac::{Hmac, KeyInit, Mac};
+use sha2::Sha256;
 
 use crate::geometry::Vec2;
 use crate::uav::State;
@@ -30,17 +44,87 @@ use crate::uav::State;
 /// Magic bytes that open every message.
 pub const MAGIC: [u8; 2] = *b"FT";
 /// Wire-format version this build writes and reads.
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 /// Planned positions carried.
 pub const PLAN_LEN: usize = 16;
 /// Observed fire points carried.
 pub const OBS_LEN: usize = 48;
 /// Observed fire lines carried.
 pub const OBS_LINES: usize = 8;
+/// Bytes of the authentication tag: the leftmost half of HMAC-SHA256's output.
+pub const TAG_LEN: usize = 16;
+/// Bytes of a mission key.
+pub const KEY_LEN: usize = 32;
+/// Bytes the tag covers: everything before it.
+const SEALED_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 3 + OBS_LEN * 8 + OBS_LINES;
 /// Size of a message on the wire, bytes.
-pub const WIRE_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 3 + OBS_LEN * 8 + OBS_LINES + 4;
+pub const WIRE_LEN: usize = SEALED_LEN + TAG_LEN + 4;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// The per-mission key every message is sealed and checked under.
+///
+/// It keeps only HMAC-SHA256's state after the key's inner and outer blocks (so each message
+/// costs two compressions fewer), never the key's bytes, and prints as `Key(..)`: a key
+/// cannot reach a log through `Debug`. [`Key::id`] names it without revealing it.
+///
+/// # Memory
+/// `size_of::<Key>()`: two SHA-256 states and a block buffer, about 200 bytes.
+#[derive(Clone)]
+pub struct Key {
+    keyed: Hmac<Sha256>,
+}
+
+impl Key {
+    /// The key made of these 32 bytes (HMAC pads them to SHA-256's 64-byte block with
+    /// zeros, as RFC 2104 does for any shorter key).
+    pub fn new(bytes: &[u8; KEY_LEN]) -> Self {
+        let mut block = [0u8; 64];
+        for (dst, src) in block.iter_mut().zip(bytes) {
+            *dst = *src;
+        }
+        Self { keyed: Hmac::<Sha256>::new(&block.into()) }
+    }
+
+    /// An identifier of the key that does not reveal it (the first 8 bytes of its HMAC of
+    /// `b"firetrack key id"`, little-endian): what a recording stores to say which key it
+    /// needs.
+    pub fn id(&self) -> u64 {
+        let full = self.mac(b"firetrack key id");
+        let mut word = [0u8; 8];
+        for (dst, src) in word.iter_mut().zip(full.iter()) {
+            *dst = *src;
+        }
+        u64::from_le_bytes(word)
+    }
+
+    fn mac(&self, data: &[u8]) -> [u8; 32] {
+        let mut mac = self.keyed.clone();
+        mac.update(data);
+        mac.finalize().into_bytes().into()
+    }
+
+    fn tag(&self, sealed: &[u8]) -> [u8; TAG_LEN] {
+        let mut tag = [0u8; TAG_LEN];
+        for (dst, src) in tag.iter_mut().zip(self.mac(sealed).iter()) {
+            *dst = *src;
+        }
+        tag
+    }
+
+    /// Constant-time check of a truncated tag.
+    fn verify(&self, sealed: &[u8], tag: &[u8]) -> bool {
+        let mut mac = self.keyed.clone();
+        mac.update(sealed);
+        mac.verify_truncated_left(tag).is_ok()
+    }
+}
+
+impl core::fmt::Debug for Key {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("Key(..)")
+    }
+}
 
 /// One broadcast.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,8 +213,8 @@ impl Message {
         true
     }
 
-    /// The message on the wire.
-    pub fn encode(&self) -> [u8; WIRE_LEN] {
+    /// The message on the wire, sealed under `key`.
+    pub fn encode(&self, key: &Key) -> [u8; WIRE_LEN] {
         let mut w = Writer { buf: [0; WIRE_LEN], at: 0 };
         w.bytes(&MAGIC);
         w.bytes(&[VERSION, self.sender]);
@@ -151,21 +235,25 @@ impl Message {
             w.f32(p.y);
         }
         w.bytes(&self.line_ends);
+        let tag = key.tag(w.buf.get(..SEALED_LEN).unwrap_or(&[]));
+        w.bytes(&tag);
         let crc = CRC.checksum(w.buf.get(..WIRE_LEN - 4).unwrap_or(&[]));
         w.bytes(&crc.to_le_bytes());
         w.buf
     }
 
-    /// Reads and checks a message.
+    /// Reads and checks a message sealed under `key`.
     ///
     /// # Errors
-    /// [`DecodeError`] for a wrong length, magic or version, a bad checksum, a count beyond
-    /// its capacity, line ends out of order, or a non-finite number.
-    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+    /// [`DecodeError`] for a wrong length, magic or version, a bad checksum, a tag that does
+    /// not hold under `key`, a count beyond its capacity, line ends out of order, or a
+    /// non-finite number. The checksum is checked before the tag, the fields only after both.
+    pub fn decode(bytes: &[u8], key: &Key) -> Result<Self, DecodeError> {
         if bytes.len() != WIRE_LEN {
             return Err(DecodeError::Length);
         }
         let (body, tail) = bytes.split_at(WIRE_LEN - 4);
+        let (sealed, tag) = body.split_at(SEALED_LEN);
         let mut r = Reader { buf: bytes, at: 0 };
         if r.array::<2>() != MAGIC {
             return Err(DecodeError::Magic);
@@ -181,6 +269,9 @@ impl Message {
         ]);
         if CRC.checksum(body) != expected {
             return Err(DecodeError::Checksum);
+        }
+        if !key.verify(sealed, tag) {
+            return Err(DecodeError::Mac);
         }
         let sender = r.u8();
         let sequence = u32::from_le_bytes(r.array());
@@ -241,6 +332,9 @@ pub enum DecodeError {
     Version,
     /// The CRC does not match: corrupted in transit.
     Checksum,
+    /// Intact, but the tag does not hold under the receiver's key: forged, or sealed under
+    /// another mission's key.
+    Mac,
     /// A count exceeds its capacity.
     Count,
     /// Line ends are out of order or disagree with the point count.
@@ -256,6 +350,7 @@ impl core::fmt::Display for DecodeError {
             Self::Magic => "datalink message has the wrong magic bytes",
             Self::Version => "datalink message has an unknown version",
             Self::Checksum => "datalink message fails its checksum",
+            Self::Mac => "datalink message fails its authentication (forged, or another mission's key)",
             Self::Count => "datalink message has a count beyond its capacity",
             Self::Lines => "datalink message has inconsistent observed lines",
             Self::NonFinite => "datalink message carries a non-finite number",
@@ -311,6 +406,12 @@ impl Reader<'_> {
 mod tests {
     use super::*;
 
+    const KEY: [u8; KEY_LEN] = [7; KEY_LEN];
+
+    fn key() -> Key {
+        Key::new(&KEY)
+    }
+
     fn sample() -> Message {
         let state = State { position: Vec2::new(4000.0, 5000.0), speed_m_s: 18.0, heading_rad: 0.314 };
         let mut m = Message::new(2, 41, 300_000, state);
@@ -325,13 +426,29 @@ mod tests {
         m
     }
 
+    /// The CRC over everything before it, recomputed: what a forger who knows the format
+    /// (but not the key) can always do.
+    fn reseal_crc(mut b: [u8; WIRE_LEN]) -> [u8; WIRE_LEN] {
+        let crc = CRC.checksum(&b[..WIRE_LEN - 4]);
+        b[WIRE_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
+        b
+    }
+
+    /// Tag and CRC recomputed under the right key: a key holder's malformed message.
+    fn reseal(mut b: [u8; WIRE_LEN]) -> [u8; WIRE_LEN] {
+        let tag = key().tag(&b[..SEALED_LEN]);
+        b[SEALED_LEN..SEALED_LEN + TAG_LEN].copy_from_slice(&tag);
+        reseal_crc(b)
+    }
+
     #[test]
     fn round_trip_is_exact() {
         let m = sample();
-        let wire = m.encode();
+        let wire = m.encode(&key());
         assert_eq!(wire.len(), WIRE_LEN);
-        assert_eq!(&wire[..3], b"FT\x01");
-        let back = Message::decode(&wire).unwrap();
+        assert_eq!(WIRE_LEN, 572);
+        assert_eq!(&wire[..3], b"FT\x02");
+        let back = Message::decode(&wire, &key()).unwrap();
         assert_eq!(back, m);
         let lines: Vec<(usize, bool)> = back.lines().map(|(p, c)| (p.len(), c)).collect();
         assert_eq!(lines, vec![(30, false), (8, true)]);
@@ -344,39 +461,92 @@ mod tests {
     }
 
     #[test]
-    fn every_single_bit_flip_is_caught() {
-        let wire = sample().encode();
+    fn the_tag_is_rfc_4231_hmac_sha256_truncated() {
+        // RFC 4231 test case 2: key "Jefe" (HMAC zero-pads it, as it does our 32 bytes).
+        let mut jefe = [0u8; KEY_LEN];
+        jefe[..4].copy_from_slice(b"Jefe");
+        let tag = Key::new(&jefe).tag(b"what do ya want for nothing?");
+        let expected = [
+            0x5b, 0xdc, 0xc1, 0x46, 0xbf, 0x60, 0x75, 0x4e, 0x6a, 0x04, 0x24, 0x26, 0x08, 0x95, 0x75, 0xc7,
+        ];
+        assert_eq!(tag, expected);
+        // RFC 4231 test case 1: key 0x0b × 20, "Hi There".
+        let mut k = [0u8; KEY_LEN];
+        k[..20].fill(0x0b);
+        let tag = Key::new(&k).tag(b"Hi There");
+        let expected = [
+            0xb0, 0x34, 0x4c, 0x61, 0xd8, 0xdb, 0x38, 0x53, 0x5c, 0xa8, 0xaf, 0xce, 0xaf, 0x0b, 0xf1, 0x2b,
+        ];
+        assert_eq!(tag, expected);
+    }
+
+    #[test]
+    fn the_key_never_prints_and_its_id_differs_per_key() {
+        assert_eq!(format!("{:?}", key()), "Key(..)");
+        assert_eq!(key().id(), key().id());
+        assert_ne!(key().id(), Key::new(&[8; KEY_LEN]).id());
+        assert!(!format!("{:x}", key().id()).contains("0707070707"));
+    }
+
+    #[test]
+    fn every_single_bit_flip_fails_the_checksum() {
+        let wire = sample().encode(&key());
         for byte in 0..WIRE_LEN {
             for bit in 0..8 {
                 let mut bad = wire;
                 bad[byte] ^= 1 << bit;
-                assert!(Message::decode(&bad).is_err(), "flip of byte {byte} bit {bit} accepted");
+                let e = Message::decode(&bad, &key()).unwrap_err();
+                // Magic and version are read first; every other flip is the CRC's.
+                let expected = match byte {
+                    0 | 1 => DecodeError::Magic,
+                    2 => DecodeError::Version,
+                    _ => DecodeError::Checksum,
+                };
+                assert_eq!(e, expected, "flip of byte {byte} bit {bit}");
             }
         }
     }
 
     #[test]
+    fn a_forgery_with_a_valid_checksum_fails_the_tag() {
+        let m = sample();
+        // Sealed under another key.
+        let other = m.encode(&Key::new(&[8; KEY_LEN]));
+        assert_eq!(Message::decode(&other, &key()), Err(DecodeError::Mac));
+        // A genuine message with its content changed and the CRC made to match.
+        let mut moved = m.encode(&key());
+        moved[12..16].copy_from_slice(&100.0f32.to_le_bytes());
+        assert_eq!(Message::decode(&reseal_crc(moved), &key()), Err(DecodeError::Mac));
+        // A tag changed in any single bit, the CRC made to match.
+        let wire = m.encode(&key());
+        for bit in 0..TAG_LEN * 8 {
+            let mut bad = wire;
+            bad[SEALED_LEN + bit / 8] ^= 1 << (bit % 8);
+            assert_eq!(Message::decode(&reseal_crc(bad), &key()), Err(DecodeError::Mac), "tag bit {bit}");
+        }
+        // An all-zero tag.
+        let mut zero = wire;
+        zero[SEALED_LEN..SEALED_LEN + TAG_LEN].fill(0);
+        assert_eq!(Message::decode(&reseal_crc(zero), &key()), Err(DecodeError::Mac));
+    }
+
+    #[test]
     fn malformed_messages_are_typed_errors() {
-        let wire = sample().encode();
-        assert_eq!(Message::decode(&wire[..WIRE_LEN - 1]), Err(DecodeError::Length));
-        let reseal = |mut b: [u8; WIRE_LEN]| {
-            let crc = CRC.checksum(&b[..WIRE_LEN - 4]);
-            b[WIRE_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
-            b
-        };
+        let wire = sample().encode(&key());
+        assert_eq!(Message::decode(&wire[..WIRE_LEN - 1], &key()), Err(DecodeError::Length));
         let mut v = wire;
-        v[2] = 9;
-        assert_eq!(Message::decode(&reseal(v)), Err(DecodeError::Version));
+        v[2] = 1;
+        assert_eq!(Message::decode(&reseal(v), &key()), Err(DecodeError::Version), "version 1 is gone");
         let mut c = wire;
         c[28] = PLAN_LEN as u8 + 1;
-        assert_eq!(Message::decode(&reseal(c)), Err(DecodeError::Count));
+        assert_eq!(Message::decode(&reseal(c), &key()), Err(DecodeError::Count));
         let mut n = wire;
         n[12..16].copy_from_slice(&f32::NAN.to_le_bytes());
-        assert_eq!(Message::decode(&reseal(n)), Err(DecodeError::NonFinite));
+        assert_eq!(Message::decode(&reseal(n), &key()), Err(DecodeError::NonFinite));
         let mut l = wire;
         let lines_at = 12 + 16 + 1 + PLAN_LEN * 8 + 1;
         l[lines_at] = 1; // one line, but the points run to 38
-        assert_eq!(Message::decode(&reseal(l)), Err(DecodeError::Lines));
+        assert_eq!(Message::decode(&reseal(l), &key()), Err(DecodeError::Lines));
     }
 
     #[test]

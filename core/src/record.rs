@@ -2,10 +2,17 @@
 //! it produced, in a compact little-endian form that `core` reads without allocation, so the
 //! firmware can replay a host run and compare its outputs bit for bit.
 //!
-//! Layout: a 20-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
+//! Layout: a 28-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
 //! reserved (`u8`), the configuration's fingerprint (`u32`, [`fingerprint`]), the predictor
-//! seed (`u64`; version 1 held its low 32 bits, too few to replay a simulator run) — then one
-//! record per tick: its length (`u32`, the bytes after it), the input, the output.
+//! seed (`u64`; version 1 held its low 32 bits, too few to replay a simulator run), the
+//! mission key's id (`u64`, [`Key::id`]; new in version 3) — then one record per tick: its
+//! length (`u32`, the bytes after it), the input, the output.
+//!
+//! The recorded messages are sealed under the mission key, so a replay needs the key. A
+//! recording names it by its id and does not carry it: a recording is a log, and a log that
+//! held the key would let whoever reads it forge messages for the mission. The replayer is
+//! given the key as the recorder's tracker was (the simulator derives it again from the run,
+//! the firmware's replay uses a test key) and checks the id before the first tick.
 //!
 //! Input: `now_s`, state (`f32` × 5); seen lines (`u16` count; per line a closed flag `u8`,
 //! a `u16` point count, `f32` x, y per point); obstacles (`u8` count; per obstacle `u8`
@@ -14,13 +21,13 @@
 //!
 //! Output: control (`f32` × 2), plan (`u8` length, then `MAX_HORIZON` × (a, φ, x, y) `f32`),
 //! report (mode `u8`, map points, targets `u32`, flags `u8`, planner cost `f32`, cost and
-//! gradient evaluations `u32`, link accepted, corrupt, stale, replayed, unknown `u32`), the
-//! message ([`WIRE_LEN`] bytes).
+//! gradient evaluations `u32`, link accepted, corrupt, bad MAC, stale, replayed, unknown
+//! sender `u32`), the message ([`WIRE_LEN`] bytes).
 
 use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
-use crate::link::WIRE_LEN;
+use crate::link::{Key, WIRE_LEN};
 use crate::map::Line;
 use crate::tracker::{Mode, TickInput, TickOutput};
 use crate::uav::State;
@@ -28,11 +35,11 @@ use crate::uav::State;
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 /// Header size, bytes.
-pub const HEADER_LEN: usize = 20;
+pub const HEADER_LEN: usize = 28;
 /// Size of an encoded [`TickOutput`], bytes.
-pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 4 + 4 + 4 + 5 * 4 + WIRE_LEN;
+pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 4 + 4 + 4 + 6 * 4 + WIRE_LEN;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -60,6 +67,8 @@ pub struct Header {
     pub config: u32,
     /// Its predictor seed.
     pub seed: u64,
+    /// [`Key::id`] of its mission key.
+    pub key_id: u64,
 }
 
 impl Header {
@@ -71,7 +80,13 @@ impl Header {
         w.put(&[VERSION, self.id, 0]);
         w.put(&self.config.to_le_bytes());
         w.put(&self.seed.to_le_bytes());
+        w.put(&self.key_id.to_le_bytes());
         b
+    }
+
+    /// True when `key` is the key this recording's messages are sealed under.
+    pub fn sealed_under(&self, key: &Key) -> bool {
+        self.key_id == key.id()
     }
 }
 
@@ -170,7 +185,8 @@ pub fn encode_output(out: &TickOutput) -> [u8; OUTPUT_LEN] {
     w.f32(cost);
     w.put(&evals.to_le_bytes());
     w.put(&grads.to_le_bytes());
-    for v in [r.link.accepted, r.link.corrupt, r.link.stale, r.link.replayed, r.link.unknown_sender] {
+    let l = &r.link;
+    for v in [l.accepted, l.corrupt, l.bad_mac, l.stale, l.replayed, l.unknown_sender] {
         w.put(&v.to_le_bytes());
     }
     w.put(&out.message);
@@ -287,8 +303,8 @@ impl<'a> Reader<'a> {
             return Err(Error::Header);
         }
         let word = |i: usize| h.get(i..i + 4).and_then(|w| w.try_into().ok()).map_or(0, u32::from_le_bytes);
-        let seed = h.get(12..20).and_then(|w| w.try_into().ok()).map_or(0, u64::from_le_bytes);
-        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed };
+        let long = |i: usize| h.get(i..i + 8).and_then(|w| w.try_into().ok()).map_or(0, u64::from_le_bytes);
+        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: long(12), key_id: long(20) };
         Ok(Self { bytes, at: HEADER_LEN, header })
     }
 
@@ -452,11 +468,12 @@ mod tests {
     #[test]
     fn record_read_back_and_replay_bit_for_bit() {
         let cfg = Config::default();
-        let mut live = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 11).unwrap());
+        let key = Key::new(&[3; crate::link::KEY_LEN]);
+        let mut live = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 11).unwrap());
         let model = crate::uav::Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
         let fp = cfg.camera.footprint().unwrap();
         let mut buf = vec![0u8; 4 << 20];
-        let header = Header { id: 0, config: fingerprint(&cfg), seed: 11 };
+        let header = Header { id: 0, config: fingerprint(&cfg), seed: 11, key_id: key.id() };
         let mut w = Writer::new(&mut buf, &header);
         let mut state = State { position: Vec2::new(3000.0, 3500.0), speed_m_s: 18.0, heading_rad: 0.0 };
         let mut teammate = crate::link::Message::new(1, 0, 0, state);
@@ -473,7 +490,7 @@ mod tests {
             let lines = if seen.len() >= 2 { vec![Line { points: &seen, closed: false }] } else { vec![] };
             teammate.sequence += 1;
             teammate.time_ms = t * 1000;
-            let msgs = [teammate.encode()];
+            let msgs = [teammate.encode(&key)];
             let initial = [&truth[..]];
             let obstacles = if (350..360).contains(&t) { vec![ob] } else { vec![] };
             let input = TickInput {
@@ -494,7 +511,9 @@ mod tests {
 
         let mut reader = Reader::new(bytes).unwrap();
         assert_eq!(reader.header, header);
-        let mut replay = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 11).unwrap());
+        assert!(reader.header.sealed_under(&key));
+        assert!(!reader.header.sealed_under(&Key::new(&[4; crate::link::KEY_LEN])));
+        let mut replay = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 11).unwrap());
         let mut b: Box<Buffers<2048, 16, 4, 4>> = Box::default();
         let mut ticks = 0;
         while let Some(rec) = reader.next_into(&mut b) {

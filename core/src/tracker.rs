@@ -4,8 +4,8 @@
 //! in [`TickOutput`]. One step, in the order of DESIGN.md's data flow:
 //!
 //! 1. validate the input (non-finite or out-of-envelope values → [`Error`], state untouched);
-//!    decode teammates' datalink messages, dropping and counting corrupt, stale, replayed or
-//!    out-of-range ones;
+//!    decode teammates' datalink messages, dropping and counting corrupt, unauthenticated,
+//!    unknown-sender, replayed or stale ones ([`LinkCounts`]);
 //! 2. fold the UAV's own observations and its teammates' into the belief map;
 //! 3. one predictor step (history every Δk, retraining when due, a bounded slice of training),
 //!    then every Δk advance the unobserved points with the flying network, and resample;
@@ -78,16 +78,24 @@ pub enum Mode {
     Hold,
 }
 
-/// Datalink accounting, cumulative.
+/// Datalink accounting, cumulative. A received message is checked in this order and counted
+/// once, under the first check it fails: decoding with the checksum (`corrupt`), the tag under
+/// the mission key (`bad_mac`), the sender (`unknown_sender`), the sequence (`replayed`), the
+/// time (`stale`). Only an authenticated message reaches the last three, so they count what
+/// a key holder sent, and a forgery can never move a sender's replay window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LinkCounts {
     /// Messages accepted.
     pub accepted: u32,
-    /// Dropped: failed to decode (length, magic, version, checksum, counts, non-finite).
+    /// Dropped: failed to decode (length, magic, version, checksum; or, from a key holder,
+    /// counts, line ends, non-finite numbers).
     pub corrupt: u32,
-    /// Dropped: older than [`MESSAGE_MAX_AGE_MS`] or from the future.
+    /// Dropped: intact, but its tag does not hold under the mission key (forged, or another
+    /// mission's).
+    pub bad_mac: u32,
+    /// Dropped: older than [`MESSAGE_MAX_AGE_MS`] or more than 1 s from the future.
     pub stale: u32,
-    /// Dropped: sequence not newer than the last accepted one from that sender.
+    /// Dropped: sequence not newer than the last accepted one from that sender, however old.
     pub replayed: u32,
     /// Dropped: sender id is this UAV's or beyond the team.
     pub unknown_sender: u32,
@@ -181,6 +189,7 @@ struct Mate {
 /// slots, all inline: about 175 KiB for the defaults (`size_of` is printed by the benches).
 pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     cfg: Config,
+    key: link::Key,
     id: u8,
     model: Model,
     footprint: Footprint,
@@ -198,11 +207,12 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
 }
 
 impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
-    /// A tracker for team member `id` (0-based, `< TEAM`), with a predictor seeded by `seed`.
+    /// A tracker for team member `id` (0-based, `< TEAM`) of a mission whose messages are
+    /// sealed under `key`, with a predictor seeded by `seed`. The team is ids `0..TEAM`.
     ///
     /// # Errors
     /// [`crate::Error::Config`] for an invalid configuration or an `id` beyond the team.
-    pub fn new(cfg: &Config, id: u8, seed: u64) -> Result<Self, crate::Error> {
+    pub fn new(cfg: &Config, key: &link::Key, id: u8, seed: u64) -> Result<Self, crate::Error> {
         const { assert!(TEAM >= 1 && TEAM <= 8, "a team has 1 to 8 UAVs") };
         cfg.validate()?;
         crate::config::require(
@@ -213,6 +223,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let blank = Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
         Ok(Self {
             cfg: cfg.clone(),
+            key: key.clone(),
             id,
             model: Model::new(cfg.uav.limits, cfg.uav.dt_s)?,
             footprint: cfg.camera.footprint()?,
@@ -404,28 +415,33 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         Ok(())
     }
 
+    /// Checks one message in [`LinkCounts`]' order; only an accepted one changes the team
+    /// state (and so the sender's replay window: its last accepted sequence).
     fn receive(&mut self, bytes: &[u8; WIRE_LEN], now_ms: u32) {
-        let msg = match Message::decode(bytes) {
+        let msg = match Message::decode(bytes, &self.key) {
             Ok(m) => m,
+            Err(link::DecodeError::Mac) => {
+                self.link.bad_mac += 1;
+                return;
+            }
             Err(_) => {
                 self.link.corrupt += 1;
                 return;
             }
         };
         let sender = usize::from(msg.sender);
-        if sender >= TEAM || msg.sender == self.id {
+        let Some(slot) = self.mates.get_mut(sender).filter(|_| msg.sender != self.id) else {
             self.link.unknown_sender += 1;
+            return;
+        };
+        if slot.last.is_some_and(|last| msg.sequence <= last.sequence) {
+            self.link.replayed += 1;
             return;
         }
         if msg.time_ms > now_ms.saturating_add(1000)
             || msg.time_ms.saturating_add(MESSAGE_MAX_AGE_MS) < now_ms
         {
             self.link.stale += 1;
-            return;
-        }
-        let Some(slot) = self.mates.get_mut(sender) else { return };
-        if slot.last.is_some_and(|last| msg.sequence <= last.sequence) {
-            self.link.replayed += 1;
             return;
         }
         slot.last = Some(msg);
@@ -635,7 +651,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 break;
             }
         }
-        msg.encode()
+        msg.encode(&self.key)
     }
 }
 
@@ -659,4 +675,70 @@ fn nearest(targets: &[Target], zone: Option<u16>, q: Vec2) -> (f32, Vec2) {
             if d < best { (d, p) } else { (best, bp) }
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::{KEY_LEN, Key};
+
+    const KEY: [u8; KEY_LEN] = [0x11; KEY_LEN];
+
+    fn mate(sender: u8, sequence: u32, time_ms: u32) -> Message {
+        let state = State { position: Vec2::new(1000.0, 1000.0), speed_m_s: 16.0, heading_rad: 0.0 };
+        Message::new(sender, sequence, time_ms, state)
+    }
+
+    /// One tick at `t_s` receiving `messages`; the link counts after it.
+    fn tick(tracker: &mut Tracker<64, 3>, t_s: f32, messages: &[[u8; WIRE_LEN]]) -> LinkCounts {
+        let input = TickInput {
+            now_s: t_s,
+            state: State { position: Vec2::new(3000.0, 3000.0), speed_m_s: 18.0, heading_rad: 0.0 },
+            seen: &[],
+            obstacles: &[],
+            messages,
+            initial_front: None,
+        };
+        tracker.step(&input).unwrap().report.link
+    }
+
+    #[test]
+    fn each_rejection_is_counted_in_its_class_and_only_acceptance_moves_the_window() {
+        let key = Key::new(&KEY);
+        let forger = Key::new(&[0x12; KEY_LEN]);
+        let mut tr = Box::new(Tracker::<64, 3>::new(&Config::default(), &key, 0, 1).unwrap());
+        let expect = |accepted, corrupt, bad_mac, stale, replayed, unknown_sender| LinkCounts {
+            accepted,
+            corrupt,
+            bad_mac,
+            stale,
+            replayed,
+            unknown_sender,
+        };
+        let genuine = mate(1, 5, 300_000).encode(&key);
+        assert_eq!(tick(&mut tr, 300.0, &[genuine]), expect(1, 0, 0, 0, 0, 0));
+        // The same bytes again: a valid tag, an old sequence.
+        assert_eq!(tick(&mut tr, 301.0, &[genuine]), expect(1, 0, 0, 0, 1, 0));
+        // A forgery far ahead in sequence: dropped, and the window stays at 5, so the real
+        // teammate's next message still gets through.
+        let forged = mate(1, u32::MAX, 302_000).encode(&forger);
+        assert_eq!(tick(&mut tr, 302.0, &[forged]), expect(1, 0, 1, 0, 1, 0));
+        assert_eq!(tick(&mut tr, 303.0, &[mate(1, 6, 303_000).encode(&key)]), expect(2, 0, 1, 0, 1, 0));
+        // This UAV's own id, and ids beyond the team of 3, sealed under the right key.
+        let own = mate(0, 7, 304_000).encode(&key);
+        let beyond = [mate(3, 7, 304_000).encode(&key), mate(255, 7, 304_000).encode(&key)];
+        assert_eq!(tick(&mut tr, 304.0, &[own, beyond[0], beyond[1]]), expect(2, 0, 1, 0, 1, 3));
+        // Too old (and newer in sequence than the window), and from too far in the future.
+        let old = mate(1, 7, 299_000).encode(&key);
+        let future = mate(2, 1, 307_000).encode(&key);
+        assert_eq!(tick(&mut tr, 305.0, &[old, future]), expect(2, 0, 1, 2, 1, 3));
+        // A bit flipped in transit.
+        let mut flipped = mate(2, 2, 306_000).encode(&key);
+        flipped[100] ^= 0x04;
+        assert_eq!(tick(&mut tr, 306.0, &[flipped]), expect(2, 1, 1, 2, 1, 3));
+        // The stale and corrupt ones moved nothing: sequence 7 from UAV 1 and 2 from UAV 2
+        // are still new.
+        let next = [mate(1, 7, 307_000).encode(&key), mate(2, 2, 307_000).encode(&key)];
+        assert_eq!(tick(&mut tr, 307.0, &next), expect(4, 1, 1, 2, 1, 3));
+    }
 }

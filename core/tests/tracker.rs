@@ -4,12 +4,17 @@
 use firetrack_core::Vec2;
 use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
-use firetrack_core::link::{Message, WIRE_LEN};
+use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
 use firetrack_core::tracker::{Error, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
+
+/// The test mission's key.
+fn key() -> Key {
+    Key::new(&[0x42; KEY_LEN])
+}
 const N: usize = 240;
 
 fn fire(t_s: f32) -> Vec<Vec2> {
@@ -68,7 +73,7 @@ impl Flight {
         Flight {
             fire,
             trackers: (0..starts.len())
-                .map(|i| Box::new(Tracker::new(&cfg, i as u8, 7 + i as u64).unwrap()))
+                .map(|i| Box::new(Tracker::new(&cfg, &key(), i as u8, 7 + i as u64).unwrap()))
                 .collect(),
             states: starts.to_vec(),
             model: Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap(),
@@ -135,7 +140,7 @@ fn one_uav_tracks_a_growing_fire_within_limits() {
         let out = f.tick(t as f32, |_, _| {}).remove(0);
         *modes.entry(format!("{:?}", out.report.mode)).or_insert(0) += 1;
         assert!(lim.admits(out.control), "{:?}", out.control);
-        let m = Message::decode(&out.message).unwrap();
+        let m = Message::decode(&out.message, &key()).unwrap();
         assert_eq!(m.sender, 0);
         let r = f.states[0].position.distance(CENTRE);
         if (r - (400.0 + 0.5 * t as f32)).abs() < 100.0 {
@@ -232,8 +237,8 @@ fn belief_area(t: &Tracker) -> f32 {
 fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
     let start = State { position: Vec2::new(3000.0, 5200.0), speed_m_s: 18.0, heading_rad: -1.0 };
     let cfg = Config::default();
-    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 7).unwrap());
-    let mut twin = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 7).unwrap());
+    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key(), 0, 7).unwrap());
+    let mut twin = Box::new(Tracker::<1024, 3>::new(&cfg, &key(), 0, 7).unwrap());
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
     let footprint = cfg.camera.footprint().unwrap();
     let mut state = start;
