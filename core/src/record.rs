@@ -304,7 +304,8 @@ impl<'a> Reader<'a> {
         }
         let word = |i: usize| h.get(i..i + 4).and_then(|w| w.try_into().ok()).map_or(0, u32::from_le_bytes);
         let long = |i: usize| h.get(i..i + 8).and_then(|w| w.try_into().ok()).map_or(0, u64::from_le_bytes);
-        let header = Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: long(12), key_id: long(20) };
+        let header =
+            Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: long(12), key_id: long(20) };
         Ok(Self { bytes, at: HEADER_LEN, header })
     }
 
