@@ -139,8 +139,11 @@ fn same_seed_same_summary_and_sane_metrics() {
     let received = &a["datalink"]["received"];
     assert_eq!(link["sent"].as_u64().unwrap(), 2 * ticks);
     assert!(link["dropped"].as_u64().unwrap() > 0 && link["corrupted"].as_u64().unwrap() > 0);
-    // Every corrupted copy that arrived was caught (a few may still be in flight at the end).
+    // Every corrupted copy that arrived was caught (a few may still be in flight at the end),
+    // each by the CRC: a single flipped bit never reaches the authentication tag.
     let (corrupt, corrupted) = (received["corrupt"].as_u64().unwrap(), link["corrupted"].as_u64().unwrap());
+    assert_eq!(received["bad_mac"], 0);
+    assert_eq!(received["unknown_sender"], 0);
     let in_flight = link["undelivered"].as_u64().unwrap();
     assert!(corrupt <= corrupted && corrupt + in_flight >= corrupted, "{corrupt} of {corrupted}");
     assert!(in_flight <= 2 * 3, "at most the last jitter's worth in flight");
@@ -266,6 +269,14 @@ fn bad_flags_and_files_are_one_line_errors_naming_what() {
     let rate = write("rate.toml", "[datalink]\ndrop_rate = -0.5\n");
     let e = fails(&sim(&["--config", p(&rate)]));
     assert!(e.contains("rate.toml: field `datalink.drop_rate` must lie in [0, 1]"), "{e}");
+    let key = write(
+        "key.toml",
+        "[datalink]
+key_hex = \"00ff\"
+",
+    );
+    let e = fails(&sim(&["--config", p(&key)]));
+    assert!(e.contains("key.toml:2:") && e.contains("`datalink.key_hex` must be 64 hex digits"), "{e}");
     let fast = write("fast.toml", "[[uav]]\n\n[[uav]]\nspeed_m_s = 99.0\n");
     let e = fails(&sim(&["--config", p(&fast)]));
     assert!(e.contains("field `uav[2].speed_m_s` 99 m/s is outside the flight limits"), "{e}");
@@ -481,21 +492,24 @@ fn baselines_obstacles_and_replayed_fires() {
     assert!(s["scenario"]["obstacles"].as_array().unwrap().is_empty(), "the fire ends before 6000 s");
 }
 
-/// Replays `bytes` through a fresh tracker of the team size `TEAM`, returning the ticks and
-/// how many outputs differ from the recorded ones.
-fn replay<const TEAM: usize>(bytes: &[u8]) -> (usize, usize) {
+/// Replays `bytes` through a fresh tracker of the team size `TEAM` under the mission key
+/// `key`, returning the ticks and how many outputs differ from the recorded ones.
+fn replay<const TEAM: usize>(bytes: &[u8], key: &[u8; firetrack_core::link::KEY_LEN]) -> (usize, usize) {
     use firetrack_core::config::Config;
+    use firetrack_core::link::Key;
     use firetrack_core::record::{self, Buffers, Reader};
     use firetrack_core::tracker::Tracker;
     let cfg = Config::default();
+    let key = Key::new(key);
     let mut reader = Reader::new(bytes).unwrap();
     assert_eq!(
         reader.header.config,
         record::fingerprint(&cfg),
         "three-zones flies the default configuration"
     );
+    assert!(reader.header.sealed_under(&key), "the recording names another key");
     let mut tracker =
-        Box::new(Tracker::<1024, TEAM>::new(&cfg, reader.header.id, reader.header.seed).unwrap());
+        Box::new(Tracker::<1024, TEAM>::new(&cfg, &key, reader.header.id, reader.header.seed).unwrap());
     let mut buf: Box<Buffers<2048, 16, 8, 8>> = Box::default();
     let (mut ticks, mut mismatches) = (0, 0);
     while let Some(rec) = reader.next_into(&mut buf) {
@@ -516,9 +530,11 @@ fn record_inputs_writes_uav1s_ticks_and_they_replay_bit_for_bit() {
     let out = firetrack(&[&args[..], &["--record-inputs", p(&rec), "--out", p(&dir.path("run"))]].concat());
     assert!(ok(&out).contains("uav1's ticks"));
     let bytes = fs::read(&rec).unwrap();
-    // The host's trackers hold 8 teammates, the firmware's 3: both replay it exactly.
-    assert_eq!(replay::<8>(&bytes), (121, 0));
-    assert_eq!(replay::<3>(&bytes), (121, 0));
+    // The host's trackers hold 8 teammates, the firmware's 3: both replay it exactly, given
+    // the run's key again (derived from seed 1; the recording holds only its id).
+    let key = firetrack_sim::sim::datalink::LinkConfig::default().key_bytes(1);
+    assert_eq!(replay::<8>(&bytes, &key), (121, 0));
+    assert_eq!(replay::<3>(&bytes, &key), (121, 0));
     // A policy that overrides the tracker's control cannot be replayed, and says so.
     let greedy_out = dir.path("greedy");
     let greedy = ["--policy", "greedy", "--record-inputs", p(&rec), "--out", p(&greedy_out)];
@@ -577,4 +593,39 @@ fn with_no_arguments_it_flies_three_zones_with_two_uavs_into_firetrack_run() {
     assert_eq!(s["policy"], "firetrack");
     assert_eq!(s["uavs"].as_array().unwrap().len(), 2);
     assert!(dir.path("firetrack-run/run.mcap").is_file());
+}
+
+#[test]
+fn a_scenario_key_seals_the_run_and_is_written_nowhere() {
+    use firetrack_core::link::Key;
+    use firetrack_core::record::Reader;
+    let dir = Scratch::new("key");
+    let hex = "3f1e9a0c5b7d2e4f60718293a4b5c6d7e8f90a1b2c3d4e5f6a7b8c9d0e1f2a3b";
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
+    assert!(!shown.contains("key_hex"), "the key is never printed");
+    let file = dir.path("keyed.toml");
+    let keyed = shown.replace("[datalink]\n", &format!("[datalink]\nkey_hex = \"{hex}\"\n"));
+    assert_ne!(keyed, shown);
+    fs::write(&file, keyed).unwrap();
+    let out = dir.path("run");
+    let rec = dir.path("uav1.rec");
+    let args = ["simulate", "--config", p(&file), "--end-s", "360", "--quiet", "--no-plots"];
+    let stdout = ok(&firetrack(&[&args[..], &["--record-inputs", p(&rec), "--out", p(&out)]].concat()));
+    let summary_text = fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(!stdout.contains(hex) && !summary_text.contains(hex), "the key was written out");
+    let s = summary(&out);
+    // Both UAVs sealed and checked under the given key: every delivered message accepted.
+    let received = &s["datalink"]["received"];
+    assert_eq!(received["accepted"], s["datalink"]["link"]["delivered"]);
+    assert_eq!(received["bad_mac"], 0);
+    let given: [u8; 32] = std::array::from_fn(|k| u8::from_str_radix(&hex[2 * k..2 * k + 2], 16).unwrap());
+    let id = Key::new(&given).id();
+    assert_eq!(s["datalink"]["key_id"], format!("{id:016x}"));
+    // The recording names that key, not the seed's, and replays under it.
+    let bytes = fs::read(&rec).unwrap();
+    let header = Reader::new(&bytes).unwrap().header;
+    assert!(header.sealed_under(&Key::new(&given)));
+    let seeded = firetrack_sim::sim::datalink::LinkConfig::default().key_bytes(1);
+    assert!(!header.sealed_under(&Key::new(&seeded)));
+    assert_eq!(replay::<8>(&bytes, &given), (61, 0));
 }

@@ -292,8 +292,17 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     let r = &s.datalink.received;
     let _ = writeln!(
         o,
-        "  datalink: {} sent, {} delivered, {} dropped, {} corrupted; receivers accepted {}, rejected {} corrupt, {} stale, {} replayed",
-        l.sent, l.delivered, l.dropped, l.corrupted, r.accepted, r.corrupt, r.stale, r.replayed
+        "  datalink: {} sent, {} delivered, {} dropped, {} corrupted; receivers accepted {}, rejected {} corrupt, {} bad MAC, {} unknown sender, {} stale, {} replayed",
+        l.sent,
+        l.delivered,
+        l.dropped,
+        l.corrupted,
+        r.accepted,
+        r.corrupt,
+        r.bad_mac,
+        r.unknown_sender,
+        r.stale,
+        r.replayed
     );
     for note in &s.notes {
         let _ = writeln!(o, "  note: {note}");

@@ -5,12 +5,18 @@
 //! (sender, then receiver), so a run is reproducible. A delayed message arrives `1 + delay +
 //! jitter` ticks after it was sent, `jitter` uniform in `0..=jitter_ticks`: messages may arrive
 //! out of order, and the receiving tracker drops the older one as a replay (it counts it). A
-//! corrupted message has one random bit flipped; the receiver's checksum rejects it.
+//! corrupted message has one random bit flipped; the receiver's checksum rejects it (counted
+//! `corrupt`; a flip the CRC-32 missed would fail the authentication tag, `bad_mac`).
+//!
+//! Every message is sealed under the run's mission key ([`LinkConfig::mission_key`]): the
+//! scenario's `datalink.key_hex`, or else a key derived from the seed. Either is a
+//! simulation's key, known to whoever holds the scenario or the seed; a real mission loads a
+//! key generated for it alone from a file provisioned on each flight computer.
 
-use firetrack_core::link::WIRE_LEN;
-use serde::{Deserialize, Serialize};
+use firetrack_core::link::{KEY_LEN, Key, WIRE_LEN};
+use serde::{Deserialize, Deserializer, Serialize};
 
-use super::rng::SplitMix64;
+use super::rng::{SplitMix64, Stream};
 
 /// The datalink's faults.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -24,6 +30,52 @@ pub struct LinkConfig {
     pub jitter_ticks: u32,
     /// Probability that a delivered message has one bit flipped, in [0, 1].
     pub corrupt_rate: f64,
+    /// The mission key, 64 hex digits; left out: derived from the seed. Never written out
+    /// (`summary.json`, `scenario show` and `Debug` leave it out).
+    #[serde(skip_serializing)]
+    pub key_hex: Option<KeyHex>,
+}
+
+/// A mission key as the scenario file gives it: 32 bytes in 64 hex digits.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct KeyHex(pub [u8; KEY_LEN]);
+
+impl core::fmt::Debug for KeyHex {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("KeyHex(..)")
+    }
+}
+
+impl std::str::FromStr for KeyHex {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let digits = text.as_bytes();
+        if digits.len() != 2 * KEY_LEN {
+            return Err(format!(
+                "`datalink.key_hex` must be {} hex digits ({KEY_LEN} bytes), found {} characters",
+                2 * KEY_LEN,
+                text.chars().count()
+            ));
+        }
+        let mut key = [0u8; KEY_LEN];
+        for (k, (byte, pair)) in key.iter_mut().zip(digits.chunks(2)).enumerate() {
+            let pair = std::str::from_utf8(pair).ok().and_then(|p| u8::from_str_radix(p, 16).ok());
+            *byte = pair.ok_or_else(|| {
+                format!(
+                    "`datalink.key_hex` has a character that is not a hex digit near position {}",
+                    2 * k + 1
+                )
+            })?;
+        }
+        Ok(Self(key))
+    }
+}
+
+impl<'de> Deserialize<'de> for KeyHex {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d)?.parse().map_err(serde::de::Error::custom)
+    }
 }
 
 impl LinkConfig {
@@ -50,6 +102,27 @@ impl LinkConfig {
             return Err((field, format!("must be at most {MAX_LATENESS_TICKS} ticks")));
         }
         Ok(())
+    }
+}
+
+impl LinkConfig {
+    /// The bytes of the run's mission key: `key_hex`, or else drawn from the seed's
+    /// mission-key stream.
+    pub fn key_bytes(&self, seed: u64) -> [u8; KEY_LEN] {
+        if let Some(KeyHex(bytes)) = self.key_hex {
+            return bytes;
+        }
+        let mut rng = SplitMix64::stream(seed, Stream::MissionKey);
+        let mut key = [0u8; KEY_LEN];
+        for chunk in key.chunks_mut(8) {
+            chunk.copy_from_slice(&rng.next_u64().to_le_bytes());
+        }
+        key
+    }
+
+    /// The run's mission key, every flight computer's.
+    pub fn mission_key(&self, seed: u64) -> Key {
+        Key::new(&self.key_bytes(seed))
     }
 }
 
@@ -179,7 +252,8 @@ mod tests {
 
     #[test]
     fn faults_are_counted_and_reproducible() {
-        let cfg = LinkConfig { drop_rate: 0.3, delay_ticks: 1, jitter_ticks: 2, corrupt_rate: 0.2 };
+        let cfg =
+            LinkConfig { drop_rate: 0.3, delay_ticks: 1, jitter_ticks: 2, corrupt_rate: 0.2, key_hex: None };
         let run = || {
             let mut l = Datalink::new(cfg, SplitMix64::new(9));
             let mut got = Vec::new();
@@ -201,6 +275,27 @@ mod tests {
         assert_eq!(stats.delivered + stats.undelivered + stats.dropped, stats.addressed);
         assert!(a.iter().all(|(_, _, flipped)| *flipped <= 1));
         assert!(stats.corrupted > 80, "{stats:?}");
+    }
+
+    #[test]
+    fn the_key_is_the_files_or_the_seeds_and_never_printed() {
+        let seeded = LinkConfig::default();
+        assert_eq!(seeded.key_bytes(1), seeded.key_bytes(1));
+        assert_ne!(seeded.key_bytes(1), seeded.key_bytes(2));
+        let hex = "00112233445566778899aabbccddeeff00112233445566778899AABBCCDDEEFF";
+        let given = LinkConfig { key_hex: Some(hex.parse().unwrap()), ..LinkConfig::default() };
+        assert_eq!(given.key_bytes(1)[..4], [0x00, 0x11, 0x22, 0x33]);
+        assert_eq!(given.key_bytes(1), given.key_bytes(2), "a given key ignores the seed");
+        assert_eq!(given.key_bytes(1)[31], 0xff);
+        assert!(!format!("{given:?}").to_lowercase().contains("aabbcc"));
+        let json = serde_json::to_string(&given).unwrap();
+        assert!(!json.contains("key"), "{json}");
+        let short = "abc".parse::<KeyHex>().unwrap_err();
+        assert!(short.contains("64 hex digits") && short.contains("found 3"), "{short}");
+        let bad = format!("{}zz", &hex[..62]).parse::<KeyHex>().unwrap_err();
+        assert!(bad.contains("not a hex digit near position 63"), "{bad}");
+        let wide = format!("{}é", &hex[..62]);
+        assert!(wide.parse::<KeyHex>().is_err(), "a 2-byte character is not two digits");
     }
 
     #[test]

@@ -257,6 +257,7 @@ impl<W: Write + Seek> McapLog<W> {
             link: LinkMsg {
                 accepted: r.link.accepted,
                 corrupt: r.link.corrupt,
+                bad_mac: r.link.bad_mac,
                 stale: r.link.stale,
                 replayed: r.link.replayed,
                 unknown_sender: r.link.unknown_sender,
@@ -425,6 +426,7 @@ struct PlanMsg {
 struct LinkMsg {
     accepted: u32,
     corrupt: u32,
+    bad_mac: u32,
     stale: u32,
     replayed: u32,
     unknown_sender: u32,

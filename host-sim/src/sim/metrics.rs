@@ -298,8 +298,10 @@ pub struct RetrainStats {
 pub struct ReceivedCounts {
     /// Messages accepted.
     pub accepted: u32,
-    /// Dropped as corrupt.
+    /// Dropped as corrupt (checksum or format).
     pub corrupt: u32,
+    /// Dropped: intact, but not sealed under the mission key (forged).
+    pub bad_mac: u32,
     /// Dropped as stale or from the future.
     pub stale: u32,
     /// Dropped as replays (not newer than the last accepted from that sender).
@@ -313,6 +315,7 @@ impl From<LinkCounts> for ReceivedCounts {
         Self {
             accepted: c.accepted,
             corrupt: c.corrupt,
+            bad_mac: c.bad_mac,
             stale: c.stale,
             replayed: c.replayed,
             unknown_sender: c.unknown_sender,
@@ -324,6 +327,7 @@ impl ReceivedCounts {
     fn merge(&mut self, o: &Self) {
         self.accepted += o.accepted;
         self.corrupt += o.corrupt;
+        self.bad_mac += o.bad_mac;
         self.stale += o.stale;
         self.replayed += o.replayed;
         self.unknown_sender += o.unknown_sender;

@@ -308,11 +308,12 @@ pub fn run(
     let model = Model::new(setup.flight.uav.limits, setup.flight.uav.dt_s).map_err(|e| e.to_string())?;
     let footprint = setup.flight.camera.footprint().map_err(|e| e.to_string())?;
     let limits = *model.limits();
+    let key = setup.datalink.mission_key(setup.seed);
     let mut uavs = Vec::with_capacity(n);
     for (k, u) in setup.uavs.iter().enumerate() {
         let seed = SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64();
-        let pilot =
-            Pilot::new(u.policy, &setup.flight, k as u8, seed).map_err(|e| format!("uav{}: {e}", k + 1))?;
+        let pilot = Pilot::new(u.policy, &setup.flight, &key, k as u8, seed)
+            .map_err(|e| format!("uav{}: {e}", k + 1))?;
         uavs.push(Uav {
             pilot,
             state: u.start,
@@ -330,7 +331,8 @@ pub fn run(
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
     let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
-    let mut scorer = prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), 0, twin_seed)?;
+    let mut scorer =
+        prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), &key, 0, twin_seed)?;
     // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
     if setup.record_inputs
         && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
@@ -342,7 +344,7 @@ pub fn run(
     }
     let mut recorder = setup
         .record_inputs
-        .then(|| recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), twin_seed));
+        .then(|| recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), twin_seed, &key));
     let mut timings = LoopTimings::default();
     let mut notes = Vec::new();
     let mut step_n = 0u64;

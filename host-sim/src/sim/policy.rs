@@ -20,7 +20,7 @@
 
 use firetrack_core::Vec2;
 use firetrack_core::config::{Config, Form};
-use firetrack_core::link::{Message, WIRE_LEN};
+use firetrack_core::link::{Key, Message, WIRE_LEN};
 use firetrack_core::tracker::{Error, Mode, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, GRAVITY_M_S2, Model, State};
 use serde::{Deserialize, Serialize};
@@ -82,20 +82,28 @@ impl Policy {
 pub struct Pilot {
     policy: Policy,
     computer: Box<Computer>,
+    /// The mission key, to re-seal a baseline's broadcast.
+    key: Key,
     model: Model,
     horizon: usize,
 }
 
 impl Pilot {
-    /// The flight computer of UAV `id` under `policy`.
+    /// The flight computer of UAV `id` under `policy`, in the mission sealed under `key`.
     ///
     /// # Errors
     /// The tracker's configuration error.
-    pub fn new(policy: Policy, base: &Config, id: u8, seed: u64) -> Result<Self, firetrack_core::Error> {
+    pub fn new(
+        policy: Policy,
+        base: &Config,
+        key: &Key,
+        id: u8,
+        seed: u64,
+    ) -> Result<Self, firetrack_core::Error> {
         let cfg = policy.config(base);
         let model = Model::new(cfg.uav.limits, cfg.uav.dt_s)?;
-        let computer = Box::new(Computer::new(&cfg, id, seed)?);
-        Ok(Self { policy, computer, model, horizon: cfg.planner.horizon_steps as usize })
+        let computer = Box::new(Computer::new(&cfg, key, id, seed)?);
+        Ok(Self { policy, computer, key: key.clone(), model, horizon: cfg.planner.horizon_steps as usize })
     }
 
     /// The policy.
@@ -133,7 +141,7 @@ impl Pilot {
             out.plan.positions[j] = s.position;
         }
         out.report.plan = None;
-        out.message = rebroadcast(&out.message, out.plan.positions());
+        out.message = rebroadcast(&out.message, out.plan.positions(), &self.key);
         Ok(out)
     }
 
@@ -200,15 +208,15 @@ fn bank_toward(heading: f32, desired: f32, bank_max: f32) -> f32 {
     (BANK_GAIN * e).clamp(-bank_max, bank_max)
 }
 
-/// The tracker's broadcast with its plan replaced by `positions` (re-sealed).
-fn rebroadcast(message: &[u8; WIRE_LEN], positions: &[Vec2]) -> [u8; WIRE_LEN] {
-    let Ok(mut msg) = Message::decode(message) else { return *message };
+/// The tracker's broadcast with its plan replaced by `positions` (re-sealed under `key`).
+fn rebroadcast(message: &[u8; WIRE_LEN], positions: &[Vec2], key: &Key) -> [u8; WIRE_LEN] {
+    let Ok(mut msg) = Message::decode(message, key) else { return *message };
     msg.plan = [Vec2::ZERO; firetrack_core::link::PLAN_LEN];
     for (dst, p) in msg.plan.iter_mut().zip(positions) {
         *dst = *p;
     }
     msg.plan_len = positions.len().min(firetrack_core::link::PLAN_LEN) as u8;
-    msg.encode()
+    msg.encode(key)
 }
 
 #[cfg(test)]
@@ -238,9 +246,10 @@ mod tests {
     #[test]
     fn rebroadcast_keeps_the_message_valid() {
         let state = State { position: Vec2::new(1.0, 2.0), speed_m_s: 18.0, heading_rad: 0.0 };
-        let wire = Message::new(1, 5, 1000, state).encode();
+        let key = Key::new(&[9; firetrack_core::link::KEY_LEN]);
+        let wire = Message::new(1, 5, 1000, state).encode(&key);
         let path = [Vec2::new(10.0, 0.0), Vec2::new(20.0, 0.0)];
-        let back = Message::decode(&rebroadcast(&wire, &path)).unwrap();
+        let back = Message::decode(&rebroadcast(&wire, &path, &key), &key).unwrap();
         assert_eq!((back.sender, back.sequence, back.plan()), (1, 5, &path[..]));
     }
 }

@@ -3,6 +3,7 @@
 //! the firmware replays without allocation and compares bit for bit.
 
 use firetrack_core::config::Config;
+use firetrack_core::link::Key;
 use firetrack_core::record::{HEADER_LEN, Header, Writer, fingerprint};
 use firetrack_core::tracker::{TickInput, TickOutput};
 
@@ -17,9 +18,10 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recording of team member 0 flying `cfg` with predictor seed `seed`.
-    pub fn new(cfg: &Config, seed: u64) -> Self {
-        let header = Header { id: 0, config: fingerprint(cfg), seed };
+    /// A recording of team member 0 flying `cfg` with predictor seed `seed`, its messages
+    /// sealed under `key` (the recording names the key by its id; it does not carry it).
+    pub fn new(cfg: &Config, seed: u64, key: &Key) -> Self {
+        let header = Header { id: 0, config: fingerprint(cfg), seed, key_id: key.id() };
         Self { header, bytes: header.encode().to_vec(), scratch: vec![0; MAX_TICK_BYTES] }
     }
 

@@ -21,6 +21,8 @@ pub enum Stream {
     Datalink,
     /// The seed handed to UAV `k`'s tracker (its predictor's initialisation).
     Tracker(usize),
+    /// The mission key of a run that names none (a simulation's key, not a secret).
+    MissionKey,
 }
 
 impl Stream {
@@ -29,6 +31,7 @@ impl Stream {
             Self::Camera(k) => 0x1000 + k as u64,
             Self::Datalink => 0x2000,
             Self::Tracker(k) => 0x3000 + k as u64,
+            Self::MissionKey => 0x4000,
         }
     }
 }

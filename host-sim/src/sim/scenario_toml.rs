@@ -20,6 +20,7 @@
 //! delay_ticks = 0
 //! jitter_ticks = 0
 //! corrupt_rate = 0.0
+//! # key_hex = "…64 hex digits…"  # the mission key; left out: derived from the seed (never printed)
 //!
 //! [[uav]]
 //! x_m = 4000.0

@@ -75,10 +75,13 @@ pub struct ScenarioInfo {
 }
 
 /// The datalink: its faults, what it did, what the receivers made of it.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct DatalinkInfo {
-    /// The faults configured.
+    /// The faults configured (the mission key is never written out).
     pub config: LinkConfig,
+    /// The mission key's id ([`firetrack_core::link::Key::id`], 16 hex digits): names the key
+    /// without revealing it, as a recording of the run does.
+    pub key_id: String,
     /// What the link did.
     pub link: LinkStats,
     /// What the receivers accepted and dropped, summed over the team.
@@ -149,7 +152,12 @@ impl Summary {
             real_time_factor: sim_time_s / wall_time_s.max(1e-9),
             metrics: outcome.team.clone(),
             uavs: outcome.uavs.clone(),
-            datalink: DatalinkInfo { config: setup.datalink, link: outcome.link, received: outcome.received },
+            datalink: DatalinkInfo {
+                config: setup.datalink,
+                key_id: format!("{:016x}", setup.datalink.mission_key(setup.seed).id()),
+                link: outcome.link,
+                received: outcome.received,
+            },
             notes: outcome.notes.clone(),
             timings,
         }
