@@ -26,8 +26,8 @@
 //! that a receiver tells a message damaged in transit ([`DecodeError::Checksum`], counted
 //! *corrupt*) from one that arrived intact but was not sealed under its key
 //! ([`DecodeError::Mac`], counted as a forgery), for four bytes and a table lookup per byte.
-//! 128 bits of tag is what RFC 2104 §5 allows truncation to; a forger's chance per attempt
-//! is 2⁻¹²⁸. The tag is compared in constant time (`hmac`'s `verify_truncated_left`).
+//! The tag is half of the hash, the shortest RFC 2104 §5 recommends: a forger's chance per
+//! attempt is 2⁻¹²⁸. It is compared in constant time (`hmac`'s `verify_truncated_left`).
 //!
 //! Decoding checks everything and returns a typed [`DecodeError`]; a message is never half
 //! trusted. Whether the sender belongs to the team, and replay protection (a sequence number

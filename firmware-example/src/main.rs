@@ -3,9 +3,10 @@
 //! Runs the fixed sequence of `firetrack_tests::parity` (UAV model, footprint, planning) through
 //! `firetrack-core` and prints its results over semihosting, in the same text form the host
 //! produces, so the integration test can compare them bit for bit. Then prints instruction
-//! counts (SysTick under `-icount shift=0`: repeatable run after run) of one UAV-model step and
-//! of each planning tick, the flash and static RAM it occupies (from the linker's symbols) and
-//! the stack it used (painted window), and exits with status 0, or 1 when anything failed.
+//! counts (SysTick under `-icount shift=0`: repeatable run after run) of one UAV-model step,
+//! of each planning tick and of sealing and checking one datalink message, the flash and
+//! static RAM it occupies (from the linker's symbols) and the stack it used (painted window),
+//! and exits with status 0, or 1 when anything failed.
 #![no_std]
 #![no_main]
 
@@ -104,6 +105,7 @@ fn run() -> Result<(), core::fmt::Error> {
         t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
     )?;
     time_planning(&mut out, overhead)?;
+    time_link(&mut out, overhead)?;
     replay(&mut out, overhead)?;
     syst.disable_counter();
 
@@ -158,6 +160,39 @@ fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     Ok(())
 }
 
+/// Instruction counts of sealing one full datalink message and of checking it: genuine,
+/// forged (sealed under another key: the whole tag is computed, then refused) and corrupted
+/// (refused by the CRC before the tag).
+fn time_link(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+    use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
+
+    let key = Key::new(&firetrack_tests::link::REPLAY_KEY);
+    let msg = firetrack_tests::link::timed_message();
+    let mut wire = [0u8; WIRE_LEN];
+    let t = ticks(|| wire = black_box(&msg).encode(black_box(&key)));
+    writeln!(out, "timing link_seal_instructions {}", t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK)?;
+    let forged = msg.encode(&Key::new(&[0; KEY_LEN]));
+    let mut corrupt = wire;
+    if let Some(b) = corrupt.get_mut(100) {
+        *b ^= 1;
+    }
+    for (name, bytes, accept) in
+        [("check", &wire, true), ("check_forged", &forged, false), ("check_corrupt", &corrupt, false)]
+    {
+        let mut accepted = false;
+        let t = ticks(|| accepted = Message::decode(black_box(bytes), black_box(&key)).is_ok());
+        if accepted != accept {
+            return writeln!(out, "link error {name}");
+        }
+        writeln!(
+            out,
+            "timing link_{name}_instructions {}",
+            t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
+        )?;
+    }
+    Ok(())
+}
+
 /// The host's recording of one tracker's ticks (see `build.rs`); empty when none was given.
 static RECORDING: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/recording.bin"));
 
@@ -175,12 +210,16 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         return writeln!(out, "replay none");
     }
     let cfg = Config::default();
+    let key = firetrack_core::link::Key::new(&firetrack_tests::link::REPLAY_KEY);
     let mut reader = Reader::new(RECORDING).map_err(|_| core::fmt::Error)?;
     if reader.header.config != record::fingerprint(&cfg) {
         return writeln!(out, "replay error config fingerprint {:08x}", reader.header.config);
     }
+    if !reader.header.sealed_under(&key) {
+        return writeln!(out, "replay error key id {:016x}", reader.header.key_id);
+    }
     let mut tracker: Tracker =
-        Tracker::new(&cfg, reader.header.id, reader.header.seed).map_err(|_| core::fmt::Error)?;
+        Tracker::new(&cfg, &key, reader.header.id, reader.header.seed).map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
     // Per tick: (mode, and whether it ran a training slice; instructions).
     let mut counts = [(0u8, 0u32); MAX_TICKS];

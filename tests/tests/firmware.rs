@@ -8,7 +8,7 @@
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
-use firetrack_core::link::Message;
+use firetrack_core::link::{Key, Message};
 use firetrack_core::map::Line;
 use firetrack_core::record::{Header, Writer, fingerprint};
 use firetrack_core::tracker::{Mode, TickInput, Tracker};
@@ -33,11 +33,13 @@ const TICKS_END: u32 = 480;
 
 fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     let cfg = Config::default();
-    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, 0, 2024).unwrap());
+    let key = Key::new(&firetrack_tests::link::REPLAY_KEY);
+    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 2024).unwrap());
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
     let fp = cfg.camera.footprint().unwrap();
     let mut buf = vec![0u8; 16 << 20];
-    let mut w = Writer::new(&mut buf, &Header { id: 0, config: fingerprint(&cfg), seed: 2024 });
+    let header = Header { id: 0, config: fingerprint(&cfg), seed: 2024, key_id: key.id() };
+    let mut w = Writer::new(&mut buf, &header);
     let centre = Vec2::new(3000.0, 3000.0);
     let truth = |t: f32| -> Vec<Vec2> {
         (0..400)
@@ -76,7 +78,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
         for (j, p) in msg.plan.iter_mut().take(10).enumerate() {
             *p = mate.position + Vec2::new(16.0 * j as f32, 0.0);
         }
-        let messages = [msg.encode()];
+        let messages = [msg.encode(&key)];
         if t == 420 {
             let ahead = view.to_ground(Vec2::new(80.0, 0.0));
             let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
@@ -98,6 +100,8 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
             initial_front: (t == 300).then_some(&initial[..]),
         };
         let out = tracker.step(&input).unwrap();
+        // Every teammate message is authenticated and taken.
+        assert_eq!(out.report.link.accepted, t - 299, "tick {t}: {:?}", out.report.link);
         w.push(&input, &out);
         setpoints.tick(now, cfg.uav.dt_s, &state, out.control);
         modes.push(out.report.mode);
@@ -290,8 +294,23 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     assert!(hi <= 20_000_000, "planning step took {hi} instructions");
     assert!(hi as f64 / lo as f64 <= 1.01, "planning steps vary: {lo}..{hi}");
 
+    // Sealing and checking one full message (HMAC-SHA256 over 552 bytes, CRC-32 over 568).
+    let link = |t: &str, what: &str| -> u32 {
+        value_after(t, what).first().and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("no {what}: {t}"))
+    };
+    for what in ["link_seal_instructions", "link_check_instructions", "link_check_forged_instructions"] {
+        let n = link(&first, what);
+        assert!(n > 1_000 && n < 500_000, "{what} {n}");
+    }
+    assert!(
+        link(&first, "link_check_corrupt_instructions") < link(&first, "link_check_forged_instructions") / 4
+    );
+
     let (code, second) = run_qemu(&elf, Board::M4);
     assert_eq!(code, 0);
+    for what in ["link_seal_instructions", "link_check_instructions", "link_check_forged_instructions"] {
+        assert_eq!(link(&first, what), link(&second, what), "{what} differs between runs");
+    }
     assert_eq!(
         value_after(&first, "uav_step_instructions"),
         value_after(&second, "uav_step_instructions"),
