@@ -6,7 +6,7 @@
 //! jitter` ticks after it was sent, `jitter` uniform in `0..=jitter_ticks`: messages may arrive
 //! out of order, and the receiving tracker drops the older one as a replay (it counts it). A
 //! corrupted message has one random bit flipped; the receiver's checksum rejects it (counted
-//! `corrupt`; a flip the CRC-32 missed would fail the authentication tag, `bad_mac`).
+//! `corrupt`: CRC-32 catches every single-bit error, before the authentication tag is checked).
 //!
 //! Every message is sealed under the run's mission key ([`LinkConfig::mission_key`]): the
 //! scenario's `datalink.key_hex`, or else a key derived from the seed. Either is a
