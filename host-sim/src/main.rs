@@ -36,6 +36,15 @@ enum Command {
     /// Fly a team of UAVs over a fire, each with its own flight computer: metrics in
     /// summary.json, an MCAP log for Foxglove, trajectory and control plots.
     Simulate(Box<cli::simulate::SimulateArgs>),
+    /// Make a whole MCAP file of what a cut-off log holds (a run stopped by a second Ctrl-C
+    /// leaves one as `.tmp-…-run.mcap`): every message of every complete chunk.
+    Recover {
+        /// The cut-off MCAP file.
+        partial: PathBuf,
+        /// The MCAP file to write.
+        #[arg(long, value_name = "FILE.mcap")]
+        out: PathBuf,
+    },
     /// Built-in scenarios as scenario files (TOML) for `simulate --config`.
     Scenario {
         #[command(subcommand)]
@@ -56,7 +65,7 @@ enum ConfigAction {
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(message) => {
             eprintln!("firetrack: {message}");
             ExitCode::FAILURE
@@ -64,8 +73,8 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<(), String> {
-    match cli.command {
+fn run(cli: Cli) -> Result<ExitCode, String> {
+    let done = match cli.command {
         Command::Config { action: ConfigAction::Defaults } => {
             let text = firetrack_sim::config::to_toml(&Config::default()).map_err(|e| e.to_string())?;
             print!("{text}");
@@ -83,8 +92,10 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Fire { command } => cli::fire::run(*command),
-        Command::Simulate(args) => cli::simulate::run(*args),
+        Command::Simulate(args) => return cli::simulate::run(*args),
+        Command::Recover { partial, out } => cli::simulate::recover(&partial, &out),
         Command::Scenario { command } => cli::scenario::run(command),
         Command::PredictEval(args) => cli::predict_eval::run(*args),
-    }
+    };
+    done.map(|()| ExitCode::SUCCESS)
 }

@@ -4,6 +4,8 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Instant;
 
 use clap::builder::PossibleValuesParser;
@@ -13,13 +15,13 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
-use firetrack_sim::sim::mcap_out::McapLog;
+use firetrack_sim::sim::mcap_out::{self, McapLog};
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::summary::{Summary, Timings};
+use firetrack_sim::sim::summary::{self, Summary, Timings};
 use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
-use firetrack_sim::sim::{self, Observer, Outcome, Setup};
+use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
 
 use super::interfaces::{InterfaceArgs, Interfaces};
 use super::output::{Staged, commit_all};
@@ -124,8 +126,48 @@ impl Outputs {
     }
 }
 
-/// Runs `simulate`.
-pub fn run(args: SimulateArgs) -> Result<(), String> {
+/// Interrupts (Ctrl-C, SIGTERM, SIGHUP) received since the simulation loop started.
+static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
+
+/// Exit status of an interrupted run: 128 + SIGINT, what a shell reports for Ctrl-C.
+const INTERRUPTED_EXIT: u8 = 130;
+
+/// From now on the first interrupt stops the run at the next tick boundary (the outputs are
+/// finished as for a complete run); a second one exits at once, leaving the log so far in
+/// `partial_log`, whose every complete chunk reads back.
+fn catch_interrupts(partial_log: &Path) -> Result<(), String> {
+    let partial_log = partial_log.display().to_string();
+    ctrlc::set_handler(move || {
+        if INTERRUPTS.fetch_add(1, Ordering::SeqCst) == 0 {
+            eprintln!(
+                "\nfiretrack: interrupted: finishing the outputs after this tick (interrupt again to stop at once)"
+            );
+        } else {
+            eprintln!(
+                "\nfiretrack: interrupted again: stopped at once; the log so far is {partial_log} (`firetrack recover {partial_log} --out FILE` makes it whole)"
+            );
+            std::process::exit(i32::from(INTERRUPTED_EXIT));
+        }
+    })
+    .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
+}
+
+/// The run's observers, stopped by an interrupt.
+struct Interruptible<'a>(&'a mut dyn Observer);
+
+impl Observer for Interruptible<'_> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        self.0.tick(tick)
+    }
+
+    fn stop_requested(&self) -> bool {
+        INTERRUPTS.load(Ordering::SeqCst) > 0 || self.0.stop_requested()
+    }
+}
+
+/// Runs `simulate`: success, or [`INTERRUPTED_EXIT`] for a run stopped by an interrupt (its
+/// outputs written all the same).
+pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let wall = Instant::now();
     let file = match &args.config {
         Some(p) => scenario_toml::load(p)?,
@@ -181,7 +223,9 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
     }
     let mut both = Both(&mut log, interfaces.observer());
-    let outcome = sim::run(&setup, &mut truth, &mut both as &mut dyn Observer, &mut progress)?;
+    catch_interrupts(out.mcap.path())?;
+    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)?;
+    let interrupted = outcome.ticks < ticks;
     let t = Instant::now();
     let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
     w.flush().map_err(|e| out.mcap.failed(&e))?;
@@ -189,10 +233,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     bar.finish_and_clear();
 
     let t = Instant::now();
-    let plots = if args.no_plots { Vec::new() } else { draw_plots(&setup, &outcome, &mut truth, &out.dir)? };
+    // An interrupted run's user is waiting: no plots (they take seconds).
+    let plots = if args.no_plots || interrupted {
+        Vec::new()
+    } else {
+        draw_plots(&setup, &outcome, &mut truth, &out.dir)?
+    };
     let plots_s = t.elapsed().as_secs_f64();
 
-    let simulated_s = setup.end_s - setup.start_s;
+    let simulated_s = summary::simulated_s(&setup, &outcome);
     let wall_s = wall.elapsed().as_secs_f64();
     let timings = Timings {
         fire_s: resolved.fire_s,
@@ -228,7 +277,40 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         staged.commit()?;
         written.push(line);
     }
-    print_report(&setup, &summary, &written)
+    print_report(&setup, &summary, &written)?;
+    if interrupted {
+        eprintln!(
+            "firetrack: interrupted at {} s: the outputs above cover the run to there; plots skipped",
+            format_time_s(setup.start_s + summary.sim_time_s)
+        );
+        return Ok(ExitCode::from(INTERRUPTED_EXIT));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.
+pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
+    let staged = Staged::new("--out", out)?;
+    let bytes = std::fs::read(partial).map_err(|e| format!("{}: {e}", partial.display()))?;
+    let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
+    let (mut w, found) = mcap_out::recover(&bytes, BufWriter::new(f))
+        .map_err(|e| format!("{}: {e}", partial.display()))?;
+    w.flush().map_err(|e| staged.failed(&e))?;
+    staged.commit()?;
+    let until = found
+        .last_log_time_ns
+        .map_or_else(String::new, |t| format!(", to t = {} s", format_time_s(t as f64 / 1e9)));
+    let end = match &found.cut_off {
+        Some(why) => format!("; the rest is cut off ({why})"),
+        None => "; nothing was cut off".to_owned(),
+    };
+    println!(
+        "wrote {}: {} messages of {}{until}{end}",
+        out.display(),
+        found.messages,
+        partial.display()
+    );
+    Ok(())
 }
 
 fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), String> {
@@ -242,11 +324,12 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     };
     let _ = writeln!(
         o,
-        "{}: {} UAV(s) ({policies}), {} … {} s, seed {}: {} ticks in {:.2} s wall (real-time factor {:.0})",
+        "{}: {} UAV(s) ({policies}), {} … {} s{}, seed {}: {} ticks in {:.2} s wall (real-time factor {:.0})",
         setup.name,
         setup.uavs.len(),
         format_time_s(setup.start_s),
-        format_time_s(setup.end_s),
+        format_time_s(setup.start_s + s.sim_time_s),
+        if s.interrupted { format!(" (interrupted; planned to {} s)", format_time_s(setup.end_s)) } else { String::new() },
         setup.seed,
         s.scenario.ticks,
         s.wall_time_s,

@@ -18,6 +18,12 @@
 //! `K` is the UAV's number, 1-based. The scene goes out every 10 s rather than every tick to
 //! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (about 10 MB).
 //! Chunks are zstd-compressed (level 1, the fastest) on the calling thread. Coordinates are written to 0.1 m.
+//!
+//! A chunk holds whole ticks: it closes every [`CHUNK_INTERVAL_S`] of simulated time (or
+//! sooner at [`MAX_CHUNK_BYTES`]) and is flushed to the file at once, so a process killed
+//! mid-run leaves a file whose every complete chunk reads back (with
+//! `mcap::read::Options::IgnoreEndMagic`, or `firetrack recover`) — at most the last
+//! [`CHUNK_INTERVAL_S`] is lost.
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -32,6 +38,12 @@ use crate::plot;
 
 /// Time between two scene updates, s.
 pub const SCENE_INTERVAL_S: f64 = 10.0;
+
+/// Simulated time a chunk covers before it is closed and flushed to the file, s.
+pub const CHUNK_INTERVAL_S: f64 = 60.0;
+
+/// Uncompressed size at which a chunk closes early, bytes (a large team's minute).
+pub const MAX_CHUNK_BYTES: u64 = 1 << 20;
 
 /// The Foxglove schema the scene channels carry.
 pub const SCENE_UPDATE_SCHEMA: &str = include_str!("../../schemas/foxglove/SceneUpdate.json");
@@ -69,6 +81,7 @@ pub struct McapLog<W: Write + Seek> {
     uavs: Vec<UavChannels>,
     sequence: BTreeMap<u16, u32>,
     next_scene_s: Option<f64>,
+    next_flush_s: Option<f64>,
     freshness: f64,
     colours: Vec<Colour>,
     buf: Vec<u8>,
@@ -81,13 +94,7 @@ impl<W: Write + Seek> McapLog<W> {
     /// # Errors
     /// The MCAP writer's message.
     pub fn create(w: W, uavs: usize) -> Result<Self, String> {
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
-            .compression_threads(0)
-            .profile("")
-            .library(format!("firetrack {}", env!("CARGO_PKG_VERSION")));
-        let mut writer = options.create(w).map_err(err)?;
+        let mut writer = write_options().create(w).map_err(err)?;
         let scene = writer
             .add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())
             .map_err(err)?;
@@ -118,6 +125,7 @@ impl<W: Write + Seek> McapLog<W> {
             uavs: channels,
             sequence: BTreeMap::new(),
             next_scene_s: None,
+            next_flush_s: None,
             freshness: 0.0,
             colours,
             buf: Vec::with_capacity(1 << 16),
@@ -372,8 +380,65 @@ impl<W: Write + Seek> Observer for McapLog<W> {
             let base = self.next_scene_s.unwrap_or(tick.t_s);
             self.next_scene_s = Some(base + SCENE_INTERVAL_S);
         }
+        match self.next_flush_s {
+            None => self.next_flush_s = Some(tick.t_s + CHUNK_INTERVAL_S),
+            Some(t) if tick.t_s + 1e-9 >= t => {
+                self.writer.flush().map_err(err)?;
+                self.next_flush_s = Some(t + CHUNK_INTERVAL_S);
+            }
+            Some(_) => {}
+        }
         Ok(())
     }
+}
+
+fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(1)
+        .compression_threads(0)
+        .chunk_size(Some(MAX_CHUNK_BYTES))
+        .profile("")
+        .library(format!("firetrack {}", env!("CARGO_PKG_VERSION")))
+}
+
+/// What [`recover`] found in a cut-off log.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Recovered {
+    /// Messages copied.
+    pub messages: u64,
+    /// Log time of the last one, ns.
+    pub last_log_time_ns: Option<u64>,
+    /// Why reading stopped before the end of the data section, if it did (a cut-off chunk).
+    pub cut_off: Option<String>,
+}
+
+/// Copies every message that reads from `partial` — an MCAP file cut off anywhere, as a
+/// killed run leaves it — into a whole MCAP file on `w`, up to the first record that does not
+/// read.
+///
+/// # Errors
+/// `partial` does not start as an MCAP file, or writing fails.
+pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), String> {
+    let stream = mcap::MessageStream::new_with_options(partial, mcap::read::Options::IgnoreEndMagic.into())
+        .map_err(err)?;
+    let mut writer = write_options().create(w).map_err(err)?;
+    let mut found = Recovered { messages: 0, last_log_time_ns: None, cut_off: None };
+    for message in stream {
+        match message {
+            Ok(m) => {
+                writer.write(&m).map_err(err)?;
+                found.messages += 1;
+                found.last_log_time_ns = Some(m.log_time);
+            }
+            Err(e) => {
+                found.cut_off = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    writer.finish().map_err(err)?;
+    Ok((writer.into_inner(), found))
 }
 
 fn err(e: mcap::McapError) -> String {

@@ -201,6 +201,13 @@ pub trait Observer {
     /// # Errors
     /// A message that stops the run.
     fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String>;
+
+    /// Asked after every tick: `true` ends the run there, with the outcome of the ticks run so
+    /// far ([`Outcome::ticks`] then counts fewer than [`Setup::ticks`]). A Ctrl-C stops
+    /// `simulate` this way.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing.
@@ -260,7 +267,7 @@ pub struct Outcome {
     pub timings: LoopTimings,
     /// Problems that did not stop the run (e.g. a tracker refusing the initial front).
     pub notes: Vec<String>,
-    /// Ticks run.
+    /// Ticks run: [`Setup::ticks`], or fewer when the observer stopped the run.
     pub ticks: u64,
     /// UAV 1's recorded ticks, when [`Setup::record_inputs`] asked for them.
     pub recording: Option<Vec<u8>>,
@@ -349,6 +356,7 @@ pub fn run(
     let dt = f64::from(setup.flight.uav.dt_s);
     let started = Instant::now();
     let ticks = setup.ticks();
+    let mut ticks_run = 0;
 
     for index in 0..ticks {
         let t_s = setup.start_s + index as f64 * dt;
@@ -491,6 +499,10 @@ pub fn run(
         })?;
         timings.observer_s += t3.elapsed().as_secs_f64();
         progress(t_s);
+        ticks_run = index + 1;
+        if observer.stop_requested() {
+            break;
+        }
     }
     timings.loop_s = started.elapsed().as_secs_f64();
     timings.step_mean_s = if step_n > 0 { timings.trackers_s / step_n as f64 } else { 0.0 };
@@ -519,7 +531,7 @@ pub fn run(
         tracks,
         timings,
         notes,
-        ticks,
+        ticks: ticks_run,
         recording: recorder.map(recording::Recorder::finish),
     })
 }

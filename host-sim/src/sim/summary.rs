@@ -24,8 +24,11 @@ pub struct Summary {
     pub seed: u64,
     /// The team's policy (`mixed` when the UAVs fly different ones).
     pub policy: String,
-    /// Simulated time, s.
+    /// Simulated time, s: to the last tick run (`scenario.start_s + sim_time_s`).
     pub sim_time_s: f64,
+    /// The run was stopped (Ctrl-C) before `scenario.end_s`: the metrics cover
+    /// `scenario.ticks` ticks.
+    pub interrupted: bool,
     /// Wall time of the whole command, s (differs from run to run).
     pub wall_time_s: f64,
     /// Simulated seconds per wall second, the whole command (differs from run to run).
@@ -138,13 +141,15 @@ impl Summary {
         let mut policies = scenario.policies.clone();
         policies.dedup();
         let policy = if policies.len() == 1 { policies.swap_remove(0) } else { "mixed".to_owned() };
-        let sim_time_s = setup.end_s - setup.start_s;
+        let interrupted = outcome.ticks < setup.ticks();
+        let sim_time_s = simulated_s(setup, outcome);
         Self {
             firetrack: env!("CARGO_PKG_VERSION"),
             scenario,
             seed: setup.seed,
             policy,
             sim_time_s,
+            interrupted,
             wall_time_s,
             real_time_factor: sim_time_s / wall_time_s.max(1e-9),
             metrics: outcome.team.clone(),
@@ -153,5 +158,14 @@ impl Summary {
             notes: outcome.notes.clone(),
             timings,
         }
+    }
+}
+
+/// Simulated time from the first tick to the last one run, s.
+pub fn simulated_s(setup: &Setup, outcome: &Outcome) -> f64 {
+    if outcome.ticks < setup.ticks() {
+        outcome.ticks.saturating_sub(1) as f64 * f64::from(setup.flight.uav.dt_s)
+    } else {
+        setup.end_s - setup.start_s
     }
 }

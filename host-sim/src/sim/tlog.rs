@@ -114,6 +114,10 @@ impl Observer for Both<'_> {
         self.0.tick(tick)?;
         self.1.tick(tick)
     }
+
+    fn stop_requested(&self) -> bool {
+        self.0.stop_requested() || self.1.stop_requested()
+    }
 }
 
 /// The autopilot named on the command line.
