@@ -140,7 +140,7 @@ fn catch_interrupts(partial_log: &Path) -> Result<(), String> {
     ctrlc::set_handler(move || {
         if INTERRUPTS.fetch_add(1, Ordering::SeqCst) == 0 {
             eprintln!(
-                "\nfiretrack: interrupted: finishing the outputs after this tick (interrupt again to stop at once)"
+                "\nfiretrack: interrupted: stopping at the end of this tick to finish the outputs (interrupt again to stop at once)"
             );
         } else {
             eprintln!(
@@ -152,6 +152,11 @@ fn catch_interrupts(partial_log: &Path) -> Result<(), String> {
     .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
 }
 
+/// An interrupt has been received.
+fn interrupt_requested() -> bool {
+    INTERRUPTS.load(Ordering::SeqCst) > 0
+}
+
 /// The run's observers, stopped by an interrupt.
 struct Interruptible<'a>(&'a mut dyn Observer);
 
@@ -161,12 +166,12 @@ impl Observer for Interruptible<'_> {
     }
 
     fn stop_requested(&self) -> bool {
-        INTERRUPTS.load(Ordering::SeqCst) > 0 || self.0.stop_requested()
+        interrupt_requested() || self.0.stop_requested()
     }
 }
 
-/// Runs `simulate`: success, or [`INTERRUPTED_EXIT`] for a run stopped by an interrupt (its
-/// outputs written all the same).
+/// Runs `simulate`: success, or [`INTERRUPTED_EXIT`] after an interrupt (the outputs are
+/// written all the same: the run to where it stopped, the plots drawn until then).
 pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let wall = Instant::now();
     let file = match &args.config {
@@ -283,9 +288,10 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
             "firetrack: interrupted at {} s: the outputs above cover the run to there; plots skipped",
             format_time_s(setup.start_s + summary.sim_time_s)
         );
-        return Ok(ExitCode::from(INTERRUPTED_EXIT));
+    } else if interrupt_requested() && !args.no_plots {
+        eprintln!("firetrack: interrupted after the simulation: the plots not listed above were skipped");
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(if interrupt_requested() { ExitCode::from(INTERRUPTED_EXIT) } else { ExitCode::SUCCESS })
 }
 
 /// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.
@@ -293,8 +299,8 @@ pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     let staged = Staged::new("--out", out)?;
     let bytes = std::fs::read(partial).map_err(|e| format!("{}: {e}", partial.display()))?;
     let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
-    let (mut w, found) = mcap_out::recover(&bytes, BufWriter::new(f))
-        .map_err(|e| format!("{}: {e}", partial.display()))?;
+    let (mut w, found) =
+        mcap_out::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
     w.flush().map_err(|e| staged.failed(&e))?;
     staged.commit()?;
     let until = found
@@ -304,12 +310,7 @@ pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
         Some(why) => format!("; the rest is cut off ({why})"),
         None => "; nothing was cut off".to_owned(),
     };
-    println!(
-        "wrote {}: {} messages of {}{until}{end}",
-        out.display(),
-        found.messages,
-        partial.display()
-    );
+    println!("wrote {}: {} messages of {}{until}{end}", out.display(), found.messages, partial.display());
     Ok(())
 }
 
@@ -329,7 +330,11 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         setup.uavs.len(),
         format_time_s(setup.start_s),
         format_time_s(setup.start_s + s.sim_time_s),
-        if s.interrupted { format!(" (interrupted; planned to {} s)", format_time_s(setup.end_s)) } else { String::new() },
+        if s.interrupted {
+            format!(" (interrupted; planned to {} s)", format_time_s(setup.end_s))
+        } else {
+            String::new()
+        },
         setup.seed,
         s.scenario.ticks,
         s.wall_time_s,
@@ -396,6 +401,7 @@ pub fn windows(start_s: f64, end_s: f64) -> Vec<(f64, f64)> {
     bounds.windows(2).map(|w| (w[0], w[1])).filter(|(a, b)| b > a).collect()
 }
 
+/// The plots, as many as are drawn before an interrupt.
 fn draw_plots(
     setup: &Setup,
     outcome: &Outcome,
@@ -411,6 +417,9 @@ fn draw_plots(
         extent = ((extent.0.0.min(x), extent.0.1.min(y)), (extent.1.0.max(x), extent.1.1.max(y)));
     }
     for (t0, t1) in windows(setup.start_s, setup.end_s) {
+        if interrupt_requested() {
+            return Ok(out);
+        }
         let front = truth.front_at(t1);
         let tracks: Vec<Track> = outcome
             .tracks
@@ -446,6 +455,9 @@ fn draw_plots(
     }
     let limits = setup.flight.uav.limits;
     for (k, track) in outcome.tracks.iter().enumerate() {
+        if interrupt_requested() {
+            return Ok(out);
+        }
         if track.is_empty() {
             continue;
         }
