@@ -6,6 +6,7 @@ use std::io::{BufWriter, IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
 use clap::builder::PossibleValuesParser;
@@ -132,24 +133,39 @@ static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
 /// Exit status of an interrupted run: 128 + SIGINT, what a shell reports for Ctrl-C.
 const INTERRUPTED_EXIT: u8 = 130;
 
+/// The log of the run in progress, named when a second interrupt leaves it cut off.
+static PARTIAL_LOG: Mutex<String> = Mutex::new(String::new());
+
 /// From now on the first interrupt stops the run at the next tick boundary (the outputs are
 /// finished as for a complete run); a second one exits at once, leaving the log so far in
-/// `partial_log`, whose every complete chunk reads back.
+/// `partial_log`, whose every complete chunk reads back. The handler is installed once per
+/// process (a second run in it only names its own log).
 fn catch_interrupts(partial_log: &Path) -> Result<(), String> {
-    let partial_log = partial_log.display().to_string();
-    ctrlc::set_handler(move || {
-        if INTERRUPTS.fetch_add(1, Ordering::SeqCst) == 0 {
-            eprintln!(
-                "\nfiretrack: interrupted: stopping at the end of this tick to finish the outputs (interrupt again to stop at once)"
-            );
+    static HANDLER: OnceLock<Result<(), String>> = OnceLock::new();
+    if let Ok(mut name) = PARTIAL_LOG.lock() {
+        *name = partial_log.display().to_string();
+    }
+    HANDLER
+        .get_or_init(|| ctrlc::set_handler(on_interrupt).map_err(|e| format!("cannot catch Ctrl-C: {e}")))
+        .clone()
+}
+
+fn on_interrupt() {
+    if INTERRUPTS.fetch_add(1, Ordering::SeqCst) == 0 {
+        eprintln!(
+            "\nfiretrack: interrupted: stopping at the end of this tick to finish the outputs (interrupt again to stop at once)"
+        );
+    } else {
+        let log = PARTIAL_LOG.lock().map(|name| name.clone()).unwrap_or_default();
+        if log.is_empty() {
+            eprintln!("\nfiretrack: interrupted again: stopped at once");
         } else {
             eprintln!(
-                "\nfiretrack: interrupted again: stopped at once; the log so far is {partial_log} (`firetrack recover {partial_log} --out FILE` makes it whole)"
+                "\nfiretrack: interrupted again: stopped at once; the log so far is {log} (`firetrack recover {log} --out FILE` makes it whole)"
             );
-            std::process::exit(i32::from(INTERRUPTED_EXIT));
         }
-    })
-    .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
+        std::process::exit(i32::from(INTERRUPTED_EXIT));
+    }
 }
 
 /// An interrupt has been received.
@@ -278,6 +294,9 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     written.extend(plots.iter().map(|p| p.dest().display().to_string()));
     staged.extend(plots);
     commit_all(staged)?;
+    if let Ok(mut name) = PARTIAL_LOG.lock() {
+        name.clear();
+    }
     if let Some((staged, line)) = interfaces.finish()? {
         staged.commit()?;
         written.push(line);
