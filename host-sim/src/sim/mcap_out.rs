@@ -16,7 +16,7 @@
 //! [`super::map_out`] (`foxglove.LocationFix`, `foxglove.GeoJSON`) for Foxglove's Map panel.
 //!
 //! `K` is the UAV's number, 1-based. The scene goes out every 10 s rather than every tick to
-//! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (about 10 MB).
+//! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (16 MB).
 //! Chunks are zstd-compressed (level 1, the fastest) on the calling thread. Coordinates are written to 0.1 m.
 //!
 //! A chunk holds whole ticks: it closes every [`CHUNK_INTERVAL_S`] of simulated time (or
