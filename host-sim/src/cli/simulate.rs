@@ -4,6 +4,9 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
 use clap::builder::PossibleValuesParser;
@@ -13,13 +16,13 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
-use firetrack_sim::sim::mcap_out::McapLog;
+use firetrack_sim::sim::mcap_out::{self, McapLog};
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::summary::{Summary, Timings};
+use firetrack_sim::sim::summary::{self, Summary, Timings};
 use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
-use firetrack_sim::sim::{self, Observer, Outcome, Setup};
+use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
 
 use super::interfaces::{InterfaceArgs, Interfaces};
 use super::output::{Staged, commit_all};
@@ -124,8 +127,68 @@ impl Outputs {
     }
 }
 
-/// Runs `simulate`.
-pub fn run(args: SimulateArgs) -> Result<(), String> {
+/// Interrupts (Ctrl-C, SIGTERM, SIGHUP) received since the simulation loop started.
+static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
+
+/// Exit status of an interrupted run: 128 + SIGINT, what a shell reports for Ctrl-C.
+const INTERRUPTED_EXIT: u8 = 130;
+
+/// The log of the run in progress, named when a second interrupt leaves it cut off.
+static PARTIAL_LOG: Mutex<String> = Mutex::new(String::new());
+
+/// From now on the first interrupt stops the run at the next tick boundary (the outputs are
+/// finished as for a complete run); a second one exits at once, leaving the log so far in
+/// `partial_log`, whose every complete chunk reads back. The handler is installed once per
+/// process (a second run in it only names its own log).
+fn catch_interrupts(partial_log: &Path) -> Result<(), String> {
+    static HANDLER: OnceLock<Result<(), String>> = OnceLock::new();
+    if let Ok(mut name) = PARTIAL_LOG.lock() {
+        *name = partial_log.display().to_string();
+    }
+    HANDLER
+        .get_or_init(|| ctrlc::set_handler(on_interrupt).map_err(|e| format!("cannot catch Ctrl-C: {e}")))
+        .clone()
+}
+
+fn on_interrupt() {
+    if INTERRUPTS.fetch_add(1, Ordering::SeqCst) == 0 {
+        eprintln!(
+            "\nfiretrack: interrupted: stopping at the end of this tick to finish the outputs (interrupt again to stop at once)"
+        );
+    } else {
+        let log = PARTIAL_LOG.lock().map(|name| name.clone()).unwrap_or_default();
+        if log.is_empty() {
+            eprintln!("\nfiretrack: interrupted again: stopped at once");
+        } else {
+            eprintln!(
+                "\nfiretrack: interrupted again: stopped at once; the log so far is {log} (`firetrack recover {log} --out FILE` makes it whole)"
+            );
+        }
+        std::process::exit(i32::from(INTERRUPTED_EXIT));
+    }
+}
+
+/// An interrupt has been received.
+fn interrupt_requested() -> bool {
+    INTERRUPTS.load(Ordering::SeqCst) > 0
+}
+
+/// The run's observers, stopped by an interrupt.
+struct Interruptible<'a>(&'a mut dyn Observer);
+
+impl Observer for Interruptible<'_> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+        self.0.tick(tick)
+    }
+
+    fn stop_requested(&self) -> bool {
+        interrupt_requested() || self.0.stop_requested()
+    }
+}
+
+/// Runs `simulate`: success, or [`INTERRUPTED_EXIT`] after an interrupt (the outputs are
+/// written all the same: the run to where it stopped, the plots drawn until then).
+pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let wall = Instant::now();
     let file = match &args.config {
         Some(p) => scenario_toml::load(p)?,
@@ -181,7 +244,9 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
     }
     let mut both = Both(&mut log, interfaces.observer());
-    let outcome = sim::run(&setup, &mut truth, &mut both as &mut dyn Observer, &mut progress)?;
+    catch_interrupts(out.mcap.path())?;
+    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)?;
+    let interrupted = outcome.ticks < ticks;
     let t = Instant::now();
     let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
     w.flush().map_err(|e| out.mcap.failed(&e))?;
@@ -189,10 +254,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     bar.finish_and_clear();
 
     let t = Instant::now();
-    let plots = if args.no_plots { Vec::new() } else { draw_plots(&setup, &outcome, &mut truth, &out.dir)? };
+    // An interrupted run's user is waiting: no plots (they take seconds).
+    let plots = if args.no_plots || interrupted {
+        Vec::new()
+    } else {
+        draw_plots(&setup, &outcome, &mut truth, &out.dir)?
+    };
     let plots_s = t.elapsed().as_secs_f64();
 
-    let simulated_s = setup.end_s - setup.start_s;
+    let simulated_s = summary::simulated_s(&setup, &outcome);
     let wall_s = wall.elapsed().as_secs_f64();
     let timings = Timings {
         fire_s: resolved.fire_s,
@@ -224,11 +294,43 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     written.extend(plots.iter().map(|p| p.dest().display().to_string()));
     staged.extend(plots);
     commit_all(staged)?;
+    if let Ok(mut name) = PARTIAL_LOG.lock() {
+        name.clear();
+    }
     if let Some((staged, line)) = interfaces.finish()? {
         staged.commit()?;
         written.push(line);
     }
-    print_report(&setup, &summary, &written)
+    print_report(&setup, &summary, &written)?;
+    if interrupted {
+        eprintln!(
+            "firetrack: interrupted at {} s: the outputs above cover the run to there; plots skipped",
+            format_time_s(setup.start_s + summary.sim_time_s)
+        );
+    } else if interrupt_requested() && !args.no_plots {
+        eprintln!("firetrack: interrupted after the simulation: the plots not listed above were skipped");
+    }
+    Ok(if interrupt_requested() { ExitCode::from(INTERRUPTED_EXIT) } else { ExitCode::SUCCESS })
+}
+
+/// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.
+pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
+    let staged = Staged::new("--out", out)?;
+    let bytes = std::fs::read(partial).map_err(|e| format!("{}: {e}", partial.display()))?;
+    let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
+    let (mut w, found) =
+        mcap_out::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
+    w.flush().map_err(|e| staged.failed(&e))?;
+    staged.commit()?;
+    let until = found
+        .last_log_time_ns
+        .map_or_else(String::new, |t| format!(", to t = {} s", format_time_s(t as f64 / 1e9)));
+    let end = match &found.cut_off {
+        Some(why) => format!("; the rest is cut off ({why})"),
+        None => "; nothing was cut off".to_owned(),
+    };
+    println!("wrote {}: {} messages of {}{until}{end}", out.display(), found.messages, partial.display());
+    Ok(())
 }
 
 fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), String> {
@@ -242,11 +344,16 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     };
     let _ = writeln!(
         o,
-        "{}: {} UAV(s) ({policies}), {} … {} s, seed {}: {} ticks in {:.2} s wall (real-time factor {:.0})",
+        "{}: {} UAV(s) ({policies}), {} … {} s{}, seed {}: {} ticks in {:.2} s wall (real-time factor {:.0})",
         setup.name,
         setup.uavs.len(),
         format_time_s(setup.start_s),
-        format_time_s(setup.end_s),
+        format_time_s(setup.start_s + s.sim_time_s),
+        if s.interrupted {
+            format!(" (interrupted; planned to {} s)", format_time_s(setup.end_s))
+        } else {
+            String::new()
+        },
         setup.seed,
         s.scenario.ticks,
         s.wall_time_s,
@@ -322,6 +429,7 @@ pub fn windows(start_s: f64, end_s: f64) -> Vec<(f64, f64)> {
     bounds.windows(2).map(|w| (w[0], w[1])).filter(|(a, b)| b > a).collect()
 }
 
+/// The plots, as many as are drawn before an interrupt.
 fn draw_plots(
     setup: &Setup,
     outcome: &Outcome,
@@ -337,6 +445,9 @@ fn draw_plots(
         extent = ((extent.0.0.min(x), extent.0.1.min(y)), (extent.1.0.max(x), extent.1.1.max(y)));
     }
     for (t0, t1) in windows(setup.start_s, setup.end_s) {
+        if interrupt_requested() {
+            return Ok(out);
+        }
         let front = truth.front_at(t1);
         let tracks: Vec<Track> = outcome
             .tracks
@@ -372,6 +483,9 @@ fn draw_plots(
     }
     let limits = setup.flight.uav.limits;
     for (k, track) in outcome.tracks.iter().enumerate() {
+        if interrupt_requested() {
+            return Ok(out);
+        }
         if track.is_empty() {
             continue;
         }
