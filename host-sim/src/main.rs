@@ -36,6 +36,9 @@ enum Command {
     /// Fly a team of UAVs over a fire, each with its own flight computer: metrics in
     /// summary.json, an MCAP log for Foxglove, trajectory and control plots.
     Simulate(Box<cli::simulate::SimulateArgs>),
+    /// Many runs of a scenario (policies × team sizes × seeds) in parallel, or one shard of
+    /// them; merged into sweep.csv, a Markdown table of the metrics and a plot.
+    Sweep(Box<cli::sweep::SweepArgs>),
     /// Built-in scenarios as scenario files (TOML) for `simulate --config`.
     Scenario {
         #[command(subcommand)]
@@ -85,6 +88,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Fire { command } => cli::fire::run(*command),
         Command::Simulate(args) => cli::simulate::run(*args),
         Command::Scenario { command } => cli::scenario::run(command),
+        Command::Sweep(args) => cli::sweep::run(*args),
         Command::PredictEval(args) => cli::predict_eval::run(*args),
     }
 }

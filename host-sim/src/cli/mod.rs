@@ -10,3 +10,4 @@ pub mod output;
 pub mod predict_eval;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;

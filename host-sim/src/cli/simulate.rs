@@ -58,6 +58,10 @@ pub struct SimulateArgs {
     /// obstacles, flight configuration. The flags here override it.
     #[arg(long, value_name = "FILE.toml")]
     config: Option<PathBuf>,
+    /// Faults file: a TOML file holding only a `[faults]` table (camera dropout, GNSS noise,
+    /// obstacles ahead, datalink faults, UAV failures), in place of the scenario's.
+    #[arg(long, value_name = "FILE.toml")]
+    faults: Option<PathBuf>,
     /// UAVs in the team, 1 to 8 [default: the scenario file's, else 2].
     #[arg(long, value_name = "N", value_parser = parse_uavs)]
     uavs: Option<usize>,
@@ -143,7 +147,15 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     } else {
         None
     };
-    let over = Overrides { source, uavs: args.uavs, end_s: args.end_s, seed: args.seed, policy: args.policy };
+    let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
+    let over = Overrides {
+        source,
+        uavs: args.uavs,
+        end_s: args.end_s,
+        seed: args.seed,
+        policy: args.policy,
+        faults,
+    };
     if args.out.exists() && !args.out.is_dir() {
         return Err(format!("--out {}: is not a directory", args.out.display()));
     }
@@ -295,6 +307,22 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         "  datalink: {} sent, {} delivered, {} dropped, {} corrupted; receivers accepted {}, rejected {} corrupt, {} stale, {} replayed",
         l.sent, l.delivered, l.dropped, l.corrupted, r.accepted, r.corrupt, r.stale, r.replayed
     );
+    let f = &s.faults.counts;
+    if !setup.faults.is_quiet() || !f.uav_failures.is_empty() {
+        let failed: Vec<String> =
+            f.uav_failures.iter().map(|x| format!("uav{} at {} s", x.uav, x.at_s)).collect();
+        let _ = writeln!(
+            o,
+            "  faults: camera dropout ticks {:?}, GNSS-noised ticks {:?} (rms {:.1} m), obstacles ahead {} ({} incursions), failed {}, non-finite controls {}",
+            f.camera_dropout_ticks,
+            f.gnss_noised_ticks,
+            f.gnss_position_error_rms_m,
+            f.obstacles_ahead.len(),
+            f.obstacles_ahead.iter().map(|x| x.incursions).sum::<u64>(),
+            if failed.is_empty() { "none".to_owned() } else { failed.join(", ") },
+            m.non_finite_controls
+        );
+    }
     for note in &s.notes {
         let _ = writeln!(o, "  note: {note}");
     }

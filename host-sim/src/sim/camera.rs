@@ -87,6 +87,14 @@ impl Sighting {
         }
     }
 
+    /// Delivers nothing this tick (a camera dropout): no lines, no point inside, no fire seen.
+    pub fn blind(&mut self) {
+        self.points.clear();
+        self.lines.clear();
+        self.inside.clear();
+        self.seen_points = 0;
+    }
+
     fn close_run(&mut self, start: usize) {
         let end = self.points.len();
         match end - start {

@@ -345,6 +345,8 @@ pub struct UavStats {
     pub fire_in_view_s: f64,
     /// Controls returned outside the limits (before the model clamps them).
     pub control_limit_violations: u64,
+    /// Controls with a component that is not finite (flown as straight and level instead).
+    pub non_finite_controls: u64,
     /// Ticks spent inside an active obstacle polygon.
     pub obstacle_incursion_ticks: u64,
     /// Entries into an active obstacle polygon.
@@ -475,7 +477,8 @@ pub struct TeamMetrics {
     pub no_fire_in_view_s: f64,
     /// The same, as a share of the run.
     pub no_fire_in_view_share: f64,
-    /// Least distance between two flying UAVs, m (`null` with one UAV).
+    /// Least distance between two flying UAVs, m (`null` with one UAV); a failed UAV no
+    /// longer flies and no longer counts.
     pub min_separation_m: Option<f64>,
     /// When it happened, s.
     pub min_separation_at_s: Option<f64>,
@@ -487,6 +490,8 @@ pub struct TeamMetrics {
     pub obstacle_appeared_over_ticks: u64,
     /// Controls returned outside the limits, all UAVs.
     pub control_limit_violations: u64,
+    /// Controls that were not finite, all UAVs.
+    pub non_finite_controls: u64,
     /// The planners, all UAVs.
     pub planner: PlannerStats,
     /// Modes, all UAVs.
@@ -564,6 +569,7 @@ impl Team {
             m.obstacle_incursions += u.obstacle_incursions;
             m.obstacle_appeared_over_ticks += u.obstacle_appeared_over_ticks;
             m.control_limit_violations += u.control_limit_violations;
+            m.non_finite_controls += u.non_finite_controls;
             m.planner.merge(&u.planner);
             m.modes.merge(&u.modes);
             m.map_points_max = m.map_points_max.max(u.map_points.max);

@@ -7,10 +7,15 @@
 //!    as lines ([`camera`]), optionally disturbed; the active obstacles overlapping its
 //!    footprint ([`obstacles`]); the datalink hands it the teammates' messages due now
 //!    ([`datalink`]: last tick's, unless dropped, delayed or corrupted). Those, its own state
-//!    and — on the first tick — the true front at the start (the dissertation assumes the first
+//!    (as its GNSS gives it) and — on the first tick — the true front at the start (the dissertation assumes the first
 //!    300 s are known) are its whole [`TickInput`]; its [`policy::Pilot`] returns the control,
 //!    which core's UAV model integrates, and the message it broadcasts;
 //! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick.
+//!
+//! Injected faults ([`faults`]) act at their places in this order: a failed UAV is skipped
+//! from its failure on, an obstacle spawned ahead exists from the tick it is due, a camera in
+//! dropout delivers nothing, GNSS noise changes the state handed to the tracker (never the
+//! state flown). A control that is not finite is counted and replaced by straight and level.
 //!
 //! Nothing else passes between the simulator and a flight computer: the host never reads a
 //! tracker's internals to steer it (the metrics and the log read its belief map for display).
@@ -19,6 +24,7 @@
 
 pub mod camera;
 pub mod datalink;
+pub mod faults;
 pub mod map_out;
 pub mod mcap_out;
 pub mod metrics;
@@ -29,6 +35,7 @@ pub mod recording;
 pub mod rng;
 pub mod scenario_toml;
 pub mod summary;
+pub mod sweep;
 pub mod tlog;
 pub mod truth;
 
@@ -45,6 +52,7 @@ use serde::Serialize;
 
 use camera::Sighting;
 use datalink::{Datalink, LinkConfig, LinkStats};
+use faults::{FaultStats, Faults, Injector};
 use metrics::{Contact, ReceivedCounts, Team, TeamMetrics, UavStats};
 use obstacles::TimedObstacle;
 use policy::{Computer, MAX_UAVS, Pilot, Policy};
@@ -86,6 +94,9 @@ pub struct Setup {
     pub disturbance_m: f64,
     /// Obstacles and when they exist.
     pub obstacles: Vec<TimedObstacle>,
+    /// The injected faults (the datalink's are in [`Setup::datalink`], failures in
+    /// [`UavSetup::fail_at_s`]).
+    pub faults: Faults,
     /// The flight computers' configuration.
     pub flight: Config,
     /// Record UAV 1's ticks ([`recording`]) into [`Outcome::recording`].
@@ -158,6 +169,10 @@ pub struct UavTick<'a> {
     pub id: usize,
     /// Its state at the tick (before the control is flown).
     pub state: State,
+    /// Its state as its tracker got it (GNSS noise).
+    pub sensed: State,
+    /// Its camera delivered nothing this tick.
+    pub camera_out: bool,
     /// What its flight computer returned (the control is the policy's).
     pub output: TickOutput,
     /// The control was within the limits.
@@ -252,6 +267,8 @@ pub struct Outcome {
     pub uavs: Vec<UavStats>,
     /// What the datalink did.
     pub link: LinkStats,
+    /// What the injected faults did.
+    pub faults: FaultStats,
     /// What the receivers accepted and dropped, summed.
     pub received: ReceivedCounts,
     /// Each UAV's track.
@@ -270,6 +287,8 @@ pub struct Outcome {
 struct Stepped {
     id: usize,
     state: State,
+    sensed: State,
+    camera_out: bool,
     output: TickOutput,
     within_limits: bool,
     footprint: [Vec2; 4],
@@ -288,6 +307,8 @@ struct Uav {
     track: Vec<TrackPoint>,
     /// Per obstacle: it appeared on top of this UAV, which has not got out of it yet.
     appeared_over: Vec<bool>,
+    /// Per obstacle: this UAV was inside it (not appeared over) at the last tick.
+    was_inside: Vec<bool>,
 }
 
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
@@ -324,9 +345,14 @@ pub fn run(
             stats: UavStats::new(k, u.policy.name()),
             track: Vec::with_capacity(setup.ticks() as usize),
             appeared_over: vec![false; setup.obstacles.len()],
+            was_inside: vec![false; setup.obstacles.len()],
         });
     }
-    let polygons: Vec<Obstacle> = setup.obstacles.iter().map(TimedObstacle::polygon).collect();
+    // Faults may spawn obstacles: the run's list grows from the scenario's.
+    let mut obstacles = setup.obstacles.clone();
+    let mut polygons: Vec<Obstacle> = obstacles.iter().map(TimedObstacle::polygon).collect();
+    let mut injector = Injector::new(&setup.faults, setup.seed, n);
+    let mut failures: Vec<(usize, f64)> = Vec::new();
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
     let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
@@ -356,7 +382,17 @@ pub fn run(
             if u.alive && u.fail_at_s.is_some_and(|f| t_s >= f) {
                 u.alive = false;
                 u.stats.failed_at_s = Some(t_s);
+                failures.push((k, t_s));
                 link.drop_receiver(k);
+            }
+        }
+        let states: Vec<Option<State>> = uavs.iter().map(|u| u.alive.then_some(u.state)).collect();
+        for ob in injector.spawn(t_s, &states, obstacles.len()) {
+            polygons.push(ob.polygon());
+            obstacles.push(ob);
+            for u in &mut uavs {
+                u.appeared_over.push(false);
+                u.was_inside.push(false);
             }
         }
         let alive: Vec<bool> = uavs.iter().map(|u| u.alive).collect();
@@ -368,8 +404,7 @@ pub fn run(
             team.freshness.new_frame(frame);
             timings.metrics_s += t.elapsed().as_secs_f64();
         }
-        let active: Vec<usize> =
-            (0..setup.obstacles.len()).filter(|&i| setup.obstacles[i].active(t_s)).collect();
+        let active: Vec<usize> = (0..obstacles.len()).filter(|&i| obstacles[i].active(t_s)).collect();
         let initial: Vec<&[Vec2]> = if index == 0 { frame.rings().collect() } else { Vec::new() };
 
         let mut outputs: Vec<Stepped> = Vec::with_capacity(n);
@@ -380,21 +415,33 @@ pub fn run(
             }
             let t1 = Instant::now();
             let view = footprint.at(&u.state);
-            u.sighting.look(frame, &view, setup.disturbance_m, &mut u.rng);
+            let camera_out = injector.camera_out(k, t_s);
+            if camera_out {
+                u.sighting.blind();
+            } else {
+                u.sighting.look(frame, &view, setup.disturbance_m, &mut u.rng);
+            }
             team.freshness.mark(u.sighting.inside(), t_s);
             fire_in_view |= u.sighting.saw_fire();
-            let in_view: Vec<Obstacle> =
-                active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect();
+            // The camera is the only sensor that sees obstacles.
+            let in_view: Vec<Obstacle> = if camera_out {
+                Vec::new()
+            } else {
+                active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect()
+            };
             let pos = u.state.position;
             let mut contact = Contact::Clear;
             for &i in &active {
-                let ob = &setup.obstacles[i];
+                let ob = &obstacles[i];
                 let inside = ob.contains(f64::from(pos.x), f64::from(pos.y));
                 if inside && !ob.active(t_s - dt) {
                     u.appeared_over[i] = true;
                 }
                 u.appeared_over[i] &= inside;
-                if inside && !u.appeared_over[i] {
+                let entered = inside && !u.appeared_over[i];
+                injector.watch(k, i, pos, entered, entered && !u.was_inside[i]);
+                u.was_inside[i] = entered;
+                if entered {
                     contact = Contact::Entered;
                 } else if inside && contact == Contact::Clear {
                     contact = Contact::AppearedOver;
@@ -403,9 +450,10 @@ pub fn run(
             timings.camera_s += t1.elapsed().as_secs_f64();
             link.receive(k, index, &mut u.inbox);
             let lines = u.sighting.lines();
+            let sensed = injector.sensed(k, &u.state, &limits);
             let mut input = TickInput {
                 now_s: t_s as f32,
-                state: u.state,
+                state: sensed,
                 seen: &lines,
                 obstacles: &in_view,
                 messages: &u.inbox,
@@ -434,8 +482,13 @@ pub fn run(
                 scorer.observe(&input)?;
                 timings.metrics_s += t.elapsed().as_secs_f64();
             }
-            let c = out.control;
-            let within = c.accel_m_s2.is_finite() && c.bank_rad.is_finite() && limits.admits(c);
+            let mut c = out.control;
+            let finite = c.accel_m_s2.is_finite() && c.bank_rad.is_finite();
+            let within = finite && limits.admits(c);
+            if !finite {
+                u.stats.non_finite_controls += 1;
+                c = Control { accel_m_s2: 0.0, bank_rad: 0.0 };
+            }
             let next = model
                 .step(&u.state, c)
                 .map_err(|e| format!("uav{} at {t_s} s: control {c:?} cannot be flown: {e}", k + 1))?;
@@ -445,6 +498,8 @@ pub fn run(
             outputs.push(Stepped {
                 id: k,
                 state: u.state,
+                sensed,
+                camera_out,
                 output: out,
                 within_limits: within,
                 footprint: view.corners(),
@@ -463,13 +518,14 @@ pub fn run(
         let freshness = frame_changed.then(|| team.sample_freshness(t_s));
 
         let t3 = Instant::now();
-        let active_obstacles: Vec<TimedObstacle> =
-            active.iter().map(|&i| setup.obstacles[i].clone()).collect();
+        let active_obstacles: Vec<TimedObstacle> = active.iter().map(|&i| obstacles[i].clone()).collect();
         let views: Vec<UavTick<'_>> = outputs
             .iter()
             .map(|o| UavTick {
                 id: o.id,
                 state: o.state,
+                sensed: o.sensed,
+                camera_out: o.camera_out,
                 output: o.output,
                 within_limits: o.within_limits,
                 footprint: o.footprint,
@@ -511,10 +567,13 @@ pub fn run(
         tracks.push(u.track);
     }
     let received = metrics::received_total(&stats);
+    let team = team.finish(&stats, scorer.finish());
+    let faults = injector.finish(&failures, &team.freshness.series);
     Ok(Outcome {
-        team: team.finish(&stats, scorer.finish()),
+        team,
         uavs: stats,
         link: link.stats(),
+        faults,
         received,
         tracks,
         timings,

@@ -1,7 +1,7 @@
 //! The simulator's seeded random numbers: SplitMix64, one independent stream per purpose.
 //!
 //! Every random draw of a run (camera disturbance per UAV, the datalink's drops, delays and
-//! corruptions, each tracker's network initialisation) comes from a stream derived from the
+//! corruptions, each tracker's network initialisation, the injected faults) comes from a stream derived from the
 //! run's `--seed` and a fixed label, so that a run is reproducible bit for bit, and adding a
 //! draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
 //! fast and passes BigCrush; it is not for cryptography, and nothing here needs that.
@@ -21,6 +21,10 @@ pub enum Stream {
     Datalink,
     /// The seed handed to UAV `k`'s tracker (its predictor's initialisation).
     Tracker(usize),
+    /// UAV `k`'s random camera dropouts ([`super::faults`]).
+    CameraDropout(usize),
+    /// The GNSS noise on UAV `k`'s own state ([`super::faults`]).
+    Gnss(usize),
 }
 
 impl Stream {
@@ -29,6 +33,8 @@ impl Stream {
             Self::Camera(k) => 0x1000 + k as u64,
             Self::Datalink => 0x2000,
             Self::Tracker(k) => 0x3000 + k as u64,
+            Self::CameraDropout(k) => 0x4000 + k as u64,
+            Self::Gnss(k) => 0x5000 + k as u64,
         }
     }
 }
@@ -100,7 +106,14 @@ mod tests {
     fn streams_are_reproducible_and_distinct() {
         let a: Vec<u64> = (0..4).map(|_| SplitMix64::stream(7, Stream::Camera(0)).next_u64()).collect();
         assert!(a.windows(2).all(|w| w[0] == w[1]));
-        let labels = [Stream::Camera(0), Stream::Camera(1), Stream::Datalink, Stream::Tracker(0)];
+        let labels = [
+            Stream::Camera(0),
+            Stream::Camera(1),
+            Stream::Datalink,
+            Stream::Tracker(0),
+            Stream::CameraDropout(0),
+            Stream::Gnss(0),
+        ];
         let firsts: Vec<u64> = labels.iter().map(|s| SplitMix64::stream(7, *s).next_u64()).collect();
         for (i, x) in firsts.iter().enumerate() {
             assert!(firsts.iter().skip(i + 1).all(|y| y != x));

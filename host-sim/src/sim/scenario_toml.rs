@@ -15,7 +15,13 @@
 //! [sensor]
 //! disturbance_m = 0.0
 //!
-//! [datalink]
+//! [faults]                   # every injected fault: see `super::faults`
+//! camera_dropout_rate = 0.0
+//!
+//! [faults.gnss]
+//! position_sigma_m = 0.0
+//!
+//! [faults.datalink]
 //! drop_rate = 0.0
 //! delay_ticks = 0
 //! jitter_ticks = 0
@@ -43,6 +49,10 @@
 //! An unknown field is an error naming it and its line; an impossible value is an error naming
 //! the file and the field (`flight.cost.alpha`, `uav[2].speed_m_s`). Relative paths are read
 //! from the scenario file's directory.
+//!
+//! The datalink's faults and UAV failures were once a top-level `[datalink]` table and a
+//! `fail_at_s` in `[[uav]]`; both spellings are still read, and giving one fault in both places
+//! is an error.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -53,6 +63,7 @@ use firetrack_core::uav::State;
 use serde::{Deserialize, Serialize};
 
 use super::datalink::LinkConfig;
+use super::faults::Faults;
 use super::obstacles::{self, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
@@ -88,8 +99,11 @@ pub struct ScenarioFile {
     pub fire: Option<FireTable>,
     /// The cameras.
     pub sensor: SensorTable,
-    /// The datalink's faults.
-    pub datalink: LinkConfig,
+    /// The older spelling of `[faults.datalink]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub datalink: Option<LinkConfig>,
+    /// Injected faults: camera, GNSS, obstacles, datalink, failures.
+    pub faults: Faults,
     /// The UAVs, in team order (`[[uav]]`).
     pub uav: Vec<UavTable>,
     /// Obstacles (`[[obstacles]]`); left out: the built-in placement; `obstacles = []`: none.
@@ -149,7 +163,7 @@ pub struct UavTable {
     /// Its policy (default `firetrack`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub policy: Option<Policy>,
-    /// When it fails, s.
+    /// When it fails, s (the older spelling of `[[faults.uav_failure]]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fail_at_s: Option<f64>,
 }
@@ -167,6 +181,9 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// Every UAV's policy.
     pub policy: Option<Policy>,
+    /// The faults, in place of the file's (`--faults`): its datalink faults and failures, when
+    /// given, replace the file's in either spelling.
+    pub faults: Option<Faults>,
 }
 
 /// A resolved run: the setup, its truth, and how long loading the fire took.
@@ -195,6 +212,24 @@ pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, String> {
 pub fn load(path: &Path) -> Result<ScenarioFile, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     parse(&text, path)
+}
+
+/// A faults file: only a `[faults]` table, as `--faults FILE` reads it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FaultsFile {
+    #[serde(default)]
+    faults: Faults,
+}
+
+/// Reads a faults file (a TOML file holding only a `[faults]` table).
+///
+/// # Errors
+/// One line naming the file, and its line for bad TOML or unknown fields.
+pub fn load_faults(path: &Path) -> Result<Faults, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let file: FaultsFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+    Ok(file.faults)
 }
 
 fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
@@ -255,7 +290,8 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
         end_s: Some(scenario.horizon_s),
         fire: Some(FireTable { builtin: Some(name.to_owned()), ..FireTable::default() }),
         sensor: SensorTable::default(),
-        datalink: LinkConfig::default(),
+        datalink: None,
+        faults: Faults { datalink: Some(LinkConfig::default()), ..Faults::default() },
         uav,
         obstacles: Some(obstacles::builtin(&truth.front_at(obstacles::BUILTIN_FROM_S))),
         flight,
@@ -327,9 +363,32 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     if let Err(e) = flight.validate() {
         return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
     }
-    if let Err((name, why)) = file.datalink.validate() {
-        return Err(field(name, &why));
+    let mut file = file.clone();
+    if let Some(f) = &over.faults {
+        if f.datalink.is_some() {
+            file.datalink = None;
+        }
+        if !f.uav_failure.is_empty() {
+            file.uav.iter_mut().for_each(|u| u.fail_at_s = None);
+        }
+        file.faults = f.clone();
     }
+    let file = &file;
+    let datalink = match (file.datalink, file.faults.datalink) {
+        (Some(_), Some(_)) => {
+            return Err(field(
+                "datalink",
+                "is given twice, as [faults.datalink] and as [datalink]; keep one",
+            ));
+        }
+        (Some(old), None) => {
+            if let Err((name, why)) = old.validate() {
+                return Err(field(name, &why));
+            }
+            old
+        }
+        (None, given) => given.unwrap_or_default(),
+    };
     let disturbance_m = file.sensor.disturbance_m;
     if !(disturbance_m.is_finite() && disturbance_m >= 0.0) {
         return Err(field("sensor.disturbance_m", "must be a finite number of metres, at least 0"));
@@ -369,6 +428,9 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
         return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
     }
+    if let Err((name, why)) = file.faults.validate(n) {
+        return Err(field(&name, &why));
+    }
     let limits = flight.uav.limits;
     let mut uavs = Vec::with_capacity(n);
     for k in 0..n {
@@ -400,8 +462,15 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         {
             return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
         }
+        let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
+        if failure.is_some() && t.fail_at_s.is_some() {
+            return Err(field(
+                &format!("uav[{}].fail_at_s", k + 1),
+                "is given twice, as [[faults.uav_failure]] and in [[uav]]; keep one",
+            ));
+        }
         let policy = over.policy.or(t.policy).unwrap_or_default();
-        uavs.push(UavSetup { start, policy, fail_at_s: t.fail_at_s });
+        uavs.push(UavSetup { start, policy, fail_at_s: failure.or(t.fail_at_s) });
     }
 
     let obstacles = match &file.obstacles {
@@ -425,9 +494,10 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         end_s,
         seed,
         uavs,
-        datalink: file.datalink,
+        datalink,
         disturbance_m,
         obstacles,
+        faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
         flight,
         record_inputs: false,
     };

@@ -2,7 +2,8 @@
 //!
 //! The headline figures are top-level keys (`policy`, `sim_time_s`, `wall_time_s`,
 //! `real_time_factor`, `min_separation_m`, `obstacle_incursions`, `control_limit_violations`,
-//! `no_fire_in_view_s`, `front_freshness`, `prediction`, `planner`, `datalink`), the detail
+//! `no_fire_in_view_s`, `non_finite_controls`, `front_freshness`, `prediction`, `planner`,
+//! `datalink`, `faults`), the detail
 //! beside them. Everything except `wall_time_s`, `real_time_factor` and `timings` depends only
 //! on the scenario and the seed, so two runs with the same inputs write the same file apart
 //! from those.
@@ -10,6 +11,7 @@
 use serde::Serialize;
 
 use super::datalink::{LinkConfig, LinkStats};
+use super::faults::{FaultStats, Faults};
 use super::metrics::{ReceivedCounts, TeamMetrics, UavStats};
 use super::{LoopTimings, Outcome, Setup};
 
@@ -37,6 +39,8 @@ pub struct Summary {
     pub uavs: Vec<UavStats>,
     /// The datalink.
     pub datalink: DatalinkInfo,
+    /// The injected faults and what each did.
+    pub faults: FaultsInfo,
     /// Problems that did not stop the run.
     pub notes: Vec<String>,
     /// Where the wall time went (differs from run to run).
@@ -83,6 +87,18 @@ pub struct DatalinkInfo {
     pub link: LinkStats,
     /// What the receivers accepted and dropped, summed over the team.
     pub received: ReceivedCounts,
+}
+
+/// The injected faults: configured, and counted.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultsInfo {
+    /// The camera, GNSS and obstacle faults configured (the datalink's are under `datalink`).
+    pub config: Faults,
+    /// What they did.
+    #[serde(flatten)]
+    pub counts: FaultStats,
+    /// The datalink's counts (as under `datalink.link`), for one place to read every fault.
+    pub datalink: LinkStats,
 }
 
 /// Where the wall time went, s.
@@ -150,6 +166,11 @@ impl Summary {
             metrics: outcome.team.clone(),
             uavs: outcome.uavs.clone(),
             datalink: DatalinkInfo { config: setup.datalink, link: outcome.link, received: outcome.received },
+            faults: FaultsInfo {
+                config: setup.faults.clone(),
+                counts: outcome.faults.clone(),
+                datalink: outcome.link,
+            },
             notes: outcome.notes.clone(),
             timings,
         }

@@ -1,0 +1,650 @@
+//! `firetrack sweep`: many runs (policy × team size × seed) of one scenario, in parallel, one
+//! CSV row each, merged into a table of means, minima and maxima and a plot.
+//!
+//! The run list is the product `uavs × policies × seeds`, in that order; shard `i` of `n` takes
+//! the runs whose position in it is `i − 1` modulo `n`, so any batch scheduler can spread a
+//! sweep over machines by giving each its `--shard i/n`. A shard appends one row to
+//! `sweep-shard-i-of-n.csv` as each run finishes; a rerun skips the runs already there (an
+//! interrupted sweep keeps its finished rows), and a finished shard leaves
+//! `sweep-shard-i-of-n.done`. Merging reads every shard's rows and writes `sweep.csv` sorted by
+//! scenario, team size, policy and seed, so it does not depend on how the sweep was cut up.
+//!
+//! A row holds every scalar of the run's `summary.json` (nested keys joined by `.`, lists left
+//! out, `null` as an empty field) but the wall-time ones, then a few figures computed from the
+//! lists (belief accuracy from 2000 s, the faults' totals), then `wall_time_s` last: the only
+//! column that differs between two sweeps of the same runs.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde_json::Value;
+
+use super::faults::Faults;
+use super::policy::{MAX_UAVS, Policy};
+use super::scenario_toml::{self, Overrides, ScenarioFile};
+use super::summary::{Summary, Timings};
+use super::truth::Source;
+use super::{Nothing, run};
+
+/// The most seeds a sweep takes (a guard against `1..1000000000`).
+pub const MAX_SEEDS: usize = 100_000;
+/// Keys of a row before the metrics.
+pub const KEY_COLUMNS: [&str; 4] = ["scenario", "policy", "uavs", "seed"];
+/// The column that differs from sweep to sweep; last in every row.
+pub const WALL_COLUMN: &str = "wall_time_s";
+
+/// One run of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunKey {
+    /// Team size.
+    pub uavs: usize,
+    /// Every UAV's policy.
+    pub policy: Policy,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// A sweep: the scenario and the runs over it.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The scenario file (the default one for a built-in scenario).
+    pub file: ScenarioFile,
+    /// Where the file was read from, for relative paths and messages.
+    pub origin: Option<PathBuf>,
+    /// The fire, when not the file's (a built-in scenario).
+    pub source: Option<Source>,
+    /// Policies.
+    pub policies: Vec<Policy>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// Team sizes.
+    pub uavs: Vec<usize>,
+    /// Last tick, s (default: the scenario's).
+    pub end_s: Option<f64>,
+    /// Faults in place of the scenario's.
+    pub faults: Option<Faults>,
+}
+
+impl Plan {
+    /// Every run, in the sweep's order.
+    pub fn runs(&self) -> Vec<RunKey> {
+        let mut out = Vec::new();
+        for &uavs in &self.uavs {
+            for &policy in &self.policies {
+                out.extend(self.seeds.iter().map(|&seed| RunKey { uavs, policy, seed }));
+            }
+        }
+        out
+    }
+}
+
+/// Shard `index` (from 1) of `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// From 1.
+    pub index: usize,
+    /// Shards in all.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep as one shard.
+    pub const ALL: Self = Self { index: 1, count: 1 };
+
+    /// This shard's runs of `runs`.
+    pub fn pick(self, runs: &[RunKey]) -> Vec<RunKey> {
+        runs.iter().enumerate().filter(|(j, _)| j % self.count == self.index - 1).map(|(_, r)| *r).collect()
+    }
+
+    /// Its rows' file in `dir`.
+    pub fn csv(self, dir: &Path) -> PathBuf {
+        dir.join(format!("sweep-shard-{}-of-{}.csv", self.index, self.count))
+    }
+
+    /// The marker of a finished shard in `dir`.
+    pub fn done(self, dir: &Path) -> PathBuf {
+        dir.join(format!("sweep-shard-{}-of-{}.done", self.index, self.count))
+    }
+}
+
+/// Parses `--shard i/n`.
+///
+/// # Errors
+/// A message naming the flag and the value.
+pub fn parse_shard(text: &str) -> Result<Shard, String> {
+    let bad = |why: &str| format!("--shard `{text}`: {why}");
+    let (i, n) = text.trim().split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/8"))?;
+    let i: usize = i.trim().parse().map_err(|_| bad("I is not a whole number"))?;
+    let n: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
+    if n == 0 || i == 0 || i > n {
+        return Err(bad("expected 1 <= I <= N"));
+    }
+    Ok(Shard { index: i, count: n })
+}
+
+/// Parses `--seeds`: inclusive ranges `A..B` and single seeds, separated by commas
+/// (`1..100`, `1,2,5`, `1..3,10`), in the order given, without repeats.
+///
+/// # Errors
+/// A message naming the flag and the bad part.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    let mut out: Vec<u64> = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        let bad = |why: &str| format!("--seeds `{text}`: `{part}` {why}");
+        let num =
+            |s: &str| s.trim().parse::<u64>().map_err(|_| bad("is not a seed or a range A..B of seeds"));
+        let (a, b) = match part.split_once("..") {
+            Some((a, b)) => (num(a)?, num(b.trim_start_matches('='))?),
+            None => {
+                let v = num(part)?;
+                (v, v)
+            }
+        };
+        if b < a {
+            return Err(bad("is an empty range (its end is before its start)"));
+        }
+        if (b - a) as usize >= MAX_SEEDS || out.len() + (b - a) as usize >= MAX_SEEDS {
+            return Err(bad(&format!("makes more than {MAX_SEEDS} seeds")));
+        }
+        for s in a..=b {
+            if out.contains(&s) {
+                return Err(bad(&format!("repeats seed {s}")));
+            }
+            out.push(s);
+        }
+    }
+    Ok(out)
+}
+
+/// Parses `--policies`: names separated by commas.
+///
+/// # Errors
+/// A message naming the flag, the unknown name and the known ones.
+pub fn parse_policies(text: &str) -> Result<Vec<Policy>, String> {
+    let known = [Policy::Firetrack, Policy::Literal, Policy::Greedy, Policy::Loiter];
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let p = known.iter().find(|p| p.name() == part).copied().ok_or_else(|| {
+            let names: Vec<&str> = known.iter().map(|p| p.name()).collect();
+            format!("--policies `{text}`: unknown policy `{part}` (there are: {})", names.join(", "))
+        })?;
+        if out.contains(&p) {
+            return Err(format!("--policies `{text}`: `{part}` is given twice"));
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Parses `--uavs`: team sizes separated by commas.
+///
+/// # Errors
+/// A message naming the flag and the bad part.
+pub fn parse_uavs(text: &str) -> Result<Vec<usize>, String> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        match part.parse::<usize>() {
+            Ok(n) if (1..=MAX_UAVS).contains(&n) && !out.contains(&n) => out.push(n),
+            Ok(n) if out.contains(&n) => return Err(format!("--uavs `{text}`: {n} is given twice")),
+            _ => return Err(format!("--uavs `{text}`: `{part}` is not a team size from 1 to {MAX_UAVS}")),
+        }
+    }
+    Ok(out)
+}
+
+/// One finished run: its key and its row's fields, in [`columns`] order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The run.
+    pub key: RunKey,
+    /// `(column, value)` of every metric; the value empty for `null`.
+    pub values: Vec<(String, String)>,
+}
+
+impl Row {
+    fn line(&self) -> String {
+        let mut s =
+            format!("{},{},{},{}", self.scenario, self.key.policy.name(), self.key.uavs, self.key.seed);
+        for (_, v) in &self.values {
+            s.push(',');
+            s.push_str(v);
+        }
+        s
+    }
+
+    fn header(&self) -> String {
+        let mut s = KEY_COLUMNS.join(",");
+        for (c, _) in &self.values {
+            s.push(',');
+            s.push_str(c);
+        }
+        s
+    }
+}
+
+/// Runs one sweep run as a library call (no log, no plots) and returns its row.
+///
+/// # Errors
+/// The scenario's or the run's one-line message, prefixed with the run.
+pub fn run_one(plan: &Plan, key: RunKey) -> Result<Row, String> {
+    let wall = Instant::now();
+    let over = Overrides {
+        source: plan.source.clone(),
+        uavs: Some(key.uavs),
+        end_s: plan.end_s,
+        seed: Some(key.seed),
+        policy: Some(key.policy),
+        faults: plan.faults.clone(),
+    };
+    let what = format!("{} with {} UAV(s), seed {}", key.policy.name(), key.uavs, key.seed);
+    let resolved = scenario_toml::resolve(&plan.file, plan.origin.as_deref(), &over)
+        .map_err(|e| format!("{what}: {e}"))?;
+    let (setup, mut truth) = (resolved.setup, resolved.truth);
+    let outcome = run(&setup, &mut truth, &mut Nothing, &mut |_| {}).map_err(|e| format!("{what}: {e}"))?;
+    let timings = Timings { fire_s: resolved.fire_s, run: outcome.timings, ..Timings::default() };
+    let wall_s = wall.elapsed().as_secs_f64();
+    let summary =
+        Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), wall_s, timings);
+    let json = serde_json::to_value(&summary).map_err(|e| format!("{what}: {e}"))?;
+    let mut values = Vec::new();
+    flatten("", &json, &mut values);
+    values.extend(derived(&json));
+    values.push((WALL_COLUMN.to_owned(), number(wall_s)));
+    Ok(Row { scenario: setup.name, key, values })
+}
+
+/// Keys of `summary.json` that are not metrics of the run, or differ from run to run.
+const SKIPPED: [&str; 8] =
+    ["firetrack", "scenario", "seed", "policy", "wall_time_s", "real_time_factor", "timings", "notes"];
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
+    match v {
+        Value::Object(map) => {
+            for (k, x) in map {
+                if prefix.is_empty() && SKIPPED.contains(&k.as_str()) {
+                    continue;
+                }
+                // The configured faults are the sweep's input, not a result.
+                if prefix == "faults" && k == "config" {
+                    continue;
+                }
+                let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten(&name, x, out);
+            }
+        }
+        Value::Number(n) => out.push((prefix.to_owned(), n.to_string())),
+        Value::Bool(b) => out.push((prefix.to_owned(), u8::from(*b).to_string())),
+        Value::Null => out.push((prefix.to_owned(), String::new())),
+        Value::String(_) | Value::Array(_) => {}
+    }
+}
+
+fn number(v: f64) -> String {
+    if v.is_finite() { v.to_string() } else { String::new() }
+}
+
+/// Figures of the lists: belief accuracy from 2000 s, the faults' totals.
+fn derived(s: &Value) -> Vec<(String, String)> {
+    let later: Vec<(f64, f64)> = s["prediction"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|p| p["t_s"].as_f64().is_some_and(|t| t >= 2000.0))
+                .filter_map(|p| Some((p["accuracy"].as_f64()?, p["unpredicted_accuracy"].as_f64()?)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mean = |f: fn(&(f64, f64)) -> f64| {
+        if later.is_empty() {
+            String::new()
+        } else {
+            number(later.iter().map(f).sum::<f64>() / later.len() as f64)
+        }
+    };
+    let lowest = later.iter().map(|p| p.0).reduce(f64::min).map_or_else(String::new, number);
+    let f = &s["faults"];
+    let sum = |key: &str| f[key].as_array().map_or(0, |a| a.iter().filter_map(Value::as_u64).sum::<u64>());
+    let spawned = f["obstacles_ahead"].as_array().cloned().unwrap_or_default();
+    let failures = f["uav_failures"].as_array().cloned().unwrap_or_default();
+    let after =
+        failures.first().and_then(|x| x["freshness_after_mean"].as_f64()).map_or_else(String::new, number);
+    vec![
+        ("belief_accuracy_from_2000s_mean".into(), mean(|p| p.0)),
+        ("belief_accuracy_from_2000s_lowest".into(), lowest),
+        ("belief_accuracy_from_2000s_unpredicted_mean".into(), mean(|p| p.1)),
+        ("faults.camera_dropout_ticks_total".into(), sum("camera_dropout_ticks").to_string()),
+        ("faults.gnss_noised_ticks_total".into(), sum("gnss_noised_ticks").to_string()),
+        ("faults.obstacles_ahead_spawned".into(), spawned.len().to_string()),
+        (
+            "faults.obstacles_ahead_incursions".into(),
+            spawned.iter().filter_map(|o| o["incursions"].as_u64()).sum::<u64>().to_string(),
+        ),
+        ("faults.uavs_failed".into(), failures.len().to_string()),
+        ("faults.freshness_after_first_failure_mean".into(), after),
+    ]
+}
+
+/// A shard's CSV as read back: its header and its complete rows, by run.
+struct ShardFile {
+    header: Option<String>,
+    rows: BTreeMap<(usize, String, u64), String>,
+}
+
+/// Reads the rows a shard file holds; a last line cut short (an interrupted write) is dropped,
+/// and the file is rewritten without it.
+fn read_shard(path: &Path) -> Result<ShardFile, String> {
+    let mut file = ShardFile { header: None, rows: BTreeMap::new() };
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(file),
+        Err(e) => return Err(format!("{}: cannot read: {e}", path.display())),
+    };
+    let complete = match text.rfind('\n') {
+        Some(end) => &text[..=end],
+        None => "",
+    };
+    if complete.len() != text.len() {
+        std::fs::write(path, complete).map_err(|e| format!("{}: cannot rewrite: {e}", path.display()))?;
+    }
+    let mut lines = complete.lines();
+    let Some(header) = lines.next() else { return Ok(file) };
+    let width = header.split(',').count();
+    for (n, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        let bad = || format!("{}:{}: not a row of this sweep's CSV", path.display(), n + 2);
+        if fields.len() != width {
+            return Err(bad());
+        }
+        let uavs: usize = fields[2].parse().map_err(|_| bad())?;
+        let seed: u64 = fields[3].parse().map_err(|_| bad())?;
+        file.rows.insert((uavs, fields[1].to_owned(), seed), line.to_owned());
+    }
+    file.header = Some(header.to_owned());
+    Ok(file)
+}
+
+/// What a shard's run did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShardReport {
+    /// Runs of the shard.
+    pub runs: usize,
+    /// Already in its CSV, skipped.
+    pub skipped: usize,
+    /// Run now.
+    pub ran: usize,
+}
+
+/// Runs `shard` of `plan` on `jobs` threads into `dir`, appending each finished run's row to the
+/// shard's CSV; `done(row)` is called as each finishes.
+///
+/// # Errors
+/// The first run's error (the rows of the runs finished before it stay in the file), or a
+/// file's.
+pub fn run_shard(
+    plan: &Plan,
+    shard: Shard,
+    jobs: usize,
+    dir: &Path,
+    done: &(dyn Fn(&Row) + Sync),
+) -> Result<ShardReport, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: cannot create: {e}", dir.display()))?;
+    let path = shard.csv(dir);
+    let existing = read_shard(&path)?;
+    let mine = shard.pick(&plan.runs());
+    let pending: Vec<RunKey> = mine
+        .iter()
+        .filter(|k| !existing.rows.contains_key(&(k.uavs, k.policy.name().to_owned(), k.seed)))
+        .copied()
+        .collect();
+    let skipped = mine.len() - pending.len();
+    let _ = std::fs::remove_file(shard.done(dir));
+    let out = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+    let state = Mutex::new((out, existing.header));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| format!("--jobs {jobs}: cannot start the threads: {e}"))?;
+    pool.install(|| {
+        pending.par_iter().try_for_each(|&key| -> Result<(), String> {
+            let row = run_one(plan, key)?;
+            let mut guard = state.lock().map_err(|_| "a sweep thread failed".to_owned())?;
+            let (out, header) = &mut *guard;
+            let mut text = String::new();
+            match header {
+                Some(h) if *h != row.header() => {
+                    return Err(format!(
+                        "{}: its columns are not this version's; move it away to start the shard afresh",
+                        path.display()
+                    ));
+                }
+                Some(_) => {}
+                None => {
+                    let h = row.header();
+                    let _ = writeln!(text, "{h}");
+                    *header = Some(h);
+                }
+            }
+            let _ = writeln!(text, "{}", row.line());
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.flush())
+                .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+            drop(guard);
+            done(&row);
+            Ok(())
+        })
+    })?;
+    std::fs::write(shard.done(dir), format!("{} runs\n", mine.len()))
+        .map_err(|e| format!("{}: cannot write: {e}", shard.done(dir).display()))?;
+    Ok(ShardReport { runs: mine.len(), skipped, ran: pending.len() })
+}
+
+/// The shard count `n` of the shard files in `dir`, and whether every shard of it is done.
+///
+/// # Errors
+/// A message when there is none, or shards of several counts.
+pub fn shard_count(dir: &Path) -> Result<(usize, bool), String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: cannot read: {e}", dir.display()))?;
+    let mut counts = Vec::new();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if let Some(rest) = name.strip_prefix("sweep-shard-").and_then(|r| r.strip_suffix(".csv"))
+            && let Some((_, n)) = rest.split_once("-of-")
+            && let Ok(n) = n.parse::<usize>()
+            && !counts.contains(&n)
+        {
+            counts.push(n);
+        }
+    }
+    match counts[..] {
+        [] => Err(format!("{}: holds no sweep-shard-I-of-N.csv", dir.display())),
+        [n] => Ok((n, (1..=n).all(|i| Shard { index: i, count: n }.done(dir).exists()))),
+        _ => Err(format!("{}: holds shards of several splits ({counts:?}); keep one", dir.display())),
+    }
+}
+
+/// What a merge wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Merged {
+    /// Rows in `sweep.csv`.
+    pub rows: usize,
+    /// Files written.
+    pub written: Vec<PathBuf>,
+    /// Shards not marked done (their rows may be incomplete).
+    pub unfinished: Vec<usize>,
+}
+
+/// Merges the shards in `dir` into `sweep.csv`, `sweep.md`, `sweep.png` and `sweep.svg`.
+///
+/// # Errors
+/// A message naming the missing shard or the file that cannot be read or written.
+pub fn merge(dir: &Path) -> Result<Merged, String> {
+    let (n, _) = shard_count(dir)?;
+    let mut header: Option<String> = None;
+    let mut rows: BTreeMap<(String, usize, String, u64), String> = BTreeMap::new();
+    let mut unfinished = Vec::new();
+    for i in 1..=n {
+        let shard = Shard { index: i, count: n };
+        let path = shard.csv(dir);
+        if !path.exists() {
+            return Err(format!("{}: missing; run the sweep with --shard {i}/{n} first", path.display()));
+        }
+        if !shard.done(dir).exists() {
+            unfinished.push(i);
+        }
+        let file = read_shard(&path)?;
+        match (&header, &file.header) {
+            (Some(a), Some(b)) if a != b => {
+                return Err(format!("{}: its columns differ from shard 1's", path.display()));
+            }
+            (None, Some(b)) => header = Some(b.clone()),
+            _ => {}
+        }
+        for ((uavs, policy, seed), line) in file.rows {
+            let scenario = line.split(',').next().unwrap_or("").to_owned();
+            rows.insert((scenario, uavs, policy, seed), line);
+        }
+    }
+    let header = header.ok_or_else(|| format!("{}: the shards hold no rows", dir.display()))?;
+    let mut csv = format!("{header}\n");
+    for line in rows.values() {
+        csv.push_str(line);
+        csv.push('\n');
+    }
+    let columns: Vec<&str> = header.split(',').collect();
+    let table: Vec<Vec<&str>> = rows.values().map(|l| l.split(',').collect()).collect();
+    let mut written = Vec::new();
+    let write = |name: &str, bytes: &[u8], written: &mut Vec<PathBuf>| -> Result<(), String> {
+        let path = dir.join(name);
+        let tmp = dir.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, bytes)
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        written.push(path);
+        Ok(())
+    };
+    write("sweep.csv", csv.as_bytes(), &mut written)?;
+    write("sweep.md", markdown(&columns, &table).as_bytes(), &mut written)?;
+    for format in [crate::plot::Format::Png, crate::plot::Format::Svg] {
+        let bytes = freshness_plot(&columns, &table, format)?;
+        let name = if format == crate::plot::Format::Png { "sweep.png" } else { "sweep.svg" };
+        write(name, &bytes, &mut written)?;
+    }
+    Ok(Merged { rows: rows.len(), written, unfinished })
+}
+
+/// The table's metrics: column, heading, scale (100 for shares shown as %), digits.
+const TABLE: [(&str, &str, f64, usize); 8] = [
+    ("front_freshness.mean", "front freshness, %", 100.0, 1),
+    ("belief_accuracy_from_2000s_mean", "belief accuracy from 2000 s, %", 100.0, 1),
+    ("min_separation_m", "min separation, m", 1.0, 0),
+    ("obstacle_incursions", "obstacle incursions", 1.0, 0),
+    ("no_fire_in_view_share", "no fire in view, %", 100.0, 1),
+    ("non_finite_controls", "non-finite controls", 1.0, 0),
+    ("faults.freshness_after_first_failure_mean", "freshness after a failure, %", 100.0, 1),
+    (WALL_COLUMN, "wall time, s", 1.0, 1),
+];
+
+/// Rows grouped by (policy, uavs), in the order they first appear (the CSV's sort).
+fn groups<'a>(columns: &[&str], table: &'a [Vec<&'a str>]) -> Vec<((String, usize), Vec<&'a Vec<&'a str>>)> {
+    let (pi, ui) = (columns.iter().position(|c| *c == "policy"), columns.iter().position(|c| *c == "uavs"));
+    let mut out: Vec<((String, usize), Vec<&Vec<&str>>)> = Vec::new();
+    for row in table {
+        let policy = pi.and_then(|i| row.get(i)).copied().unwrap_or("").to_owned();
+        let uavs = ui.and_then(|i| row.get(i)).and_then(|u| u.parse().ok()).unwrap_or(0);
+        match out.iter_mut().find(|(k, _)| k.0 == policy && k.1 == uavs) {
+            Some((_, rows)) => rows.push(row),
+            None => out.push(((policy, uavs), vec![row])),
+        }
+    }
+    out.sort_by(|a, b| (a.0.1, &a.0.0).cmp(&(b.0.1, &b.0.0)));
+    out
+}
+
+fn values(columns: &[&str], rows: &[&Vec<&str>], column: &str) -> Vec<f64> {
+    let Some(i) = columns.iter().position(|c| *c == column) else { return Vec::new() };
+    rows.iter().filter_map(|r| r.get(i).and_then(|v| v.parse::<f64>().ok())).collect()
+}
+
+/// `sweep.md`: per policy and team size, mean, min and max of each metric.
+fn markdown(columns: &[&str], table: &[Vec<&str>]) -> String {
+    let mut s = String::from("| policy | UAVs | runs |");
+    for (_, head, _, _) in TABLE {
+        let _ = write!(s, " {head}: mean (min – max) |");
+    }
+    s.push_str("\n| --- | --- | --- |");
+    s.push_str(&" --- |".repeat(TABLE.len()));
+    s.push('\n');
+    for ((policy, uavs), rows) in groups(columns, table) {
+        let _ = write!(s, "| {policy} | {uavs} | {} |", rows.len());
+        for (column, _, scale, digits) in TABLE {
+            let v = values(columns, &rows, column);
+            if v.is_empty() {
+                s.push_str(" – |");
+                continue;
+            }
+            let mean = v.iter().sum::<f64>() / v.len() as f64 * scale;
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+            let _ = write!(s, " {mean:.digits$} ({lo:.digits$} – {hi:.digits$}) |");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Front freshness by seed, one series per policy and team size.
+fn freshness_plot(
+    columns: &[&str],
+    table: &[Vec<&str>],
+    format: crate::plot::Format,
+) -> Result<Vec<u8>, String> {
+    use crate::plot::lines::{self, LineOptions, Series};
+    let series: Vec<Series> = groups(columns, table)
+        .into_iter()
+        .map(|((policy, uavs), rows)| {
+            let seeds = values(columns, &rows, "seed");
+            let fresh = values(columns, &rows, "front_freshness.mean");
+            Series {
+                label: format!("{policy}, {uavs} UAVs"),
+                points: seeds.into_iter().zip(fresh).map(|(s, f)| (s, 100.0 * f)).collect(),
+            }
+        })
+        .collect();
+    let options = LineOptions {
+        format,
+        x_label: "seed".into(),
+        y_label: "front freshness, mean, %".into(),
+        ..LineOptions::new("front freshness per run")
+    };
+    lines::lines(&series, &options).map_err(|e| format!("sweep plot: {e}"))
+}
+
+/// The plan's scenario from `--scenario NAME` or `--config FILE`.
+///
+/// # Errors
+/// The scenario file's message.
+pub fn scenario(
+    name: Option<&str>,
+    config: Option<&Path>,
+) -> Result<(ScenarioFile, Option<PathBuf>, Option<Source>), String> {
+    match (name, config) {
+        (_, Some(path)) => {
+            let file = scenario_toml::load(path)?;
+            Ok((file, Some(path.to_path_buf()), name.map(|n| Source::Builtin(n.to_owned()))))
+        }
+        (Some(n), None) => Ok((ScenarioFile::default(), None, Some(Source::Builtin(n.to_owned())))),
+        (None, None) => Ok((ScenarioFile::default(), None, Some(Source::Builtin("three-zones".to_owned())))),
+    }
+}
