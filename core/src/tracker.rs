@@ -36,6 +36,11 @@ use crate::uav::{self, Control, Model, State};
 
 /// Teammates' messages older than this are stale, ms.
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
+/// A teammate silent this long is forgotten (it failed, or is out of range), ms: else its last
+/// message would keep its footprint seeing and its position closest to its zone for ever, and
+/// nobody would relocate to cover for it. Thirty lost messages in a row at a 20 % drop rate
+/// happen once in 10²¹ ticks, so a lossy link does not make a flying teammate vanish.
+pub const MATE_SILENT_MS: u32 = 30_000;
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
 /// Sample-gradient evaluations of retraining per tick: a tick with a slice costs ≈ 2.4 M more
@@ -332,6 +337,11 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         // 1–2: teammates' messages, then every observation into the map.
         for bytes in input.messages {
             self.receive(bytes, now_ms);
+        }
+        for m in &mut self.mates {
+            if m.last.is_some_and(|last| last.time_ms.saturating_add(MATE_SILENT_MS) < now_ms) {
+                m.last = None;
+            }
         }
         if !input.seen.is_empty() {
             map_degraded |= self.fold(input.now_s, view, input.seen);
