@@ -556,10 +556,15 @@ const TABLE: [(&str, &str, f64, usize); 8] = [
     (WALL_COLUMN, "wall time, s", 1.0, 1),
 ];
 
-/// Rows grouped by (policy, uavs), in the order they first appear (the CSV's sort).
-fn groups<'a>(columns: &[&str], table: &'a [Vec<&'a str>]) -> Vec<((String, usize), Vec<&'a Vec<&'a str>>)> {
+/// A row of `sweep.csv`, split into its fields.
+type CsvRow<'a> = Vec<&'a str>;
+/// The rows of one policy and team size.
+type Group<'a> = ((String, usize), Vec<&'a CsvRow<'a>>);
+
+/// Rows grouped by (policy, uavs), sorted by team size, then policy.
+fn groups<'a>(columns: &[&str], table: &'a [CsvRow<'a>]) -> Vec<Group<'a>> {
     let (pi, ui) = (columns.iter().position(|c| *c == "policy"), columns.iter().position(|c| *c == "uavs"));
-    let mut out: Vec<((String, usize), Vec<&Vec<&str>>)> = Vec::new();
+    let mut out: Vec<Group<'a>> = Vec::new();
     for row in table {
         let policy = pi.and_then(|i| row.get(i)).copied().unwrap_or("").to_owned();
         let uavs = ui.and_then(|i| row.get(i)).and_then(|u| u.parse().ok()).unwrap_or(0);
