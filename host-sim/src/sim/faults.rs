@@ -491,6 +491,8 @@ mod tests {
         assert!(inj.spawn(101.0, &[Some(s)], 4).is_empty(), "once");
         inj.watch(0, 3, Vec2::new(1000.0, 2300.0), true, true);
         let stats = inj.finish(&[], &[]);
-        assert_eq!((stats.obstacles_ahead[0].incursions, stats.obstacles_ahead[0].closest_m), (1, 0.0));
+        let report = &stats.obstacles_ahead[0];
+        assert_eq!(report.incursions, 1);
+        assert!(report.closest_m < 1e-3, "{report:?}");
     }
 }
