@@ -1,9 +1,9 @@
 //! The simulator's seeded random numbers: SplitMix64, one independent stream per purpose.
 //!
 //! Every random draw of a run (camera disturbance per UAV, the datalink's drops, delays and
-//! corruptions, each tracker's network initialisation, the injected faults) comes from a stream derived from the
-//! run's `--seed` and a fixed label, so that a run is reproducible bit for bit, and adding a
-//! draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
+//! corruptions, each tracker's network initialisation, the injected faults) comes from a
+//! stream derived from the run's `--seed` and a fixed label, so that a run is reproducible bit
+//! for bit, and adding a draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
 //! fast and passes BigCrush; it is not for cryptography, and nothing here needs that.
 
 /// A SplitMix64 generator.
