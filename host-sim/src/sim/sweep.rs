@@ -198,7 +198,7 @@ pub fn parse_uavs(text: &str) -> Result<Vec<usize>, String> {
     Ok(out)
 }
 
-/// One finished run: its key and its row's fields, in [`columns`] order.
+/// One finished run: its key and its fields, in the CSV's column order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
     /// The scenario's name.
