@@ -45,6 +45,9 @@ enum Command {
         #[arg(long, value_name = "FILE.mcap")]
         out: PathBuf,
     },
+    /// Many runs of a scenario (policies × team sizes × seeds) in parallel, or one shard of
+    /// them; merged into sweep.csv, a Markdown table of the metrics and a plot.
+    Sweep(Box<cli::sweep::SweepArgs>),
     /// Built-in scenarios as scenario files (TOML) for `simulate --config`.
     Scenario {
         #[command(subcommand)]
@@ -95,6 +98,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
         Command::Simulate(args) => return cli::simulate::run(*args),
         Command::Recover { partial, out } => cli::simulate::recover(&partial, &out),
         Command::Scenario { command } => cli::scenario::run(command),
+        Command::Sweep(args) => cli::sweep::run(*args),
         Command::PredictEval(args) => cli::predict_eval::run(*args),
     };
     done.map(|()| ExitCode::SUCCESS)

@@ -271,12 +271,11 @@ fn bad_flags_and_files_are_one_line_errors_naming_what() {
     assert!(e.contains("rate.toml: field `datalink.drop_rate` must lie in [0, 1]"), "{e}");
     let key = write(
         "key.toml",
-        "[datalink]
-key_hex = \"00ff\"
+        "mission_key_hex = \"00ff\"
 ",
     );
     let e = fails(&sim(&["--config", p(&key)]));
-    assert!(e.contains("key.toml:2:") && e.contains("`datalink.key_hex` must be 64 hex digits"), "{e}");
+    assert!(e.contains("key.toml:1:") && e.contains("`mission_key_hex` must be 64 hex digits"), "{e}");
     let fast = write("fast.toml", "[[uav]]\n\n[[uav]]\nspeed_m_s = 99.0\n");
     let e = fails(&sim(&["--config", p(&fast)]));
     assert!(e.contains("field `uav[2].speed_m_s` 99 m/s is outside the flight limits"), "{e}");
@@ -532,7 +531,7 @@ fn record_inputs_writes_uav1s_ticks_and_they_replay_bit_for_bit() {
     let bytes = fs::read(&rec).unwrap();
     // The host's trackers hold 8 teammates, the firmware's 3: both replay it exactly, given
     // the run's key again (derived from seed 1; the recording holds only its id).
-    let key = firetrack_sim::sim::datalink::LinkConfig::default().key_bytes(1);
+    let key = firetrack_sim::sim::datalink::mission_key_bytes(None, 1);
     assert_eq!(replay::<8>(&bytes, &key), (121, 0));
     assert_eq!(replay::<3>(&bytes, &key), (121, 0));
     // A policy that overrides the tracker's control cannot be replayed, and says so.
@@ -604,7 +603,7 @@ fn a_scenario_key_seals_the_run_and_is_written_nowhere() {
     let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
     assert!(!shown.contains("key_hex"), "the key is never printed");
     let file = dir.path("keyed.toml");
-    let keyed = shown.replace("[datalink]\n", &format!("[datalink]\nkey_hex = \"{hex}\"\n"));
+    let keyed = format!("mission_key_hex = \"{hex}\"\n{shown}");
     assert_ne!(keyed, shown);
     fs::write(&file, keyed).unwrap();
     let out = dir.path("run");
@@ -625,7 +624,7 @@ fn a_scenario_key_seals_the_run_and_is_written_nowhere() {
     let bytes = fs::read(&rec).unwrap();
     let header = Reader::new(&bytes).unwrap().header;
     assert!(header.sealed_under(&Key::new(&given)));
-    let seeded = firetrack_sim::sim::datalink::LinkConfig::default().key_bytes(1);
+    let seeded = firetrack_sim::sim::datalink::mission_key_bytes(None, 1);
     assert!(!header.sealed_under(&Key::new(&seeded)));
     assert_eq!(replay::<8>(&bytes, &given), (61, 0));
 }

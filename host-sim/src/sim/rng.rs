@@ -1,9 +1,9 @@
 //! The simulator's seeded random numbers: SplitMix64, one independent stream per purpose.
 //!
 //! Every random draw of a run (camera disturbance per UAV, the datalink's drops, delays and
-//! corruptions, each tracker's network initialisation) comes from a stream derived from the
-//! run's `--seed` and a fixed label, so that a run is reproducible bit for bit, and adding a
-//! draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
+//! corruptions, each tracker's network initialisation, the injected faults) comes from a
+//! stream derived from the run's `--seed` and a fixed label, so that a run is reproducible bit
+//! for bit, and adding a draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
 //! fast and passes BigCrush; it is not for cryptography, and nothing here needs that.
 
 /// A SplitMix64 generator.
@@ -23,6 +23,10 @@ pub enum Stream {
     Tracker(usize),
     /// The mission key of a run that names none (a simulation's key, not a secret).
     MissionKey,
+    /// UAV `k`'s random camera dropouts ([`super::faults`]).
+    CameraDropout(usize),
+    /// The GNSS noise on UAV `k`'s own state ([`super::faults`]).
+    Gnss(usize),
 }
 
 impl Stream {
@@ -32,6 +36,8 @@ impl Stream {
             Self::Datalink => 0x2000,
             Self::Tracker(k) => 0x3000 + k as u64,
             Self::MissionKey => 0x4000,
+            Self::CameraDropout(k) => 0x6000 + k as u64,
+            Self::Gnss(k) => 0x5000 + k as u64,
         }
     }
 }
@@ -103,7 +109,14 @@ mod tests {
     fn streams_are_reproducible_and_distinct() {
         let a: Vec<u64> = (0..4).map(|_| SplitMix64::stream(7, Stream::Camera(0)).next_u64()).collect();
         assert!(a.windows(2).all(|w| w[0] == w[1]));
-        let labels = [Stream::Camera(0), Stream::Camera(1), Stream::Datalink, Stream::Tracker(0)];
+        let labels = [
+            Stream::Camera(0),
+            Stream::Camera(1),
+            Stream::Datalink,
+            Stream::Tracker(0),
+            Stream::CameraDropout(0),
+            Stream::Gnss(0),
+        ];
         let firsts: Vec<u64> = labels.iter().map(|s| SplitMix64::stream(7, *s).next_u64()).collect();
         for (i, x) in firsts.iter().enumerate() {
             assert!(firsts.iter().skip(i + 1).all(|y| y != x));
