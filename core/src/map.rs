@@ -650,9 +650,9 @@ impl<const N: usize> Map<N> {
     /// `(now_s − t) / span` of its forecast displacement: called every Δk, a point's motion over
     /// one span is the mean of the Δp/Δk sub-predictions made along its way. Points observed
     /// at `now_s` keep their observed position. A point whose move would bring it closer to
-    /// its zone's centre stays where it is (a spreading front leaves the centre), and a move
-    /// that would make its ring cross itself is undone. Every point not observed at `now_s`
-    /// is marked predicted.
+    /// its zone's centre, or so far that its distance overflows, stays where it is (a spreading
+    /// front leaves the centre), and a move that would make its ring cross itself or turn it
+    /// inside out is undone. Every point not observed at `now_s` is marked predicted.
     ///
     /// # Errors
     /// [`Error::NonFiniteTime`], [`Error::TimeWentBackwards`] (before the last advance),
@@ -719,7 +719,10 @@ impl<const N: usize> Map<N> {
                     let (Some(&q), Some(&t0)) = (buf.get(k), from.get(k)) else { continue };
                     k += 1;
                     let moved = p.position + (q - p.position) * ((now_s - t0) / span);
-                    if moved.is_finite() && (moved - centre).norm_sq() >= (p.position - centre).norm_sq() {
+                    // A move so far that its squared distance overflows is refused like a
+                    // non-finite one: every distance the cost takes to it would be infinite.
+                    let reach_sq = (moved - centre).norm_sq();
+                    if reach_sq.is_finite() && reach_sq >= (p.position - centre).norm_sq() {
                         if moved != p.position {
                             report.moved += 1;
                         }
@@ -757,7 +760,11 @@ impl<const N: usize> Map<N> {
                     }
                 }
             }
-            if !fixed && ring_problem(&mut self.grid, self.points.get(s..e).unwrap_or(&[])).is_some() {
+            // A simple ring can still turn inside out (a sliver's vertex moved across the
+            // opposite edge): that ring keeps its old, counter-clockwise positions too.
+            let ring = self.points.get(s..e).unwrap_or(&[]);
+            let inside_out = area2(ring) <= 0.0;
+            if inside_out || (!fixed && ring_problem(&mut self.grid, ring).is_some()) {
                 for (p, old) in self
                     .points
                     .get_mut(s..e)

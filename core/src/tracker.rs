@@ -36,6 +36,11 @@ use crate::uav::{self, Control, Model, State};
 
 /// Teammates' messages older than this are stale, ms.
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
+/// Farthest from the local frame's origin a position given to [`Tracker::step`] may lie, m
+/// (each coordinate): far beyond any mission area (`map.width_m` ≤ 30 km), near enough that
+/// every distance, squared distance and propagated state stays finite in `f32` (a position of
+/// 3e38 m is finite, and one step of flight from it is not).
+pub const MAX_COORDINATE_M: f32 = 1.0e7;
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
 /// Sample-gradient evaluations of retraining per tick: a tick with a slice costs ≈ 2.4 M more
@@ -138,11 +143,13 @@ pub struct TickOutput {
 pub enum Error {
     /// `now_s` is not finite, or earlier than the previous step's.
     Time,
-    /// The UAV state is not finite or its speed is outside the envelope.
+    /// The UAV state is not finite, its position beyond [`MAX_COORDINATE_M`], or its speed
+    /// outside the envelope.
     State,
-    /// A seen fire point is not finite.
+    /// A seen fire point (or initial front point) is not finite or beyond [`MAX_COORDINATE_M`].
     Observation,
-    /// An obstacle has fewer than 3 or more than the supported vertices, or a non-finite one.
+    /// An obstacle has fewer than 3 or more than the supported vertices, or one that is not
+    /// finite or beyond [`MAX_COORDINATE_M`].
     Obstacle,
     /// The initial front was refused by the map.
     InitialFront(map::Error),
@@ -152,8 +159,12 @@ impl core::fmt::Display for Error {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Time => f.write_str("tracker: time is not finite or went backwards"),
-            Self::State => f.write_str("tracker: UAV state is not finite or outside the speed limits"),
-            Self::Observation => f.write_str("tracker: an observed fire point is not finite"),
+            Self::State => {
+                f.write_str("tracker: UAV state is not finite, beyond ±1e7 m, or outside the speed limits")
+            }
+            Self::Observation => {
+                f.write_str("tracker: an observed fire point is not finite or beyond ±1e7 m")
+            }
             Self::Obstacle => f.write_str("tracker: an obstacle polygon is malformed"),
             Self::InitialFront(e) => write!(f, "tracker: initial front refused: {e}"),
         }
@@ -338,7 +349,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         for k in 0..TEAM {
             let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
-            if msg.time_ms + 1500 < now_ms || usize::from(msg.sender) == usize::from(self.id) {
+            if msg.time_ms.saturating_add(1500) < now_ms || usize::from(msg.sender) == usize::from(self.id) {
                 continue; // only fresh observations (this tick's or the last one's)
             }
             let mate_view = self.footprint.at(&msg.state);
@@ -382,22 +393,23 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let s = &input.state;
         let lim = self.model.limits();
-        let finite = s.position.is_finite() && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
+        let finite = within_range(s.position) && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
         if !finite || s.speed_m_s < lim.speed_min_m_s || s.speed_m_s > lim.speed_max_m_s {
             return Err(Error::State);
         }
-        if input.seen.iter().any(|l| l.points.iter().any(|p| !p.is_finite())) {
+        if input.seen.iter().any(|l| l.points.iter().any(|p| !within_range(*p))) {
             return Err(Error::Observation);
         }
         for ob in input.obstacles {
             let n = usize::from(ob.len);
-            if !(3..=cost::MAX_OBSTACLE_VERTICES).contains(&n) || ob.vertices().iter().any(|v| !v.is_finite())
+            if !(3..=cost::MAX_OBSTACLE_VERTICES).contains(&n)
+                || ob.vertices().iter().any(|v| !within_range(*v))
             {
                 return Err(Error::Obstacle);
             }
         }
         if let Some(front) = input.initial_front
-            && front.iter().any(|r| r.iter().any(|p| !p.is_finite()))
+            && front.iter().any(|r| r.iter().any(|p| !within_range(*p)))
         {
             return Err(Error::Observation);
         }
@@ -648,6 +660,11 @@ impl From<Error> for crate::Error {
 /// Keeps `uav` in the module graph for the docs' links.
 #[allow(unused_imports)]
 use uav as _;
+
+/// Whether both coordinates are finite and within [`MAX_COORDINATE_M`].
+fn within_range(p: Vec2) -> bool {
+    p.x.abs() <= MAX_COORDINATE_M && p.y.abs() <= MAX_COORDINATE_M
+}
 
 /// The target nearest to `q` (of `zone` only, if given) and its distance; `q` itself at
 /// infinite distance when there is none.

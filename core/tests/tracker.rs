@@ -359,3 +359,76 @@ fn of_two_uavs_only_the_one_nearer_the_unseen_zone_relocates() {
     }
     panic!("nobody relocated by 900 s");
 }
+
+/// Found by fuzzing (`tracker_step`): a finite but absurd position (3e38 m) was flown, and the
+/// reflex's one-step plan from it was not finite. Positions beyond `MAX_COORDINATE_M` are
+/// refused like non-finite ones, and the tracker is unchanged.
+#[test]
+fn positions_beyond_the_coordinate_range_are_refused() {
+    use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
+    use firetrack_core::tracker::MAX_COORDINATE_M;
+    let start = State { position: Vec2::new(3000.0, 4000.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let mut a = Flight::new(&[start]);
+    let mut b = Flight::new(&[start]);
+    for t in 300..305 {
+        a.tick(t as f32, |_, _| {});
+        b.tick(t as f32, |_, _| {});
+    }
+    let far = 2.0 * MAX_COORDINATE_M;
+    let input = |state: State| TickInput {
+        now_s: 305.0,
+        state,
+        seen: &[],
+        obstacles: &[],
+        messages: &[],
+        initial_front: None,
+    };
+    let state = b.states[0];
+    let huge = State { position: Vec2::new(3.0e38, 4000.0), ..state };
+    assert_eq!(b.trackers[0].step(&input(huge)).err(), Some(Error::State));
+    let beyond = State { position: Vec2::new(3000.0, -far), ..state };
+    assert_eq!(b.trackers[0].step(&input(beyond)).err(), Some(Error::State));
+    let points = [Vec2::new(3000.0, 4000.0), Vec2::new(far, 4000.0)];
+    let lines = [Line { points: &points, closed: false }];
+    assert_eq!(
+        b.trackers[0].step(&TickInput { seen: &lines, ..input(state) }).err(),
+        Some(Error::Observation)
+    );
+    let mut ob = Obstacle { vertices: [Vec2::new(3000.0, 4000.0); MAX_OBSTACLE_VERTICES], len: 3 };
+    ob.vertices[1] = Vec2::new(1.0e30, 4000.0);
+    let obstacles = [ob];
+    assert_eq!(
+        b.trackers[0].step(&TickInput { obstacles: &obstacles, ..input(state) }).err(),
+        Some(Error::Obstacle)
+    );
+    let ring = [Vec2::new(0.0, 0.0), Vec2::new(far, 0.0), Vec2::new(0.0, 10.0)];
+    let front: [&[Vec2]; 1] = [&ring];
+    let with_front = TickInput { initial_front: Some(&front), ..input(state) };
+    assert_eq!(b.trackers[0].step(&with_front).err(), Some(Error::Observation));
+    for t in 305..315 {
+        let (oa, ob) = (a.tick(t as f32, |_, _| {}), b.tick(t as f32, |_, _| {}));
+        assert_eq!(oa[0].message, ob[0].message, "t = {t}");
+    }
+}
+
+/// A teammate's message stamped at the end of the millisecond clock (`u32::MAX`, reached
+/// after 49.7 days or by a time of 1e30 s) must not overflow the freshness test.
+#[test]
+fn a_message_at_the_end_of_the_millisecond_clock_does_not_overflow() {
+    let state = State { position: Vec2::new(3000.0, 4000.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let mut tracker: Box<Tracker> = Box::new(Tracker::new(&Config::default(), 0, 1).unwrap());
+    let mut message = Message::new(1, 1, u32::MAX - 10, state);
+    let points = [Vec2::new(3000.0, 4050.0), Vec2::new(3010.0, 4050.0)];
+    assert!(message.push_line(&points, false));
+    let messages = [message.encode()];
+    let input = TickInput {
+        now_s: 1.0e30,
+        state,
+        seen: &[],
+        obstacles: &[],
+        messages: &messages,
+        initial_front: None,
+    };
+    let out = tracker.step(&input).expect("a valid tick");
+    assert_eq!(out.report.link.accepted, 1);
+}

@@ -21,6 +21,7 @@
 )]
 
 use super::raster::Raster;
+use firetrack_core::tracker::MAX_COORDINATE_M;
 use std::fmt;
 use std::io::{self, Write};
 use std::path::Path;
@@ -95,6 +96,11 @@ pub enum ReadErrorKind {
         /// `nrows`.
         expected: usize,
     },
+    /// A corner of the grid farther than the flight computer takes ([`MAX_COORDINATE_M`]).
+    OutOfRange {
+        /// The corner, m.
+        corner_m: (f64, f64),
+    },
     /// `ncols × nrows` more cells than the file has bytes for.
     TooLarge {
         /// `ncols`.
@@ -140,6 +146,10 @@ impl fmt::Display for ReadErrorKind {
             }
             Self::TooFewRows { expected, found } => write!(f, "{found} rows, nrows says {expected}"),
             Self::TooManyRows { expected } => write!(f, "more rows than nrows ({expected})"),
+            Self::OutOfRange { corner_m: (x, y) } => write!(
+                f,
+                "the grid reaches ({x}, {y}) m, beyond ±{MAX_COORDINATE_M} m, the flight computer's range"
+            ),
             Self::TooLarge { cols, rows, file_bytes } => {
                 write!(f, "{cols} × {rows} cells cannot fit in a file of {file_bytes} bytes")
             }
@@ -256,6 +266,15 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Raster, ReadError> {
     let cells = cols.checked_mul(rows).filter(|&n| n <= bytes.len() / 2 + 1);
     if cells.is_none() {
         return Err(err(header_line, ReadErrorKind::TooLarge { cols, rows, file_bytes: bytes.len() }));
+    }
+    // Both corners within the flight computer's range: a `cellsize` of 1e300 is a finite
+    // `f64`, and the contours traced on such a grid would reach the tracker as infinities.
+    let far_m = (origin_m.0 + cols as f64 * cell_m, origin_m.1 + rows as f64 * cell_m);
+    for corner_m in [origin_m, far_m] {
+        let within = |v: f64| v.abs() <= f64::from(MAX_COORDINATE_M);
+        if !(within(corner_m.0) && within(corner_m.1)) {
+            return Err(err(header_line, ReadErrorKind::OutOfRange { corner_m }));
+        }
     }
     let mut raster = Raster::unburned(cols, rows, cell_m, origin_m);
     let mut rows_read = 0usize;
@@ -527,6 +546,29 @@ mod tests {
         assert_error("ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n", 6, "0 rows, nrows says 1");
         let huge = "ncols 100000000\nnrows 100000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n0\n";
         assert_error(huge, 6, "100000000 × 100000000 cells cannot fit in a file of");
+    }
+
+    /// Found by fuzzing (`asc`): a grid whose corner lies beyond what the flight computer
+    /// takes, by its origin or by its cell size.
+    #[test]
+    fn grid_beyond_the_flight_computers_range() {
+        let far_origin = "ncols 1\nnrows 1\nxllcorner 2e7\nyllcorner 0\ncellsize 30\n5\n";
+        assert_error(far_origin, 6, "the grid reaches (20000000, 0) m, beyond ±10000000 m");
+        let huge_cells = "ncols 2\nnrows 1\nxllcenter 0\nyllcenter 0\ncellsize 1e300\n5 6\n";
+        assert_error(huge_cells, 6, "beyond ±10000000 m, the flight computer's range");
+    }
+
+    #[test]
+    fn text_that_is_not_utf8() {
+        let mut bytes = b"ncols 1\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 30\n".to_vec();
+        let header = bytes.clone();
+        bytes.extend_from_slice(b"\xff\xfe 1\n");
+        let e = parse(&bytes, "fire.asc").expect_err("not UTF-8");
+        assert!(e.to_string().starts_with("fire.asc:6: wrong header key"), "{e}");
+        let mut row = header;
+        row.extend_from_slice(b"7\n8\xff\n");
+        let e = parse(&row, "fire.asc").expect_err("not UTF-8");
+        assert!(e.to_string().starts_with("fire.asc:7: cell (col 0, row 0 from the south)"), "{e}");
     }
 
     #[test]

@@ -20,6 +20,7 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
 )]
 
+use firetrack_core::tracker::MAX_COORDINATE_M;
 use flate2::read::MultiGzDecoder;
 use flate2::write::GzEncoder;
 use std::fmt;
@@ -237,6 +238,13 @@ pub enum ReadErrorKind {
         /// Column name.
         column: &'static str,
     },
+    /// A coordinate farther than the flight computer takes ([`MAX_COORDINATE_M`]).
+    OutOfRange {
+        /// Column name.
+        column: &'static str,
+        /// The value, m.
+        value_m: f64,
+    },
     /// A frame time earlier than the frame before it.
     TimeBackwards {
         /// The previous frame's time, s.
@@ -284,6 +292,10 @@ impl fmt::Display for ReadErrorKind {
             Self::FieldCount(n) => write!(f, "expected 4 fields (t_s,ring,x_m,y_m), found {n}"),
             Self::NotNumeric { column, text } => write!(f, "column `{column}`: `{text}` is not a number"),
             Self::NotFinite { column } => write!(f, "column `{column}`: value is not finite"),
+            Self::OutOfRange { column, value_m } => write!(
+                f,
+                "column `{column}`: {value_m} m is beyond ±{MAX_COORDINATE_M} m, the flight computer's range"
+            ),
             Self::TimeBackwards { previous_s, t_s } => {
                 write!(f, "time goes backwards: t_s {t_s} after a frame at {previous_s}")
             }
@@ -457,9 +469,19 @@ fn parse_row(
         }
     };
     let ring = parse_usize(r)?;
-    let x = parse_f64(x, "x_m")?;
-    let y = parse_f64(y, "y_m")?;
+    let x = coordinate(parse_f64(x, "x_m")?, "x_m")?;
+    let y = coordinate(parse_f64(y, "y_m")?, "y_m")?;
     Ok((t_s, ring, x, y))
+}
+
+/// A coordinate the flight computer can take: a finite `f64` of 1e39 m would reach it as an
+/// infinite `f32`.
+fn coordinate(value_m: f64, column: &'static str) -> Result<f64, ReadErrorKind> {
+    if value_m.abs() <= f64::from(MAX_COORDINATE_M) {
+        Ok(value_m)
+    } else {
+        Err(ReadErrorKind::OutOfRange { column, value_m })
+    }
 }
 
 fn parse_f64(field: &[u8], column: &'static str) -> Result<f64, ReadErrorKind> {
@@ -777,6 +799,34 @@ mod tests {
     fn non_finite() {
         assert_error("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,NaN\n", 3, "column `y_m`: value is not finite");
         assert_error("t_s,ring,x_m,y_m\ninf,0,0,0\n", 2, "column `t_s`: value is not finite");
+    }
+
+    /// Found by fuzzing (`fronts_csv`): `1e39` is a finite `f64` and an infinite `f32`.
+    #[test]
+    fn coordinate_beyond_the_flight_computers_range() {
+        let text = "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1e39,0\n";
+        assert_error(text, 3, "column `x_m`: 1000000000000000000000000000000000000000 m is beyond");
+        assert_error(text, 3, "beyond ±10000000 m, the flight computer's range");
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,-10000000.5\n", 2, "column `y_m`");
+        // The range's edge is inside it.
+        read_str("t_s,ring,x_m,y_m\n0,0,-10000000,0\n0,0,0,0\n0,0,0,10000000\n").expect("valid");
+    }
+
+    #[test]
+    fn field_count_too_many() {
+        assert_error("t_s,ring,x_m,y_m\n0,0,0,0,5\n", 2, "expected 4 fields (t_s,ring,x_m,y_m), found 5");
+    }
+
+    #[test]
+    fn corrupt_gzip_stream_is_an_io_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("firetrack-fronts-gz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("broken.csv.gz");
+        std::fs::write(&path, [0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0xff, 0xff, 0xff]).expect("writes");
+        let e = read_path(&path).expect_err("corrupt gzip");
+        assert!(matches!(e.kind, ReadErrorKind::Io(..)), "{e:?}");
+        assert!(e.to_string().starts_with(&format!("{}:", path.display())), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

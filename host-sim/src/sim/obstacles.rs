@@ -8,6 +8,7 @@
 
 use firetrack_core::Vec2;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
+use firetrack_core::tracker::MAX_COORDINATE_M;
 use serde::{Deserialize, Serialize};
 
 use crate::fire::Front;
@@ -80,6 +81,9 @@ impl TimedObstacle {
             || !self.to_s.is_finite()
         {
             return Err("holds a number that is not finite".to_owned());
+        }
+        if self.vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
+            return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
         }
         if self.to_s <= self.from_s {
             return Err(format!("ends ({} s) before it starts ({} s)", self.to_s, self.from_s));

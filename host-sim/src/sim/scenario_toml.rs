@@ -49,6 +49,7 @@ use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
+use firetrack_core::tracker::MAX_COORDINATE_M;
 use firetrack_core::uav::State;
 use serde::{Deserialize, Serialize};
 
@@ -342,13 +343,16 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     let name = file.name.clone().unwrap_or(name);
 
     let start_s = file.start_s.unwrap_or(DEFAULT_START_S);
-    if !(start_s.is_finite() && start_s >= 0.0) {
+    // Times, speeds and headings reach the flight computer as `f32`: a finite `f64` of 1e39
+    // would reach it as an infinity.
+    let fits_f32 = |v: f64| (v as f32).is_finite();
+    if !(fits_f32(start_s) && start_s >= 0.0) {
         return Err(field("start_s", "must be a time of at least 0 s"));
     }
     let end_s = match (over.end_s, file.end_s) {
         (Some(t), _) => t,
         (None, Some(t)) => {
-            if !t.is_finite() {
+            if !fits_f32(t) {
                 return Err(field("end_s", "must be a finite time"));
             }
             t
@@ -374,17 +378,22 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     for k in 0..n {
         let d = default_start(starts, k, n, flight.map.width_m, flight.map.height_m);
         let t = file.uav.get(k).copied().unwrap_or_default();
-        let num = |v: Option<f64>, dflt: f32, what: &str| -> Result<f32, String> {
+        let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
             match v {
                 None => Ok(dflt),
-                Some(x) if x.is_finite() => Ok(x as f32),
-                Some(_) => Err(field(&format!("uav[{}].{what}", k + 1), "must be a finite number")),
+                Some(x) if x.abs() <= f64::from(limit) => Ok(x as f32),
+                Some(_) => Err(field(
+                    &format!("uav[{}].{what}", k + 1),
+                    &format!("must be a finite number within ±{limit}"),
+                )),
             }
         };
+        // Positions within the flight computer's range, the rest within `f32`'s.
+        let (far, any) = (MAX_COORDINATE_M, f32::MAX);
         let start = State {
-            position: Vec2::new(num(t.x_m, d.position.x, "x_m")?, num(t.y_m, d.position.y, "y_m")?),
-            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s")?,
-            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad")?,
+            position: Vec2::new(num(t.x_m, d.position.x, "x_m", far)?, num(t.y_m, d.position.y, "y_m", far)?),
+            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", any)?,
+            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", any)?,
         };
         if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
             return Err(field(
