@@ -41,6 +41,10 @@ pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
 /// every distance, squared distance and propagated state stays finite in `f32` (a position of
 /// 3e38 m is finite, and one step of flight from it is not).
 pub const MAX_COORDINATE_M: f32 = 1.0e7;
+/// Largest heading magnitude [`Tracker::step`] accepts, rad: an unwrapped heading of a
+/// whole day's flight, and far inside the range where `math::sin_cos` reduces its argument
+/// exactly (at 1e30 rad it returns nonsense, and the UAV would be flown to infinity).
+pub const MAX_HEADING_RAD: f32 = 1.0e4;
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
 /// Sample-gradient evaluations of retraining per tick: a tick with a slice costs ≈ 2.4 M more
@@ -143,8 +147,8 @@ pub struct TickOutput {
 pub enum Error {
     /// `now_s` is not finite, or earlier than the previous step's.
     Time,
-    /// The UAV state is not finite, its position beyond [`MAX_COORDINATE_M`], or its speed
-    /// outside the envelope.
+    /// The UAV state is not finite, its position beyond [`MAX_COORDINATE_M`], its heading
+    /// beyond [`MAX_HEADING_RAD`], or its speed outside the envelope.
     State,
     /// A seen fire point (or initial front point) is not finite or beyond [`MAX_COORDINATE_M`].
     Observation,
@@ -159,9 +163,9 @@ impl core::fmt::Display for Error {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Time => f.write_str("tracker: time is not finite or went backwards"),
-            Self::State => {
-                f.write_str("tracker: UAV state is not finite, beyond ±1e7 m, or outside the speed limits")
-            }
+            Self::State => f.write_str(
+                "tracker: UAV state is not finite, beyond ±1e7 m or ±1e4 rad, or outside the speed limits",
+            ),
             Self::Observation => {
                 f.write_str("tracker: an observed fire point is not finite or beyond ±1e7 m")
             }
@@ -393,7 +397,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let s = &input.state;
         let lim = self.model.limits();
-        let finite = within_range(s.position) && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
+        let finite =
+            within_range(s.position) && s.speed_m_s.is_finite() && s.heading_rad.abs() <= MAX_HEADING_RAD;
         if !finite || s.speed_m_s < lim.speed_min_m_s || s.speed_m_s > lim.speed_max_m_s {
             return Err(Error::State);
         }

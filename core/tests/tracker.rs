@@ -360,9 +360,10 @@ fn of_two_uavs_only_the_one_nearer_the_unseen_zone_relocates() {
     panic!("nobody relocated by 900 s");
 }
 
-/// Found by fuzzing (`tracker_step`): a finite but absurd position (3e38 m) was flown, and the
-/// reflex's one-step plan from it was not finite. Positions beyond `MAX_COORDINATE_M` are
-/// refused like non-finite ones, and the tracker is unchanged.
+/// Found by fuzzing (`tracker_step`): a finite but absurd position (3e38 m) or heading (1e30
+/// rad) was flown, and the reflex's one-step plan from it was not finite. Positions beyond
+/// `MAX_COORDINATE_M` and headings beyond `MAX_HEADING_RAD` are refused like non-finite
+/// ones, and the tracker is unchanged.
 #[test]
 fn positions_beyond_the_coordinate_range_are_refused() {
     use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
@@ -388,6 +389,9 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     assert_eq!(b.trackers[0].step(&input(huge)).err(), Some(Error::State));
     let beyond = State { position: Vec2::new(3000.0, -far), ..state };
     assert_eq!(b.trackers[0].step(&input(beyond)).err(), Some(Error::State));
+    // Found next: a heading of 1e30 rad, where sin_cos gives nonsense.
+    let spun = State { heading_rad: 1.0e30, ..state };
+    assert_eq!(b.trackers[0].step(&input(spun)).err(), Some(Error::State));
     let points = [Vec2::new(3000.0, 4000.0), Vec2::new(far, 4000.0)];
     let lines = [Line { points: &points, closed: false }];
     assert_eq!(

@@ -16,7 +16,7 @@ use firetrack_core::config::{Config, Form, MAX_HORIZON, Work};
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{self, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{MAX_COORDINATE_M, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
 use firetrack_sim::fire::{asc, fronts};
 use firetrack_sim::sim::scenario_toml::{self, Overrides};
@@ -162,7 +162,9 @@ pub fn scenario_toml(data: &[u8]) {
     for (k, u) in setup.uavs.iter().enumerate() {
         let s = u.start;
         let finite = s.position.is_finite() && s.speed_m_s.is_finite() && s.heading_rad.is_finite();
-        let within = s.position.x.abs() <= MAX_COORDINATE_M && s.position.y.abs() <= MAX_COORDINATE_M;
+        let within = s.position.x.abs() <= MAX_COORDINATE_M
+            && s.position.y.abs() <= MAX_COORDINATE_M
+            && s.heading_rad.abs() <= MAX_HEADING_RAD;
         assert!(finite && within, "uav[{}] starts at {s:?}", k + 1);
         assert!((limits.speed_min_m_s..=limits.speed_max_m_s).contains(&s.speed_m_s));
         assert!(u.fail_at_s.is_none_or(f64::is_finite));

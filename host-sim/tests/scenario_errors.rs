@@ -153,6 +153,12 @@ fn values_beyond_what_the_flight_computer_holds() {
         None,
         "field `uav[1].heading_rad` must be a finite number",
     );
+    f.refused(
+        "[[uav]]\nheading_rad = 1e30\n",
+        false,
+        None,
+        "heading_rad` must be a finite number within ±10000",
+    );
     f.refused("end_s = 1e39\n", false, None, "field `end_s` must be a finite time");
     f.refused("start_s = 1e39\n", false, None, "field `start_s`");
     let far = "[[obstacles]]\nvertices = [[0.0, 0.0], [1e39, 0.0], [0.0, 1.0]]\nfrom_s = 0.0\nto_s = 1.0\n";

@@ -431,8 +431,11 @@ impl RingInProgress {
     /// Hands the collected points over as a ring, leaving an empty buffer for the next one.
     fn finish(&mut self, t_s: f64) -> Result<Ring, ReadErrorKind> {
         let mut points = std::mem::take(&mut self.points);
-        // Accept a closing point some writers add, although the format says not to repeat it.
-        if points.len() > 1 && points.first() == points.last() {
+        // A point repeated in a row is one point (the belief map refuses a ring with a
+        // zero-length edge), and a closing point some writers add, although the format says
+        // not to repeat it, is dropped: what is left are the ring's distinct vertices.
+        points.dedup();
+        while points.len() > 1 && points.first() == points.last() {
             points.pop();
         }
         if points.len() < 3 {
@@ -810,6 +813,17 @@ mod tests {
         assert_error("t_s,ring,x_m,y_m\n0,0,0,-10000000.5\n", 2, "column `y_m`");
         // The range's edge is inside it.
         read_str("t_s,ring,x_m,y_m\n0,0,-10000000,0\n0,0,0,0\n0,0,0,10000000\n").expect("valid");
+    }
+
+    /// Found by fuzzing (`fronts_csv`): a ring of (5,5), (6,5), (5,5), (5,5) was read as three
+    /// points, written, and then refused on reading back (two distinct points).
+    #[test]
+    fn repeated_points_are_one_point() {
+        let text = "t_s,ring,x_m,y_m\n0,0,5,5\n0,0,6,5\n0,0,5,5\n0,0,5,5\n";
+        assert_error(text, 5, "ring 0 of frame t_s 0 has 2 point(s)");
+        let fronts =
+            read_str("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,1,0\n0,0,0,1\n0,0,0,0\n").expect("valid");
+        assert_eq!(fronts[0].rings[0].points_m, vec![(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]);
     }
 
     #[test]

@@ -49,7 +49,7 @@ use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
-use firetrack_core::tracker::MAX_COORDINATE_M;
+use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD};
 use firetrack_core::uav::State;
 use serde::{Deserialize, Serialize};
 
@@ -388,12 +388,12 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
                 )),
             }
         };
-        // Positions within the flight computer's range, the rest within `f32`'s.
-        let (far, any) = (MAX_COORDINATE_M, f32::MAX);
+        // Within what the flight computer takes (positions, headings) or holds (`f32`).
+        let far = MAX_COORDINATE_M;
         let start = State {
             position: Vec2::new(num(t.x_m, d.position.x, "x_m", far)?, num(t.y_m, d.position.y, "y_m", far)?),
-            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", any)?,
-            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", any)?,
+            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", f32::MAX)?,
+            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
         };
         if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
             return Err(field(
