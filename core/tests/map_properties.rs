@@ -283,14 +283,22 @@ fn line_points(spec: &LineSpec, angle: f32, view: &View) -> (Vec<Vec2>, bool) {
     }
 }
 
+/// `n` points counter-clockwise on the circle of radius `r_m` around [`CENTRE`].
+fn circle(n: usize, r_m: f32) -> Vec<Vec2> {
+    (0..n)
+        .map(|i| {
+            let a = std::f32::consts::TAU * i as f32 / n as f32;
+            CENTRE + Vec2::new(a.cos(), a.sin()) * r_m
+        })
+        .collect()
+}
+
 /// A refused input of class `k`: applies it and returns the error it must give.
 fn refuse<const N: usize>(map: &mut Map<N>, k: u8, now_s: f32) -> (Result<(), Error>, &'static [Error]) {
     let v = view(0.0, 0.0, 0.0, 400.0, 400.0, 500.0);
     let near = CENTRE + Vec2::new(500.0, 0.0);
     let good = [near, near + Vec2::new(5.0, 40.0), near + Vec2::new(0.0, 80.0)];
-    let circle: Vec<Vec2> = (0..12)
-        .map(|i| CENTRE + Vec2::new((i as f32 * 0.5236).cos(), (i as f32 * 0.5236).sin()) * 300.0)
-        .collect();
+    let circle = circle(12, 300.0);
     let fold = |map: &mut Map<N>, t: f32, lines: &[Line<'_>]| map.fold_observation(t, &v, lines).map(|_| ());
     let bad_value = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][usize::from(k / 16 % 3)];
     match k % 16 {
@@ -378,9 +386,7 @@ fn run<const N: usize>(ops: &[Op], reached: &mut Reached) -> Result<(), TestCase
     let mut twin = map.clone();
     let mut t = 300.0f32;
     let mut radius_m = 600.0f32;
-    let first: Vec<Vec2> = (0..64)
-        .map(|i| CENTRE + Vec2::new((i as f32 * 0.0982).cos(), (i as f32 * 0.0982).sin()) * radius_m)
-        .collect();
+    let first = circle(64, radius_m);
     map.load_front(t, &[&first]).expect("a circle loads");
     twin.load_front(t, &[&first]).expect("a circle loads");
     for (step, op) in ops.iter().enumerate() {

@@ -22,8 +22,11 @@ use firetrack_sim::fire::{asc, fronts};
 use firetrack_sim::sim::scenario_toml::{self, Overrides};
 use firetrack_sim::sim::truth::{Source, Truth};
 
+/// A target's body: the fuzzer's bytes in, a panic when a property fails.
+pub type Body = fn(&[u8]);
+
 /// The targets, by the names `cargo fuzz` knows them.
-pub const TARGETS: [(&str, fn(&[u8])); 5] = [
+pub const TARGETS: [(&str, Body); 5] = [
     ("fronts_csv", fronts_csv),
     ("asc", asc),
     ("scenario_toml", scenario_toml),
