@@ -279,7 +279,9 @@ fn unknown_scenario(name: &str) -> String {
 /// The serialiser's message (not expected).
 pub fn to_toml(file: &ScenarioFile) -> Result<String, String> {
     let body = toml::to_string(file).map_err(|e| e.to_string())?;
-    let name = file.name.as_deref().unwrap_or("scenario");
+    // Escaped: a name holding a line break would otherwise end the comment and turn the rest
+    // of the name into TOML.
+    let name = file.name.as_deref().unwrap_or("scenario").escape_debug();
     Ok(format!(
         "# firetrack scenario `{name}`: edit, then run it with `firetrack simulate --config FILE`.\n\
          # Fields left out take their defaults; units are in the names (s, m, m_s, rad).\n\n{body}"
@@ -490,6 +492,17 @@ mod tests {
         let back = parse(&text, Path::new("s.toml")).unwrap();
         assert_eq!(back, file);
         assert_eq!(back.obstacles.as_ref().map(Vec::len), Some(3));
+    }
+
+    /// Found by fuzzing (`scenario_toml`): a name with a line break broke out of the heading
+    /// comment, and the file written did not parse.
+    #[test]
+    fn a_name_with_a_line_break_stays_in_its_comment() {
+        let file = parse("name = \"two\\nlines = \\\"x\"\n", Path::new("n.toml")).unwrap();
+        assert_eq!(file.name.as_deref(), Some("two\nlines = \"x"));
+        let text = to_toml(&file).unwrap();
+        assert!(text.starts_with("# firetrack scenario `two\\nlines"), "{text}");
+        assert_eq!(parse(&text, Path::new("n.toml")).unwrap(), file);
     }
 
     #[test]
