@@ -425,11 +425,11 @@ fn positions_beyond_the_coordinate_range_are_refused() {
 #[test]
 fn a_message_at_the_end_of_the_millisecond_clock_does_not_overflow() {
     let state = State { position: Vec2::new(3000.0, 4000.0), speed_m_s: 18.0, heading_rad: 0.0 };
-    let mut tracker: Box<Tracker> = Box::new(Tracker::new(&Config::default(), 0, 1).unwrap());
+    let mut tracker: Box<Tracker> = Box::new(Tracker::new(&Config::default(), &key(), 0, 1).unwrap());
     let mut message = Message::new(1, 1, u32::MAX - 10, state);
     let points = [Vec2::new(3000.0, 4050.0), Vec2::new(3010.0, 4050.0)];
     assert!(message.push_line(&points, false));
-    let messages = [message.encode()];
+    let messages = [message.encode(&key())];
     let input = TickInput {
         now_s: 1.0e30,
         state,
