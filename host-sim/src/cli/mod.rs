@@ -11,3 +11,19 @@ pub mod predict_eval;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
+
+/// A progress bar of `len` steps on stderr drawn `hz` times a second with `template`, or a
+/// hidden one with `quiet` or when stderr is not a terminal.
+pub fn progress_bar(quiet: bool, len: u64, hz: u8, template: &str) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use std::io::IsTerminal as _;
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr_with_hz(hz));
+    let style = ProgressStyle::with_template(template)
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
+}

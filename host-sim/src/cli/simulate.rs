@@ -2,7 +2,7 @@
 //! write the summary, the MCAP log and the plots.
 
 use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write as _};
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -11,7 +11,6 @@ use std::time::Instant;
 
 use clap::builder::PossibleValuesParser;
 use clap::{ArgGroup, Args};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::plot::sim::{Controls, Track};
@@ -231,17 +230,13 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let mut interfaces = Interfaces::open(&args.interfaces, &setup)?;
 
     let ticks = setup.ticks();
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::with_draw_target(Some(ticks), ProgressDrawTarget::stderr_with_hz(10));
-        let style = ProgressStyle::with_template("{prefix} [{wide_bar}] {pos}/{len} ticks {msg} {eta} left")
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-        bar.set_style(style);
-        bar.set_prefix(setup.name.clone());
-        bar
-    };
+    let bar = super::progress_bar(
+        args.quiet,
+        ticks,
+        10,
+        "{prefix} [{wide_bar}] {pos}/{len} ticks {msg} {eta} left",
+    );
+    bar.set_prefix(setup.name.clone());
     let mut progress = |t_s: f64| {
         bar.inc(1);
         if (t_s as u64).is_multiple_of(60) {

@@ -1,12 +1,10 @@
 //! `firetrack sweep`: run a scenario over policies × team sizes × seeds in parallel (or one
 //! shard of it), and merge the shards into `sweep.csv`, `sweep.md` and a plot.
 
-use std::io::IsTerminal as _;
 use std::path::PathBuf;
 
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::sim::scenario_toml;
@@ -110,16 +108,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
     let plan = Plan { file, origin, source, policies, seeds, uavs, end_s, faults };
 
     let total = shard.pick(&plan.runs()).len() as u64;
-    let bar = if a.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr_with_hz(4));
-        let style = ProgressStyle::with_template("sweep [{wide_bar}] {pos}/{len} runs {msg} {eta} left")
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-        bar.set_style(style);
-        bar
-    };
+    let bar = super::progress_bar(a.quiet, total, 4, "sweep [{wide_bar}] {pos}/{len} runs {msg} {eta} left");
     let done = |row: &Row| {
         bar.inc(1);
         bar.set_message(format!(
