@@ -289,12 +289,23 @@ fn rect_overlaps(a: Option<Rect<f64>>, b: Option<Rect<f64>>) -> bool {
     }
 }
 
+/// `area(predicted Δ truth)`, m².
+pub fn symmetric_difference_m2(predicted: &Region, truth: &Region) -> f64 {
+    predicted.shape.xor(&truth.shape).unsigned_area()
+}
+
+/// Eq 15 from the symmetric difference: `1 − symmetric_difference / true_area` (NaN when the
+/// true region is empty).
+pub fn accuracy(symmetric_difference_m2: f64, truth: &Region) -> f64 {
+    if truth.area_m2 > 0.0 { 1.0 - symmetric_difference_m2 / truth.area_m2 } else { f64::NAN }
+}
+
 /// Scores `predicted` against `truth`; the cell scores on `grid`.
 pub fn compare(predicted: &Region, truth: &Region, grid: &Grid) -> Score {
-    let symmetric_difference_m2 = predicted.shape.xor(&truth.shape).unsigned_area();
+    let symmetric_difference_m2 = symmetric_difference_m2(predicted, truth);
     let intersection_m2 = predicted.shape.intersection(&truth.shape).unsigned_area();
     let union_m2 = (predicted.area_m2 + truth.area_m2 - intersection_m2).max(0.0);
-    let accuracy = if truth.area_m2 > 0.0 { 1.0 - symmetric_difference_m2 / truth.area_m2 } else { f64::NAN };
+    let accuracy = accuracy(symmetric_difference_m2, truth);
     let jaccard = if union_m2 > 0.0 { intersection_m2 / union_m2 } else { 1.0 };
 
     // Zones: each predicted zone goes to the true zone it overlaps most.

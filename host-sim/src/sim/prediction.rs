@@ -17,15 +17,13 @@ use serde::Serialize;
 
 use super::policy::Computer;
 use super::truth::Frame;
-use crate::predict_eval::accuracy::{self, Grid};
+use crate::predict_eval::accuracy;
 use crate::predict_eval::{belief_rings, region};
 
 /// First scored time, s.
 pub const FROM_S: f64 = 600.0;
 /// Time between scores, s.
 pub const EVERY_S: f64 = 100.0;
-/// Cells of the grid the accuracy's cell scores use, m (only the area score is reported).
-const CELL_M: f64 = 30.0;
 
 /// One score.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -79,10 +77,11 @@ impl Scorer {
         let true_rings: Vec<Vec<(f64, f64)>> =
             truth.rings().map(|r| r.iter().map(|p| (f64::from(p.x), f64::from(p.y))).collect()).collect();
         let true_region = region(&true_rings);
+        // Only eq 15's area score is reported: the overlay for the symmetric difference alone,
+        // not the zones, intersection and cell scores of a full `accuracy::compare`.
         let score = |map: &Map<1024>| {
             let r = region(&belief_rings(map));
-            let grid = Grid::covering(&r, &true_region, CELL_M, (0.0, 0.0));
-            accuracy::compare(&r, &true_region, &grid).accuracy
+            accuracy::accuracy(accuracy::symmetric_difference_m2(&r, &true_region), &true_region)
         };
         self.samples.push(Sample {
             t_s,
