@@ -114,12 +114,12 @@ impl Contours {
 ///
 /// # Memory
 /// `(cols + 2)(rows + 2)` × 16 bytes (the padded contour values and the edge links), about
-/// 650 KiB for the 200 × 200 reference raster, allocated once in [`Extractor::new`].
+/// 650 KiB for the 200 × 200 reference raster, allocated once in [`Extractor::new`], plus the
+/// [`Crossings`] index: at most 8 bytes per square.
 #[derive(Clone, Debug)]
 pub struct Extractor {
-    /// Padded lattice width and height (cells + 2).
+    /// Padded lattice width (cells + 2).
     w: usize,
-    h: usize,
     /// Position of lattice point (0, 0), the centre of the virtual cell (-1, -1), m.
     x0_m: f64,
     y0_m: f64,
@@ -133,6 +133,10 @@ pub struct Extractor {
     next: Vec<u32>,
     /// Edges where a contour segment starts, in scan order.
     starts: Vec<u32>,
+    /// Which squares a contour can cross at a given time.
+    crossings: Crossings,
+    /// The squares to visit at one frame, in scan order (kept from frame to frame).
+    visit: Vec<u32>,
 }
 
 impl Extractor {
@@ -190,9 +194,9 @@ impl Extractor {
         }
 
         let spacing_m = options.spacing_m.filter(|s| *s > 0.0 && s.is_finite()).unwrap_or(cell_m);
+        let crossings = Crossings::new(&values, w, h, horizon_s);
         Ok(Self {
             w,
-            h,
             x0_m: raster.origin_m.0 - 0.5 * cell_m,
             y0_m: raster.origin_m.1 - 0.5 * cell_m,
             cell_m,
@@ -202,6 +206,8 @@ impl Extractor {
             min_points: options.min_points,
             next: vec![NONE; w * h * 2],
             starts: Vec::new(),
+            crossings,
+            visit: Vec::new(),
         })
     }
 
@@ -289,42 +295,43 @@ impl Extractor {
     /// to the edge where it leaves, inside on the left.
     fn link_segments(&mut self, t: f64) {
         let w = self.w;
-        for j in 0..self.h - 1 {
-            for i in 0..w - 1 {
-                // Corners counter-clockwise: bl, br, tr, tl; edge k runs from corner k to k + 1.
-                let v =
-                    [self.value(i, j), self.value(i + 1, j), self.value(i + 1, j + 1), self.value(i, j + 1)];
-                let inside = v.map(|v| v <= t);
-                let case = inside.iter().enumerate().fold(0u8, |c, (k, &b)| c | (u8::from(b) << k));
-                if case == 0 || case == 15 {
-                    continue;
-                }
-                let base = (j * w + i) as u32;
-                let edges = [2 * base, 2 * (base + 1) + 1, 2 * (base + w as u32), 2 * base + 1];
-                let corner_inside = |k: usize| (case >> (k % 4)) & 1 == 1;
-                let leaves = |k: usize| corner_inside(k) && !corner_inside(k + 1);
-                let enters = |k: usize| !corner_inside(k) && corner_inside(k + 1);
-                let saddle = case == 0b0101 || case == 0b1010;
-                let centre_inside = 0.25 * v.iter().sum::<f64>() <= t;
-                for k in (0..4).filter(|&k| leaves(k)) {
-                    let to = if saddle {
-                        if centre_inside { (k + 1) % 4 } else { (k + 3) % 4 }
-                    } else {
-                        match (0..4).find(|&m| enters(m)) {
-                            Some(m) => m,
-                            None => continue,
-                        }
-                    };
-                    let (Some(&from_edge), Some(&to_edge)) = (edges.get(k), edges.get(to)) else {
-                        continue;
-                    };
-                    if let Some(n) = self.next.get_mut(from_edge as usize) {
-                        *n = to_edge;
-                        self.starts.push(from_edge);
+        let mut visit = std::mem::take(&mut self.visit);
+        self.crossings.at(t, &mut visit);
+        for &square in &visit {
+            let (i, j) = (square as usize % w, square as usize / w);
+            // Corners counter-clockwise: bl, br, tr, tl; edge k runs from corner k to k + 1.
+            let v = [self.value(i, j), self.value(i + 1, j), self.value(i + 1, j + 1), self.value(i, j + 1)];
+            let inside = v.map(|v| v <= t);
+            let case = inside.iter().enumerate().fold(0u8, |c, (k, &b)| c | (u8::from(b) << k));
+            if case == 0 || case == 15 {
+                continue;
+            }
+            let base = (j * w + i) as u32;
+            let edges = [2 * base, 2 * (base + 1) + 1, 2 * (base + w as u32), 2 * base + 1];
+            let corner_inside = |k: usize| (case >> (k % 4)) & 1 == 1;
+            let leaves = |k: usize| corner_inside(k) && !corner_inside(k + 1);
+            let enters = |k: usize| !corner_inside(k) && corner_inside(k + 1);
+            let saddle = case == 0b0101 || case == 0b1010;
+            let centre_inside = 0.25 * v.iter().sum::<f64>() <= t;
+            for k in (0..4).filter(|&k| leaves(k)) {
+                let to = if saddle {
+                    if centre_inside { (k + 1) % 4 } else { (k + 3) % 4 }
+                } else {
+                    match (0..4).find(|&m| enters(m)) {
+                        Some(m) => m,
+                        None => continue,
                     }
+                };
+                let (Some(&from_edge), Some(&to_edge)) = (edges.get(k), edges.get(to)) else {
+                    continue;
+                };
+                if let Some(n) = self.next.get_mut(from_edge as usize) {
+                    *n = to_edge;
+                    self.starts.push(from_edge);
                 }
             }
         }
+        self.visit = visit;
     }
 
     /// Follows the links from `start` around its ring, consuming them; `None` if the chain
@@ -364,6 +371,138 @@ impl Extractor {
         let (ax, ay) = (ai as f64, aj as f64);
         let (bx, by) = (bi as f64, bj as f64);
         (self.x0_m + (ax + f * (bx - ax)) * self.cell_m, self.y0_m + (ay + f * (by - ay)) * self.cell_m)
+    }
+}
+
+/// Levels of [`Crossings`]: level `L` splits the raster's arrival span into `2^(LEVELS − 1 − L)`
+/// buckets, so the finest has 1024 and the coarsest one.
+const LEVELS: usize = 11;
+
+/// Which lattice squares a contour can cross at a time, so that a frame visits those instead
+/// of the whole lattice: at `t` the contour crosses a square only when its lowest corner value
+/// is ≤ `t` < its highest (some corner inside, some outside).
+///
+/// Each square that is ever crossed is filed under the time span it is crossed in, at the
+/// finest level whose buckets it spans at most two of (a front crosses most squares within a
+/// bucket or two of the finest level; a slow flank, or a square beside a cell that never
+/// burns, stays crossed far longer). A frame at `t` takes the bucket holding `t` at every level:
+/// about twice the squares actually crossed, and 4 bytes per filing, at most two per square.
+#[derive(Clone, Debug, Default)]
+struct Crossings {
+    /// Start of every level's first bucket, s: the earliest time any square is crossed.
+    from_s: f64,
+    /// Width of a finest-level bucket, s (0: everything in the first bucket).
+    bucket_s: f64,
+    /// Per level, bucket `b` holds `squares[starts[b]..starts[b + 1]]` (square `j·w + i` is
+    /// the one whose south-west corner is lattice point `(i, j)`).
+    levels: Vec<Level>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Level {
+    starts: Vec<u32>,
+    squares: Vec<u32>,
+}
+
+impl Crossings {
+    /// The index of the `w × h` lattice `values`, whose frames are contoured at times up to
+    /// `horizon_s`.
+    fn new(values: &[f64], w: usize, h: usize, horizon_s: f64) -> Self {
+        let value = |i: usize, j: usize| {
+            // NaN is never inside, as the contour's `v <= t` treats it: as late as can be.
+            values.get(j * w + i).copied().filter(|v| !v.is_nan()).unwrap_or(f64::INFINITY)
+        };
+        // (square, first time crossed, last time crossed up to the horizon).
+        let mut spans: Vec<(u32, f64, f64)> = Vec::new();
+        for j in 0..h.saturating_sub(1) {
+            for i in 0..w.saturating_sub(1) {
+                let v = [value(i, j), value(i + 1, j), value(i + 1, j + 1), value(i, j + 1)];
+                let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                if lo <= horizon_s && hi > lo {
+                    spans.push(((j * w + i) as u32, lo, hi.min(horizon_s)));
+                }
+            }
+        }
+        let from_s = spans.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+        let finest = 1usize << (LEVELS - 1);
+        let bucket_s = (horizon_s - from_s) / finest as f64;
+        let mut index = Self {
+            from_s,
+            bucket_s: if bucket_s > 0.0 && bucket_s.is_finite() { bucket_s } else { 0.0 },
+            levels: (0..LEVELS)
+                .map(|level| Level { starts: vec![0; (finest >> level) + 1], squares: Vec::new() })
+                .collect(),
+        };
+        // (square, level, first and last bucket at that level).
+        let filed: Vec<(u32, usize, usize, usize)> = spans
+            .iter()
+            .map(|&(square, lo, hi)| {
+                let (b0, b1) = (index.bucket(lo), index.bucket(hi));
+                let level = (0..LEVELS).find(|&l| (b1 >> l) - (b0 >> l) <= 1).unwrap_or(LEVELS - 1);
+                (square, level, b0 >> level, b1 >> level)
+            })
+            .collect();
+        // A counting sort per level: count per bucket, then place square by square in scan
+        // order, so that every bucket lists its squares in scan order.
+        for &(_, level, c0, c1) in &filed {
+            if let Some(l) = index.levels.get_mut(level) {
+                for count in l.starts.iter_mut().skip(c0 + 1).take(c1 - c0 + 1) {
+                    *count += 1;
+                }
+            }
+        }
+        let mut next: Vec<Vec<u32>> = Vec::with_capacity(LEVELS);
+        for l in &mut index.levels {
+            for b in 1..l.starts.len() {
+                let before = l.starts.get(b - 1).copied().unwrap_or(0);
+                if let Some(s) = l.starts.get_mut(b) {
+                    *s += before;
+                }
+            }
+            l.squares = vec![0; l.starts.last().copied().unwrap_or(0) as usize];
+            next.push(l.starts.clone());
+        }
+        for (square, level, c0, c1) in filed {
+            let (Some(l), Some(next)) = (index.levels.get_mut(level), next.get_mut(level)) else { continue };
+            for slot in next.iter_mut().skip(c0).take(c1 - c0 + 1) {
+                if let Some(s) = l.squares.get_mut(*slot as usize) {
+                    *s = square;
+                }
+                *slot += 1;
+            }
+        }
+        index
+    }
+
+    /// The finest-level bucket holding time `t_s` (clamped to the first and last).
+    fn bucket(&self, t_s: f64) -> usize {
+        let last = (1usize << (LEVELS - 1)) - 1;
+        if self.bucket_s > 0.0 {
+            (((t_s - self.from_s) / self.bucket_s).floor().max(0.0) as usize).min(last)
+        } else {
+            0
+        }
+    }
+
+    /// Fills `out` with every square a contour at `t_s` may cross, in scan order.
+    fn at(&self, t_s: f64, out: &mut Vec<u32>) {
+        out.clear();
+        // Before the first crossing (or a NaN time) nothing is crossed.
+        if t_s.is_nan() || t_s < self.from_s {
+            return;
+        }
+        let b = self.bucket(t_s);
+        for (level, l) in self.levels.iter().enumerate() {
+            let c = b >> level;
+            let (from, to) = (
+                l.starts.get(c).copied().unwrap_or(0) as usize,
+                l.starts.get(c + 1).copied().unwrap_or(0) as usize,
+            );
+            out.extend_from_slice(l.squares.get(from..to).unwrap_or(&[]));
+        }
+        // A square is filed at one level only, so there are no duplicates to remove.
+        out.sort_unstable();
     }
 }
 
@@ -639,6 +778,40 @@ mod tests {
         );
         let zero = Raster::unburned(2, 2, 0.0, (0.0, 0.0));
         assert_eq!(Extractor::new(&zero, &Options::default()).err(), Some(Error::BadGeometry));
+    }
+
+    #[test]
+    fn the_crossings_index_finds_what_a_whole_scan_finds() {
+        // Two fires of different speeds, an island that never burns, a horizon cutting the
+        // slower one off: squares crossed briefly, for long, and up to the horizon.
+        let mut r = Raster::unburned(60, 50, 30.0, (0.0, 0.0));
+        for row in 0..50 {
+            for col in 0..60 {
+                let (x, y) = r.centre(col, row);
+                let t = ((x - 500.0).hypot(y - 700.0) / 0.5).min((x - 1300.0).hypot(y - 600.0) / 2.0);
+                let island = (20..24).contains(&col) && (10..13).contains(&row);
+                r.set(col, row, (!island && t <= 1400.0).then_some(t));
+            }
+        }
+        let mut indexed = Extractor::new(&r, &Options::default()).expect("valid");
+        let coarse = indexed.crossings.levels.iter().skip(4).map(|l| l.squares.len()).sum::<usize>();
+        assert!(coarse > 0, "some squares border the island or the slow fire's flanks");
+        let mut whole = indexed.clone();
+        // Every square filed in the coarsest level's one bucket: the whole lattice, visited
+        // at every frame.
+        let w = whole.w;
+        let mut levels = vec![Level { starts: vec![0, 0], squares: Vec::new() }];
+        levels[0].squares =
+            (0..(whole.values.len() - w) as u32).filter(|s| *s as usize % w < w - 1).collect();
+        levels[0].starts[1] = levels[0].squares.len() as u32;
+        whole.crossings = Crossings { from_s: f64::NEG_INFINITY, bucket_s: 0.0, levels };
+        for k in -2..80 {
+            let t = f64::from(k) * 20.0 - 0.25;
+            assert_eq!(indexed.contours(t), whole.contours(t), "at {t} s");
+            assert_eq!(indexed.front(t), whole.front(t), "at {t} s");
+        }
+        assert!(!indexed.contours(700.0).outer.is_empty());
+        assert_eq!(indexed.contours(f64::NAN), Contours::default());
     }
 
     #[test]
