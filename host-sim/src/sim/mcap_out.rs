@@ -192,18 +192,6 @@ impl<W: Write + Seek> McapLog<W> {
     fn put<T: Serialize>(&mut self, channel: u16, t_s: f64, message: &T) -> Result<(), String> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, message).map_err(|e| e.to_string())?;
-        self.write_buf(channel, t_s)
-    }
-
-    /// [`McapLog::put`] for a scene update, written by [`SceneUpdate::write_json`].
-    fn put_scene(&mut self, channel: u16, t_s: f64, update: &SceneUpdate) -> Result<(), String> {
-        self.buf.clear();
-        update.write_json(&mut self.buf).map_err(|e| e.to_string())?;
-        self.write_buf(channel, t_s)
-    }
-
-    /// Logs the message in `buf` on `channel` at `t_s`.
-    fn write_buf(&mut self, channel: u16, t_s: f64) -> Result<(), String> {
         let seq = self.sequence.entry(channel).or_insert(0);
         *seq += 1;
         let time = nanos(t_s);
@@ -314,7 +302,7 @@ impl<W: Write + Seek> McapLog<W> {
                 Entity { texts, ..Entity::new(stamp, "obstacles", obstacle_lines) },
             ],
         };
-        self.put_scene(self.fire, t_s, &fire)?;
+        self.put(self.fire, t_s, &fire)?;
 
         for u in tick.uavs {
             let k = u.id + 1;
@@ -363,7 +351,7 @@ impl<W: Write + Seek> McapLog<W> {
                     Entity::new(stamp, &format!("uav{k}/belief"), belief),
                 ],
             };
-            self.put_scene(self.uavs[u.id].scene, t_s, &update)?;
+            self.put(self.uavs[u.id].scene, t_s, &update)?;
         }
 
         let metrics = MetricsMsg {
@@ -728,118 +716,6 @@ struct SceneUpdate {
     entities: Vec<Entity>,
 }
 
-// The scene updates are most of the log (a belief ring of a thousand points per UAV every
-// 10 s): they are written by hand around their line points, which serde_json would write
-// key by key through its general float formatter, and everything else through serde. The
-// bytes are serde_json's (a test compares them with the derived `Serialize`).
-
-impl SceneUpdate {
-    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
-        out.extend_from_slice(b"{\"deletions\":");
-        serde_json::to_writer(&mut *out, &self.deletions)?;
-        out.extend_from_slice(b",\"entities\":[");
-        for (i, e) in self.entities.iter().enumerate() {
-            if i > 0 {
-                out.push(b',');
-            }
-            e.write_json(out)?;
-        }
-        out.extend_from_slice(b"]}");
-        Ok(())
-    }
-}
-
-impl Entity {
-    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
-        out.extend_from_slice(b"{\"timestamp\":");
-        serde_json::to_writer(&mut *out, &self.timestamp)?;
-        out.extend_from_slice(b",\"frame_id\":");
-        serde_json::to_writer(&mut *out, self.frame_id)?;
-        out.extend_from_slice(b",\"id\":");
-        serde_json::to_writer(&mut *out, &self.id)?;
-        out.extend_from_slice(b",\"lifetime\":");
-        serde_json::to_writer(&mut *out, &self.lifetime)?;
-        out.extend_from_slice(b",\"frame_locked\":");
-        serde_json::to_writer(&mut *out, &self.frame_locked)?;
-        out.extend_from_slice(b",\"metadata\":");
-        serde_json::to_writer(&mut *out, &self.metadata)?;
-        out.extend_from_slice(b",\"arrows\":");
-        serde_json::to_writer(&mut *out, &self.arrows)?;
-        out.extend_from_slice(b",\"cubes\":[],\"spheres\":[],\"cylinders\":[],\"lines\":[");
-        for (i, line) in self.lines.iter().enumerate() {
-            if i > 0 {
-                out.push(b',');
-            }
-            line.write_json(out)?;
-        }
-        out.extend_from_slice(b"],\"triangles\":[],\"texts\":");
-        serde_json::to_writer(&mut *out, &self.texts)?;
-        out.extend_from_slice(b",\"models\":[]}");
-        Ok(())
-    }
-}
-
-impl Line {
-    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
-        out.extend_from_slice(b"{\"type\":");
-        serde_json::to_writer(&mut *out, &self.kind)?;
-        out.extend_from_slice(b",\"pose\":");
-        serde_json::to_writer(&mut *out, &self.pose)?;
-        out.extend_from_slice(b",\"thickness\":");
-        serde_json::to_writer(&mut *out, &self.thickness)?;
-        out.extend_from_slice(b",\"scale_invariant\":");
-        serde_json::to_writer(&mut *out, &self.scale_invariant)?;
-        out.extend_from_slice(b",\"points\":[");
-        for (i, p) in self.points.iter().enumerate() {
-            if i > 0 {
-                out.push(b',');
-            }
-            out.extend_from_slice(b"{\"x\":");
-            write_tenths(out, p.x)?;
-            out.extend_from_slice(b",\"y\":");
-            write_tenths(out, p.y)?;
-            out.extend_from_slice(b",\"z\":");
-            serde_json::to_writer(&mut *out, &p.z)?;
-            out.push(b'}');
-        }
-        out.extend_from_slice(b"],\"color\":");
-        serde_json::to_writer(&mut *out, &self.color)?;
-        out.extend_from_slice(b",\"colors\":[],\"indices\":[]}");
-        Ok(())
-    }
-}
-
-/// Writes `v` as serde_json does; a whole number of tenths below 10⁹ in magnitude (every
-/// coordinate [`dm`] rounds) directly as its digits, `-12.3`, `0.0`, `-0.0`: the shortest
-/// decimal that reads back as `v`, which is what serde_json's formatter writes.
-fn write_tenths(out: &mut Vec<u8>, v: f64) -> serde_json::Result<()> {
-    let tenths = (v * 10.0).round();
-    if !(tenths.abs() < 1e10 && tenths / 10.0 == v) {
-        return serde_json::to_writer(&mut *out, &v);
-    }
-    if v.is_sign_negative() {
-        out.push(b'-');
-    }
-    let tenths = tenths.abs() as u64;
-    let mut digits = [0u8; 20];
-    let mut n = 0;
-    let mut whole = tenths / 10;
-    loop {
-        if let Some(d) = digits.get_mut(n) {
-            *d = b'0' + (whole % 10) as u8;
-        }
-        n += 1;
-        whole /= 10;
-        if whole == 0 {
-            break;
-        }
-    }
-    out.extend(digits.iter().take(n).rev());
-    out.push(b'.');
-    out.push(b'0' + (tenths % 10) as u8);
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -849,49 +725,6 @@ mod tests {
         let t = Time::at(300.25);
         assert_eq!((t.sec, t.nsec), (300, 250_000_000));
         assert_eq!(nanos(-1.0), 0);
-    }
-
-    #[test]
-    fn tenths_are_written_as_serde_json_writes_them() {
-        let mut values: Vec<f64> = (-200_000..=200_000).map(|k| f64::from(k) / 10.0).collect();
-        let mut x = 0.1f64;
-        while x < 1e12 {
-            values.extend([x, -x, (x * 10.0).round() / 10.0, (x * 7.3).round() / 10.0, x.next_up()]);
-            x *= 1.37;
-        }
-        values.extend([0.0, -0.0, 99_999_999.9, 999_999_999.9, 1e9, 1e10, 0.05, 1.0 / 3.0]);
-        values.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MAX, f64::MIN_POSITIVE]);
-        let mut mine = Vec::new();
-        for v in values {
-            mine.clear();
-            write_tenths(&mut mine, v).unwrap();
-            assert_eq!(String::from_utf8_lossy(&mine), serde_json::to_string(&v).unwrap(), "{v:e}");
-        }
-    }
-
-    #[test]
-    fn a_scene_update_is_written_as_serde_json_writes_it() {
-        let stamp = Time::at(1234.5);
-        let ring = [Vec2::new(1.04, -2.06), Vec2::new(-0.04, 3e6), Vec2::new(f32::NAN, 7.0)];
-        let name_with_quotes = Text::new(Vec2::new(5.0, 6.0), "a \"quoted\" name", OBSTACLE);
-        let update = SceneUpdate {
-            deletions: Vec::new(),
-            entities: vec![
-                Entity::new(stamp, "true_front", vec![Line::closed(ring.into_iter(), 6.0, FIRE)]),
-                Entity {
-                    texts: vec![name_with_quotes],
-                    ..Entity::new(
-                        stamp,
-                        "obstacles",
-                        vec![Line::strip(ring.into_iter().rev(), 4.0, OBSTACLE)],
-                    )
-                },
-                Entity::new(stamp, "empty", Vec::new()),
-            ],
-        };
-        let mut mine = Vec::new();
-        update.write_json(&mut mine).unwrap();
-        assert_eq!(String::from_utf8(mine).unwrap(), serde_json::to_string(&update).unwrap());
     }
 
     #[test]
