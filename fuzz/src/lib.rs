@@ -495,21 +495,24 @@ pub fn tracker_step(data: &[u8]) {
             _ => 1.0,
         };
     }
+    // Outputs are compared as their `Debug` text (NaN equals NaN there), formatted only
+    // when a refused tick makes the comparison necessary.
     let mut outputs = Vec::with_capacity(ticks.len());
     for t in &ticks {
         let result = step(&mut tracker, t);
         if let Ok(out) = &result {
             check_output(out, &tracker, &limits);
         }
-        outputs.push(result.ok().map(|o| format!("{o:?}")));
+        outputs.push(result.ok());
     }
     if outputs.iter().all(Option::is_some) {
         return;
     }
-    let mut twin = Tracker::<POINTS, TEAM>::new(&cfg, &key(), id, seed).expect("the same configuration as the first");
+    let mut twin =
+        Tracker::<POINTS, TEAM>::new(&cfg, &key(), id, seed).expect("the same configuration as the first");
     for (k, (t, first)) in ticks.iter().zip(&outputs).enumerate() {
         let Some(first) = first else { continue };
         let again = step(&mut twin, t).map(|o| format!("{o:?}"));
-        assert_eq!(again.as_ref(), Ok(first), "tick {k}: a refused tick before it changed the tracker");
+        assert_eq!(again, Ok(format!("{first:?}")), "tick {k}: a refused tick before it changed the tracker");
     }
 }
