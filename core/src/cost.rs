@@ -178,8 +178,8 @@ impl Staleness {
 /// The fixed-size tables one tick's cost is evaluated from.
 ///
 /// # Memory
-/// `size_of::<Terms>()`: about 3.6 KiB (tables of `MAX_EDGES`, `MAX_NEAR`, `MAX_TEAMMATES ×
-/// MAX_HORIZON`, `MAX_OBSTACLES × MAX_OBSTACLE_VERTICES`).
+/// `size_of::<Terms>()`: about 4.1 KiB (tables of `MAX_EDGES`, `MAX_NEAR`, `MAX_TEAMMATES ×
+/// MAX_HORIZON`, and `MAX_OBSTACLES × MAX_OBSTACLE_VERTICES` edges of 6 `f32`).
 #[derive(Clone, Debug)]
 pub struct Terms {
     form_line: Form,
@@ -212,7 +212,7 @@ pub struct Terms {
     mates_len: usize,
     safe_distance_m: f32,
     collision_weight: f32,
-    obstacles: [Obstacle; MAX_OBSTACLES],
+    obstacles: [Polygon; MAX_OBSTACLES],
     obstacles_len: usize,
     obstacle_weight: f32,
     clearance_m: f32,
@@ -261,14 +261,13 @@ impl Terms {
             t.mates_len += 1;
         }
         for (dst, ob) in t.obstacles.iter_mut().zip(scene.obstacles) {
-            *dst = *ob;
+            *dst = Polygon::new(ob);
             t.obstacles_len += 1;
         }
         Ok(t)
     }
 
     fn empty(cfg: &CostConfig, scene: &Scene<'_>) -> Self {
-        let pad = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 3 };
         Self {
             form_line: cfg.fire_line,
             form_staleness: cfg.staleness,
@@ -296,7 +295,7 @@ impl Terms {
             mates_len: 0,
             safe_distance_m: cfg.safe_distance_m + cfg.separation_margin_m,
             collision_weight: cfg.collision_weight,
-            obstacles: [pad; MAX_OBSTACLES],
+            obstacles: [Polygon::PAD; MAX_OBSTACLES],
             obstacles_len: 0,
             obstacle_weight: cfg.obstacle_weight,
             clearance_m: cfg.obstacle_clearance_m,
@@ -660,7 +659,7 @@ impl Terms {
             let k = self.obstacle_weight;
             match self.form_obstacle {
                 Form::Intended => {
-                    let (sd, g) = signed_distance(ob, p);
+                    let (sd, g) = ob.signed_distance(p);
                     let short = (self.clearance_m - sd).max(0.0);
                     let deep = (self.keep_out_m - sd).max(0.0);
                     let kk = self.keep_out_weight;
@@ -668,8 +667,8 @@ impl Terms {
                     grad = grad - g * (2.0 * (k * short + kk * deep));
                 }
                 Form::Literal => {
-                    for v in ob.vertices.iter().take(usize::from(ob.len)) {
-                        let dv = p - *v;
+                    for v in 0..ob.len {
+                        let dv = p - ob.vertex(v);
                         let r = dv.norm();
                         value -= k * r;
                         if r > 0.0 {
@@ -742,33 +741,99 @@ fn inverse_or_zero(r: f32) -> f32 {
 /// Signed distance from `p` to the polygon's boundary (negative inside) and its gradient.
 /// Work is fixed: every slot up to `MAX_OBSTACLE_VERTICES` is visited.
 pub fn signed_distance(ob: &Obstacle, p: Vec2) -> (f32, Vec2) {
-    let n = usize::from(ob.len).clamp(3, MAX_OBSTACLE_VERTICES);
-    let mut best = f32::INFINITY;
-    let mut best_dir = Vec2::ZERO;
-    let mut inside = false;
-    for i in 0..MAX_OBSTACLE_VERTICES {
-        let live = i < n;
-        let a = ob.vertices.get(i % n).copied().unwrap_or_default();
-        let b = ob.vertices.get((i + 1) % n).copied().unwrap_or_default();
-        let ab = b - a;
-        let len_sq = ab.norm_sq();
-        let s = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
-        let closest = a + ab * s;
-        let d = p - closest;
-        let r = d.norm();
-        if live && r < best {
-            best = r;
-            best_dir = if r > 0.0 { d * (1.0 / r) } else { Vec2::ZERO };
-        }
-        // Crossing-number test on the ray toward +x.
-        if live && ((a.y > p.y) != (b.y > p.y)) {
-            let x_cross = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if p.x < x_cross {
-                inside = !inside;
+    Polygon::new(ob).signed_distance(p)
+}
+
+/// An obstacle's edges, slot `i` from vertex `i` to the next (the last one closing the
+/// polygon), with what does not depend on the query point computed once: the same operations
+/// ([`Vec2`]'s `b − a`, `norm_sq`) the per-point test would do, so the bits are the same.
+/// Padded slots (`i ≥ len`) repeat live edges, are computed like them and are masked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Polygon {
+    /// Edge start: vertex `i`.
+    a: Points<MAX_OBSTACLE_VERTICES>,
+    /// Edge vector `b − a`.
+    ab: Points<MAX_OBSTACLE_VERTICES>,
+    /// `|b − a|²`.
+    len_sq: [f32; MAX_OBSTACLE_VERTICES],
+    /// The edge end's `y` (the crossing test compares both ends with the query point's).
+    b_y: [f32; MAX_OBSTACLE_VERTICES],
+    /// Live slots (3..=MAX_OBSTACLE_VERTICES).
+    len: usize,
+}
+
+impl Polygon {
+    /// A triangle at the origin: the padding of unused obstacle slots (never evaluated).
+    const PAD: Self = Self {
+        a: Points::ZERO,
+        ab: Points::ZERO,
+        len_sq: [0.0; MAX_OBSTACLE_VERTICES],
+        b_y: [0.0; MAX_OBSTACLE_VERTICES],
+        len: 3,
+    };
+
+    fn new(ob: &Obstacle) -> Self {
+        let n = usize::from(ob.len).clamp(3, MAX_OBSTACLE_VERTICES);
+        let mut poly = Self { len: n, ..Self::PAD };
+        for i in 0..MAX_OBSTACLE_VERTICES {
+            // Once per tick: the `%` that wraps the closing edge (and the padding) is cheap here.
+            let a = ob.vertices.get(i % n).copied().unwrap_or_default();
+            let b = ob.vertices.get((i + 1) % n).copied().unwrap_or_default();
+            let ab = b - a;
+            poly.a.set(i, a);
+            poly.ab.set(i, ab);
+            if let (Some(len_sq), Some(b_y)) = (poly.len_sq.get_mut(i), poly.b_y.get_mut(i)) {
+                (*len_sq, *b_y) = (ab.norm_sq(), b.y);
             }
         }
+        poly
     }
-    if inside { (-best, -best_dir) } else { (best, best_dir) }
+
+    /// Vertex `k` (for `k < len`).
+    fn vertex(&self, k: usize) -> Vec2 {
+        self.a.get(k)
+    }
+
+    /// Signed distance from `p` to the boundary (negative inside) and its gradient.
+    ///
+    /// Every slot's distance and crossing are computed in fixed-length loops (vectorised on
+    /// the host), then reduced in slot order over the live slots: the nearest edge is the
+    /// first one with the smallest distance, as a sequential scan would find.
+    fn signed_distance(&self, p: Vec2) -> (f32, Vec2) {
+        const M: usize = MAX_OBSTACLE_VERTICES;
+        let pa = self.a.from(p);
+        let mut d = Points::<M>::ZERO;
+        let mut crosses = [false; M];
+        for k in 0..M {
+            let (a, ab, pa) = (self.a.get(k), self.ab.get(k), pa.get(k));
+            let len_sq = self.len_sq.get(k).copied().unwrap_or(0.0);
+            let b_y = self.b_y.get(k).copied().unwrap_or(0.0);
+            let s = if len_sq > 0.0 { (pa.dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+            d.set(k, p - (a + ab * s));
+            // Crossing-number test on the ray toward +x (`b − a` is `ab`, `p.y − a.y` is `pa.y`).
+            let x_cross = a.x + pa.y / ab.y * ab.x;
+            if let Some(c) = crosses.get_mut(k) {
+                *c = ((a.y > p.y) != (b_y > p.y)) && p.x < x_cross;
+            }
+        }
+        let r = d.norms();
+        let mut best = f32::INFINITY;
+        let mut nearest = None;
+        let mut inside = false;
+        for (k, (rk, ck)) in r.iter().zip(&crosses).enumerate() {
+            let live = k < self.len;
+            if live && *rk < best {
+                best = *rk;
+                nearest = Some(k);
+            }
+            inside ^= live && *ck;
+        }
+        let best_dir = match nearest {
+            Some(k) if best > 0.0 => d.get(k) * (1.0 / best),
+            _ => Vec2::ZERO,
+        };
+        if inside { (-best, -best_dir) } else { (best, best_dir) }
+    }
 }
 
 /// The fire-line edges: consecutive targets of a ring, and each ring's closing edge.
@@ -893,6 +958,68 @@ mod tests {
         assert_eq!((d, g), (-3.0, Vec2::new(1.0, 0.0)));
         let (d, _) = signed_distance(&sq, Vec2::new(13.0, 14.0));
         assert_eq!(d, 5.0);
+    }
+
+    /// The sequential scan `signed_distance` was before its edges were tabled per tick: the
+    /// reference the tabled, vectorisable version must match bit for bit.
+    fn signed_distance_scan(ob: &Obstacle, p: Vec2) -> (f32, Vec2) {
+        let n = usize::from(ob.len).clamp(3, MAX_OBSTACLE_VERTICES);
+        let (mut best, mut best_dir, mut inside) = (f32::INFINITY, Vec2::ZERO, false);
+        for i in 0..MAX_OBSTACLE_VERTICES {
+            let live = i < n;
+            let (a, b) = (ob.vertices[i % n], ob.vertices[(i + 1) % n]);
+            let ab = b - a;
+            let len_sq = ab.norm_sq();
+            let s = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+            let d = p - (a + ab * s);
+            let r = d.norm();
+            if live && r < best {
+                best = r;
+                best_dir = if r > 0.0 { d * (1.0 / r) } else { Vec2::ZERO };
+            }
+            if live && ((a.y > p.y) != (b.y > p.y)) {
+                let x_cross = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if p.x < x_cross {
+                    inside = !inside;
+                }
+            }
+        }
+        if inside { (-best, -best_dir) } else { (best, best_dir) }
+    }
+
+    #[test]
+    fn signed_distance_matches_the_sequential_scan_bit_for_bit() {
+        let mut rng = crate::nn::SplitMix64::new(11);
+        let mut coord = |scale: f32| (crate::nn::unit(&mut rng) - 0.5) * scale;
+        let bits = |(d, g): (f32, Vec2)| (d.to_bits(), g.x.to_bits(), g.y.to_bits());
+        for case in 0..2000 {
+            let len = 3 + case % (MAX_OBSTACLE_VERTICES - 2);
+            let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+            for v in vertices.iter_mut().take(len) {
+                // Snapped to a 10 m lattice every fourth case: repeated vertices (zero-length
+                // edges), horizontal edges and points exactly on edges or vertices.
+                *v = Vec2::new(coord(400.0), coord(400.0));
+                if case % 4 == 0 {
+                    *v = Vec2::new((v.x / 100.0).round() * 10.0, (v.y / 100.0).round() * 10.0);
+                }
+            }
+            let ob = Obstacle { vertices, len: len as u8 };
+            for k in 0..8 {
+                let mut p = Vec2::new(coord(600.0), coord(600.0));
+                if case % 4 == 0 {
+                    p = if k == 0 {
+                        vertices[0]
+                    } else {
+                        Vec2::new((p.x / 60.0).round() * 10.0, (p.y / 60.0).round() * 10.0)
+                    };
+                }
+                assert_eq!(
+                    bits(signed_distance(&ob, p)),
+                    bits(signed_distance_scan(&ob, p)),
+                    "case {case}, point {p:?}"
+                );
+            }
+        }
     }
 
     #[test]
