@@ -1480,6 +1480,8 @@ impl<const N: usize> Grid<N> {
 }
 
 /// Whether the closed segments ab and cd share a point (collinear overlaps included).
+/// Inlined: most candidates of the crossing check fail its first, bounding-box test.
+#[inline]
 fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     if a.x.max(b.x) < c.x.min(d.x)
         || c.x.max(d.x) < a.x.min(b.x)
