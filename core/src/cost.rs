@@ -512,7 +512,10 @@ impl Terms {
             cost += c;
             grad = grad + g;
         };
-        let (explore, explore_grad) = self.explore::<GRAD>(p);
+        // The near targets' offsets and squared distances serve both explore and reward.
+        let near = self.near_pos.from(p);
+        let near_sq = near.norms_sq();
+        let (explore, explore_grad) = self.explore::<GRAD>(p, &near, &near_sq);
         match self.objective {
             Objective::Nearest(_) => add(explore, explore_grad),
             Objective::Track => {
@@ -530,7 +533,7 @@ impl Terms {
                         add(2.0 * factor * explore - self.line_constant, explore_grad * (2.0 * factor))
                     }
                 }
-                let (reward, reward_grad) = self.reward::<GRAD>(p);
+                let (reward, reward_grad) = self.reward::<GRAD>(&near, &near_sq);
                 add(reward, reward_grad);
             }
         }
@@ -557,7 +560,11 @@ impl Terms {
         }
         let mut ge = [Vec2::ZERO; MAX_EDGES];
         if GRAD {
-            let (ua, ub) = (da.scaled(&ra.map(inverse_or_zero)), db.scaled(&rb.map(inverse_or_zero)));
+            let (mut inv_a, mut inv_b) = (ra, rb);
+            for r in inv_a.iter_mut().chain(&mut inv_b) {
+                *r = inverse_or_zero(*r);
+            }
+            let (ua, ub) = (da.scaled(&inv_a), db.scaled(&inv_b));
             for (k, gk) in ge.iter_mut().enumerate() {
                 *gk = ua.get(k) + ub.get(k);
             }
@@ -587,16 +594,21 @@ impl Terms {
         (value, grad)
     }
 
-    /// Weighted distance to the unobserved targets: exact near, expanded far.
-    fn explore<const GRAD: bool>(&self, p: Vec2) -> (f32, Vec2) {
+    /// Weighted distance to the unobserved targets: exact near, expanded far. `dp` holds
+    /// `p − near_pos[k]` and `dp_sq` its squared norms.
+    fn explore<const GRAD: bool>(
+        &self,
+        p: Vec2,
+        dp: &Points<MAX_NEAR>,
+        dp_sq: &[f32; MAX_NEAR],
+    ) -> (f32, Vec2) {
         let d = p - self.origin;
         let h = &self.far_hess;
         let hd = Vec2::new(h[0] * d.x + h[1] * d.y, h[1] * d.x + h[2] * d.y);
         let mut value = self.far_value + self.far_grad.dot(d) + 0.5 * d.dot(hd);
         let mut grad = self.far_grad + hd;
         // Per target over every slot (constant trip count), then the sums in order.
-        let dp = self.near_pos.from(p);
-        let r = dp.norms();
+        let r = math::sqrt_each(*dp_sq);
         for (w, rk) in self.near_dist_w.iter().zip(&r).take(self.near) {
             value += w * rk;
         }
@@ -614,11 +626,10 @@ impl Terms {
         (value, grad)
     }
 
-    /// Eq 35 with the floor ε: `−c / √(r² + ε²)`.
-    fn reward<const GRAD: bool>(&self, p: Vec2) -> (f32, Vec2) {
+    /// Eq 35 with the floor ε: `−c / √(r² + ε²)`, from [`explore`](Self::explore)'s `dp`, `dp_sq`.
+    fn reward<const GRAD: bool>(&self, dp: &Points<MAX_NEAR>, dp_sq: &[f32; MAX_NEAR]) -> (f32, Vec2) {
         let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
-        let dp = self.near_pos.from(p);
-        let mut inv = dp.norms_sq();
+        let mut inv = *dp_sq;
         for ik in &mut inv {
             *ik += self.reward_floor_sq;
         }
@@ -704,9 +715,14 @@ impl<const N: usize> Points<N> {
         Vec2::new(self.x.get(k).copied().unwrap_or(0.0), self.y.get(k).copied().unwrap_or(0.0))
     }
 
-    /// `p − self[k]` for every `k`.
+    /// `p − self[k]` for every `k` (a loop rather than `array::map`, which the host build
+    /// leaves as a call per array instead of inlining and vectorising it).
     fn from(&self, p: Vec2) -> Self {
-        Self { x: self.x.map(|x| p.x - x), y: self.y.map(|y| p.y - y) }
+        let mut out = *self;
+        for (x, y) in out.x.iter_mut().zip(&mut out.y) {
+            (*x, *y) = (p.x - *x, p.y - *y);
+        }
+        out
     }
 
     /// `|self[k]|²`, as [`Vec2::norm_sq`].
