@@ -560,11 +560,7 @@ impl Terms {
         }
         let mut ge = [Vec2::ZERO; MAX_EDGES];
         if GRAD {
-            let (mut inv_a, mut inv_b) = (ra, rb);
-            for r in inv_a.iter_mut().chain(&mut inv_b) {
-                *r = inverse_or_zero(*r);
-            }
-            let (ua, ub) = (da.scaled(&inv_a), db.scaled(&inv_b));
+            let (ua, ub) = (da.scaled(&inverses_or_zero(ra)), db.scaled(&inverses_or_zero(rb)));
             for (k, gk) in ge.iter_mut().enumerate() {
                 *gk = ua.get(k) + ub.get(k);
             }
@@ -752,6 +748,15 @@ impl<const N: usize> Points<N> {
 /// `1 / r`, or 0 for `r ≤ 0` (a unit vector's scale; zero where the direction is undefined).
 fn inverse_or_zero(r: f32) -> f32 {
     if r > 0.0 { 1.0 / r } else { 0.0 }
+}
+
+/// [`inverse_or_zero`] of every element, in a plain loop that vectorises (`array::map` stays
+/// an out-of-line call on the host, a chained iterator a scalar loop).
+fn inverses_or_zero<const N: usize>(mut r: [f32; N]) -> [f32; N] {
+    for v in &mut r {
+        *v = inverse_or_zero(*v);
+    }
+    r
 }
 
 /// Signed distance from `p` to the polygon's boundary (negative inside) and its gradient.
