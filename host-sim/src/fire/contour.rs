@@ -115,7 +115,7 @@ impl Contours {
 /// # Memory
 /// `(cols + 2)(rows + 2)` × 16 bytes (the padded contour values and the edge links), about
 /// 650 KiB for the 200 × 200 reference raster, allocated once in [`Extractor::new`], plus the
-/// [`Crossings`] index: at most 8 bytes per square.
+/// index of which squares a front can cross at each time: at most 8 bytes per square.
 #[derive(Clone, Debug)]
 pub struct Extractor {
     /// Padded lattice width (cells + 2).
