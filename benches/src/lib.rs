@@ -9,7 +9,7 @@ pub mod tracker {
     use firetrack_core::config::Config;
     use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
     use firetrack_core::map::Line;
-    use firetrack_core::tracker::{TickInput, TickOutput, Tracker};
+    use firetrack_core::tracker::{Member, TickInput, TickOutput, Tracker};
     use firetrack_core::uav::{Control, Model, State};
     use std::hint::black_box;
 
@@ -68,7 +68,9 @@ pub mod tracker {
                 radius_m,
                 team,
                 // Boxed: the tracker is ~180 KiB.
-                tracker: Box::new(Tracker::new(&cfg, &Key::new(&KEY), 0, 1).unwrap()),
+                tracker: Box::new(
+                    Tracker::new(&cfg, &Key::new(&KEY), Member { id: 0, team_size: 3 }, 1).unwrap(),
+                ),
                 state: State {
                     position: Vec2::new(3000.0 + radius_m, 3000.0),
                     speed_m_s: 18.0,

@@ -2,8 +2,8 @@
 //! it produced, in a compact little-endian form that `core` reads without allocation, so the
 //! firmware can replay a host run and compare its outputs bit for bit.
 //!
-//! Layout: a 28-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`),
-//! reserved (`u8`), the configuration's fingerprint (`u32`, [`fingerprint`]), the predictor
+//! Layout: a 28-byte header — magic `b"FTREC"`, format version (`u8`), team id (`u8`), team
+//! size (`u8`; reserved before version 4), the configuration's fingerprint (`u32`, [`fingerprint`]), the predictor
 //! seed (`u64`; version 1 held its low 32 bits, too few to replay a simulator run), the
 //! mission key's id (`u64`, [`Key::id`]; new in version 3) — then one record per tick: its
 //! length (`u32`, the bytes after it), the input, the output.
@@ -29,13 +29,13 @@ use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
 use crate::link::{Key, WIRE_LEN};
 use crate::map::Line;
-use crate::tracker::{Mode, TickInput, TickOutput};
+use crate::tracker::{Member, Mode, TickInput, TickOutput};
 use crate::uav::State;
 
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 3;
+pub const VERSION: u8 = 4;
 /// Header size, bytes.
 pub const HEADER_LEN: usize = 28;
 /// Size of an encoded [`TickOutput`], bytes.
@@ -61,8 +61,8 @@ pub fn fingerprint(cfg: &Config) -> u32 {
 /// A recording's header.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Header {
-    /// The recorded tracker's team id.
-    pub id: u8,
+    /// The recorded tracker's place in its team (id, team size).
+    pub member: Member,
     /// [`fingerprint`] of its configuration.
     pub config: u32,
     /// Its predictor seed.
@@ -77,7 +77,7 @@ impl Header {
         let mut b = [0u8; HEADER_LEN];
         let mut w = Cursor { buf: &mut b, at: 0 };
         w.put(&MAGIC);
-        w.put(&[VERSION, self.id, 0]);
+        w.put(&[VERSION, self.member.id, self.member.team_size]);
         w.put(&self.config.to_le_bytes());
         w.put(&self.seed.to_le_bytes());
         w.put(&self.key_id.to_le_bytes());
@@ -304,8 +304,12 @@ impl<'a> Reader<'a> {
         }
         let word = |i: usize| h.get(i..i + 4).and_then(|w| w.try_into().ok()).map_or(0, u32::from_le_bytes);
         let long = |i: usize| h.get(i..i + 8).and_then(|w| w.try_into().ok()).map_or(0, u64::from_le_bytes);
-        let header =
-            Header { id: h.get(6).copied().unwrap_or(0), config: word(8), seed: long(12), key_id: long(20) };
+        let header = Header {
+            member: Member { id: h.get(6).copied().unwrap_or(0), team_size: h.get(7).copied().unwrap_or(0) },
+            config: word(8),
+            seed: long(12),
+            key_id: long(20),
+        };
         Ok(Self { bytes, at: HEADER_LEN, header })
     }
 
@@ -470,11 +474,17 @@ mod tests {
     fn record_read_back_and_replay_bit_for_bit() {
         let cfg = Config::default();
         let key = Key::new(&[3; crate::link::KEY_LEN]);
-        let mut live = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 11).unwrap());
+        let mut live =
+            Box::new(Tracker::<1024, 3>::new(&cfg, &key, Member { id: 0, team_size: 3 }, 11).unwrap());
         let model = crate::uav::Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
         let fp = cfg.camera.footprint().unwrap();
         let mut buf = vec![0u8; 4 << 20];
-        let header = Header { id: 0, config: fingerprint(&cfg), seed: 11, key_id: key.id() };
+        let header = Header {
+            member: Member { id: 0, team_size: 3 },
+            config: fingerprint(&cfg),
+            seed: 11,
+            key_id: key.id(),
+        };
         let mut w = Writer::new(&mut buf, &header);
         let mut state = State { position: Vec2::new(3000.0, 3500.0), speed_m_s: 18.0, heading_rad: 0.0 };
         let mut teammate = crate::link::Message::new(1, 0, 0, state);
@@ -514,7 +524,8 @@ mod tests {
         assert_eq!(reader.header, header);
         assert!(reader.header.sealed_under(&key));
         assert!(!reader.header.sealed_under(&Key::new(&[4; crate::link::KEY_LEN])));
-        let mut replay = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 11).unwrap());
+        let mut replay =
+            Box::new(Tracker::<1024, 3>::new(&cfg, &key, Member { id: 0, team_size: 3 }, 11).unwrap());
         let mut b: Box<Buffers<2048, 16, 4, 4>> = Box::default();
         let mut ticks = 0;
         while let Some(rec) = reader.next_into(&mut b) {

@@ -211,6 +211,7 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     cfg: Config,
     key: link::Key,
     id: u8,
+    team_size: u8,
     model: Model,
     footprint: Footprint,
     map: Map<POINTS>,
@@ -226,25 +227,45 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     link: LinkCounts,
 }
 
+/// Who a flight computer is in its mission's team: named fields, so that the two numbers
+/// cannot be swapped unnoticed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Member {
+    /// This UAV's id, `0..team_size`.
+    pub id: u8,
+    /// UAVs in the mission (`1..=TEAM`): a message from an id at or beyond it is from an
+    /// unknown sender, even sealed under the mission key.
+    pub team_size: u8,
+}
+
 impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
-    /// A tracker for team member `id` (0-based, `< TEAM`) of a mission whose messages are
-    /// sealed under `key`, with a predictor seeded by `seed`. The team is ids `0..TEAM`.
+    /// A tracker for team member `member` of a mission whose messages are sealed under `key`,
+    /// with a predictor seeded by `seed`. The team is ids `0..member.team_size`; `TEAM` is
+    /// only the capacity.
     ///
     /// # Errors
-    /// [`crate::Error::Config`] for an invalid configuration or an `id` beyond the team.
-    pub fn new(cfg: &Config, key: &link::Key, id: u8, seed: u64) -> Result<Self, crate::Error> {
+    /// [`crate::Error::Config`] for an invalid configuration, a team size beyond `1..=TEAM`
+    /// or an id beyond the team.
+    pub fn new(cfg: &Config, key: &link::Key, member: Member, seed: u64) -> Result<Self, crate::Error> {
         const { assert!(TEAM >= 1 && TEAM <= 8, "a team has 1 to 8 UAVs") };
         cfg.validate()?;
+        let Member { id, team_size } = member;
+        crate::config::require(
+            "team size",
+            (1..=TEAM).contains(&usize::from(team_size)),
+            crate::config::Problem::OutOfRange("[1, TEAM]"),
+        )?;
         crate::config::require(
             "team id",
-            usize::from(id) < TEAM,
-            crate::config::Problem::OutOfRange("[0, TEAM)"),
+            id < team_size,
+            crate::config::Problem::OutOfRange("[0, team size)"),
         )?;
         let blank = Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
         Ok(Self {
             cfg: cfg.clone(),
             key: key.clone(),
             id,
+            team_size,
             model: Model::new(cfg.uav.limits, cfg.uav.dt_s)?,
             footprint: cfg.camera.footprint()?,
             map: Map::new(&cfg.map)?,
@@ -457,7 +478,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
         };
         let sender = usize::from(msg.sender);
-        let Some(slot) = self.mates.get_mut(sender).filter(|_| msg.sender != self.id) else {
+        let known = msg.sender != self.id && msg.sender < self.team_size;
+        let Some(slot) = self.mates.get_mut(sender).filter(|_| known) else {
             self.link.unknown_sender += 1;
             return;
         };
@@ -738,7 +760,9 @@ mod tests {
     fn each_rejection_is_counted_in_its_class_and_only_acceptance_moves_the_window() {
         let key = Key::new(&KEY);
         let forger = Key::new(&[0x12; KEY_LEN]);
-        let mut tr = Box::new(Tracker::<64, 3>::new(&Config::default(), &key, 0, 1).unwrap());
+        let mut tr = Box::new(
+            Tracker::<64, 3>::new(&Config::default(), &key, Member { id: 0, team_size: 3 }, 1).unwrap(),
+        );
         let expect = |accepted, corrupt, bad_mac, stale, replayed, unknown_sender| LinkCounts {
             accepted,
             corrupt,
@@ -772,5 +796,24 @@ mod tests {
         // are still new.
         let next = [mate(1, 7, 307_000).encode(&key), mate(2, 2, 307_000).encode(&key)];
         assert_eq!(tick(&mut tr, 307.0, &next), expect(4, 1, 1, 2, 1, 3));
+    }
+
+    #[test]
+    fn the_team_is_the_missions_size_not_the_trackers_capacity() {
+        let key = Key::new(&KEY);
+        let cfg = Config::default();
+        // Capacity 3, a mission of 2: id 2 is as unknown as id 7, though sealed under the key.
+        let mut tr = Box::new(Tracker::<64, 3>::new(&cfg, &key, Member { id: 0, team_size: 2 }, 1).unwrap());
+        let counts =
+            tick(&mut tr, 300.0, &[mate(1, 1, 300_000).encode(&key), mate(2, 1, 300_000).encode(&key)]);
+        assert_eq!((counts.accepted, counts.unknown_sender), (1, 1));
+        let refused = |id, team_size| Tracker::<64, 3>::new(&cfg, &key, Member { id, team_size }, 1).err();
+        let field = |e: Option<crate::Error>| match e {
+            Some(crate::Error::Config(c)) => c.field,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(field(refused(0, 0)), "team size");
+        assert_eq!(field(refused(0, 4)), "team size");
+        assert_eq!(field(refused(2, 2)), "team id");
     }
 }

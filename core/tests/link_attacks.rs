@@ -25,7 +25,7 @@ use firetrack_core::config::Config;
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
 use firetrack_core::record::encode_output;
-use firetrack_core::tracker::{LinkCounts, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{LinkCounts, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
@@ -138,8 +138,11 @@ fn fly(attack: Attack) -> Flown {
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
     let footprint = cfg.camera.footprint().unwrap();
     // Team of 3 (the default capacity): ids 0 and 1 fly, 2 is a valid id nobody uses.
-    let mut trackers: Vec<Box<Tracker>> =
-        (0..2).map(|i| Box::new(Tracker::new(&cfg, &key, i as u8, 7 + i as u64).unwrap())).collect();
+    let mut trackers: Vec<Box<Tracker>> = (0..2)
+        .map(|i| {
+            Box::new(Tracker::new(&cfg, &key, Member { id: i as u8, team_size: 3 }, 7 + i as u64).unwrap())
+        })
+        .collect();
     let mut states = [
         State { position: Vec2::new(3000.0, 3800.0), speed_m_s: 18.0, heading_rad: 0.0 },
         State { position: Vec2::new(3000.0, 2200.0), speed_m_s: 18.0, heading_rad: std::f32::consts::PI },

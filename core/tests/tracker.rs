@@ -6,7 +6,7 @@ use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{Error, Mode, TickInput, Tracker};
+use firetrack_core::tracker::{Error, Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
@@ -73,7 +73,17 @@ impl Flight {
         Flight {
             fire,
             trackers: (0..starts.len())
-                .map(|i| Box::new(Tracker::new(&cfg, &key(), i as u8, 7 + i as u64).unwrap()))
+                .map(|i| {
+                    Box::new(
+                        Tracker::new(
+                            &cfg,
+                            &key(),
+                            Member { id: i as u8, team_size: starts.len() as u8 },
+                            7 + i as u64,
+                        )
+                        .unwrap(),
+                    )
+                })
                 .collect(),
             states: starts.to_vec(),
             model: Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap(),
@@ -237,8 +247,10 @@ fn belief_area(t: &Tracker) -> f32 {
 fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
     let start = State { position: Vec2::new(3000.0, 5200.0), speed_m_s: 18.0, heading_rad: -1.0 };
     let cfg = Config::default();
-    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key(), 0, 7).unwrap());
-    let mut twin = Box::new(Tracker::<1024, 3>::new(&cfg, &key(), 0, 7).unwrap());
+    let mut tracker =
+        Box::new(Tracker::<1024, 3>::new(&cfg, &key(), Member { id: 0, team_size: 1 }, 7).unwrap());
+    let mut twin =
+        Box::new(Tracker::<1024, 3>::new(&cfg, &key(), Member { id: 0, team_size: 1 }, 7).unwrap());
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
     let footprint = cfg.camera.footprint().unwrap();
     let mut state = start;
@@ -425,7 +437,8 @@ fn positions_beyond_the_coordinate_range_are_refused() {
 #[test]
 fn a_message_at_the_end_of_the_millisecond_clock_does_not_overflow() {
     let state = State { position: Vec2::new(3000.0, 4000.0), speed_m_s: 18.0, heading_rad: 0.0 };
-    let mut tracker: Box<Tracker> = Box::new(Tracker::new(&Config::default(), &key(), 0, 1).unwrap());
+    let mut tracker: Box<Tracker> =
+        Box::new(Tracker::new(&Config::default(), &key(), Member { id: 0, team_size: 2 }, 1).unwrap());
     let mut message = Message::new(1, 1, u32::MAX - 10, state);
     let points = [Vec2::new(3000.0, 4050.0), Vec2::new(3010.0, 4050.0)];
     assert!(message.push_line(&points, false));

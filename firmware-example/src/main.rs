@@ -219,7 +219,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         return writeln!(out, "replay error key id {:016x}", reader.header.key_id);
     }
     let mut tracker: Tracker =
-        Tracker::new(&cfg, &key, reader.header.id, reader.header.seed).map_err(|_| core::fmt::Error)?;
+        Tracker::new(&cfg, &key, reader.header.member, reader.header.seed).map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
     // Per tick: (mode, and whether it ran a training slice; instructions).
     let mut counts = [(0u8, 0u32); MAX_TICKS];

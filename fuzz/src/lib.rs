@@ -16,7 +16,7 @@ use firetrack_core::config::{Config, Form, MAX_HORIZON, Work};
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{self, KEY_LEN, Key, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
 use firetrack_sim::fire::{asc, fronts};
 use firetrack_sim::sim::scenario_toml::{self, Overrides};
@@ -474,11 +474,17 @@ fn check_output(out: &TickOutput, tracker: &Tracker<POINTS, TEAM>, limits: &Limi
 /// outputs for the accepted ones: a refused input left the tracker unchanged.
 pub fn tracker_step(data: &[u8]) {
     let u = &mut Unstructured::new(data);
-    let (Ok(cfg), Ok(id), Ok(seed)) = (config(u), u.int_in_range(0..=TEAM as u8 - 1), u.arbitrary::<u64>())
-    else {
+    let (Ok(cfg), Ok(id), Ok(seed), Ok(team_size)) = (
+        config(u),
+        u.int_in_range(0..=TEAM as u8 - 1),
+        u.arbitrary::<u64>(),
+        u.int_in_range(0..=TEAM as u8 + 1),
+    ) else {
         return;
     };
-    let Ok(mut tracker) = Tracker::<POINTS, TEAM>::new(&cfg, &key(), id, seed) else { return };
+    // Sizes beyond the capacity, and ids beyond the size, are refused here.
+    let member = Member { id, team_size };
+    let Ok(mut tracker) = Tracker::<POINTS, TEAM>::new(&cfg, &key(), member, seed) else { return };
     let limits = cfg.uav.limits;
     let radius = float(u, 30.0, 1500.0);
     let fire =
@@ -508,8 +514,8 @@ pub fn tracker_step(data: &[u8]) {
     if outputs.iter().all(Option::is_some) {
         return;
     }
-    let mut twin =
-        Tracker::<POINTS, TEAM>::new(&cfg, &key(), id, seed).expect("the same configuration as the first");
+    let mut twin = Tracker::<POINTS, TEAM>::new(&cfg, &key(), member, seed)
+        .expect("the same configuration as the first");
     for (k, (t, first)) in ticks.iter().zip(&outputs).enumerate() {
         let Some(first) = first else { continue };
         let again = step(&mut twin, t).map(|o| format!("{o:?}"));

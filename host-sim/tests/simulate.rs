@@ -508,7 +508,7 @@ fn replay<const TEAM: usize>(bytes: &[u8], key: &[u8; firetrack_core::link::KEY_
     );
     assert!(reader.header.sealed_under(&key), "the recording names another key");
     let mut tracker =
-        Box::new(Tracker::<1024, TEAM>::new(&cfg, &key, reader.header.id, reader.header.seed).unwrap());
+        Box::new(Tracker::<1024, TEAM>::new(&cfg, &key, reader.header.member, reader.header.seed).unwrap());
     let mut buf: Box<Buffers<2048, 16, 8, 8>> = Box::default();
     let (mut ticks, mut mismatches) = (0, 0);
     while let Some(rec) = reader.next_into(&mut buf) {

@@ -11,7 +11,7 @@ use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{Key, Message};
 use firetrack_core::map::Line;
 use firetrack_core::record::{Header, Writer, fingerprint};
-use firetrack_core::tracker::{Mode, TickInput, Tracker};
+use firetrack_core::tracker::{Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -34,11 +34,12 @@ const TICKS_END: u32 = 480;
 fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     let cfg = Config::default();
     let key = Key::new(&firetrack_tests::link::REPLAY_KEY);
-    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key, 0, 2024).unwrap());
+    let member = Member { id: 0, team_size: 2 };
+    let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key, member, 2024).unwrap());
     let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
     let fp = cfg.camera.footprint().unwrap();
     let mut buf = vec![0u8; 16 << 20];
-    let header = Header { id: 0, config: fingerprint(&cfg), seed: 2024, key_id: key.id() };
+    let header = Header { member, config: fingerprint(&cfg), seed: 2024, key_id: key.id() };
     let mut w = Writer::new(&mut buf, &header);
     let centre = Vec2::new(3000.0, 3000.0);
     let truth = |t: f32| -> Vec<Vec2> {

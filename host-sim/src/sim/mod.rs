@@ -47,7 +47,7 @@ use firetrack_core::config::Config;
 use firetrack_core::cost::Obstacle;
 use firetrack_core::link::WIRE_LEN;
 use firetrack_core::reflex;
-use firetrack_core::tracker::{self, TickInput, TickOutput};
+use firetrack_core::tracker::{self, Member, TickInput, TickOutput};
 use firetrack_core::uav::{Control, Model, State};
 use serde::Serialize;
 
@@ -343,7 +343,8 @@ pub fn run(
     let mut uavs = Vec::with_capacity(n);
     for (k, u) in setup.uavs.iter().enumerate() {
         let seed = SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64();
-        let pilot = Pilot::new(u.policy, &setup.flight, &key, k as u8, seed)
+        let member = Member { id: k as u8, team_size: n as u8 };
+        let pilot = Pilot::new(u.policy, &setup.flight, &key, member, seed)
             .map_err(|e| format!("uav{}: {e}", k + 1))?;
         uavs.push(Uav {
             pilot,
@@ -367,8 +368,12 @@ pub fn run(
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
     let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
-    let mut scorer =
-        prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), &key, 0, twin_seed)?;
+    let mut scorer = prediction::Scorer::new(
+        &setup.uavs[0].policy.config(&setup.flight),
+        &key,
+        Member { id: 0, team_size: n as u8 },
+        twin_seed,
+    )?;
     // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
     if setup.record_inputs
         && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
@@ -378,9 +383,9 @@ pub fn run(
             setup.uavs[0].policy.name()
         ));
     }
-    let mut recorder = setup
-        .record_inputs
-        .then(|| recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), twin_seed, &key));
+    let mut recorder = setup.record_inputs.then(|| {
+        recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), n as u8, twin_seed, &key)
+    });
     let mut timings = LoopTimings::default();
     let mut notes = Vec::new();
     let mut step_n = 0u64;

@@ -21,7 +21,7 @@
 use firetrack_core::Vec2;
 use firetrack_core::config::{Config, Form};
 use firetrack_core::link::{Key, Message, WIRE_LEN};
-use firetrack_core::tracker::{Error, Mode, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{Error, Member, Mode, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, GRAVITY_M_S2, Model, State};
 use serde::{Deserialize, Serialize};
 
@@ -89,7 +89,8 @@ pub struct Pilot {
 }
 
 impl Pilot {
-    /// The flight computer of UAV `id` under `policy`, in the mission sealed under `key`.
+    /// The flight computer of team member `member` under `policy`, in the mission sealed under
+    /// `key`.
     ///
     /// # Errors
     /// The tracker's configuration error.
@@ -97,12 +98,12 @@ impl Pilot {
         policy: Policy,
         base: &Config,
         key: &Key,
-        id: u8,
+        member: Member,
         seed: u64,
     ) -> Result<Self, firetrack_core::Error> {
         let cfg = policy.config(base);
         let model = Model::new(cfg.uav.limits, cfg.uav.dt_s)?;
-        let computer = Box::new(Computer::new(&cfg, key, id, seed)?);
+        let computer = Box::new(Computer::new(&cfg, key, member, seed)?);
         Ok(Self { policy, computer, key: key.clone(), model, horizon: cfg.planner.horizon_steps as usize })
     }
 

@@ -12,7 +12,7 @@
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
 use firetrack_core::map::Map;
-use firetrack_core::tracker::TickInput;
+use firetrack_core::tracker::{Member, TickInput};
 use serde::Serialize;
 
 use super::policy::Computer;
@@ -48,13 +48,13 @@ pub struct Scorer {
 }
 
 impl Scorer {
-    /// A twin of the flight computer `id` of `flight` in the mission sealed under `key`,
+    /// A twin of the flight computer `member` of `flight` in the mission sealed under `key`,
     /// scoring from [`FROM_S`].
     ///
     /// # Errors
     /// The flight computer's refusal of the configuration.
-    pub fn new(flight: &Config, key: &Key, id: u8, seed: u64) -> Result<Self, String> {
-        let twin = Box::new(Computer::new(flight, key, id, seed).map_err(|e| e.to_string())?);
+    pub fn new(flight: &Config, key: &Key, member: Member, seed: u64) -> Result<Self, String> {
+        let twin = Box::new(Computer::new(flight, key, member, seed).map_err(|e| e.to_string())?);
         Ok(Self { twin, next_s: FROM_S, samples: Vec::new() })
     }
 

@@ -5,7 +5,7 @@
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
 use firetrack_core::record::{HEADER_LEN, Header, Writer, fingerprint};
-use firetrack_core::tracker::{TickInput, TickOutput};
+use firetrack_core::tracker::{Member, TickInput, TickOutput};
 
 /// Largest encoded tick accepted: far above a tick's seen lines, messages and initial front.
 const MAX_TICK_BYTES: usize = 1 << 20;
@@ -18,10 +18,12 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recording of team member 0 flying `cfg` with predictor seed `seed`, its messages
-    /// sealed under `key` (the recording names the key by its id; it does not carry it).
-    pub fn new(cfg: &Config, seed: u64, key: &Key) -> Self {
-        let header = Header { id: 0, config: fingerprint(cfg), seed, key_id: key.id() };
+    /// A recording of team member 0 (of `team_size`) flying `cfg` with predictor seed `seed`,
+    /// its messages sealed under `key` (the recording names the key by its id; it does not
+    /// carry it).
+    pub fn new(cfg: &Config, team_size: u8, seed: u64, key: &Key) -> Self {
+        let member = Member { id: 0, team_size };
+        let header = Header { member, config: fingerprint(cfg), seed, key_id: key.id() };
         Self { header, bytes: header.encode().to_vec(), scratch: vec![0; MAX_TICK_BYTES] }
     }
 
