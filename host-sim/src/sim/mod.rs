@@ -368,12 +368,10 @@ pub fn run(
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
     let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
-    let mut scorer = prediction::Scorer::new(
-        &setup.uavs[0].policy.config(&setup.flight),
-        &key,
-        Member { id: 0, team_size: n as u8 },
-        twin_seed,
-    )?;
+    // UAV 1's flight computer: the one scored (by a twin) and recorded.
+    let first = Member { id: 0, team_size: n as u8 };
+    let mut scorer =
+        prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), &key, first, twin_seed)?;
     // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
     if setup.record_inputs
         && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
@@ -384,7 +382,7 @@ pub fn run(
         ));
     }
     let mut recorder = setup.record_inputs.then(|| {
-        recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), n as u8, twin_seed, &key)
+        recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), first, twin_seed, &key)
     });
     let mut timings = LoopTimings::default();
     let mut notes = Vec::new();

@@ -18,11 +18,10 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recording of team member 0 (of `team_size`) flying `cfg` with predictor seed `seed`,
-    /// its messages sealed under `key` (the recording names the key by its id; it does not
-    /// carry it).
-    pub fn new(cfg: &Config, team_size: u8, seed: u64, key: &Key) -> Self {
-        let member = Member { id: 0, team_size };
+    /// A recording of team member `member` flying `cfg` with predictor seed `seed`, its
+    /// messages sealed under `key` (the recording names the key by its id; it does not carry
+    /// it).
+    pub fn new(cfg: &Config, member: Member, seed: u64, key: &Key) -> Self {
         let header = Header { member, config: fingerprint(cfg), seed, key_id: key.id() };
         Self { header, bytes: header.encode().to_vec(), scratch: vec![0; MAX_TICK_BYTES] }
     }
