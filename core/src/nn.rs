@@ -120,6 +120,10 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
     /// The backward pass for the first `count` of [`LANES`] samples side by side: each
     /// gradient entry adds the lanes' terms in lane order and each `Wᵀ·dz` sums rows in row
     /// order, so the result has the same bits as `count` one-sample passes in turn.
+    ///
+    /// Laid out for vectorising: the gradient rows advance a whole row per lane (`x`
+    /// transposed first), and `Wᵀ·dz` runs over all [`LANES`] (lanes past `count` hold
+    /// whatever their inputs give and are never read into the gradient).
     #[inline]
     pub fn backward_lanes(
         &self,
@@ -129,16 +133,24 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
         grad: &mut Self,
     ) -> [[f32; LANES]; IN] {
         let count = count.min(LANES);
+        let mut xt = [[0.0f32; IN]; LANES];
+        for (i, xi) in x.iter().enumerate() {
+            for (row, v) in xt.iter_mut().zip(xi) {
+                if let Some(slot) = row.get_mut(i) {
+                    *slot = *v;
+                }
+            }
+        }
+        let xt = xt.get(..count).unwrap_or(&[]);
         let mut dx = [[0.0f32; LANES]; IN];
         for (((row, grow), gb), d) in self.w.iter().zip(&mut grad.w).zip(&mut grad.b).zip(dz) {
-            let d = d.get(..count).unwrap_or(&[]);
-            for v in d {
+            for (v, xl) in d.iter().zip(xt) {
                 *gb += v;
-            }
-            for (((w, gw), xi), dxi) in row.iter().zip(grow.iter_mut()).zip(x).zip(dx.iter_mut()) {
-                for (v, xl) in d.iter().zip(xi) {
-                    *gw += v * xl;
+                for (gw, xli) in grow.iter_mut().zip(xl) {
+                    *gw += v * xli;
                 }
+            }
+            for (w, dxi) in row.iter().zip(dx.iter_mut()) {
                 for (dl, v) in dxi.iter_mut().zip(d) {
                     *dl += w * v;
                 }
