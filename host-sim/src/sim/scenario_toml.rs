@@ -417,7 +417,12 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         return Err(field("start_s", "must be a time of at least 0 s"));
     }
     let end_s = match (over.end_s, file.end_s) {
-        (Some(t), _) => t,
+        (Some(t), _) => {
+            if !fits_f32(t) {
+                return Err(format!("--end-s {t} is not a finite time the flight computer can hold"));
+            }
+            t
+        }
         (None, Some(t)) => {
             if !fits_f32(t) {
                 return Err(field("end_s", "must be a finite time"));
@@ -643,7 +648,12 @@ mod tests {
         assert!(e.starts_with("v.toml: field `uav[1].speed_m_s` 40 m/s is outside"), "{e}");
         let many = Overrides { uavs: Some(9), ..over.clone() };
         assert!(resolve(&ScenarioFile::default(), None, &many).err().unwrap().starts_with("--uavs"));
-        let early = Overrides { end_s: Some(100.0), ..over };
+        let early = Overrides { end_s: Some(100.0), ..over.clone() };
         assert!(resolve(&ScenarioFile::default(), None, &early).err().unwrap().starts_with("--end-s 100 s"));
+        for t in [f64::NAN, f64::INFINITY, 1e39] {
+            let beyond = Overrides { end_s: Some(t), ..over.clone() };
+            let e = resolve(&ScenarioFile::default(), None, &beyond).err().unwrap();
+            assert!(e.starts_with("--end-s ") && e.contains("not a finite time"), "{e}");
+        }
     }
 }
