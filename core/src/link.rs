@@ -30,13 +30,14 @@
 //! attempt is 2⁻¹²⁸. It is compared in constant time (`hmac`'s `verify_truncated_left`).
 //!
 //! Decoding checks everything and returns a typed [`DecodeError`]; a message is never half
-//! trusted. Whether the sender belongs to the team, and replay protection (a sequence number
-//! newer than the sender's last accepted one), are the receiver's: see
+//! trusted. Whether the sender belongs to the team, and replay protection (a time and sequence
+//! number newer than the sender's last accepted ones), are the receiver's: see
 //! [`crate::tracker::LinkCounts`]. The key is shared by the team, so the tag authenticates
 //! "a team member", not which one: a compromised UAV could speak for its teammates.
 
 use hmac::{Hmac, KeyInit, Mac};
 use sha2::Sha256;
+use zeroize::Zeroize;
 
 use crate::geometry::Vec2;
 use crate::uav::State;
@@ -66,7 +67,9 @@ const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 ///
 /// It keeps only HMAC-SHA256's state after the key's inner and outer blocks (so each message
 /// costs two compressions fewer), never the key's bytes, and prints as `Key(..)`: a key
-/// cannot reach a log through `Debug`. [`Key::id`] names it without revealing it.
+/// cannot reach a log through `Debug`. [`Key::id`] names it without revealing it. Those
+/// states are as good as the key to a forger, so they are wiped when the `Key` is dropped
+/// (`hmac` and `sha2` built with `zeroize`), and so are the padded bytes [`Key::new`] made.
 ///
 /// # Memory
 /// `size_of::<Key>()`: two SHA-256 states and a block buffer, about 200 bytes.
@@ -79,11 +82,13 @@ impl Key {
     /// The key made of these 32 bytes (HMAC pads them to SHA-256's 64-byte block with
     /// zeros, as RFC 2104 does for any shorter key).
     pub fn new(bytes: &[u8; KEY_LEN]) -> Self {
-        let mut block = [0u8; 64];
+        let mut block = hmac::digest::Key::<Hmac<Sha256>>::default();
         for (dst, src) in block.iter_mut().zip(bytes) {
             *dst = *src;
         }
-        Self { keyed: Hmac::<Sha256>::new(&block.into()) }
+        let key = Self { keyed: Hmac::<Sha256>::new(&block) };
+        block.as_mut_slice().zeroize();
+        key
     }
 
     /// An identifier of the key that does not reveal it (the first 8 bytes of its HMAC of
@@ -189,8 +194,40 @@ impl Message {
     /// Appends an observed line, evenly thinned to fit what is left of the batch. Returns
     /// `false` (and appends nothing) when no line slot or point room is left.
     pub fn push_line(&mut self, points: &[Vec2], closed: bool) -> bool {
+        self.push_line_at_most(points, closed, OBS_LEN)
+    }
+
+    /// Appends a frame's observed lines, sharing the batch among them: each keeps its two
+    /// ends and the rest of the room goes to the lines in proportion to their point counts,
+    /// so that a long line does not crowd out the ones after it (a receiver folds the lines
+    /// as the whole frame, and would take a crowded-out line's fire for gone). Returns how
+    /// many lines were appended: all of them, up to [`OBS_LINES`].
+    pub fn push_lines<'a>(&mut self, lines: impl Iterator<Item = (&'a [Vec2], bool)> + Clone) -> usize {
+        let room = OBS_LEN - usize::from(self.observed_len);
+        let slots = OBS_LINES - usize::from(self.lines_len);
+        let lines = lines.filter(|(points, _)| !points.is_empty()).take(slots);
+        let ends = |n: usize| n.min(2);
+        let (total, reserved) = lines.clone().fold((0, 0), |(t, r), (p, _)| (t + p.len(), r + ends(p.len())));
+        let mut pushed = 0;
+        for (points, closed) in lines {
+            let n = points.len();
+            let budget = if total <= room {
+                n
+            } else {
+                // Σ budgets ≤ reserved + (room − reserved) = room.
+                ends(n) + (n - ends(n)) * room.saturating_sub(reserved) / (total - reserved).max(1)
+            };
+            if !self.push_line_at_most(points, closed, budget) {
+                break;
+            }
+            pushed += 1;
+        }
+        pushed
+    }
+
+    fn push_line_at_most(&mut self, points: &[Vec2], closed: bool, at_most: usize) -> bool {
         let used = usize::from(self.observed_len);
-        let room = OBS_LEN - used;
+        let room = (OBS_LEN - used).min(at_most);
         if points.is_empty() || room < 2.min(points.len()) || usize::from(self.lines_len) >= OBS_LINES {
             return false;
         }
@@ -503,6 +540,32 @@ mod tests {
                 assert_eq!(e, expected, "flip of byte {byte} bit {bit}");
             }
         }
+    }
+
+    #[test]
+    fn a_frames_lines_share_the_batch_and_keep_their_ends() {
+        let line = |n: usize, y: f32| -> Vec<Vec2> { (0..n).map(|k| Vec2::new(k as f32, y)).collect() };
+        let (long, short) = (line(100, 0.0), line(10, 5.0));
+        let mut m = Message::new(1, 1, 0, sample().state);
+        // One line at a time, the long one takes the whole batch and the short one is lost.
+        assert!(m.push_line(&long, false));
+        assert!(!m.push_line(&short, false));
+        // As a frame, both fit: 42 and 5 of the 48 points, each with its two ends.
+        let mut m = Message::new(1, 1, 0, sample().state);
+        assert_eq!(m.push_lines([(&long[..], false), (&short[..], true)].into_iter()), 2);
+        let got: Vec<(&[Vec2], bool)> = m.lines().collect();
+        assert_eq!(got.iter().map(|(p, _)| p.len()).collect::<Vec<_>>(), [42, 5]);
+        for ((points, closed), (input, was_closed)) in got.iter().zip([(&long, false), (&short, true)]) {
+            assert_eq!(
+                (points[0], points[points.len() - 1], *closed),
+                (input[0], input[input.len() - 1], was_closed)
+            );
+        }
+        // Lines that fit as they are keep every point; beyond the eight slots, none is taken.
+        let mut m = Message::new(1, 1, 0, sample().state);
+        let small = line(3, 1.0);
+        assert_eq!(m.push_lines(core::iter::repeat_n((&small[..], false), 10)), OBS_LINES);
+        assert_eq!(usize::from(m.observed_len), 3 * OBS_LINES);
     }
 
     #[test]

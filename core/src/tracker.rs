@@ -94,8 +94,8 @@ pub enum Mode {
 
 /// Datalink accounting, cumulative. A received message is checked in this order and counted
 /// once, under the first check it fails: decoding with the checksum (`corrupt`), the tag under
-/// the mission key (`bad_mac`), the sender (`unknown_sender`), the sequence (`replayed`), the
-/// time (`stale`). Only an authenticated message reaches the last three, so they count what
+/// the mission key (`bad_mac`), the sender (`unknown_sender`), the replay window (`replayed`),
+/// the time (`stale`). Only an authenticated message reaches the last three, so they count what
 /// a key holder sent, and a forgery can never move a sender's replay window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LinkCounts {
@@ -109,7 +109,8 @@ pub struct LinkCounts {
     pub bad_mac: u32,
     /// Dropped: older than [`MESSAGE_MAX_AGE_MS`] or more than 1 s from the future.
     pub stale: u32,
-    /// Dropped: sequence not newer than the last accepted one from that sender, however old.
+    /// Dropped: not newer than the last accepted one from that sender — an earlier time, or
+    /// the same time and a sequence not above it.
     pub replayed: u32,
     /// Dropped: sender id is this UAV's or beyond the team.
     pub unknown_sender: u32,
@@ -464,7 +465,13 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     }
 
     /// Checks one message in [`LinkCounts`]' order; only an accepted one changes the team
-    /// state (and so the sender's replay window: its last accepted sequence).
+    /// state (and so the sender's replay window: its last accepted time and sequence).
+    ///
+    /// The window orders messages by time, then sequence: a teammate whose flight computer
+    /// restarts begins its sequence at 1 again but not its mission clock (GNSS time), so it is
+    /// heard from its first message, where a sequence alone would refuse it until it fell
+    /// silent for [`MATE_SILENT_MS`] — 30 s in which its teammates would plan against its
+    /// last plan from before the restart. A replay is older than the window either way.
     fn receive(&mut self, bytes: &[u8; WIRE_LEN], now_ms: u32) {
         let msg = match Message::decode(bytes, &self.key) {
             Ok(m) => m,
@@ -483,7 +490,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             self.link.unknown_sender += 1;
             return;
         };
-        if slot.last.is_some_and(|last| msg.sequence <= last.sequence) {
+        if slot.last.is_some_and(|last| (msg.time_ms, msg.sequence) <= (last.time_ms, last.sequence)) {
             self.link.replayed += 1;
             return;
         }
@@ -695,11 +702,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             *dst = *src;
         }
         msg.plan_len = plan.positions().len().min(link::PLAN_LEN) as u8;
-        for line in seen {
-            if !msg.push_line(line.points, line.closed) {
-                break;
-            }
-        }
+        msg.push_lines(seen.iter().map(|line| (line.points, line.closed)));
         msg.encode(&self.key)
     }
 }
@@ -784,18 +787,44 @@ mod tests {
         let own = mate(0, 7, 304_000).encode(&key);
         let beyond = [mate(3, 7, 304_000).encode(&key), mate(255, 7, 304_000).encode(&key)];
         assert_eq!(tick(&mut tr, 304.0, &[own, beyond[0], beyond[1]]), expect(2, 0, 1, 0, 1, 3));
-        // Too old (and newer in sequence than the window), and from too far in the future.
-        let old = mate(1, 7, 299_000).encode(&key);
+        // Before the window in time (though newer in sequence): a replay. From a sender with
+        // no window yet, too old, and from too far in the future: stale.
+        let before = mate(1, 7, 302_000).encode(&key);
+        let old = mate(2, 1, 299_000).encode(&key);
         let future = mate(2, 1, 307_000).encode(&key);
-        assert_eq!(tick(&mut tr, 305.0, &[old, future]), expect(2, 0, 1, 2, 1, 3));
+        assert_eq!(tick(&mut tr, 305.0, &[before, old, future]), expect(2, 0, 1, 2, 2, 3));
         // A bit flipped in transit.
         let mut flipped = mate(2, 2, 306_000).encode(&key);
         flipped[100] ^= 0x04;
-        assert_eq!(tick(&mut tr, 306.0, &[flipped]), expect(2, 1, 1, 2, 1, 3));
+        assert_eq!(tick(&mut tr, 306.0, &[flipped]), expect(2, 1, 1, 2, 2, 3));
         // The stale and corrupt ones moved nothing: sequence 7 from UAV 1 and 2 from UAV 2
         // are still new.
         let next = [mate(1, 7, 307_000).encode(&key), mate(2, 2, 307_000).encode(&key)];
-        assert_eq!(tick(&mut tr, 307.0, &next), expect(4, 1, 1, 2, 1, 3));
+        assert_eq!(tick(&mut tr, 307.0, &next), expect(4, 1, 1, 2, 2, 3));
+    }
+
+    #[test]
+    fn a_teammate_that_restarts_is_heard_at_once_and_its_old_messages_are_not() {
+        let key = Key::new(&KEY);
+        let mut tr = Box::new(
+            Tracker::<64, 3>::new(&Config::default(), &key, Member { id: 0, team_size: 3 }, 1).unwrap(),
+        );
+        let before = mate(1, 500, 300_000).encode(&key);
+        assert_eq!(tick(&mut tr, 300.0, &[before]).accepted, 1);
+        // Restarted: its sequence begins at 1 again, its mission clock runs on.
+        let counts = tick(&mut tr, 301.0, &[mate(1, 1, 301_000).encode(&key)]);
+        assert_eq!((counts.accepted, counts.replayed), (2, 0));
+        // What it sent before the restart, replayed: older than the window.
+        let counts = tick(&mut tr, 302.0, &[before, mate(1, 501, 300_500).encode(&key)]);
+        assert_eq!((counts.accepted, counts.replayed), (2, 2));
+        // The same time twice: only a higher sequence is new.
+        let again = [
+            mate(1, 2, 302_000).encode(&key),
+            mate(1, 2, 302_000).encode(&key),
+            mate(1, 3, 302_000).encode(&key),
+        ];
+        let counts = tick(&mut tr, 302.5, &again);
+        assert_eq!((counts.accepted, counts.replayed), (4, 3));
     }
 
     #[test]
