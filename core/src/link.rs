@@ -203,11 +203,13 @@ impl Message {
     /// as the whole frame, and would take a crowded-out line's fire for gone). Returns how
     /// many lines were appended: all of them, up to [`OBS_LINES`].
     pub fn push_lines<'a>(&mut self, lines: impl Iterator<Item = (&'a [Vec2], bool)> + Clone) -> usize {
-        let room = OBS_LEN - usize::from(self.observed_len);
-        let slots = OBS_LINES - usize::from(self.lines_len);
+        let room = OBS_LEN.saturating_sub(usize::from(self.observed_len));
+        let slots = OBS_LINES.saturating_sub(usize::from(self.lines_len));
         let lines = lines.filter(|(points, _)| !points.is_empty()).take(slots);
         let ends = |n: usize| n.min(2);
-        let (total, reserved) = lines.clone().fold((0, 0), |(t, r), (p, _)| (t + p.len(), r + ends(p.len())));
+        let (total, reserved) = lines.clone().fold((0usize, 0usize), |(t, r), (p, _)| {
+            (t.saturating_add(p.len()), r.saturating_add(ends(p.len())))
+        });
         let mut pushed = 0;
         for (points, closed) in lines {
             let n = points.len();
@@ -215,7 +217,8 @@ impl Message {
                 n
             } else {
                 // Σ budgets ≤ reserved + (room − reserved) = room.
-                ends(n) + (n - ends(n)) * room.saturating_sub(reserved) / (total - reserved).max(1)
+                let share = (n - ends(n)).saturating_mul(room.saturating_sub(reserved));
+                ends(n) + share / total.saturating_sub(reserved).max(1)
             };
             if !self.push_line_at_most(points, closed, budget) {
                 break;
@@ -227,7 +230,7 @@ impl Message {
 
     fn push_line_at_most(&mut self, points: &[Vec2], closed: bool, at_most: usize) -> bool {
         let used = usize::from(self.observed_len);
-        let room = (OBS_LEN - used).min(at_most);
+        let room = OBS_LEN.saturating_sub(used).min(at_most);
         if points.is_empty() || room < 2.min(points.len()) || usize::from(self.lines_len) >= OBS_LINES {
             return false;
         }
