@@ -213,13 +213,10 @@ impl Message {
         let mut pushed = 0;
         for (points, closed) in lines {
             let n = points.len();
-            let budget = if total <= room {
-                n
-            } else {
-                // Σ budgets ≤ reserved + (room − reserved) = room.
-                let share = (n - ends(n)).saturating_mul(room.saturating_sub(reserved));
-                ends(n) + share / total.saturating_sub(reserved).max(1)
-            };
+            // Σ budgets ≤ reserved + (room − reserved) = room; when every point fits, each
+            // budget is at least its line's length.
+            let share = (n - ends(n)).saturating_mul(room.saturating_sub(reserved));
+            let budget = ends(n) + share / total.saturating_sub(reserved).max(1);
             if !self.push_line_at_most(points, closed, budget) {
                 break;
             }
