@@ -12,6 +12,7 @@
 //! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
 //! | (ours) margin added to d_s in eq 41 | `cost.separation_margin_m` | 25 m |
+//! | (ours) right-of-way shift of the second collision term | `cost.give_way_offset_m` | 0 (off) |
 //! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
 //! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
 //! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s, and every 50 s (`predictor.retrain_every_s`; 0 = the dissertation's times only) |
@@ -287,6 +288,11 @@ pub struct PredictorConfig {
     /// Also train on points of the later front that were predicted, not observed (the
     /// dissertation's map mixes both; off: only observed points are targets).
     pub train_on_predicted: bool,
+    /// Shorten every predicted move to the spread envelope, the longest move measured with
+    /// both ends observed ([`crate::predict::Predictor::reach_m`]). Off by default: it makes
+    /// the belief better, but sends the UAVs head-on along the line more often than the
+    /// collision term can keep apart (README, "Prediction and the spread envelope").
+    pub cap_to_observed_spread: bool,
     /// Passes over the training pairs in one retraining (at least).
     pub epochs: u32,
     /// More passes when there are few pairs: a retraining makes at least this many sample
@@ -328,6 +334,7 @@ impl Default for PredictorConfig {
             pairing: Pairing::Nearest,
             pair_search_m: 300.0,
             train_on_predicted: false,
+            cap_to_observed_spread: false,
             epochs: 8,
             min_gradients: 3000,
             batch_size: 16,
@@ -455,6 +462,12 @@ pub struct CostConfig {
     /// teammate's plan is a tick old, so a plan that keeps exactly d_s flies a few metres
     /// inside it (196 m with no margin on `three-zones`), m.
     pub separation_margin_m: f32,
+    /// The collision term repels a second time from each teammate's plan moved this far to
+    /// the teammate's right (0 = off, the default): head-on, a repulsion straight back only
+    /// slows both UAVs down (or has them dash through); this one turns both to their right.
+    /// 100 m turns a planned head-on pass to the right, but did not keep three UAVs apart
+    /// in every run (README), m.
+    pub give_way_offset_m: f32,
     /// Collision penalty weight (μ, eq 42).
     pub collision_weight: f32,
     /// A zone no UAV has seen for this long draws the team's nearest UAV to it (0 = never;
@@ -496,6 +509,7 @@ impl Default for CostConfig {
             obstacle_clearance_m: 150.0,
             safe_distance_m: 200.0,
             separation_margin_m: 25.0,
+            give_way_offset_m: 0.0,
             collision_weight: 10.0,
             relocate_after_s: 600.0,
             obstacle_weight: 50.0,
@@ -526,6 +540,7 @@ impl CostConfig {
         require("cost.staleness_cap", self.staleness_cap >= 1.0, Problem::OutOfRange("[1, f32::MAX]"))?;
         positive("cost.safe_distance_m", self.safe_distance_m)?;
         non_negative("cost.separation_margin_m", self.separation_margin_m)?;
+        non_negative("cost.give_way_offset_m", self.give_way_offset_m)?;
         non_negative("cost.collision_weight", self.collision_weight)?;
         non_negative("cost.relocate_after_s", self.relocate_after_s)?;
         non_negative("cost.obstacle_weight", self.obstacle_weight)?;

@@ -209,6 +209,9 @@ pub struct Terms {
     // Literal eq 34/37: B_sum (normalised), subtracted.
     line_constant: f32,
     mates: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
+    /// The same plans moved `give_way_offset_m` to each teammate's right.
+    mates_right: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
+    give_way: bool,
     mates_len: usize,
     safe_distance_m: f32,
     collision_weight: f32,
@@ -252,11 +255,27 @@ impl Terms {
         let mut t = Self::empty(cfg, scene);
         t.prepare_edges(scene);
         t.prepare_targets(cfg, scene);
-        for (dst, mate) in t.mates.iter_mut().zip(scene.teammates) {
+        for ((dst, right), mate) in t.mates.iter_mut().zip(t.mates_right.iter_mut()).zip(scene.teammates) {
             let len = usize::from(mate.len).clamp(1, MAX_HORIZON);
             let last = mate.plan.get(len - 1).copied().unwrap_or(Vec2::ZERO);
             for (j, slot) in dst.iter_mut().enumerate() {
                 *slot = if j < len { mate.plan.get(j).copied().unwrap_or(last) } else { last };
+            }
+            // The teammate's direction at each stage: towards its next stage (the last
+            // leg's for the last); a plan that stays put is not moved.
+            let mut dir = Vec2::ZERO;
+            for j in (0..MAX_HORIZON).rev() {
+                let here = dst.get(j).copied().unwrap_or_default();
+                if let Some(&next) = dst.get(j + 1) {
+                    let d = next - here;
+                    let n = d.norm();
+                    if n > 1e-3 {
+                        dir = d * (1.0 / n);
+                    }
+                }
+                if let Some(slot) = right.get_mut(j) {
+                    *slot = here + Vec2::new(dir.y, -dir.x) * cfg.give_way_offset_m;
+                }
             }
             t.mates_len += 1;
         }
@@ -292,6 +311,8 @@ impl Terms {
             far_hess: [0.0; 3],
             line_constant: 0.0,
             mates: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
+            mates_right: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
+            give_way: cfg.give_way_offset_m > 0.0,
             mates_len: 0,
             safe_distance_m: cfg.safe_distance_m + cfg.separation_margin_m,
             collision_weight: cfg.collision_weight,
@@ -646,7 +667,8 @@ impl Terms {
     fn collision(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
         let stage = j.saturating_sub(1).min(MAX_HORIZON - 1);
-        for plan in self.mates.iter().take(self.mates_len) {
+        let shifted = if self.give_way { self.mates_len } else { 0 };
+        for plan in self.mates.iter().take(self.mates_len).chain(self.mates_right.iter().take(shifted)) {
             let q = plan.get(stage).copied().unwrap_or_default();
             let dq = p - q;
             let d = dq.norm();

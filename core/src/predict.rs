@@ -45,7 +45,7 @@
 //! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 24, shuffle
 //! order 1024 × 2, three models and the gradient 4 × 4168, Adam 2 × 4168, a spatial hash for
 //! the earlier front 2·1024 + 2·1024 bytes, its rings' frame sums 64 × 24, the lane trace
-//! 3200: 121 024 bytes on x86-64 in all (printed by `benches/benches/predictor.rs`). No heap.
+//! 3200, and a few scalars: 121 056 bytes on x86-64 in all (printed by `benches/benches/predictor.rs`). No heap.
 //!
 //! # Panics
 //! Never.
@@ -105,7 +105,8 @@ impl core::error::Error for Error {}
 /// A network with its output unit: a [`Forecast`] of one span. A point `p` of a zone with
 /// frame `f` moves to `p + s·net((p − c)/r)`: the input is the point in its zone's frame
 /// ([`Frame::input`]), the output a displacement in units of `s`
-/// (`predictor.displacement_scale_m`). A fresh network outputs zero: persistence.
+/// (`predictor.displacement_scale_m`), shortened to `reach_m` when longer. A fresh network
+/// outputs zero: persistence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     /// The network.
@@ -114,6 +115,9 @@ pub struct Model {
     pub scale_m: f32,
     /// The span it predicts, s.
     pub span_s: f32,
+    /// Farthest a point moves in one span, m: the spread envelope ([`Predictor::reach_m`]).
+    /// Infinite until a spread has been measured.
+    pub reach_m: f32,
 }
 
 impl Model {
@@ -123,6 +127,7 @@ impl Model {
             net: FixedMlp::from_f32(&self.net),
             scale_q: nn::to_q(self.scale_m),
             span_s: self.span_s,
+            reach_q: if self.reach_m.is_finite() { i64::from(nn::to_q(self.reach_m)) } else { i64::MAX },
         }
     }
 
@@ -133,11 +138,14 @@ impl Model {
         [d.x, d.y]
     }
 
-    /// Position one span after `p` given the network's output `y`.
+    /// Position one span after `p` given the network's output `y`: the displacement, no
+    /// longer than `reach_m`. (A non-finite one stays so: the map refuses the move.)
     #[inline]
     fn output(&self, p: Vec2, y: [f32; 2]) -> Vec2 {
         let [dx, dy] = y;
-        p + Vec2::new(dx, dy) * self.scale_m
+        let d = Vec2::new(dx, dy) * self.scale_m;
+        let len_sq = d.norm_sq();
+        if len_sq > self.reach_m * self.reach_m { p + d * (self.reach_m / math::sqrt(len_sq)) } else { p + d }
     }
 }
 
@@ -179,6 +187,8 @@ pub struct FixedModel {
     net: FixedMlp,
     scale_q: i32,
     span_s: f32,
+    /// [`Model::reach_m`] in Q16.16 m (`i64::MAX` for none).
+    reach_q: i64,
 }
 
 /// A [`Frame`] in integers for [`FixedModel::forecast_q`].
@@ -211,10 +221,22 @@ impl FixedModel {
             u.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         });
         let y = self.net.forward(&u);
-        [0, 1].map(|k| {
+        let mut d = [0, 1].map(|k| {
             let yk = i64::from(y.get(k).copied().unwrap_or(0));
-            let d = yk.saturating_mul(i64::from(self.scale_q)).saturating_add(1 << 15) >> 16;
-            let out = i64::from(p.get(k).copied().unwrap_or(0)).saturating_add(d);
+            yk.saturating_mul(i64::from(self.scale_q)).saturating_add(1 << 15) >> 16
+        });
+        // Shorten to the reach: d·reach/|d|, |d| by an integer square root.
+        let len_sq = d.iter().map(|&dk| i128::from(dk) * i128::from(dk)).sum::<i128>();
+        let reach = i128::from(self.reach_q);
+        if len_sq > reach.saturating_mul(reach) {
+            let len = i128::from(isqrt(len_sq as u128));
+            for dk in &mut d {
+                *dk = (i128::from(*dk) * reach / len.max(1)) as i64;
+            }
+        }
+        [0, 1].map(|k| {
+            let dk = d.get(k).copied().unwrap_or(0);
+            let out = i64::from(p.get(k).copied().unwrap_or(0)).saturating_add(dk);
             out.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         })
     }
@@ -394,6 +416,8 @@ struct Job {
     epochs_done: u32,
     /// Passes this retraining makes (set once the pairs are built).
     epochs: u32,
+    /// Longest move of a pair observed at both ends, m (`None`: no such pair).
+    reach_m: Option<f32>,
 }
 
 /// Most (later, earlier) snapshot pairs in one window.
@@ -421,7 +445,7 @@ struct Snapshot<const N: usize> {
 /// Never.
 ///
 /// # Memory
-/// 121 024 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
+/// 121 056 bytes for `Predictor<1024, 11, 1024>`; see the [module](self) docs.
 #[derive(Clone, Debug)]
 pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize = 1024> {
     config: PredictorConfig,
@@ -455,6 +479,7 @@ pub struct Predictor<const N: usize = 1024, const S: usize = 11, const P: usize 
     last_start_s: f32,
     last_now_s: f32,
     last_outcome: Option<Outcome>,
+    reach_m: Option<f32>,
 }
 
 impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
@@ -478,6 +503,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             net: Net::init(&mut rng),
             scale_m: config.displacement_scale_m,
             span_s: config.span_s as f32,
+            reach_m: f32::INFINITY,
         };
         let empty = Snapshot {
             t_s: f32::NEG_INFINITY,
@@ -518,6 +544,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             last_start_s: f32::NEG_INFINITY,
             last_now_s: f32::NEG_INFINITY,
             last_outcome: None,
+            reach_m: None,
         })
     }
 
@@ -526,9 +553,22 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         &self.flying
     }
 
-    /// Replaces the flying network (e.g. one trained on the host before take-off).
+    /// Replaces the flying network (e.g. one trained on the host before take-off); the
+    /// spread envelope stays.
     pub fn set_flying(&mut self, net: Net) {
         self.flying.net = net;
+    }
+
+    /// The spread envelope, m per span: the longest move of a training pair whose two ends
+    /// were both observed (the later point, and its source's vertex within the Δk before
+    /// the earlier snapshot), over every retraining so far; `None` before the first. With
+    /// `predictor.cap_to_observed_spread` the flying network's moves are shortened to it
+    /// ([`Model::reach_m`]). Without that, a belief left unobserved for long drifts outward
+    /// ever faster: its pairs then mostly pair observed points with *predicted* sources, so
+    /// the network learns the belief's own error as spread, and predicts it (measured on
+    /// `three-zones` in the README).
+    pub fn reach_m(&self) -> Option<f32> {
+        self.reach_m
     }
 
     /// The smoothed disagreement of observations with the predicted belief, m.
@@ -738,6 +778,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             best_loss: f32::INFINITY,
             epochs_done: 0,
             epochs: self.config.epochs,
+            reach_m: None,
         });
         self.phase = Phase::Pairing { window: 0, filed: 0, cursor: 0 };
         Ok(())
@@ -950,6 +991,17 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         if swapped {
             core::mem::swap(&mut self.flying, &mut self.best);
         }
+        if end != End::HistoryOverwritten
+            && let Some(r) = job.reach_m
+        {
+            let reach = self.reach_m.map_or(r, |old| old.max(r));
+            self.reach_m = Some(reach);
+            if self.config.cap_to_observed_spread {
+                for model in [&mut self.flying, &mut self.shadow, &mut self.best] {
+                    model.reach_m = reach;
+                }
+            }
+        }
         let to_m = |loss: f32| math::sqrt(2.0 * loss) * self.flying.scale_m;
         let outcome = Outcome {
             trigger: job.trigger,
@@ -1084,6 +1136,16 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         let Some((mut source, vertex)) = source else { return };
         // The source's zone frame, before the disturbance: where the point really is.
         let Some(frame) = self.frames.get(self.ring_of(earlier, vertex)).map(FrameSum::frame) else { return };
+        let observed = |slot: usize, k: usize| {
+            self.history.get(slot).and_then(|s| s.flags.get(k)).is_some_and(|f| f & OBSERVED != 0)
+        };
+        if observed(later, k)
+            && observed(earlier, vertex)
+            && let Some(job) = self.job.as_mut()
+        {
+            let d = p.distance(source);
+            job.reach_m = Some(job.reach_m.map_or(d, |r| r.max(d)));
+        }
         let radius = self.config.training_disturbance_m;
         if radius > 0.0 {
             let r = radius * math::sqrt(nn::unit(&mut self.rng));
@@ -1166,6 +1228,26 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         }
         Some((q, k))
     }
+}
+
+/// ⌊√v⌋, bit by bit.
+fn isqrt(v: u128) -> u64 {
+    let mut rest = v;
+    let mut root: u128 = 0;
+    let mut bit: u128 = 1 << 126;
+    while bit > v {
+        bit >>= 2;
+    }
+    while bit != 0 {
+        if rest >= root + bit {
+            rest -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    root as u64
 }
 
 fn quantise(v: f32) -> u16 {
@@ -1296,6 +1378,93 @@ mod tests {
         p.flying().forecast_batch(&frame, &mut batch);
         for (b, q) in batch.iter().zip(&from) {
             assert_eq!(*b, p.flying().forecast(&frame, *q));
+        }
+    }
+
+    #[test]
+    fn the_spread_envelope_is_the_longest_move_observed_at_both_ends() {
+        // Measured either way; the flying network is held to it only when configured.
+        let mut off = predictor(&PredictorConfig::default(), 1);
+        trained_history(&mut off, 2000.0, 700);
+        run_to_end(&mut off, 64);
+        assert!(off.reach_m().is_some());
+        assert_eq!(off.flying().reach_m, f32::INFINITY);
+        let mut p =
+            predictor(&PredictorConfig { cap_to_observed_spread: true, ..PredictorConfig::default() }, 1);
+        assert_eq!(p.reach_m(), None);
+        assert_eq!(p.flying().reach_m, f32::INFINITY);
+        trained_history(&mut p, 2000.0, 700);
+        let (outcome, _) = run_to_end(&mut p, 64);
+        assert!(outcome.swapped, "{outcome:?}");
+        // The ellipse's east end moves farthest in a span: the centre 25 m and the semi-axis
+        // 60 m. Pairs are thinned and refined onto the earlier front's edges: a little less.
+        let reach = p.reach_m().unwrap();
+        println!("reach {reach:.2} m");
+        assert!((80.0..=85.5).contains(&reach), "reach {reach} m");
+        assert_eq!(p.flying().reach_m, reach);
+        // No forecast goes farther, in f32 or in fixed point (its rounding aside).
+        let from = fire(2000.0, 700);
+        let frame = Frame::of(from.iter().copied());
+        let fixed = p.flying().fixed();
+        for q in &from {
+            // Within a rounding of the position (km-scale f32).
+            assert!(p.flying().forecast(&frame, *q).distance(*q) <= reach + 1e-3);
+            assert!(fixed.forecast(&frame, *q).distance(*q) <= reach + 1e-3);
+        }
+    }
+
+    #[test]
+    fn moves_from_predicted_points_do_not_widen_the_envelope() {
+        let mut p = predictor(&PredictorConfig::default(), 1);
+        let mut m = map();
+        m.load_front(1900.0, &[&fire(1900.0, 700)]).unwrap();
+        // Advanced once: every point of the earlier front is predicted.
+        m.advance(&Persistence { span_s: 100.0 }, 1900.5).unwrap();
+        p.record(1900.5, &m).unwrap();
+        m.load_front(2000.5, &[&fire(2000.0, 700)]).unwrap();
+        p.record(2000.5, &m).unwrap();
+        p.start_retrain().unwrap();
+        let (outcome, _) = run_to_end(&mut p, 64);
+        assert!(outcome.pairs > 600, "{outcome:?}");
+        assert_eq!(p.reach_m(), None);
+    }
+
+    #[test]
+    fn a_forecast_longer_than_the_reach_is_shortened_along_its_way() {
+        let mut net = Net::ZERO;
+        // Output (0.3, 0.4) units of 100 m: a 50 m move.
+        net.output.b = [0.3, 0.4];
+        let model = Model { net, scale_m: 100.0, span_s: 100.0, reach_m: 10.0 };
+        let frame = Frame::of([Vec2::new(0.0, 0.0), Vec2::new(10.0, 0.0), Vec2::new(0.0, 10.0)].into_iter());
+        let p = Vec2::new(1000.0, 2000.0);
+        let q = model.forecast(&frame, p);
+        assert!((q.x - 1006.0).abs() < 1e-3 && (q.y - 2008.0).abs() < 1e-3, "{q:?}");
+        let f = model.fixed().forecast(&frame, p);
+        assert!(f.distance(q) < 1e-3, "fixed {f:?} vs {q:?}");
+        // Within reach: unchanged.
+        let free = Model { reach_m: 60.0, ..model };
+        let q = free.forecast(&frame, p);
+        assert!((q.x - 1030.0).abs() < 1e-3 && (q.y - 2040.0).abs() < 1e-3, "{q:?}");
+        assert!(free.fixed().forecast(&frame, p).distance(q) < 1e-3);
+    }
+
+    #[test]
+    fn the_integer_square_root_is_the_floor() {
+        for v in [
+            0u128,
+            1,
+            2,
+            3,
+            4,
+            15,
+            16,
+            17,
+            1 << 40,
+            (1 << 62) + 12345,
+            u128::from(u64::MAX) * u128::from(u64::MAX),
+        ] {
+            let r = u128::from(isqrt(v));
+            assert!(r * r <= v && (r + 1).checked_mul(r + 1).is_none_or(|s| s > v), "isqrt({v}) = {r}");
         }
     }
 

@@ -686,6 +686,26 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         match planned {
             Some((plan, status)) => {
                 report.plan = Some(status);
+                let len = usize::from(plan.len).min(MAX_HORIZON);
+                if let Some(hit) = reflex::first_contact(
+                    state.position,
+                    plan.positions.get(..len).unwrap_or(&[]),
+                    &self.obstacles,
+                ) {
+                    let prefer_left = plan.first().bank_rad >= 0.0;
+                    let (escape, contact) = reflex::escape(
+                        &self.cfg.reflex,
+                        &self.model,
+                        state,
+                        &self.obstacles,
+                        len,
+                        prefer_left,
+                    );
+                    if contact.is_none_or(|c| c > hit) {
+                        report.mode = Mode::Reflex;
+                        return (escape.first(), escape);
+                    }
+                }
                 (plan.first(), plan)
             }
             None => {

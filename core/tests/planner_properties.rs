@@ -127,3 +127,57 @@ fn plans_stay_within_limits_and_finite_for_any_finite_scene() {
     let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[8; 32]));
     runner.run(&case(), |c| check(&c)).unwrap();
 }
+
+/// The plan of a UAV at the origin flying at 20 m/s along a straight fire line (y = 0), east
+/// (`east`) or west, a teammate 400 m ahead flying the other way along it: with the collision
+/// term's give-way shift `offset_m`.
+fn head_on_plan(offset_m: f32, east: bool) -> firetrack_core::plan::Plan {
+    let s = if east { 1.0 } else { -1.0 };
+    let model = Model::new(Limits::CHAPTERS_4_5, 1.0).unwrap();
+    let state = State {
+        position: Vec2::ZERO,
+        speed_m_s: 20.0,
+        heading_rad: if east { 0.0 } else { std::f32::consts::PI },
+    };
+    let targets: Vec<Target> = (0..=80)
+        .map(|i| Target {
+            position: Vec2::new(s * (-2000.0 + 50.0 * i as f32), 0.0),
+            ring: 0,
+            zone: 0,
+            unobserved_s: 600.0,
+        })
+        .collect();
+    let mut plan = [Vec2::ZERO; MAX_HORIZON];
+    for (j, q) in plan.iter_mut().enumerate() {
+        *q = Vec2::new(s * (400.0 - 20.0 * j as f32), 0.0);
+    }
+    let mates = [Teammate { plan, len: MAX_HORIZON as u8 }];
+    let view = FootprintSpec::DISSERTATION.footprint().unwrap().at(&state);
+    let scene = Scene {
+        view: &view,
+        position: state.position,
+        reach_m: 260.0,
+        targets: &targets,
+        zone_weight: &[1.0],
+        teammates: &mates,
+        obstacles: &[],
+        objective: Objective::Track,
+    };
+    let cfg = CostConfig { give_way_offset_m: offset_m, ..CostConfig::default() };
+    let terms = Terms::prepare(&cfg, &scene).unwrap();
+    Planner::new(PlannerConfig::default()).plan(&model, &state, &terms).unwrap().0
+}
+
+#[test]
+fn head_on_both_uavs_turn_to_their_right() {
+    let last = |p: &firetrack_core::plan::Plan| p.positions[usize::from(p.len) - 1];
+    let offset = 100.0;
+    // Without the shift, which way each turns is left to rounding (both left here: a
+    // different rounding can send one left and one right, into each other's way).
+    let (east, west) = (last(&head_on_plan(0.0, true)), last(&head_on_plan(0.0, false)));
+    println!("last stage without the shift: eastbound {east:?}, westbound {west:?}");
+    let (east, west) = (head_on_plan(offset, true), head_on_plan(offset, false));
+    println!("with it: eastbound {:?}, westbound {:?}", last(&east), last(&west));
+    assert!(east.first().bank_rad < 0.0 && west.first().bank_rad < 0.0);
+    assert!(last(&east).y < -50.0 && last(&west).y > 50.0, "{:?} {:?}", last(&east), last(&west));
+}

@@ -4,6 +4,7 @@
 use firetrack_core::Vec2;
 use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
+use firetrack_core::cost::{self, MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
 use firetrack_core::tracker::{Error, Member, Mode, TickInput, Tracker};
@@ -62,6 +63,8 @@ struct Flight {
     model: Model,
     footprint: Footprint,
     inbox: Vec<Vec<[u8; WIRE_LEN]>>,
+    /// Every obstacle; the trackers take in those their footprint overlaps.
+    obstacles: Vec<Obstacle>,
 }
 
 impl Flight {
@@ -89,6 +92,7 @@ impl Flight {
             model: Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap(),
             footprint: cfg.camera.footprint().unwrap(),
             inbox: vec![Vec::new(); starts.len()],
+            obstacles: Vec::new(),
         }
     }
 
@@ -119,7 +123,7 @@ impl Flight {
                 now_s: t,
                 state: self.states[i],
                 seen: &lines,
-                obstacles: &[],
+                obstacles: &self.obstacles,
                 messages: &inbox,
                 initial_front: (t == 300.0).then_some(&initial[..]),
             };
@@ -161,6 +165,44 @@ fn one_uav_tracks_a_growing_fire_within_limits() {
     assert!(modes.get("Nearest").copied().unwrap_or(0) > 0, "it started far from the fire");
     assert!(modes.get("Track").copied().unwrap_or(0) > 600);
     assert!(on_fire > 500, "only {on_fire} s near the front");
+}
+
+#[test]
+fn obstacles_on_the_fire_line_are_never_entered() {
+    // Eight 200 m × 100 m rectangles straddling the line where it is at 900 s (r = 850 m),
+    // long sides along it: the UAV meets them at full speed, each first in the camera
+    // within ~90 m, and must get round (the planner's cost and the guard over its plans).
+    let r = 400.0 + 0.5 * 900.0;
+    let obstacles: Vec<Obstacle> = (0..8)
+        .map(|k| {
+            let a = (k as f32 + 0.5) * std::f32::consts::TAU / 8.0;
+            let (radial, along) = (Vec2::new(a.cos(), a.sin()), Vec2::new(-a.sin(), a.cos()));
+            let centre = CENTRE + radial * r;
+            let mut vertices = [Vec2::ZERO; MAX_OBSTACLE_VERTICES];
+            for (v, (x, y)) in
+                vertices.iter_mut().zip([(-100.0, -50.0), (100.0, -50.0), (100.0, 50.0), (-100.0, 50.0)])
+            {
+                *v = centre + along * x + radial * y;
+            }
+            Obstacle { vertices, len: 4 }
+        })
+        .collect();
+    let start = State { position: Vec2::new(3000.0, 5200.0), speed_m_s: 18.0, heading_rad: -1.0 };
+    let mut f = Flight::new(&[start]);
+    f.obstacles = obstacles.clone();
+    let mut inside = 0;
+    let mut reflex = 0;
+    for t in 300..2100 {
+        let out = f.tick(t as f32, |_, _| {}).remove(0);
+        reflex += usize::from(out.report.mode == Mode::Reflex);
+        let p = f.states[0].position;
+        if obstacles.iter().any(|ob| cost::signed_distance(ob, p).0 < 0.0) {
+            inside += 1;
+        }
+    }
+    println!("reflex ticks {reflex}, seconds inside an obstacle {inside}");
+    assert!(reflex > 0, "no obstacle was ever met");
+    assert_eq!(inside, 0);
 }
 
 #[test]
