@@ -264,7 +264,7 @@ impl Terms {
             // The teammate's direction at each stage: towards its next stage (the last
             // leg's for the last); a plan that stays put is not moved.
             let mut dir = Vec2::ZERO;
-            for j in (0..MAX_HORIZON).rev() {
+            for j in (0..if t.give_way { MAX_HORIZON } else { 0 }).rev() {
                 let here = dst.get(j).copied().unwrap_or_default();
                 if let Some(&next) = dst.get(j + 1) {
                     let d = next - here;
@@ -667,16 +667,20 @@ impl Terms {
     fn collision(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
         let stage = j.saturating_sub(1).min(MAX_HORIZON - 1);
-        let shifted = if self.give_way { self.mates_len } else { 0 };
-        for plan in self.mates.iter().take(self.mates_len).chain(self.mates_right.iter().take(shifted)) {
-            let q = plan.get(stage).copied().unwrap_or_default();
-            let dq = p - q;
+        let mut charge = |q: Option<&Vec2>| {
+            let dq = p - q.copied().unwrap_or_default();
             let d = dq.norm();
             let short = (d - self.safe_distance_m).min(0.0);
             let k = self.collision_weight;
             value += k * short * short;
             if d > 0.0 {
                 grad = grad + dq * (2.0 * k * short / d);
+            }
+        };
+        for (plan, right) in self.mates.iter().zip(&self.mates_right).take(self.mates_len) {
+            charge(plan.get(stage));
+            if self.give_way {
+                charge(right.get(stage));
             }
         }
         (value, grad)
