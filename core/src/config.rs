@@ -291,7 +291,8 @@ pub struct PredictorConfig {
     /// Shorten every predicted move to the spread envelope, the longest move measured with
     /// both ends observed ([`crate::predict::Predictor::reach_m`]). Off by default: it makes
     /// the belief better, but sends the UAVs head-on along the line more often than the
-    /// collision term can keep apart (README, "Prediction and the spread envelope").
+    /// collision term alone keeps apart (README, "The obstacle guard, the spread envelope and
+    /// the give-way shift"); with `cost.give_way_offset_m = 150` every run measured kept d_s.
     pub cap_to_observed_spread: bool,
     /// Passes over the training pairs in one retraining (at least).
     pub epochs: u32,
@@ -463,10 +464,9 @@ pub struct CostConfig {
     /// inside it (196 m with no margin on `three-zones`), m.
     pub separation_margin_m: f32,
     /// The collision term repels a second time from each teammate's plan moved this far to
-    /// the teammate's right (0 = off, the default): head-on, a repulsion straight back only
-    /// slows both UAVs down (or has them dash through); this one turns both to their right.
-    /// 100 m turns a planned head-on pass to the right, but did not keep three UAVs apart
-    /// in every run (README), m.
+    /// the left of the line of sight to it (0 = off, the default): head-on, a repulsion
+    /// straight back only slows both UAVs down (or has them dash through); this one turns
+    /// each to the right of the line joining them, the two in opposite ways (README), m.
     pub give_way_offset_m: f32,
     /// Collision penalty weight (μ, eq 42).
     pub collision_weight: f32,

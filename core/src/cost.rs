@@ -209,7 +209,7 @@ pub struct Terms {
     // Literal eq 34/37: B_sum (normalised), subtracted.
     line_constant: f32,
     mates: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
-    /// The same plans moved `give_way_offset_m` to each teammate's right.
+    /// The same plans moved `give_way_offset_m` to the left of the line of sight to them.
     mates_right: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
     give_way: bool,
     mates_len: usize,
@@ -261,21 +261,19 @@ impl Terms {
             for (j, slot) in dst.iter_mut().enumerate() {
                 *slot = if j < len { mate.plan.get(j).copied().unwrap_or(last) } else { last };
             }
-            // The teammate's direction at each stage: towards its next stage (the last
-            // leg's for the last); a plan that stays put is not moved.
-            let mut dir = Vec2::ZERO;
-            for j in (0..if t.give_way { MAX_HORIZON } else { 0 }).rev() {
-                let here = dst.get(j).copied().unwrap_or_default();
-                if let Some(&next) = dst.get(j + 1) {
-                    let d = next - here;
-                    let n = d.norm();
-                    if n > 1e-3 {
-                        dir = d * (1.0 / n);
-                    }
-                }
-                if let Some(slot) = right.get_mut(j) {
-                    *slot = here + Vec2::new(dir.y, -dir.x) * cfg.give_way_offset_m;
-                }
+            // Moved to the left of the line of sight from this UAV to the teammate, the same
+            // for every stage (so the gradient stays exact): repelled from it, each UAV of a
+            // pair turns to the right of the line joining them, the two in opposite ways,
+            // head-on or crossing.
+            let los = dst.first().copied().unwrap_or_default() - scene.position;
+            let n = los.norm();
+            let left = if t.give_way && n > 1e-3 {
+                Vec2::new(-los.y, los.x) * (cfg.give_way_offset_m / n)
+            } else {
+                Vec2::ZERO
+            };
+            for (slot, q) in right.iter_mut().zip(dst.iter()) {
+                *slot = *q + left;
             }
             t.mates_len += 1;
         }
