@@ -12,7 +12,7 @@
 //! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
 //! | (ours) margin added to d_s in eq 41 | `cost.separation_margin_m` | 25 m |
-//! | (ours) right-of-way shift of the second collision term | `cost.give_way_offset_m` | 0 (off) |
+//! | (ours) right-of-way shift of the second collision term | `cost.give_way_offset_m` | 150 m |
 //! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
 //! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
 //! | §3.4 retraining times | `predictor.retrain_at_s` | 300, 1000, 2000, 6000, 10000, 12000, 16000 s, and every 50 s (`predictor.retrain_every_s`; 0 = the dissertation's times only) |
@@ -289,10 +289,11 @@ pub struct PredictorConfig {
     /// dissertation's map mixes both; off: only observed points are targets).
     pub train_on_predicted: bool,
     /// Shorten every predicted move to the spread envelope, the longest move measured with
-    /// both ends observed ([`crate::predict::Predictor::reach_m`]). Off by default: it makes
-    /// the belief better, but sends the UAVs head-on along the line more often than the
-    /// collision term alone keeps apart (README, "The obstacle guard, the spread envelope and
-    /// the give-way shift"); with `cost.give_way_offset_m = 150` every run measured kept d_s.
+    /// both ends observed ([`crate::predict::Predictor::reach_m`]): left unobserved, a belief
+    /// otherwise drifts outward ever faster. It keeps the UAVs on the line, where they meet
+    /// head-on more often than the collision term alone keeps apart: fly it with
+    /// `cost.give_way_offset_m` (README, "The obstacle guard, the spread envelope and the
+    /// give-way shift").
     pub cap_to_observed_spread: bool,
     /// Passes over the training pairs in one retraining (at least).
     pub epochs: u32,
@@ -335,7 +336,7 @@ impl Default for PredictorConfig {
             pairing: Pairing::Nearest,
             pair_search_m: 300.0,
             train_on_predicted: false,
-            cap_to_observed_spread: false,
+            cap_to_observed_spread: true,
             epochs: 8,
             min_gradients: 3000,
             batch_size: 16,
@@ -464,9 +465,9 @@ pub struct CostConfig {
     /// inside it (196 m with no margin on `three-zones`), m.
     pub separation_margin_m: f32,
     /// The collision term repels a second time from each teammate's plan moved this far to
-    /// the left of the line of sight to it (0 = off, the default): head-on, a repulsion
-    /// straight back only slows both UAVs down (or has them dash through); this one turns
-    /// each to the right of the line joining them, the two in opposite ways (README), m.
+    /// the left of the line of sight to it (0 = off): head-on, a repulsion straight back only
+    /// slows both UAVs down (or has them dash through); this one turns each to the right of
+    /// the line joining them, the two in opposite ways (README), m.
     pub give_way_offset_m: f32,
     /// Collision penalty weight (μ, eq 42).
     pub collision_weight: f32,
@@ -509,7 +510,7 @@ impl Default for CostConfig {
             obstacle_clearance_m: 150.0,
             safe_distance_m: 200.0,
             separation_margin_m: 25.0,
-            give_way_offset_m: 0.0,
+            give_way_offset_m: 150.0,
             collision_weight: 10.0,
             relocate_after_s: 600.0,
             obstacle_weight: 50.0,

@@ -504,10 +504,10 @@ mod tests {
             // sits within ε of the collision penalty's C¹ kink, where five-point differences
             // lose their O(ε⁴) accuracy (1.007e-3). The gradient's form does not change.
             let mut cfg = CostConfig { separation_margin_m: 0.0, ..CostConfig::default() };
-            // Every third problem with the give-way shift: a second, constant copy of each
-            // teammate's plan.
+            // Every third problem without the give-way shift (the others have a second,
+            // constant copy of each teammate's plan).
             if seed % 3 == 0 {
-                cfg.give_way_offset_m = 100.0;
+                cfg.give_way_offset_m = 0.0;
             }
             if seed % 4 == 0 {
                 cfg.fire_line = Form::Literal;

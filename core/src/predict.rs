@@ -1384,7 +1384,8 @@ mod tests {
     #[test]
     fn the_spread_envelope_is_the_longest_move_observed_at_both_ends() {
         // Measured either way; the flying network is held to it only when configured.
-        let mut off = predictor(&PredictorConfig::default(), 1);
+        let mut off =
+            predictor(&PredictorConfig { cap_to_observed_spread: false, ..PredictorConfig::default() }, 1);
         trained_history(&mut off, 2000.0, 700);
         run_to_end(&mut off, 64);
         assert!(off.reach_m().is_some());

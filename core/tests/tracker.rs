@@ -313,11 +313,14 @@ fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
         let out = tracker.step(&input).unwrap();
         twin.step_unpredicted(&input).unwrap();
         let swapped = tracker.predictor().last_outcome().is_some_and(|o| o.swapped);
-        if !swapped {
-            // A fresh network is persistence: the two beliefs are the same bit for bit.
-            assert_eq!(tracker.map().points(), twin.map().points(), "t = {t}");
-        } else if identical_until.is_none() {
+        if swapped && identical_until.is_none() {
             identical_until = Some(t);
+        }
+        if identical_until.is_none() {
+            // Until the first swap the network is a fresh one, persistence: the two beliefs
+            // are the same bit for bit. (After it, a retraining that keeps the flying
+            // network reports `swapped: false` too.)
+            assert_eq!(tracker.map().points(), twin.map().points(), "t = {t}");
         }
         state = model.step(&state, out.control).unwrap();
     }
