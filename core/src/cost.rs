@@ -209,8 +209,9 @@ pub struct Terms {
     // Literal eq 34/37: B_sum (normalised), subtracted.
     line_constant: f32,
     mates: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
-    /// The same plans moved `give_way_offset_m` to the left of the line of sight to them.
-    mates_right: [[Vec2; MAX_HORIZON]; MAX_TEAMMATES],
+    /// Each plan's give-way shift: `give_way_offset_m` to the left of the line of sight to
+    /// the teammate.
+    mates_shift: [Vec2; MAX_TEAMMATES],
     give_way: bool,
     mates_len: usize,
     safe_distance_m: f32,
@@ -255,7 +256,7 @@ impl Terms {
         let mut t = Self::empty(cfg, scene);
         t.prepare_edges(scene);
         t.prepare_targets(cfg, scene);
-        for ((dst, right), mate) in t.mates.iter_mut().zip(t.mates_right.iter_mut()).zip(scene.teammates) {
+        for ((dst, shift), mate) in t.mates.iter_mut().zip(t.mates_shift.iter_mut()).zip(scene.teammates) {
             let len = usize::from(mate.len).clamp(1, MAX_HORIZON);
             let last = mate.plan.get(len - 1).copied().unwrap_or(Vec2::ZERO);
             for (j, slot) in dst.iter_mut().enumerate() {
@@ -267,13 +268,8 @@ impl Terms {
             // head-on or crossing.
             let los = dst.first().copied().unwrap_or_default() - scene.position;
             let n = los.norm();
-            let left = if t.give_way && n > 1e-3 {
-                Vec2::new(-los.y, los.x) * (cfg.give_way_offset_m / n)
-            } else {
-                Vec2::ZERO
-            };
-            for (slot, q) in right.iter_mut().zip(dst.iter()) {
-                *slot = *q + left;
+            if t.give_way && n > 1e-3 {
+                *shift = Vec2::new(-los.y, los.x) * (cfg.give_way_offset_m / n);
             }
             t.mates_len += 1;
         }
@@ -309,7 +305,7 @@ impl Terms {
             far_hess: [0.0; 3],
             line_constant: 0.0,
             mates: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
-            mates_right: [[Vec2::ZERO; MAX_HORIZON]; MAX_TEAMMATES],
+            mates_shift: [Vec2::ZERO; MAX_TEAMMATES],
             give_way: cfg.give_way_offset_m > 0.0,
             mates_len: 0,
             safe_distance_m: cfg.safe_distance_m + cfg.separation_margin_m,
@@ -665,8 +661,8 @@ impl Terms {
     fn collision(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
         let stage = j.saturating_sub(1).min(MAX_HORIZON - 1);
-        let mut charge = |q: Option<&Vec2>| {
-            let dq = p - q.copied().unwrap_or_default();
+        let mut charge = |q: Vec2| {
+            let dq = p - q;
             let d = dq.norm();
             let short = (d - self.safe_distance_m).min(0.0);
             let k = self.collision_weight;
@@ -675,10 +671,11 @@ impl Terms {
                 grad = grad + dq * (2.0 * k * short / d);
             }
         };
-        for (plan, right) in self.mates.iter().zip(&self.mates_right).take(self.mates_len) {
-            charge(plan.get(stage));
+        for (plan, shift) in self.mates.iter().zip(&self.mates_shift).take(self.mates_len) {
+            let q = plan.get(stage).copied().unwrap_or_default();
+            charge(q);
             if self.give_way {
-                charge(right.get(stage));
+                charge(q + *shift);
             }
         }
         (value, grad)

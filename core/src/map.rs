@@ -40,7 +40,7 @@
 
 use crate::camera::View;
 use crate::config::{self, MapConfig};
-use crate::geometry::Vec2;
+use crate::geometry::{Vec2, segments_touch};
 use crate::math;
 
 /// Most rings a map holds.
@@ -1477,32 +1477,6 @@ impl<const N: usize> Grid<N> {
         }
         None
     }
-}
-
-/// Whether the closed segments ab and cd share a point (collinear overlaps included).
-/// Inlined: most candidates of the crossing check fail its first, bounding-box test.
-#[inline]
-fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    if a.x.max(b.x) < c.x.min(d.x)
-        || c.x.max(d.x) < a.x.min(b.x)
-        || a.y.max(b.y) < c.y.min(d.y)
-        || c.y.max(d.y) < a.y.min(b.y)
-    {
-        return false;
-    }
-    let orient = |p: Vec2, q: Vec2, r: Vec2| (q - p).cross(r - p);
-    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
-    let opposite = |x: f32, y: f32| (x > 0.0 && y < 0.0) || (x < 0.0 && y > 0.0);
-    if opposite(o1, o2) && opposite(o3, o4) {
-        return true;
-    }
-    let within = |p: Vec2, q: Vec2, r: Vec2| {
-        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-    };
-    (o1 == 0.0 && within(a, b, c))
-        || (o2 == 0.0 && within(a, b, d))
-        || (o3 == 0.0 && within(c, d, a))
-        || (o4 == 0.0 && within(c, d, b))
 }
 
 #[cfg(test)]

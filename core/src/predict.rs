@@ -994,13 +994,12 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         if end != End::HistoryOverwritten
             && let Some(r) = job.reach_m
         {
-            let reach = self.reach_m.map_or(r, |old| old.max(r));
-            self.reach_m = Some(reach);
-            if self.config.cap_to_observed_spread {
-                for model in [&mut self.flying, &mut self.shadow, &mut self.best] {
-                    model.reach_m = reach;
-                }
-            }
+            self.reach_m = Some(self.reach_m.map_or(r, |old| old.max(r)));
+        }
+        if self.config.cap_to_observed_spread
+            && let Some(reach) = self.reach_m
+        {
+            self.flying.reach_m = reach;
         }
         let to_m = |loss: f32| math::sqrt(2.0 * loss) * self.flying.scale_m;
         let outcome = Outcome {

@@ -10,7 +10,7 @@
 use crate::camera::View;
 use crate::config::{MAX_HORIZON, ReflexConfig};
 use crate::cost::Obstacle;
-use crate::geometry::Vec2;
+use crate::geometry::{Vec2, segments_touch};
 use crate::plan::Plan;
 use crate::uav::{self, Control, Limits, State};
 
@@ -68,7 +68,7 @@ pub fn first_contact(from: Vec2, stages: &[Vec2], obstacles: &[Obstacle]) -> Opt
                         v.get(i).copied().unwrap_or_default(),
                         v.get((i + 1) % v.len()).copied().unwrap_or_default(),
                     );
-                    segments_cross(a, b, c, d)
+                    segments_touch(a, b, c, d)
                 })
         });
         if hit {
@@ -92,7 +92,7 @@ pub fn escape(
     prefer_left: bool,
 ) -> (Plan, Option<usize>) {
     let steps = steps.clamp(1, MAX_HORIZON);
-    let bank = model.limits().clamp(Control { accel_m_s2: 0.0, bank_rad: cfg.bank_rad.abs() }).bank_rad;
+    let bank = cfg.bank_rad.abs();
     let side = |bank_rad: f32| {
         let u = model.limits().clamp(Control { accel_m_s2: cfg.accel_m_s2, bank_rad });
         let mut plan =
@@ -109,27 +109,6 @@ pub fn escape(
     // Later is better, and no contact latest of all.
     let later = |c: Option<usize>| c.unwrap_or(usize::MAX);
     if later(second.1) > later(first.1) { second } else { first }
-}
-
-/// Whether segments `a`–`b` and `c`–`d` cross or touch.
-fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    let (r, s) = (b - a, d - c);
-    let (d1, d2) = (r.cross(c - a), r.cross(d - a));
-    let (d3, d4) = (s.cross(a - c), s.cross(b - c));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    // Collinear or touching: an end on the other segment.
-    let on = |p: Vec2, q0: Vec2, q1: Vec2, side: f32| {
-        side == 0.0
-            && p.x >= q0.x.min(q1.x)
-            && p.x <= q0.x.max(q1.x)
-            && p.y >= q0.y.min(q1.y)
-            && p.y <= q0.y.max(q1.y)
-    };
-    on(c, a, b, d1) || on(d, a, b, d2) || on(a, c, d, d3) || on(b, c, d, d4)
 }
 
 /// Crossing-number point-in-polygon test.
