@@ -314,6 +314,14 @@ pub struct AdvanceReport {
     pub reverted: u32,
     /// Rings that kept all their old positions (crossings not repaired otherwise).
     pub rings_frozen: u32,
+    /// Pairs of rings that crossed and were replaced by the outline of their union (two
+    /// fires that met; the stretches inside the other fire are burned ground, not front).
+    pub rings_merged: u32,
+    /// Rings that lay wholly inside another and were removed.
+    pub rings_inside_removed: u32,
+    /// Pairs of crossing rings left apart: they touched without crossing, crossed more than
+    /// 64 times, or their union would not have fitted or been a simple ring.
+    pub merges_refused: u32,
 }
 
 /// What [`Map::resample`] did.
@@ -777,9 +785,97 @@ impl<const N: usize> Map<N> {
                 report.rings_frozen += 1;
             }
         }
+        self.merge_rings(&mut report);
         self.advanced_s = now_s;
         self.compute_zones();
         Ok(report)
+    }
+
+    /// Replaces each pair of crossing rings by the outline of their union and removes rings
+    /// wholly inside another: every ring bounds burned ground, so a point of one ring inside
+    /// another is no longer on the front. The union's holes (unburned islands) are dropped,
+    /// as the map does not represent them. Points where the rings cross become predicted
+    /// points, with the older observation time of the edge they lie on.
+    fn merge_rings(&mut self, report: &mut AdvanceReport) {
+        let mut inside = [0u16; N];
+        let mut crossings = heapless::Vec::<Crossing, MAX_CROSSINGS>::new();
+        for _ in 0..MAX_RINGS {
+            let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+                ring_ranges(&self.points).take(MAX_RINGS).collect();
+            let mut changed = false;
+            'pairs: for (i, &(sa, ea)) in ranges.iter().enumerate() {
+                for &(sb, eb) in ranges.iter().skip(i + 1) {
+                    let (Some(a), Some(b)) = (self.points.get(sa..ea), self.points.get(sb..eb)) else {
+                        continue;
+                    };
+                    let drop = match overlap(a, b, &mut inside, &mut crossings) {
+                        Overlap::Apart => continue,
+                        Overlap::Refused => {
+                            report.merges_refused += 1;
+                            continue;
+                        }
+                        Overlap::Inside => Some(sa),
+                        Overlap::Contains => Some(sb),
+                        Overlap::Crossing => {
+                            if self.rebuild_with_union(&ranges, (sa, sb), &crossings) {
+                                report.rings_merged += 1;
+                                changed = true;
+                                break 'pairs;
+                            }
+                            report.merges_refused += 1;
+                            continue;
+                        }
+                    };
+                    self.scratch.clear();
+                    for (out, &(s, e)) in ranges.iter().filter(|r| Some(r.0) != drop).enumerate() {
+                        let _ = push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out);
+                    }
+                    core::mem::swap(&mut self.points, &mut self.scratch);
+                    report.rings_inside_removed += 1;
+                    changed = true;
+                    break 'pairs;
+                }
+            }
+            if !changed {
+                return;
+            }
+        }
+    }
+
+    /// Rebuilds the map with the rings starting at `pair.0` and `pair.1` replaced by their
+    /// union (in the first one's place). False, and the map unchanged, when the union does not
+    /// fit or is not a simple counter-clockwise ring.
+    fn rebuild_with_union(
+        &mut self,
+        ranges: &[(usize, usize)],
+        pair: (usize, usize),
+        crossings: &[Crossing],
+    ) -> bool {
+        let ring_at = |start: usize| {
+            ranges.iter().find(|r| r.0 == start).and_then(|&(s, e)| self.points.get(s..e)).unwrap_or(&[])
+        };
+        let (a, b) = (ring_at(pair.0), ring_at(pair.1));
+        self.scratch.clear();
+        let mut out = 0;
+        for &(s, e) in ranges {
+            if s == pair.1 {
+                continue;
+            }
+            let start = self.scratch.len();
+            let ok = if s == pair.0 {
+                union_outline(&mut self.scratch, [a, b], crossings, out)
+                    && check_ring(&mut self.grid, self.scratch.get(start..).unwrap_or(&[])).is_ok()
+            } else {
+                push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out)
+            };
+            if !ok {
+                self.scratch.clear();
+                return false;
+            }
+            out += 1;
+        }
+        core::mem::swap(&mut self.points, &mut self.scratch);
+        true
     }
 
     /// Resamples every ring to `map.point_spacing_m`: an edge longer than 1.5 spacings gets
@@ -1332,6 +1428,184 @@ fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     p.distance(a + d * t)
 }
 
+/// Most crossings between two rings that a merge follows; rings that cross more often stay
+/// apart (counted in [`AdvanceReport::merges_refused`]).
+const MAX_CROSSINGS: usize = 64;
+
+/// Where edge `edge[0]` of one ring properly crosses edge `edge[1]` of another, at the
+/// fractions `param` along each.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Crossing {
+    edge: [usize; 2],
+    param: [f32; 2],
+    at: Vec2,
+}
+
+/// How two rings lie to each other.
+#[derive(Debug, PartialEq)]
+enum Overlap {
+    /// Disjoint: nothing to do.
+    Apart,
+    /// Their edges cross properly (at the crossings [`overlap`] collected).
+    Crossing,
+    /// The first lies wholly inside the second.
+    Inside,
+    /// The second lies wholly inside the first.
+    Contains,
+    /// They touch without crossing, or cross more than [`MAX_CROSSINGS`] times.
+    Refused,
+}
+
+/// How rings `a` and `b` lie to each other, their crossings in `crossings`. Only edges
+/// inside both bounding boxes are compared; `near` holds the indices of `b`'s (`a.len() ·
+/// near` segment tests at most).
+fn overlap(
+    a: &[Point],
+    b: &[Point],
+    near: &mut [u16],
+    crossings: &mut heapless::Vec<Crossing, MAX_CROSSINGS>,
+) -> Overlap {
+    crossings.clear();
+    let (Some((lo_a, hi_a)), Some((lo_b, hi_b))) = (bounds(a), bounds(b)) else { return Overlap::Apart };
+    let lo = Vec2::new(lo_a.x.max(lo_b.x), lo_a.y.max(lo_b.y));
+    let hi = Vec2::new(hi_a.x.min(hi_b.x), hi_a.y.min(hi_b.y));
+    if lo.x > hi.x || lo.y > hi.y {
+        return Overlap::Apart;
+    }
+    let in_box = |p: Vec2, q: Vec2| {
+        p.x.max(q.x) >= lo.x && p.x.min(q.x) <= hi.x && p.y.max(q.y) >= lo.y && p.y.min(q.y) <= hi.y
+    };
+    let mut count = 0;
+    for (j, (c, d)) in edges(b).enumerate() {
+        if in_box(c.position, d.position)
+            && let Some(slot) = near.get_mut(count)
+        {
+            *slot = j as u16;
+            count += 1;
+        }
+    }
+    let near = near.get(..count).unwrap_or(&[]);
+    let at = |ring: &[Point], k: usize| ring.get(k).map_or(Vec2::ZERO, |p| p.position);
+    for (i, (p, q)) in edges(a).enumerate() {
+        let (p, q) = (p.position, q.position);
+        if !in_box(p, q) {
+            continue;
+        }
+        for &j in near {
+            let j = usize::from(j);
+            let (c, d) = (at(b, j), at(b, if j + 1 == b.len() { 0 } else { j + 1 }));
+            if !segments_touch(p, q, c, d) {
+                continue;
+            }
+            // A proper crossing: strictly inside both edges.
+            let (u, v, w) = (q - p, d - c, c - p);
+            let denom = u.cross(v);
+            let (s, t) = (w.cross(v) / denom, w.cross(u) / denom);
+            let proper = denom != 0.0 && s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0;
+            let crossing = Crossing { edge: [i, j], param: [s, t], at: p + u * s };
+            if !proper || crossings.push(crossing).is_err() {
+                return Overlap::Refused;
+            }
+        }
+    }
+    if !crossings.is_empty() {
+        Overlap::Crossing
+    } else if a.first().is_some_and(|p| contains(b, p.position)) {
+        Overlap::Inside
+    } else if b.first().is_some_and(|p| contains(a, p.position)) {
+        Overlap::Contains
+    } else {
+        Overlap::Apart
+    }
+}
+
+/// Lowest and highest corner of the points' bounding box.
+fn bounds(ring: &[Point]) -> Option<(Vec2, Vec2)> {
+    let first = ring.first()?.position;
+    Some(ring.iter().fold((first, first), |(lo, hi), p| {
+        let q = p.position;
+        (Vec2::new(lo.x.min(q.x), lo.y.min(q.y)), Vec2::new(hi.x.max(q.x), hi.y.max(q.y)))
+    }))
+}
+
+/// Whether `p` lies inside `ring` (even-odd rule; a point on an edge may count either way).
+fn contains(ring: &[Point], p: Vec2) -> bool {
+    let mut inside = false;
+    for (a, b) in edges(ring) {
+        let (a, b) = (a.position, b.position);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+/// Appends the outer outline of the union of two crossing counter-clockwise rings to `out`
+/// as ring `r`: from the leftmost vertex (on the outline whatever the overlap), along one
+/// ring until it crosses the other, then along that one, to the start. False when `out`
+/// overflows or the walk does not close (which simple rings that cross properly cannot do).
+fn union_outline<const N: usize>(
+    out: &mut heapless::Vec<Point, N>,
+    rings: [&[Point]; 2],
+    crossings: &[Crossing],
+    r: usize,
+) -> bool {
+    let key = |p: &Point| (p.position.x, p.position.y);
+    let mut start = (0usize, 0usize);
+    let mut best: Option<(f32, f32)> = None;
+    for (w, ring) in rings.iter().enumerate() {
+        for (k, p) in ring.iter().enumerate() {
+            if best.is_none_or(|b| key(p) < b) {
+                (start, best) = ((w, k), Some(key(p)));
+            }
+        }
+    }
+    let vertex = |w: usize, k: usize| rings.get(w).and_then(|ring| ring.get(k)).copied();
+    let Some(first) = vertex(start.0, start.1) else { return false };
+    if out.push(Point { ring: r as u16, ..first }).is_err() {
+        return false;
+    }
+    let (mut w, mut e, mut t) = (start.0, start.1, 0.0f32);
+    let steps = rings.iter().map(|ring| ring.len()).sum::<usize>() + 2 * crossings.len() + 2;
+    for _ in 0..steps {
+        let len = rings.get(w).map_or(0, |ring| ring.len());
+        let next = crossings
+            .iter()
+            .filter(|c| c.edge.get(w) == Some(&e) && c.param.get(w).is_some_and(|&p| p > t))
+            .min_by(|x, y| x.param.get(w).partial_cmp(&y.param.get(w)).unwrap_or(core::cmp::Ordering::Equal));
+        if let Some(c) = next {
+            let (Some(from), Some(to)) = (vertex(w, e), vertex(w, if e + 1 == len { 0 } else { e + 1 }))
+            else {
+                return false;
+            };
+            let point = Point {
+                position: c.at,
+                observed_s: from.observed_s.min(to.observed_s),
+                ring: r as u16,
+                zone: 0,
+                observed: false,
+            };
+            if out.push(point).is_err() {
+                return false;
+            }
+            w = 1 - w;
+            e = c.edge.get(w).copied().unwrap_or(0);
+            t = c.param.get(w).copied().unwrap_or(0.0);
+        } else {
+            e = if e + 1 >= len { 0 } else { e + 1 };
+            t = 0.0;
+            if (w, e) == start {
+                return true;
+            }
+            let Some(p) = vertex(w, e) else { return false };
+            if out.push(Point { ring: r as u16, ..p }).is_err() {
+                return false;
+            }
+        }
+    }
+    false
+}
+
 /// Twice the signed area, positive counter-clockwise (relative to the first point, for
 /// precision).
 fn area2(ring: &[Point]) -> f32 {
@@ -1396,7 +1670,57 @@ fn ring_problem_marked<const N: usize>(
             return Some((k, if k + 1 == n { 0 } else { k + 1 }));
         }
     }
+    if let Some(found) = marks.and_then(|m| crossing_of_few(ring, m)) {
+        return found;
+    }
     grid.first_crossing(ring, marks)
+}
+
+/// Marked edges up to this many are tested against the others directly; more go through
+/// the grid.
+const FEW_MARKED: usize = 32;
+
+/// A pair of non-neighbouring edges with a marked one that touch (like
+/// [`Grid::first_crossing`], which finds the same pairs), found without building the grid:
+/// one pass rejects every edge outside the marked edges' bounding box. A fold marks only the
+/// few edges it spliced, and filing the whole ring costs more than this pass. `None` when
+/// more than [`FEW_MARKED`] edges are marked.
+fn crossing_of_few(ring: &[Point], marks: &[bool]) -> Option<Option<(usize, usize)>> {
+    let n = ring.len();
+    let marked = |k: usize| marks.get(k).copied().unwrap_or(true);
+    let seg = |k: usize| {
+        let a = ring.get(k).map_or(Vec2::ZERO, |p| p.position);
+        let b = ring.get(if k + 1 >= n { 0 } else { k + 1 }).map_or(Vec2::ZERO, |p| p.position);
+        (a, b)
+    };
+    let mut few = heapless::Vec::<(usize, Vec2, Vec2), FEW_MARKED>::new();
+    let (mut lo, mut hi) =
+        (Vec2::new(f32::INFINITY, f32::INFINITY), Vec2::new(f32::NEG_INFINITY, f32::NEG_INFINITY));
+    for k in (0..n).filter(|&k| marked(k)) {
+        let (a, b) = seg(k);
+        few.push((k, a, b)).ok()?;
+        lo = Vec2::new(lo.x.min(a.x).min(b.x), lo.y.min(a.y).min(b.y));
+        hi = Vec2::new(hi.x.max(a.x).max(b.x), hi.y.max(a.y).max(b.y));
+    }
+    for t in 0..n {
+        let (c, d) = seg(t);
+        if c.x.max(d.x) < lo.x || c.x.min(d.x) > hi.x || c.y.max(d.y) < lo.y || c.y.min(d.y) > hi.y {
+            continue;
+        }
+        let t_marked = marked(t);
+        for &(k, a, b) in &few {
+            let (lo_k, hi_k) = (k.min(t), k.max(t));
+            let neighbours = hi_k == lo_k + 1 || (lo_k == 0 && hi_k + 1 == n);
+            // A pair of marked edges is tested once, from its lower edge.
+            if k == t || (t_marked && t < k) || neighbours {
+                continue;
+            }
+            if segments_touch(a, b, c, d) {
+                return Some(Some((lo_k, hi_k)));
+            }
+        }
+    }
+    Some(None)
 }
 
 /// A spatial hash of a ring's edges: each edge filed under the cell of its bounding box's
@@ -1781,6 +2105,127 @@ mod tests {
         check_invariants(&map, 500.0);
     }
 
+    fn square(x0: f32, y0: f32, side: f32) -> [Vec2; 4] {
+        [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)].map(|(u, v)| Vec2::new(x0 + side * u, y0 + side * v))
+    }
+
+    /// `got` is `want` read from some starting point (rings may be rotated).
+    fn same_cycle(got: &[(f32, f32)], want: &[(f32, f32)]) -> bool {
+        got.len() == want.len()
+            && (0..want.len()).any(|k| got.iter().zip(want.iter().cycle().skip(k)).all(|(g, w)| g == w))
+    }
+
+    #[test]
+    fn fires_that_meet_merge_into_the_outline_of_their_union() {
+        // Squares (0..200)² and (100..300)², hand-traced union: the crossings at (200, 100)
+        // and (100, 200) join them; the corners (200, 200) and (100, 100) are burned ground.
+        let mut map: Map = Map::new(&config()).unwrap();
+        map.load_front(0.0, &[&square(0.0, 0.0, 200.0), &square(100.0, 100.0, 200.0)]).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert_eq!((r.rings_merged, r.rings_inside_removed, r.merges_refused), (1, 0, 0));
+        assert_eq!(map.ring_count(), 1);
+        let want = [
+            (0.0, 0.0),
+            (200.0, 0.0),
+            (200.0, 100.0),
+            (300.0, 100.0),
+            (300.0, 300.0),
+            (100.0, 300.0),
+            (100.0, 200.0),
+            (0.0, 200.0),
+        ];
+        assert!(same_cycle(&pts(&map), &want), "{:?}", pts(&map));
+        check_invariants(&map, 500.0);
+
+        // A ring inside another is burned ground: removed; rings that only touch stay apart.
+        map.load_front(0.0, &[&square(0.0, 0.0, 300.0), &square(100.0, 100.0, 50.0)]).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert_eq!((r.rings_merged, r.rings_inside_removed, r.merges_refused), (0, 1, 0));
+        assert!(same_cycle(&pts(&map), &[(0.0, 0.0), (300.0, 0.0), (300.0, 300.0), (0.0, 300.0)]));
+        map.load_front(0.0, &[&square(0.0, 0.0, 100.0), &square(100.0, 100.0, 100.0)]).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert_eq!((r.rings_merged, r.merges_refused, map.ring_count()), (0, 1, 2));
+        map.load_front(0.0, &[&square(0.0, 0.0, 100.0), &square(500.0, 0.0, 100.0)]).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert_eq!(
+            (r.rings_merged, r.rings_inside_removed, r.merges_refused, map.ring_count()),
+            (0, 0, 0, 2)
+        );
+    }
+
+    /// Even-odd point-in-polygon in f64, independent of the map's.
+    fn inside64(ring: &[(f64, f64)], (x, y): (f64, f64)) -> bool {
+        let mut inside = false;
+        for (k, &(ax, ay)) in ring.iter().enumerate() {
+            let (bx, by) = ring[(k + 1) % ring.len()];
+            if (ay > y) != (by > y) && x < ax + (y - ay) / (by - ay) * (bx - ax) {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+
+    #[test]
+    fn merged_rings_cover_what_the_two_fires_burned() {
+        // Two random ellipses: after the advance, a lattice point is burned in the map iff it
+        // lies in either ellipse (but for points within a few metres of an edge, where the
+        // polygon and the lattice disagree by rounding), and the rings stay simple.
+        let mut runner = runner(64, 5);
+        runner
+            .run(
+                &(
+                    (-300.0f64..300.0, -300.0f64..300.0),
+                    (100.0f64..400.0, 60.0f64..300.0),
+                    (100.0f64..400.0, 60.0f64..300.0),
+                    12usize..80,
+                ),
+                |((dx, dy), (a1, b1), (a2, b2), n)| {
+                    let e1 = ellipse((2000.0, 2000.0), a1, b1, n);
+                    let e2 = ellipse((2000.0 + dx, 2000.0 + dy), a2, b2, n + 7);
+                    let mut map: Map = Map::new(&config()).unwrap();
+                    map.load_front(0.0, &[&e1, &e2]).unwrap();
+                    let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+                    prop_assert_eq!(r.merges_refused, 0);
+                    check_invariants(&map, 500.0);
+                    let to64 = |ring: &[Vec2]| -> Vec<(f64, f64)> {
+                        ring.iter().map(|p| (f64::from(p.x), f64::from(p.y))).collect()
+                    };
+                    let (p1, p2) = (to64(&e1), to64(&e2));
+                    let rings: Vec<Vec<(f64, f64)>> = map
+                        .rings()
+                        .map(|ring| {
+                            ring.iter().map(|p| (f64::from(p.position.x), f64::from(p.position.y))).collect()
+                        })
+                        .collect();
+                    let near_edge = |ring: &[(f64, f64)], q: (f64, f64)| {
+                        (0..ring.len()).any(|k| {
+                            let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+                            let d = distance_to_segment(
+                                Vec2::new(q.0 as f32, q.1 as f32),
+                                Vec2::new(a.0 as f32, a.1 as f32),
+                                Vec2::new(b.0 as f32, b.1 as f32),
+                            );
+                            d < 1.0
+                        })
+                    };
+                    for i in 0..40 {
+                        for j in 0..40 {
+                            let q = (1500.0 + 25.0 * f64::from(i), 1500.0 + 25.0 * f64::from(j));
+                            if near_edge(&p1, q) || near_edge(&p2, q) {
+                                continue;
+                            }
+                            let burned = inside64(&p1, q) || inside64(&p2, q);
+                            let believed = rings.iter().filter(|ring| inside64(ring, q)).count();
+                            // Exactly one ring: no burned point is claimed by two rings any more.
+                            prop_assert_eq!(believed, usize::from(burned), "at {:?}", q);
+                        }
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap();
+    }
+
     #[test]
     fn resample_keeps_the_spacing() {
         let mut map: Map = Map::new(&config()).unwrap();
@@ -2006,7 +2451,7 @@ mod tests {
     }
 
     #[test]
-    fn the_spatial_hash_agrees_with_brute_force() {
+    fn the_spatial_hash_and_the_direct_pass_agree_with_brute_force() {
         let mut runner = runner(256, 3);
         let grid = std::cell::RefCell::new(Grid::<1024> {
             heads: [NIL; GRID_BUCKETS],
@@ -2058,6 +2503,11 @@ mod tests {
                         grid.borrow_mut().first_crossing(&ring, Some(&marks)).is_some(),
                         brute_marked
                     );
+                    // At most 20 of 60 marked: the direct pass answers, and the same.
+                    prop_assert_eq!(crossing_of_few(&ring, &marks).map(|c| c.is_some()), Some(brute_marked));
+                    let all = vec![true; n];
+                    let direct = crossing_of_few(&ring, &all).map(|c| c.is_some());
+                    prop_assert_eq!(direct, (n <= FEW_MARKED).then_some(brute));
                     Ok(())
                 },
             )
