@@ -2,9 +2,12 @@
 //!
 //! A [`Map<N>`](Map) holds up to `N` fire [`Point`]s (default 1024) in fixed buffers. The points
 //! form *rings*: closed fire lines, each stored contiguously, counter-clockwise (burned area on
-//! the left), and simple (no edge crosses another) after every operation. Separate rings may
-//! overlap (two fires merging); the burned region is the union of their interiors. Unburned
-//! islands (clockwise rings) are not represented. Along a ring, adjacent points closer than
+//! the left), and simple (no edge crosses another) after every operation. The burned region
+//! is the union of the rings' interiors; rings that cross after an advance (two fires that
+//! met) are replaced by the outline of their union, and a ring inside another is removed, so
+//! no stretch of fire line lies on another fire's burned ground (where a planner would chase
+//! it). Unburned islands (clockwise rings, and the holes such a union can enclose) are not
+//! represented. Along a ring, adjacent points closer than
 //! `D_f` (`map.zone_distance_m`, eq 38) belong to one *zone*; every zone is a contiguous run of
 //! its ring.
 //!
@@ -23,11 +26,14 @@
 //! # Memory
 //! `size_of::<Map<N>>()` = 2 × (20·N + 8) bytes of point buffers (the map and a scratch copy
 //! that every operation writes into before committing) + 2·1024 + 3·N bytes of a spatial hash
-//! and its edge marks + 32 bytes: 46 128 bytes for N = 1024. Nothing else, no heap.
+//! and its edge marks + 32 bytes: 46 128 bytes for N = 1024. Nothing else, no heap; the merge
+//! check of an advance takes 2·N + 1.5 KiB of stack.
 //!
 //! Work, n = points in the map, m = points seen: [`Map::fold_observation`] O(n + m·(n + 32))
 //! plus, per changed ring, a check of its new edges against the others; [`Map::advance`] n
-//! network evaluations plus at most 9 full simplicity checks per ring; [`Map::resample`] O(n)
+//! network evaluations plus at most 9 full simplicity checks per ring, and for each pair of
+//! rings whose bounding boxes overlap the edges inside both boxes compared (≤ n²/4 segment
+//! tests), per merge an O(n + 64·steps) walk; [`Map::resample`] O(n)
 //! per pass, at most 24 passes, plus a check of each ring's new edges. A check files every edge
 //! in a spatial hash (cells the size of the longest edge) and tests each new edge against the
 //! edges of the 3 × 3 cells around it: O(n + new·k) for evenly spaced points, k ≈ 10 edges
@@ -2113,6 +2119,12 @@ mod tests {
     fn same_cycle(got: &[(f32, f32)], want: &[(f32, f32)]) -> bool {
         got.len() == want.len()
             && (0..want.len()).any(|k| got.iter().zip(want.iter().cycle().skip(k)).all(|(g, w)| g == w))
+    }
+
+    #[test]
+    fn memory_is_as_documented() {
+        assert_eq!(core::mem::size_of::<Point>(), 20);
+        assert_eq!(core::mem::size_of::<Map<1024>>(), 46_128);
     }
 
     #[test]
