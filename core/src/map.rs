@@ -753,6 +753,11 @@ impl<const N: usize> Map<N> {
             ring_ranges(&self.points).take(MAX_RINGS).collect();
         for &(s, e) in &ranges {
             let n = e - s;
+            // A ring none of whose points moved is the simple, counter-clockwise ring it was.
+            let (now, old) = (self.points.get(s..e).unwrap_or(&[]), self.scratch.get(s..e).unwrap_or(&[]));
+            if now.iter().zip(old).all(|(p, q)| p.position == q.position) {
+                continue;
+            }
             let mut fixed = false;
             for _ in 0..MAX_REPAIR_ROUNDS {
                 let ring = self.points.get(s..e).unwrap_or(&[]);
@@ -1670,7 +1675,12 @@ fn ring_problem_marked<const N: usize>(
     let position = |p: &Point| p.position;
     let next = ring.iter().cycle().skip(1).map(position);
     let after = ring.iter().cycle().skip(2).map(position);
+    // Two unmarked edges in a row were neighbours in the simple ring this one was built from.
+    let marked = |k: usize| marks.is_none_or(|m| m.get(k).copied().unwrap_or(true));
     for (k, ((a, b), c)) in ring.iter().map(position).zip(next).zip(after).enumerate() {
+        if !marked(k) && !marked(if k + 1 == n { 0 } else { k + 1 }) {
+            continue;
+        }
         let (u, v) = (b - a, c - b);
         if u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0) {
             return Some((k, if k + 1 == n { 0 } else { k + 1 }));
