@@ -27,7 +27,8 @@
 //! `size_of::<Map<N>>()` = 2 × (20·N + 8) bytes of point buffers (the map and a scratch copy
 //! that every operation writes into before committing) + 2·1024 + 3·N bytes of a spatial hash
 //! and its edge marks + 32 bytes: 46 128 bytes for N = 1024. Nothing else, no heap; the merge
-//! check of an advance takes 2·N + 1.5 KiB of stack.
+//! check of an advance takes 2·N + 1.5 KiB of stack, a fold N bytes (which points its footprint
+//! covers).
 //!
 //! Work, n = points in the map, m = points seen: [`Map::fold_observation`] O(n + m·(n + 32))
 //! plus, per changed ring, a check of its new edges against the others; [`Map::advance`] n
@@ -532,10 +533,15 @@ impl<const N: usize> Map<N> {
             report.reduced = self.thin_to(N.saturating_sub(seen));
         }
         let mut room = N.saturating_sub(self.points.len());
+        // Which belief points the footprint covers, once for every use below.
+        let mut covered = [false; N];
+        for (c, p) in covered.iter_mut().zip(self.points.iter()) {
+            *c = view.contains(p.position);
+        }
 
         let mut assigns: heapless::Vec<Assign, MAX_LINES> = heapless::Vec::new();
         for (index, line) in lines.iter().enumerate() {
-            let target = self.match_line(view, line);
+            let target = self.match_line(view, line, &covered);
             // At most MAX_LINES lines were accepted above: the push cannot fail.
             let _ = assigns.push(Assign { line: index, target });
         }
@@ -548,9 +554,10 @@ impl<const N: usize> Map<N> {
         for (r, &(s, e)) in ranges.iter().enumerate() {
             let start = self.scratch.len();
             let Some(ring) = self.points.get(s..e) else { continue };
+            let ring_covered = covered.get(s..e).unwrap_or(&[]);
             let replace = assigns.iter().find(|a| a.target == Target::Replace { ring: r });
             let touched = replace.is_some()
-                || ring.iter().any(|p| view.contains(p.position))
+                || ring_covered.iter().any(|&c| c)
                 || assigns.iter().any(|a| a.target.ring() == Some(r));
             if !touched {
                 ok &= push_ring(&mut self.scratch, ring, ring_out);
@@ -584,6 +591,7 @@ impl<const N: usize> Map<N> {
                     &mut self.grid.marks,
                     &mut room,
                     ring,
+                    ring_covered,
                     ring_out,
                     view,
                     lines,
@@ -982,7 +990,7 @@ impl<const N: usize> Map<N> {
     }
 
     /// Where an observed line goes.
-    fn match_line(&self, view: &View, line: &Line<'_>) -> Target {
+    fn match_line(&self, view: &View, line: &Line<'_>, covered: &[bool]) -> Target {
         let mut points = kept(line, view);
         let Some(a0) = points.next() else { return Target::Ignore };
         let a1 = points.last().unwrap_or(a0);
@@ -1003,9 +1011,17 @@ impl<const N: usize> Map<N> {
             };
         }
         let mut best: Option<(f32, Target)> = None;
-        for (r, ring) in self.rings().enumerate() {
+        // Squared distances reject most gaps without a square root; the bound is loose by
+        // 1e-4 so that only gaps the exact test below would refuse are skipped.
+        let gate_sq = gate * gate * 1.0001;
+        for (r, (s, e)) in ring_ranges(&self.points).enumerate() {
+            let ring = self.points.get(s..e).unwrap_or(&[]);
+            let ring_covered = covered.get(s..e).unwrap_or(&[]);
             let consider = |i: usize, j: usize, best: &mut Option<(f32, Target)>| {
                 let (Some(pi), Some(pj)) = (ring.get(i), ring.get(j)) else { return };
+                if (pi.position - a0).norm_sq() > gate_sq || (a1 - pj.position).norm_sq() > gate_sq {
+                    return;
+                }
                 let (d0, d1) = (pi.position.distance(a0), a1.distance(pj.position));
                 let cost = d0 + d1;
                 if d0.max(d1) <= gate && best.is_none_or(|(c, _)| cost < c) {
@@ -1014,8 +1030,8 @@ impl<const N: usize> Map<N> {
             };
             let mut first_out = None;
             let mut prev_out = None;
-            for (k, p) in ring.iter().enumerate() {
-                if !view.contains(p.position) {
+            for (k, &c) in ring_covered.iter().enumerate() {
+                if !c {
                     if let Some(i) = prev_out {
                         consider(i, k, &mut best);
                     } else {
@@ -1167,6 +1183,7 @@ fn splice_ring<const N: usize>(
     marks: &mut [bool; N],
     room: &mut usize,
     ring: &[Point],
+    covered: &[bool],
     ring_out: usize,
     view: &View,
     lines: &[Line<'_>],
@@ -1176,7 +1193,7 @@ fn splice_ring<const N: usize>(
     report: &mut FoldReport,
 ) -> SpliceOutcome {
     let n = ring.len();
-    let inside = |k: usize| ring.get(k).is_some_and(|p| view.contains(p.position));
+    let inside = |k: usize| covered.get(k).copied().unwrap_or(false);
     let mut sink = Sink { out, marks, room, ring: ring_out, now_s, ok: true };
     let mut spliced = 0u32;
     let Some(first) = (0..n).find(|&k| !inside(k)) else {
