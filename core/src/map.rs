@@ -27,7 +27,7 @@
 //! `size_of::<Map<N>>()` = 2 × (20·N + 8) bytes of point buffers (the map and a scratch copy
 //! that every operation writes into before committing) + 2·1024 + 3·N bytes of a spatial hash
 //! and its edge marks + 32 bytes: 46 128 bytes for N = 1024. Nothing else, no heap; the merge
-//! check of an advance takes 2·N + 1.5 KiB of stack, a fold N bytes (which points its footprint
+//! check of an advance takes 2·N + 2 KiB of stack, a fold N bytes (which points its footprint
 //! covers).
 //!
 //! Work, n = points in the map, m = points seen: [`Map::fold_observation`] O(n + m·(n + 32))
