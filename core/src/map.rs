@@ -822,6 +822,8 @@ impl<const N: usize> Map<N> {
             let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
                 ring_ranges(&self.points).take(MAX_RINGS).collect();
             let mut changed = false;
+            // Counted from the last pass only: earlier passes meet the same pairs again.
+            let mut refused = 0;
             'pairs: for (i, &(sa, ea)) in ranges.iter().enumerate() {
                 for &(sb, eb) in ranges.iter().skip(i + 1) {
                     let (Some(a), Some(b)) = (self.points.get(sa..ea), self.points.get(sb..eb)) else {
@@ -830,7 +832,7 @@ impl<const N: usize> Map<N> {
                     let drop = match overlap(a, b, &mut inside, &mut crossings) {
                         Overlap::Apart => continue,
                         Overlap::Refused => {
-                            report.merges_refused += 1;
+                            refused += 1;
                             continue;
                         }
                         Overlap::Inside => Some(sa),
@@ -841,7 +843,7 @@ impl<const N: usize> Map<N> {
                                 changed = true;
                                 break 'pairs;
                             }
-                            report.merges_refused += 1;
+                            refused += 1;
                             continue;
                         }
                     };
@@ -856,6 +858,7 @@ impl<const N: usize> Map<N> {
                 }
             }
             if !changed {
+                report.merges_refused += refused;
                 return;
             }
         }
@@ -2184,6 +2187,11 @@ mod tests {
         map.load_front(0.0, &[&square(0.0, 0.0, 100.0), &square(100.0, 100.0, 100.0)]).unwrap();
         let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
         assert_eq!((r.rings_merged, r.merges_refused, map.ring_count()), (0, 1, 2));
+        // A ring touching one that merges is refused once per advance, not once per pass.
+        let corner = square(-100.0, -100.0, 100.0);
+        map.load_front(0.0, &[&corner, &square(0.0, 0.0, 200.0), &square(100.0, 100.0, 200.0)]).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
+        assert_eq!((r.rings_merged, r.merges_refused, map.ring_count()), (1, 1, 2));
         map.load_front(0.0, &[&square(0.0, 0.0, 100.0), &square(500.0, 0.0, 100.0)]).unwrap();
         let r = map.advance(&Persistence { span_s: 100.0 }, 10.0).unwrap();
         assert_eq!(
