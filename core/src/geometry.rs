@@ -117,6 +117,18 @@ pub(crate) fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
         || (o4 == 0.0 && within(c, d, b))
 }
 
+/// Crossing-number point-in-polygon test over a closed polygon's edges (a point on an edge
+/// may count either way).
+pub(crate) fn encloses(edges: impl IntoIterator<Item = (Vec2, Vec2)>, p: Vec2) -> bool {
+    let mut inside = false;
+    for (a, b) in edges {
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -47,7 +47,7 @@
 
 use crate::camera::View;
 use crate::config::{self, MapConfig};
-use crate::geometry::{Vec2, segments_touch};
+use crate::geometry::{Vec2, encloses, segments_touch};
 use crate::math;
 
 /// Most rings a map holds.
@@ -816,7 +816,7 @@ impl<const N: usize> Map<N> {
     /// as the map does not represent them. Points where the rings cross become predicted
     /// points, with the older observation time of the edge they lie on.
     fn merge_rings(&mut self, report: &mut AdvanceReport) {
-        let mut inside = [0u16; N];
+        let mut near = [0u16; N];
         let mut crossings = heapless::Vec::<Crossing, MAX_CROSSINGS>::new();
         for _ in 0..MAX_RINGS {
             let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
@@ -829,32 +829,27 @@ impl<const N: usize> Map<N> {
                     let (Some(a), Some(b)) = (self.points.get(sa..ea), self.points.get(sb..eb)) else {
                         continue;
                     };
-                    let drop = match overlap(a, b, &mut inside, &mut crossings) {
+                    // The ring dropped, and the one that becomes the union with it.
+                    let (drop, union) = match overlap(a, b, &mut near, &mut crossings) {
                         Overlap::Apart => continue,
                         Overlap::Refused => {
                             refused += 1;
                             continue;
                         }
-                        Overlap::Inside => Some(sa),
-                        Overlap::Contains => Some(sb),
-                        Overlap::Crossing => {
-                            if self.rebuild_with_union(&ranges, (sa, sb), &crossings) {
-                                report.rings_merged += 1;
-                                changed = true;
-                                break 'pairs;
-                            }
-                            refused += 1;
-                            continue;
-                        }
+                        Overlap::Inside => (sa, None),
+                        Overlap::Contains => (sb, None),
+                        Overlap::Crossing => (sb, Some((sa, crossings.as_slice()))),
                     };
-                    self.scratch.clear();
-                    for (out, &(s, e)) in ranges.iter().filter(|r| Some(r.0) != drop).enumerate() {
-                        let _ = push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out);
+                    if self.rebuild(&ranges, drop, union) {
+                        if union.is_some() {
+                            report.rings_merged += 1;
+                        } else {
+                            report.rings_inside_removed += 1;
+                        }
+                        changed = true;
+                        break 'pairs;
                     }
-                    core::mem::swap(&mut self.points, &mut self.scratch);
-                    report.rings_inside_removed += 1;
-                    changed = true;
-                    break 'pairs;
+                    refused += 1;
                 }
             }
             if !changed {
@@ -864,37 +859,33 @@ impl<const N: usize> Map<N> {
         }
     }
 
-    /// Rebuilds the map with the rings starting at `pair.0` and `pair.1` replaced by their
-    /// union (in the first one's place). False, and the map unchanged, when the union does not
-    /// fit or is not a simple counter-clockwise ring.
-    fn rebuild_with_union(
+    /// Rebuilds the map without the ring starting at `drop`; with `union`, the ring starting
+    /// at `union.0` becomes the outline of its union with the dropped one (their crossings
+    /// `union.1`). False, and the map unchanged, when the union does not fit or is not a
+    /// simple counter-clockwise ring.
+    fn rebuild(
         &mut self,
         ranges: &[(usize, usize)],
-        pair: (usize, usize),
-        crossings: &[Crossing],
+        drop: usize,
+        union: Option<(usize, &[Crossing])>,
     ) -> bool {
         let ring_at = |start: usize| {
             ranges.iter().find(|r| r.0 == start).and_then(|&(s, e)| self.points.get(s..e)).unwrap_or(&[])
         };
-        let (a, b) = (ring_at(pair.0), ring_at(pair.1));
         self.scratch.clear();
-        let mut out = 0;
-        for &(s, e) in ranges {
-            if s == pair.1 {
-                continue;
-            }
+        for (out, &(s, e)) in ranges.iter().filter(|r| r.0 != drop).enumerate() {
             let start = self.scratch.len();
-            let ok = if s == pair.0 {
-                union_outline(&mut self.scratch, [a, b], crossings, out)
-                    && check_ring(&mut self.grid, self.scratch.get(start..).unwrap_or(&[])).is_ok()
-            } else {
-                push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out)
+            let ok = match union {
+                Some((with, crossings)) if s == with => {
+                    union_outline(&mut self.scratch, [ring_at(with), ring_at(drop)], crossings, out)
+                        && check_ring(&mut self.grid, self.scratch.get(start..).unwrap_or(&[])).is_ok()
+                }
+                _ => push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out),
             };
             if !ok {
                 self.scratch.clear();
                 return false;
             }
-            out += 1;
         }
         core::mem::swap(&mut self.points, &mut self.scratch);
         true
@@ -1559,16 +1550,9 @@ fn bounds(ring: &[Point]) -> Option<(Vec2, Vec2)> {
     }))
 }
 
-/// Whether `p` lies inside `ring` (even-odd rule; a point on an edge may count either way).
+/// Whether `p` lies inside `ring`.
 fn contains(ring: &[Point], p: Vec2) -> bool {
-    let mut inside = false;
-    for (a, b) in edges(ring) {
-        let (a, b) = (a.position, b.position);
-        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            inside = !inside;
-        }
-    }
-    inside
+    encloses(edges(ring).map(|(a, b)| (a.position, b.position)), p)
 }
 
 /// Appends the outer outline of the union of two crossing counter-clockwise rings to `out`

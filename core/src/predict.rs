@@ -229,7 +229,7 @@ impl FixedModel {
         let len_sq = d.iter().map(|&dk| i128::from(dk) * i128::from(dk)).sum::<i128>();
         let reach = i128::from(self.reach_q);
         if len_sq > reach.saturating_mul(reach) {
-            let len = i128::from(isqrt(len_sq as u128));
+            let len = (len_sq as u128).isqrt() as i128;
             for dk in &mut d {
                 *dk = (i128::from(*dk) * reach / len.max(1)) as i64;
             }
@@ -1229,26 +1229,6 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     }
 }
 
-/// ⌊√v⌋, bit by bit.
-fn isqrt(v: u128) -> u64 {
-    let mut rest = v;
-    let mut root: u128 = 0;
-    let mut bit: u128 = 1 << 126;
-    while bit > v {
-        bit >>= 2;
-    }
-    while bit != 0 {
-        if rest >= root + bit {
-            rest -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
-        }
-        bit >>= 2;
-    }
-    root as u64
-}
-
 fn quantise(v: f32) -> u16 {
     // `as` saturates into [0, 65535] and maps NaN to 0.
     (v + 0.5) as u16
@@ -1446,26 +1426,6 @@ mod tests {
         let q = free.forecast(&frame, p);
         assert!((q.x - 1030.0).abs() < 1e-3 && (q.y - 2040.0).abs() < 1e-3, "{q:?}");
         assert!(free.fixed().forecast(&frame, p).distance(q) < 1e-3);
-    }
-
-    #[test]
-    fn the_integer_square_root_is_the_floor() {
-        for v in [
-            0u128,
-            1,
-            2,
-            3,
-            4,
-            15,
-            16,
-            17,
-            1 << 40,
-            (1 << 62) + 12345,
-            u128::from(u64::MAX) * u128::from(u64::MAX),
-        ] {
-            let r = u128::from(isqrt(v));
-            assert!(r * r <= v && (r + 1).checked_mul(r + 1).is_none_or(|s| s > v), "isqrt({v}) = {r}");
-        }
     }
 
     #[test]

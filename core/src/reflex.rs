@@ -10,7 +10,7 @@
 use crate::camera::View;
 use crate::config::{MAX_HORIZON, ReflexConfig};
 use crate::cost::Obstacle;
-use crate::geometry::{Vec2, segments_touch};
+use crate::geometry::{Vec2, encloses, segments_touch};
 use crate::plan::Plan;
 use crate::uav::{self, Control, Limits, State};
 
@@ -111,21 +111,9 @@ pub fn escape(
     if later(second.1) > later(first.1) { second } else { first }
 }
 
-/// Crossing-number point-in-polygon test.
+/// Whether `p` lies inside the polygon `poly`.
 fn contains(poly: &[Vec2], p: Vec2) -> bool {
-    let n = poly.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) =
-            (poly.get(i).copied().unwrap_or_default(), poly.get((i + 1) % n).copied().unwrap_or_default());
-        if (a.y > p.y) != (b.y > p.y) {
-            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if p.x < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
+    encloses(poly.iter().copied().zip(poly.iter().copied().cycle().skip(1)), p)
 }
 
 /// Liang–Barsky: does segment `a`–`b` meet the box |x| ≤ hx, |y| ≤ hy?
