@@ -580,13 +580,16 @@ impl Terms {
                 *gk = ua.get(k) + ub.get(k);
             }
         }
+        let e_all = e;
         let (e, ge) = (e.get(..n).unwrap_or(&[]), ge.get(..n).unwrap_or(&[]));
         let e_min = e.iter().fold(f32::INFINITY, |m, &ek| m.min(ek));
         let inv_tau = 1.0 / self.softness_m;
-        let mut pi = [0.0f32; MAX_EDGES];
-        for (w, ek) in pi.iter_mut().zip(e) {
-            *w = math::exp(-(ek - e_min) * inv_tau);
+        // Every slot (padding too, then ignored): a fixed-length loop that vectorises.
+        let mut arg = [0.0f32; MAX_EDGES];
+        for (a, ek) in arg.iter_mut().zip(&e_all) {
+            *a = -(ek - e_min) * inv_tau;
         }
+        let mut pi = math::exp_each(arg);
         let z = pi.iter().take(n).fold(0.0f32, |z, w| z + w);
         let inv_z = 1.0 / z;
         let mut value = 0.0f32;
@@ -687,6 +690,11 @@ impl Terms {
             let k = self.obstacle_weight;
             match self.form_obstacle {
                 Form::Intended => {
+                    // Both penalties are 0 there (1 m of margin for the rounding of `sd`): the
+                    // same value and gradient, without the polygon's work.
+                    if ob.beyond(p, self.clearance_m.max(self.keep_out_m) + 1.0) {
+                        continue;
+                    }
                     let (sd, g) = ob.signed_distance(p);
                     let short = (self.clearance_m - sd).max(0.0);
                     let deep = (self.keep_out_m - sd).max(0.0);
@@ -802,6 +810,9 @@ struct Polygon {
     b_y: [f32; MAX_OBSTACLE_VERTICES],
     /// Live slots (3..=MAX_OBSTACLE_VERTICES).
     len: usize,
+    /// Bounding box of the vertices: beyond it by more than the penalties reach, both are 0.
+    lo: Vec2,
+    hi: Vec2,
 }
 
 impl Polygon {
@@ -812,11 +823,18 @@ impl Polygon {
         len_sq: [0.0; MAX_OBSTACLE_VERTICES],
         b_y: [0.0; MAX_OBSTACLE_VERTICES],
         len: 3,
+        lo: Vec2::ZERO,
+        hi: Vec2::ZERO,
     };
 
     fn new(ob: &Obstacle) -> Self {
         let n = usize::from(ob.len).clamp(3, MAX_OBSTACLE_VERTICES);
-        let mut poly = Self { len: n, ..Self::PAD };
+        let first = ob.vertices.first().copied().unwrap_or_default();
+        let mut poly = Self { len: n, lo: first, hi: first, ..Self::PAD };
+        for v in ob.vertices.iter().take(n) {
+            poly.lo = Vec2::new(poly.lo.x.min(v.x), poly.lo.y.min(v.y));
+            poly.hi = Vec2::new(poly.hi.x.max(v.x), poly.hi.y.max(v.y));
+        }
         for i in 0..MAX_OBSTACLE_VERTICES {
             // Once per tick: the `%` that wraps the closing edge (and the padding) is cheap here.
             let a = ob.vertices.get(i % n).copied().unwrap_or_default();
@@ -829,6 +847,15 @@ impl Polygon {
             }
         }
         poly
+    }
+
+    /// Whether `p` lies farther than `reach` from the bounding box along an axis (so farther
+    /// than `reach` from the polygon).
+    fn beyond(&self, p: Vec2, reach: f32) -> bool {
+        p.x < self.lo.x - reach
+            || p.x > self.hi.x + reach
+            || p.y < self.lo.y - reach
+            || p.y > self.hi.y + reach
     }
 
     /// Vertex `k` (for `k < len`).

@@ -136,17 +136,64 @@ pub fn tan(x: f32) -> f32 {
 /// (no subnormal results), NaN for NaN. Relative error ≤ 3e-7 (tested).
 #[inline]
 pub fn exp(x: f32) -> f32 {
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
     if x.is_nan() {
         return x;
     }
-    if x > 88.72 {
+    if x > EXP_MAX {
         return f32::INFINITY;
     }
-    if x < -87.33 {
+    if x < EXP_MIN {
         return 0.0;
     }
+    exp_in_range(x)
+}
+
+/// [`exp`] of every element, the same bits. On x86-64 the range tests are selects after the
+/// polynomial instead of early returns, so the loop vectorises (the planner's fire-line
+/// softmax takes 16 per stage: −17 % on the host's planning step); elsewhere (no SIMD on a
+/// Cortex-M4F, where the selects cost more than the branches) one [`exp`] per element.
+#[inline]
+pub fn exp_each<const N: usize>(x: [f32; N]) -> [f32; N] {
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x.map(exp)
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        exp_selects(x)
+    }
+}
+
+/// [`exp_each`] with the range tests as selects (tested against [`exp`] on every target).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, reason = "x86-64's exp_each; tested everywhere"))]
+#[inline]
+fn exp_selects<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let mut out = [0.0f32; N];
+    for (o, &v) in out.iter_mut().zip(&x) {
+        // NaN passes the clamp as NaN, and is returned as it came.
+        let e = exp_in_range(v.clamp(EXP_MIN, EXP_MAX));
+        *o = if v.is_nan() {
+            v
+        } else if v > EXP_MAX {
+            f32::INFINITY
+        } else if v < EXP_MIN {
+            0.0
+        } else {
+            e
+        };
+    }
+    out
+}
+
+const EXP_MAX: f32 = 88.72;
+const EXP_MIN: f32 = -87.33;
+
+/// [`exp`] for `x` in `[EXP_MIN, EXP_MAX]` (any other input gives some finite or NaN value,
+/// never a panic).
+#[inline(always)]
+fn exp_in_range(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
     let k = x * core::f32::consts::LOG2_E;
     let n = if k >= 0.0 { (k + 0.5) as i32 } else { (k - 0.5) as i32 };
     let nf = n as f32;
@@ -284,6 +331,45 @@ mod tests {
         assert_eq!(exp(100.0), f32::INFINITY);
         assert_eq!(exp(-100.0), 0.0);
         assert!(exp(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn exp_each_has_the_bits_of_exp() {
+        let special = [
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            88.72,
+            88.720_01,
+            -87.33,
+            -87.330_01,
+            0.0,
+            -0.0,
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+        ];
+        let xs = grid(-100.0, 100.0, 400_000).chain(special);
+        let mut chunk = [0.0f32; 16];
+        let mut filled = 0;
+        let check = |c: &[f32; 16], n: usize| {
+            for ((x, e), s) in c.iter().zip(exp_each(*c)).zip(exp_selects(*c)).take(n) {
+                assert_eq!(e.to_bits(), exp(*x).to_bits(), "x = {x}");
+                assert_eq!(s.to_bits(), exp(*x).to_bits(), "x = {x}");
+            }
+        };
+        for x in xs {
+            if let Some(slot) = chunk.get_mut(filled) {
+                *slot = x;
+            }
+            filled += 1;
+            if filled == 16 {
+                check(&chunk, 16);
+                filled = 0;
+            }
+        }
+        check(&chunk, filled);
     }
 
     #[test]

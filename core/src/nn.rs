@@ -31,6 +31,14 @@
 use crate::math;
 use rand_core::Rng;
 
+/// True when no element is NaN or infinite: every element is tested (no early exit), so the
+/// loop vectorises; the trainer asks this of the whole network twice per optimiser step.
+#[inline]
+fn all_finite(x: &[f32]) -> bool {
+    const EXPONENT: u32 = 0x7f80_0000;
+    x.iter().fold(0u32, |bad, v| bad | u32::from(v.to_bits() & EXPONENT == EXPONENT)) == 0
+}
+
 /// Inputs evaluated side by side by [`Mlp::forward_lanes`].
 pub const LANES: usize = 8;
 
@@ -106,13 +114,17 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
     /// True when no weight or bias is NaN or infinite.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        self.w.as_flattened().iter().chain(&self.b).all(|p| p.is_finite())
+        all_finite(self.w.as_flattened()) & all_finite(&self.b)
     }
 
     /// Multiplies every weight and bias by `k`.
     #[inline]
     pub fn scale(&mut self, k: f32) {
-        for p in self.w.as_flattened_mut().iter_mut().chain(&mut self.b) {
+        // Two plain loops: a chained iterator stays scalar.
+        for p in self.w.as_flattened_mut() {
+            *p *= k;
+        }
+        for p in &mut self.b {
             *p *= k;
         }
     }
@@ -367,7 +379,7 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
 
     /// True when no parameter is NaN or infinite.
     pub fn is_finite(&self) -> bool {
-        self.input.is_finite() && self.hidden.iter().all(Dense::is_finite) && self.output.is_finite()
+        self.hidden.iter().fold(self.input.is_finite() & self.output.is_finite(), |ok, l| ok & l.is_finite())
     }
 
     /// Multiplies every parameter by `k`.
@@ -483,12 +495,24 @@ const ADAM_BETA1: f32 = 0.9;
 const ADAM_BETA2: f32 = 0.999;
 const ADAM_EPSILON: f32 = 1e-8;
 
+/// The moments first, then the parameters [`LANES`] at a time: the square roots go through
+/// [`math::sqrt_each`], which vectorises where a call per element does not; the operations
+/// per parameter are the same, so the bits are.
 #[inline]
 fn adam_slice(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], step: f32) {
-    for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+    for ((g, m), v) in g.iter().zip(m.iter_mut()).zip(v.iter_mut()) {
         *m = ADAM_BETA1 * *m + (1.0 - ADAM_BETA1) * g;
         *v = ADAM_BETA2 * *v + (1.0 - ADAM_BETA2) * (g * g);
-        *p -= step * *m / (math::sqrt(*v) + ADAM_EPSILON);
+    }
+    for ((p, m), v) in p.chunks_mut(LANES).zip(m.chunks(LANES)).zip(v.chunks(LANES)) {
+        let mut root = [0.0f32; LANES];
+        for (r, v) in root.iter_mut().zip(v) {
+            *r = *v;
+        }
+        let root = math::sqrt_each(root);
+        for ((p, m), r) in p.iter_mut().zip(m).zip(&root) {
+            *p -= step * *m / (r + ADAM_EPSILON);
+        }
     }
 }
 
