@@ -20,7 +20,8 @@
 //! the initial front (`u16` ring count, 0 for none; per ring a `u16` point count and points).
 //!
 //! Output: control (`f32` × 2), plan (`u8` length, then `MAX_HORIZON` × (a, φ, x, y) `f32`),
-//! report (mode `u8`, map points, targets `u32`, flags `u8`, planner cost `f32`, cost and
+//! report (mode `u8`, map points, targets `u32`, flags `u8`, rings merged and merges refused
+//! by the tick's advance and lines not broadcast `u8` each (new in version 5), planner cost `f32`, cost and
 //! gradient evaluations `u32`, link accepted, corrupt, bad MAC, stale, replayed, unknown
 //! sender `u32`), the message ([`WIRE_LEN`] bytes).
 
@@ -35,11 +36,11 @@ use crate::uav::State;
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 4;
+pub const VERSION: u8 = 5;
 /// Header size, bytes.
 pub const HEADER_LEN: usize = 28;
 /// Size of an encoded [`TickOutput`], bytes.
-pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 4 + 4 + 4 + 6 * 4 + WIRE_LEN;
+pub const OUTPUT_LEN: usize = 8 + 1 + MAX_HORIZON * 16 + 1 + 4 + 4 + 1 + 3 + 4 + 4 + 4 + 6 * 4 + WIRE_LEN;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -178,8 +179,11 @@ pub fn encode_output(out: &TickOutput) -> [u8; OUTPUT_LEN] {
     w.put(&[mode]);
     w.put(&r.map_points.to_le_bytes());
     w.put(&r.targets.to_le_bytes());
-    let flags = u8::from(r.reduced) | u8::from(r.map_degraded) << 1 | u8::from(r.advanced) << 2;
+    let flags = u8::from(r.reduced) | u8::from(r.map_degraded) << 1 | u8::from(r.advance.is_some()) << 2;
     w.put(&[flags]);
+    let merges = r.advance.map_or((0, 0), |a| (a.rings_merged, a.merges_refused));
+    let small = |n: u32| u8::try_from(n).unwrap_or(u8::MAX);
+    w.put(&[small(merges.0), small(merges.1), r.lines_not_broadcast]);
     let (cost, evals, grads) =
         r.plan.map_or((0.0, 0, 0), |s| (s.cost, s.cost_evaluations, s.gradient_evaluations));
     w.f32(cost);

@@ -131,8 +131,12 @@ pub struct Report {
     pub map_degraded: bool,
     /// The predictor's step.
     pub predictor: Option<predict::StepReport>,
-    /// The map was advanced by the predictor this tick.
-    pub advanced: bool,
+    /// The map's advance by the predictor (every Δk; `None` on other ticks): points moved
+    /// and held, rings that merged because their fires met, merges refused.
+    pub advance: Option<map::AdvanceReport>,
+    /// Lines seen this tick that the broadcast had no slot or room for (more than
+    /// [`link::OBS_LINES`]): teammates do not get them.
+    pub lines_not_broadcast: u8,
     /// The planner's status (`None` in reflex and hold).
     pub plan: Option<plan::Status>,
     /// What the cost preparation approximated.
@@ -195,7 +199,7 @@ impl core::error::Error for Error {}
 struct Belief {
     map_degraded: bool,
     predictor: Option<predict::StepReport>,
-    advanced: bool,
+    advance: Option<map::AdvanceReport>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -312,7 +316,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let view = self.footprint.at(&input.state);
-        let Belief { map_degraded, predictor, advanced } = self.update_belief(input, &view, now_ms, true);
+        let Belief { map_degraded, predictor, advance } = self.update_belief(input, &view, now_ms, true);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
@@ -345,7 +349,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             reduced,
             map_degraded,
             predictor,
-            advanced,
+            advance,
+            lines_not_broadcast: 0,
             plan: None,
             coverage: cost::Coverage::default(),
             link: self.link,
@@ -355,7 +360,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             self.decide(&input.state, &view, targets, new_obstacle, input.obstacles, &mut report);
 
         // 7: the broadcast.
-        let message = self.message(now_ms, &input.state, &plan, input.seen);
+        let (message, lines_not_broadcast) = self.message(now_ms, &input.state, &plan, input.seen);
+        report.lines_not_broadcast = lines_not_broadcast;
         Ok(TickOutput { control, plan, report, message })
     }
 
@@ -418,7 +424,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let predictor =
             if predict { self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok() } else { None };
         let dk = self.cfg.predictor.sample_interval_s as f32;
-        let mut advanced = false;
+        let mut advance = None;
         if !self.map.is_empty() && input.now_s - self.advanced_at_s >= dk {
             // The map advances by one span per call; the flying network forecasts Δp ahead,
             // so each Δk call moves the unobserved points by the Δk share of it.
@@ -427,11 +433,11 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             } else {
                 self.map.advance(&Persistence { span_s: self.cfg.predictor.span_s as f32 }, input.now_s)
             };
-            advanced = moved.is_ok();
+            advance = moved.ok();
             self.advanced_at_s = input.now_s;
             map_degraded |= self.map.resample().coarsened;
         }
-        Belief { map_degraded, predictor, advanced }
+        Belief { map_degraded, predictor, advance }
     }
 
     fn validate(&self, input: &TickInput<'_>) -> Result<(), Error> {
@@ -715,15 +721,23 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
     }
 
-    fn message(&mut self, now_ms: u32, state: &State, plan: &Plan, seen: &[Line<'_>]) -> [u8; WIRE_LEN] {
+    /// The broadcast, and how many of the seen lines it could not carry.
+    fn message(
+        &mut self,
+        now_ms: u32,
+        state: &State,
+        plan: &Plan,
+        seen: &[Line<'_>],
+    ) -> ([u8; WIRE_LEN], u8) {
         self.sequence = self.sequence.wrapping_add(1);
         let mut msg = Message::new(self.id, self.sequence, now_ms, *state);
         for (dst, src) in msg.plan.iter_mut().zip(plan.positions()) {
             *dst = *src;
         }
         msg.plan_len = plan.positions().len().min(link::PLAN_LEN) as u8;
-        msg.push_lines(seen.iter().map(|line| (line.points, line.closed)));
-        msg.encode(&self.key)
+        let carried = msg.push_lines(seen.iter().map(|line| (line.points, line.closed)));
+        let lines = seen.iter().filter(|line| !line.points.is_empty()).count();
+        (msg.encode(&self.key), u8::try_from(lines.saturating_sub(carried)).unwrap_or(u8::MAX))
     }
 }
 
@@ -864,5 +878,53 @@ mod tests {
         assert_eq!(field(refused(0, 0)), "team size");
         assert_eq!(field(refused(0, 4)), "team size");
         assert_eq!(field(refused(2, 2)), "team id");
+    }
+
+    #[test]
+    fn the_report_shows_each_advance_and_the_lines_the_broadcast_could_not_carry() {
+        let key = Key::new(&KEY);
+        let cfg = Config::default();
+        let mut tr = Box::new(Tracker::<256, 3>::new(&cfg, &key, Member { id: 0, team_size: 2 }, 1).unwrap());
+        let centre = Vec2::new(3000.0, 3000.0);
+        let ring: Vec<Vec2> = (0..40)
+            .map(|k| {
+                let a = k as f32 * core::f32::consts::TAU / 40.0;
+                centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * 600.0
+            })
+            .collect();
+        let state = State { position: centre, speed_m_s: 18.0, heading_rad: 0.0 };
+        // Ten short pieces of line across the footprint, two more than a message carries.
+        let pieces: Vec<[Vec2; 2]> = (0..10)
+            .map(|k| {
+                let x = 2930.0 + 15.0 * k as f32;
+                [Vec2::new(x, 2900.0), Vec2::new(x, 2910.0)]
+            })
+            .collect();
+        let seen: Vec<Line<'_>> = pieces.iter().map(|p| Line { points: p, closed: false }).collect();
+        let mut advances = 0;
+        for t in 300..=325 {
+            let front = [&ring[..]];
+            let input = TickInput {
+                now_s: t as f32,
+                state,
+                seen: if t == 301 { &seen } else { &[] },
+                obstacles: &[],
+                messages: &[],
+                initial_front: (t == 300).then_some(&front[..]),
+            };
+            let out = tr.step(&input).unwrap();
+            let r = out.report;
+            assert_eq!(r.lines_not_broadcast, if t == 301 { 2 } else { 0 }, "t = {t}");
+            if t == 301 {
+                let msg = Message::decode(&out.message, &key).unwrap();
+                assert_eq!(msg.lines().count(), link::OBS_LINES);
+            }
+            if let Some(a) = r.advance {
+                advances += 1;
+                assert_eq!(a.rings_merged, 0);
+            }
+        }
+        // Every Δk (10 s) over 26 ticks: two or three advances, none on the other ticks.
+        assert!((2..=3).contains(&advances), "{advances} advances");
     }
 }

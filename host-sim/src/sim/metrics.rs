@@ -276,6 +276,14 @@ pub struct MapStats {
     pub degraded_ticks: u64,
     /// Ticks the predictor advanced the map.
     pub advanced_ticks: u64,
+    /// Pairs of rings the advances merged (their fires met).
+    pub rings_merged: u64,
+    /// Rings the advances removed because they lay inside another.
+    pub rings_inside_removed: u64,
+    /// Pairs of crossing rings the advances left apart (see `map::AdvanceReport`).
+    pub merges_refused: u64,
+    /// Ticks with seen lines the broadcast could not carry (more than `link::OBS_LINES`).
+    pub lines_not_broadcast_ticks: u64,
     #[serde(skip)]
     sum: f64,
     #[serde(skip)]
@@ -435,7 +443,13 @@ impl UavStats {
         m.last = r.map_points;
         m.reduced_ticks += u64::from(r.reduced);
         m.degraded_ticks += u64::from(r.map_degraded);
-        m.advanced_ticks += u64::from(r.advanced);
+        if let Some(a) = &r.advance {
+            m.advanced_ticks += 1;
+            m.rings_merged += u64::from(a.rings_merged);
+            m.rings_inside_removed += u64::from(a.rings_inside_removed);
+            m.merges_refused += u64::from(a.merges_refused);
+        }
+        m.lines_not_broadcast_ticks += u64::from(r.lines_not_broadcast > 0);
         if let Some(p) = &r.predictor {
             if p.started.is_some() {
                 self.retraining.started += 1;
