@@ -5,6 +5,9 @@
 //! Needs the `thumbv7em-none-eabihf` target and `qemu-system-arm` (`scripts/test` installs
 //! both). Skipped only when `FIRETRACK_SKIP_FIRMWARE=1` is set, and then it says so.
 
+mod common;
+
+use common::seen_runs;
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
@@ -116,23 +119,6 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     let mut expected_setpoints = String::new();
     setpoints.report(&mut expected_setpoints).unwrap();
     (buf, modes, reduced, gradients, expected_setpoints)
-}
-
-/// The camera's view of a true ring: its runs of points inside the footprint, in ring order.
-fn seen_runs(ring: &[Vec2], view: &firetrack_core::camera::View) -> Vec<Vec<Vec2>> {
-    let inside: Vec<bool> = ring.iter().map(|p| view.contains(*p)).collect();
-    let start = inside.iter().position(|b| !b).unwrap_or(0);
-    let mut runs: Vec<Vec<Vec2>> = vec![Vec::new()];
-    for k in 1..=ring.len() {
-        let i = (start + k) % ring.len();
-        if inside[i] {
-            runs.last_mut().unwrap().push(ring[i]);
-        } else if !runs.last().unwrap().is_empty() {
-            runs.push(Vec::new());
-        }
-    }
-    runs.retain(|r| r.len() >= 2);
-    runs
 }
 
 /// The boards the firmware runs on under QEMU.

@@ -19,8 +19,10 @@
 //! flight seals the forgeries under the mission key (a leaked key) to show that they would
 //! have moved the UAVs: the test fails if the attack is harmless by construction.
 
+mod common;
+
+use common::seen_runs;
 use firetrack_core::Vec2;
-use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
@@ -43,24 +45,6 @@ fn fire(t_s: f32) -> Vec<Vec2> {
             CENTRE + Vec2::new(r * a.cos(), r * a.sin())
         })
         .collect()
-}
-
-/// The runs of the true ring inside the footprint, in ring order.
-fn seen_runs(ring: &[Vec2], fp: &Footprint, state: &State) -> Vec<Vec<Vec2>> {
-    let view = fp.at(state);
-    let inside: Vec<bool> = ring.iter().map(|p| view.contains(*p)).collect();
-    let start = inside.iter().position(|b| !b).unwrap_or(0);
-    let mut runs = vec![Vec::new()];
-    for k in 1..=ring.len() {
-        let i = (start + k) % ring.len();
-        if inside[i] {
-            runs.last_mut().unwrap().push(ring[i]);
-        } else if !runs.last().unwrap().is_empty() {
-            runs.push(Vec::new());
-        }
-    }
-    runs.retain(|r| r.len() >= 2);
-    runs
 }
 
 /// The CRC-32 the wire format ends with, recomputed: what a forger without the key can do.
@@ -211,7 +195,7 @@ fn fly(attack: Attack) -> Flown {
                     c.corrupt += 1;
                 }
             }
-            let runs = seen_runs(&ring, &footprint, &states[i]);
+            let runs = seen_runs(&ring, &footprint.at(&states[i]));
             let lines: Vec<Line<'_>> = runs.iter().map(|r| Line { points: r, closed: false }).collect();
             let input = TickInput {
                 now_s: t as f32,

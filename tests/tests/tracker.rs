@@ -1,6 +1,9 @@
 //! The tracker facade in closed loop against a scripted fire: a circle growing at 0.5 m/s that
 //! the camera sees only inside the footprint.
 
+mod common;
+
+use common::seen_runs;
 use firetrack_core::Vec2;
 use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
@@ -26,31 +29,6 @@ fn fire(t_s: f32) -> Vec<Vec2> {
             CENTRE + Vec2::new(r * a.cos(), r * a.sin())
         })
         .collect()
-}
-
-/// The contiguous runs of the true ring inside the footprint, in ring order.
-fn seen_runs(ring: &[Vec2], fp: &Footprint, state: &State) -> Vec<Vec<Vec2>> {
-    let view = fp.at(state);
-    let inside: Vec<bool> = ring.iter().map(|p| view.contains(*p)).collect();
-    if inside.iter().all(|b| *b) {
-        return vec![ring.to_vec()];
-    }
-    // Start after an outside point so runs do not wrap.
-    let start = inside.iter().position(|b| !b).unwrap_or(0);
-    let mut runs = Vec::new();
-    let mut run = Vec::new();
-    for k in 1..=ring.len() {
-        let i = (start + k) % ring.len();
-        if inside[i] {
-            run.push(ring[i]);
-        } else if !run.is_empty() {
-            runs.push(std::mem::take(&mut run));
-        }
-    }
-    if !run.is_empty() {
-        runs.push(run);
-    }
-    runs.into_iter().filter(|r| r.len() >= 2).collect()
 }
 
 /// The true fronts at `t_s`, one ring each.
@@ -109,7 +87,7 @@ impl Flight {
             let runs: Vec<(Vec<Vec2>, bool)> = rings
                 .iter()
                 .flat_map(|ring| {
-                    seen_runs(ring, &self.footprint, &self.states[i]).into_iter().map(|r| {
+                    seen_runs(ring, &self.footprint.at(&self.states[i])).into_iter().map(|r| {
                         let closed = r.len() == ring.len();
                         (r, closed)
                     })
@@ -300,7 +278,7 @@ fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
     for t in 300..1500 {
         let ring = fire(t as f32);
         let initial: Vec<&[Vec2]> = vec![&ring[..]];
-        let runs = seen_runs(&ring, &footprint, &state);
+        let runs = seen_runs(&ring, &footprint.at(&state));
         let lines: Vec<Line<'_>> = runs.iter().map(|r| Line { points: r, closed: false }).collect();
         let input = TickInput {
             now_s: t as f32,
