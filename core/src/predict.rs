@@ -857,7 +857,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                     ticks += 1;
                 }
                 Phase::Baseline { cursor, sum } => {
-                    let Some(_) = self.held_index(cursor) else {
+                    let Some(index) = self.held_index(cursor) else {
                         let loss = sum / self.held_count().max(1) as f32;
                         let (floor, n) = (self.config.min_gradients, self.train_count.max(1) as u32);
                         if let Some(j) = self.job.as_mut() {
@@ -868,14 +868,13 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                         self.phase = Phase::Shuffle { epoch: 0, done: 0 };
                         continue;
                     };
-                    let count = self.held_batch(cursor, allowance - ticks.min(allowance));
-                    if count == 0 {
+                    if ticks + 3 > allowance {
                         break;
                     }
                     // The shadow is still the flying network, in this retraining's units.
-                    let sum = self.held_losses(cursor, count).iter().take(count).fold(sum, |s, l| s + l);
-                    self.phase = Phase::Baseline { cursor: cursor + count, sum };
-                    ticks += 3 * count as u32;
+                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.shadow, p));
+                    self.phase = Phase::Baseline { cursor: cursor + 1, sum: sum + loss };
+                    ticks += 3;
                 }
                 Phase::Shuffle { epoch, done } => {
                     if epoch >= self.job.as_ref().map_or(0, |j| j.epochs) {
@@ -948,7 +947,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                     }
                 }
                 Phase::Validate { epoch, cursor, sum } => {
-                    let Some(_) = self.held_index(cursor) else {
+                    let Some(index) = self.held_index(cursor) else {
                         let loss = sum / self.held_count().max(1) as f32;
                         if let Some(j) = self.job.as_mut() {
                             j.epochs_done = epoch + 1;
@@ -960,13 +959,12 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
                         self.phase = Phase::Shuffle { epoch: epoch + 1, done: 0 };
                         continue;
                     };
-                    let count = self.held_batch(cursor, allowance - ticks.min(allowance));
-                    if count == 0 {
+                    if ticks + 3 > allowance {
                         break;
                     }
-                    let sum = self.held_losses(cursor, count).iter().take(count).fold(sum, |s, l| s + l);
-                    self.phase = Phase::Validate { epoch, cursor: cursor + count, sum };
-                    ticks += 3 * count as u32;
+                    let loss = self.pairs.get(index).map_or(0.0, |p| pair_loss(&self.shadow, p));
+                    self.phase = Phase::Validate { epoch, cursor: cursor + 1, sum: sum + loss };
+                    ticks += 3;
                 }
             }
         }
@@ -1039,41 +1037,6 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     }
 
     /// Index of the `k`-th held-back pair.
-    /// How many held-back pairs from the `cursor`-th on one batch scores: up to [`LANES`],
-    /// within the slice's `left` ticks (3 per pair).
-    fn held_batch(&self, cursor: usize, left: u32) -> usize {
-        LANES.min(self.held_count().saturating_sub(cursor)).min((left / 3) as usize)
-    }
-
-    /// [`pair_loss`] under the shadow network of the held-back pairs `cursor..cursor + count`
-    /// (`count ≤ LANES`), side by side through [`nn::Mlp::forward_lanes`]: the same bits.
-    fn held_losses(&self, cursor: usize, count: usize) -> [f32; LANES] {
-        let mut x = [[0.0f32; LANES]; 2];
-        let mut t = [[0.0f32; LANES]; 2];
-        for l in 0..count.min(LANES) {
-            let pair =
-                self.held_index(cursor + l).and_then(|i| self.pairs.get(i)).copied().unwrap_or_default();
-            for k in 0..2 {
-                if let (Some(xk), Some(tk)) =
-                    (x.get_mut(k).and_then(|v| v.get_mut(l)), t.get_mut(k).and_then(|v| v.get_mut(l)))
-                {
-                    (*xk, *tk) = (
-                        pair.input.get(k).copied().unwrap_or(0.0),
-                        pair.target.get(k).copied().unwrap_or(0.0),
-                    );
-                }
-            }
-        }
-        let [yx, yy] = self.shadow.net.forward_lanes(&x);
-        let mut loss = [0.0f32; LANES];
-        for (l, out) in loss.iter_mut().enumerate() {
-            let at = |v: &[f32; LANES]| v.get(l).copied().unwrap_or(0.0);
-            let (dx, dy) = (at(&yx) - at(&t[0]), at(&yy) - at(&t[1]));
-            *out = 0.5 * (dx * dx + dy * dy);
-        }
-        loss
-    }
-
     fn held_index(&self, k: usize) -> Option<usize> {
         let at = self.train_count + k;
         (at < self.pairs.len()).then(|| self.order.get(at).map(|&i| usize::from(i))).flatten()
@@ -1271,8 +1234,7 @@ fn quantise(v: f32) -> u16 {
     (v + 0.5) as u16
 }
 
-/// ½‖net(x) − t‖² for one pair (what [`Predictor::held_losses`] computes side by side).
-#[cfg(test)]
+/// ½‖net(x) − t‖² for one pair.
 fn pair_loss(model: &Model, pair: &Pair) -> f32 {
     let y = model.net.forward(&pair.input);
     let (dx, dy) = (y[0] - pair.target[0], y[1] - pair.target[1]);
@@ -1478,24 +1440,6 @@ mod tests {
         assert!(slices_a > 500 && slices_b == 1, "{slices_a} and {slices_b} slices");
         assert_eq!(oa, ob);
         assert_eq!(a.flying().net, b.flying().net);
-    }
-
-    #[test]
-    fn held_back_pairs_side_by_side_score_as_one_at_a_time() {
-        let config = PredictorConfig { epochs: 2, ..PredictorConfig::default() };
-        let mut p = predictor(&config, 9);
-        trained_history(&mut p, 1500.0, 300);
-        run_to_end(&mut p, 100_000);
-        let held = p.held_count();
-        assert!(held > 2 * LANES, "{held} held-back pairs");
-        for cursor in (0..held).step_by(LANES) {
-            let count = p.held_batch(cursor, u32::MAX);
-            let batch = p.held_losses(cursor, count);
-            for (l, loss) in batch.iter().enumerate().take(count) {
-                let pair = p.held_index(cursor + l).and_then(|i| p.pairs.get(i)).unwrap();
-                assert_eq!(loss.to_bits(), pair_loss(&p.shadow, pair).to_bits());
-            }
-        }
     }
 
     #[test]
