@@ -193,6 +193,27 @@ fn an_obstacle_appears_ahead_and_is_reported() {
 }
 
 #[test]
+fn an_incursion_reports_where_the_camera_first_saw_the_obstacle() {
+    // A 60 m square whose near side is 10 m ahead: no turn avoids it.
+    let (_, _, rec, json) = fly(
+        "[[faults.obstacle_ahead]]\nuav = 1\nat_s = 1000.0\ndistance_m = 40.0\nsize_m = 60.0\nduration_s = 100.0\n",
+        2,
+        1200.0,
+    );
+    let at = rec.uavs.iter().find(|s| s.id == 0 && s.t_s == 1000.0).unwrap().state;
+    let uav = &json["uavs"][0];
+    let events = uav["incursion_events"].as_array().unwrap();
+    assert_eq!(events.len() as u64, uav["obstacle_incursions"].as_u64().unwrap());
+    let e = &events[0];
+    assert_eq!(e["obstacle"], "ahead of uav1 at 1000 s");
+    assert!(e["t_s"].as_f64().unwrap() > 1000.0, "{e}");
+    assert_eq!(e["first_seen_s"].as_f64(), Some(1000.0));
+    let d = e["first_seen_distance_m"].as_f64().unwrap();
+    assert!((d - 10.0).abs() < 1e-3, "{e}");
+    assert_eq!(e["first_seen_speed_m_s"].as_f64(), Some(f64::from(at.speed_m_s)));
+}
+
+#[test]
 fn a_failed_uav_stops_counting_and_the_other_covers_its_zone() {
     let fail_s = 2500.0;
     let (_, outcome, rec, json) = fly(

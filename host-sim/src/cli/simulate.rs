@@ -402,6 +402,15 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         m.modes.reflex,
         m.modes.hold
     );
+    for u in &s.uavs {
+        for e in &u.incursion_events {
+            let seen = match (e.first_seen_s, e.first_seen_distance_m, e.first_seen_speed_m_s) {
+                (Some(t), Some(d), Some(v)) => format!("first seen at {t:.0} s, {d:.0} m away at {v:.1} m/s"),
+                _ => "never seen by its camera".to_owned(),
+            };
+            let _ = writeln!(o, "    uav{} entered {} at {:.0} s: {seen}", u.id + 1, e.obstacle, e.t_s);
+        }
+    }
     let l = &s.datalink.link;
     let r = &s.datalink.received;
     let _ = writeln!(

@@ -366,6 +366,9 @@ pub struct UavStats {
     /// Ticks inside an obstacle that appeared on top of the UAV, until it got out (not
     /// incursions: nothing could have avoided them).
     pub obstacle_appeared_over_ticks: u64,
+    /// Each entry into an obstacle, with where the UAV's camera first saw that obstacle: the
+    /// evidence for whether it could have turned away.
+    pub incursion_events: Vec<IncursionEvent>,
     /// How the control was chosen (for greedy and loiter: the tracker's mode under the
     /// baseline's control, which replaces all but the reflex).
     pub modes: ModeCounts,
@@ -383,6 +386,21 @@ pub struct UavStats {
     pub final_state: [f64; 4],
     #[serde(skip)]
     inside_obstacle: bool,
+}
+
+/// A UAV's entry into an obstacle polygon.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct IncursionEvent {
+    /// When it entered, s.
+    pub t_s: f64,
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// When the obstacle first overlapped this UAV's footprint, s (`None`: never seen).
+    pub first_seen_s: Option<f64>,
+    /// The UAV's distance to the polygon then, m.
+    pub first_seen_distance_m: Option<f64>,
+    /// Its speed then, m/s.
+    pub first_seen_speed_m_s: Option<f64>,
 }
 
 /// Where a UAV is relative to the active obstacles.

@@ -54,7 +54,7 @@ use serde::Serialize;
 use camera::Sighting;
 use datalink::{Datalink, LinkConfig, LinkStats};
 use faults::{FaultStats, Faults, Injector};
-use metrics::{Contact, ReceivedCounts, Team, TeamMetrics, UavStats};
+use metrics::{Contact, IncursionEvent, ReceivedCounts, Team, TeamMetrics, UavStats};
 use obstacles::TimedObstacle;
 use policy::{Computer, MAX_UAVS, Pilot, Policy};
 use rng::{SplitMix64, Stream};
@@ -319,6 +319,8 @@ struct Uav {
     appeared_over: Vec<bool>,
     /// Per obstacle: this UAV was inside it (not appeared over) at the last tick.
     was_inside: Vec<bool>,
+    /// Per obstacle: when its camera first saw it, its distance to it then and its speed.
+    first_sight: Vec<Option<(f64, f64, f64)>>,
 }
 
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
@@ -358,6 +360,7 @@ pub fn run(
             track: Vec::with_capacity(setup.ticks() as usize),
             appeared_over: vec![false; setup.obstacles.len()],
             was_inside: vec![false; setup.obstacles.len()],
+            first_sight: vec![None; setup.obstacles.len()],
         });
     }
     // Faults may spawn obstacles: the run's list grows from the scenario's.
@@ -409,6 +412,7 @@ pub fn run(
             for u in &mut uavs {
                 u.appeared_over.push(false);
                 u.was_inside.push(false);
+                u.first_sight.push(None);
             }
         }
         let alive: Vec<bool> = uavs.iter().map(|u| u.alive).collect();
@@ -446,16 +450,30 @@ pub fn run(
                 active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect()
             };
             let pos = u.state.position;
+            let (x, y) = (f64::from(pos.x), f64::from(pos.y));
             let mut contact = Contact::Clear;
             for &i in &active {
                 let ob = &obstacles[i];
-                let inside = ob.contains(f64::from(pos.x), f64::from(pos.y));
+                if !camera_out && u.first_sight[i].is_none() && reflex::overlaps(&view, &polygons[i]) {
+                    u.first_sight[i] = Some((t_s, ob.distance_to(x, y), f64::from(u.state.speed_m_s)));
+                }
+                let inside = ob.contains(x, y);
                 if inside && !ob.active(t_s - dt) {
                     u.appeared_over[i] = true;
                 }
                 u.appeared_over[i] &= inside;
                 let entered = inside && !u.appeared_over[i];
                 injector.watch(k, i, pos, entered, entered && !u.was_inside[i]);
+                if entered && !u.was_inside[i] {
+                    let sight = u.first_sight[i];
+                    u.stats.incursion_events.push(IncursionEvent {
+                        t_s,
+                        obstacle: ob.name.clone(),
+                        first_seen_s: sight.map(|s| s.0),
+                        first_seen_distance_m: sight.map(|s| s.1),
+                        first_seen_speed_m_s: sight.map(|s| s.2),
+                    });
+                }
                 u.was_inside[i] = entered;
                 if entered {
                     contact = Contact::Entered;
