@@ -44,7 +44,7 @@ use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
-use firetrack_core::cost::Obstacle;
+use firetrack_core::cost::{self, Obstacle};
 use firetrack_core::link::WIRE_LEN;
 use firetrack_core::reflex;
 use firetrack_core::tracker::{self, Member, TickInput, TickOutput};
@@ -444,20 +444,23 @@ pub fn run(
             team.freshness.mark(u.sighting.inside(), t_s);
             fire_in_view |= u.sighting.saw_fire();
             // The camera is the only sensor that sees obstacles.
-            let in_view: Vec<Obstacle> = if camera_out {
+            let seen: Vec<usize> = if camera_out {
                 Vec::new()
             } else {
-                active.iter().map(|&i| polygons[i]).filter(|ob| reflex::overlaps(&view, ob)).collect()
+                active.iter().copied().filter(|&i| reflex::overlaps(&view, &polygons[i])).collect()
             };
+            let in_view: Vec<Obstacle> = seen.iter().map(|&i| polygons[i]).collect();
             let pos = u.state.position;
-            let (x, y) = (f64::from(pos.x), f64::from(pos.y));
+            for &i in &seen {
+                if u.first_sight[i].is_none() {
+                    let distance = cost::signed_distance(&polygons[i], pos).0.max(0.0);
+                    u.first_sight[i] = Some((t_s, f64::from(distance), f64::from(u.state.speed_m_s)));
+                }
+            }
             let mut contact = Contact::Clear;
             for &i in &active {
                 let ob = &obstacles[i];
-                if !camera_out && u.first_sight[i].is_none() && reflex::overlaps(&view, &polygons[i]) {
-                    u.first_sight[i] = Some((t_s, ob.distance_to(x, y), f64::from(u.state.speed_m_s)));
-                }
-                let inside = ob.contains(x, y);
+                let inside = ob.contains(f64::from(pos.x), f64::from(pos.y));
                 if inside && !ob.active(t_s - dt) {
                     u.appeared_over[i] = true;
                 }

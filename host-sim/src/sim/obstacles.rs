@@ -67,27 +67,6 @@ impl TimedObstacle {
         inside
     }
 
-    /// Distance from `(x, y)` to the polygon, m: 0 inside, else to its nearest edge.
-    pub fn distance_to(&self, x: f64, y: f64) -> f64 {
-        if self.contains(x, y) {
-            return 0.0;
-        }
-        let v = &self.vertices;
-        (0..v.len())
-            .map(|i| {
-                let (a, b) = (v[i], v[(i + 1) % v.len()]);
-                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                let len_sq = dx * dx + dy * dy;
-                let s = if len_sq > 0.0 {
-                    (((x - a[0]) * dx + (y - a[1]) * dy) / len_sq).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                (x - a[0] - s * dx).hypot(y - a[1] - s * dy)
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
-
     /// The first problem with it, if any.
     ///
     /// # Errors
