@@ -9,7 +9,7 @@ pub mod tracker {
     use firetrack_core::config::Config;
     use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
     use firetrack_core::map::Line;
-    use firetrack_core::tracker::{Member, TickInput, TickOutput, Tracker};
+    use firetrack_core::tracker::{CameraFrame, Member, TickInput, TickOutput, Tracker};
     use firetrack_core::uav::{Control, Model, State};
     use std::hint::black_box;
 
@@ -110,8 +110,10 @@ pub mod tracker {
             let input = TickInput {
                 now_s: tick.now_s,
                 state: tick.state,
-                seen: if tick.seen.len() >= 2 { &lines } else { &[] },
-                obstacles: &[],
+                camera: Some(CameraFrame {
+                    seen: if tick.seen.len() >= 2 { &lines } else { &[] },
+                    obstacles: &[],
+                }),
                 messages: &tick.messages,
                 initial_front: (tick.now_s == FIRST_S as f32).then_some(&initial[..]),
             };

@@ -5,19 +5,19 @@
 //! place its footprint), its planned trajectory (eq 41–42 against each stage) and a bounded
 //! batch of the fire line it observed this tick (folded into the teammates' belief maps).
 //!
-//! Wire format, version 2, little-endian, exactly [`WIRE_LEN`] bytes:
+//! Wire format, version 3, little-endian, exactly [`WIRE_LEN`] bytes:
 //!
 //! | bytes | field |
 //! | --- | --- |
 //! | 0–1 | magic `b"FT"` |
-//! | 2 | version (2) |
+//! | 2 | version (3) |
 //! | 3 | sender id |
 //! | 4–7 | sequence number (`u32`, +1 per message) |
 //! | 8–11 | send time, ms since ignition (`u32`) |
 //! | 12–27 | state: x, y, speed, heading (`f32` × 4) |
 //! | 28 | plan length `n ≤ PLAN_LEN` |
 //! | 29 … | plan positions (`f32` x, y) × `PLAN_LEN` (unused slots zero) |
-//! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask |
+//! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask, flags (bit 0: [`Message::camera_frame`]; the others zero) |
 //! | … | observed points (`f32` x, y) × `OBS_LEN`, line ends (`u8`, exclusive) × `OBS_LINES` |
 //! | next [`TAG_LEN`] | tag: HMAC-SHA256 under the mission [`Key`] of every byte before it, its leftmost 16 bytes |
 //! | last 4 | CRC-32 (IEEE) of every byte before it, the tag included |
@@ -45,7 +45,7 @@ use crate::uav::State;
 /// Magic bytes that open every message.
 pub const MAGIC: [u8; 2] = *b"FT";
 /// Wire-format version this build writes and reads.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 /// Planned positions carried.
 pub const PLAN_LEN: usize = 16;
 /// Observed fire points carried.
@@ -57,7 +57,7 @@ pub const TAG_LEN: usize = 16;
 /// Bytes of a mission key.
 pub const KEY_LEN: usize = 32;
 /// Bytes the tag covers: everything before it.
-const SEALED_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 3 + OBS_LEN * 8 + OBS_LINES;
+const SEALED_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 4 + OBS_LEN * 8 + OBS_LINES;
 /// Size of a message on the wire, bytes.
 pub const WIRE_LEN: usize = SEALED_LEN + TAG_LEN + 4;
 
@@ -156,6 +156,9 @@ pub struct Message {
     pub lines_len: u8,
     /// Bit `k` set: line `k` is a whole ring seen at once.
     pub closed_mask: u8,
+    /// The sender's camera delivered this tick's frame: the lines are all the fire it saw, and
+    /// with none its footprint held no fire. False in a camera dropout, which tells nothing.
+    pub camera_frame: bool,
 }
 
 impl Message {
@@ -173,6 +176,7 @@ impl Message {
             line_ends: [0; OBS_LINES],
             lines_len: 0,
             closed_mask: 0,
+            camera_frame: false,
         }
     }
 
@@ -191,8 +195,9 @@ impl Message {
         })
     }
 
-    /// Appends an observed line, evenly thinned to fit what is left of the batch. Returns
-    /// `false` (and appends nothing) when no line slot or point room is left.
+    /// Appends an observed line, evenly thinned to fit what is left of the batch, and marks
+    /// the message as carrying a camera frame. Returns `false` (and appends nothing) when no
+    /// line slot or point room is left.
     pub fn push_line(&mut self, points: &[Vec2], closed: bool) -> bool {
         self.push_line_at_most(points, closed, OBS_LEN)
     }
@@ -247,6 +252,7 @@ impl Message {
             self.closed_mask |= 1 << self.lines_len;
         }
         self.lines_len += 1;
+        self.camera_frame = true;
         true
     }
 
@@ -266,7 +272,7 @@ impl Message {
             w.f32(p.x);
             w.f32(p.y);
         }
-        w.bytes(&[self.observed_len, self.lines_len, self.closed_mask]);
+        w.bytes(&[self.observed_len, self.lines_len, self.closed_mask, u8::from(self.camera_frame)]);
         for p in &self.observed {
             w.f32(p.x);
             w.f32(p.y);
@@ -283,8 +289,8 @@ impl Message {
     ///
     /// # Errors
     /// [`DecodeError`] for a wrong length, magic or version, a bad checksum, a tag that does
-    /// not hold under `key`, a count beyond its capacity, line ends out of order, or a
-    /// non-finite number. The checksum is checked before the tag, the fields only after both.
+    /// not hold under `key`, a count beyond its capacity, line ends out of order, a
+    /// non-finite number, or a flag bit this version does not define. The checksum is checked before the tag, the fields only after both.
     pub fn decode(bytes: &[u8], key: &Key) -> Result<Self, DecodeError> {
         if bytes.len() != WIRE_LEN {
             return Err(DecodeError::Length);
@@ -322,6 +328,11 @@ impl Message {
         m.observed_len = r.u8();
         m.lines_len = r.u8();
         m.closed_mask = r.u8();
+        let flags = r.u8();
+        if flags & !1 != 0 {
+            return Err(DecodeError::Flags);
+        }
+        m.camera_frame = flags & 1 != 0;
         for p in &mut m.observed {
             *p = Vec2::new(r.f32(), r.f32());
         }
@@ -347,6 +358,7 @@ impl Message {
         if !ordered
             || ends.last().is_some_and(|e| *e != self.observed_len)
             || (ends.is_empty() && self.observed_len > 0)
+            || (!self.camera_frame && self.lines_len > 0)
         {
             return Err(DecodeError::Lines);
         }
@@ -374,10 +386,13 @@ pub enum DecodeError {
     Mac,
     /// A count exceeds its capacity.
     Count,
-    /// Line ends are out of order or disagree with the point count.
+    /// Line ends are out of order or disagree with the point count, or lines come without a
+    /// camera frame.
     Lines,
     /// A NaN or infinite number.
     NonFinite,
+    /// A flag bit this version does not define is set.
+    Flags,
 }
 
 impl core::fmt::Display for DecodeError {
@@ -391,6 +406,7 @@ impl core::fmt::Display for DecodeError {
             Self::Count => "datalink message has a count beyond its capacity",
             Self::Lines => "datalink message has inconsistent observed lines",
             Self::NonFinite => "datalink message carries a non-finite number",
+            Self::Flags => "datalink message sets a flag bit this version does not define",
         })
     }
 }
@@ -460,6 +476,7 @@ mod tests {
         assert!(m.push_line(&line, false));
         let ring: Vec<Vec2> = (0..8).map(|i| Vec2::new(4100.0 + i as f32, 5100.0 - i as f32)).collect();
         assert!(m.push_line(&ring, true));
+        m.camera_frame = true;
         m
     }
 
@@ -483,8 +500,8 @@ mod tests {
         let m = sample();
         let wire = m.encode(&key());
         assert_eq!(wire.len(), WIRE_LEN);
-        assert_eq!(WIRE_LEN, 572);
-        assert_eq!(&wire[..3], b"FT\x02");
+        assert_eq!(WIRE_LEN, 573);
+        assert_eq!(&wire[..3], b"FT\x03");
         let back = Message::decode(&wire, &key()).unwrap();
         assert_eq!(back, m);
         let lines: Vec<(usize, bool)> = back.lines().map(|(p, c)| (p.len(), c)).collect();
@@ -598,6 +615,8 @@ mod tests {
         let mut v = wire;
         v[2] = 1;
         assert_eq!(Message::decode(&reseal(v), &key()), Err(DecodeError::Version), "version 1 is gone");
+        v[2] = 2;
+        assert_eq!(Message::decode(&reseal(v), &key()), Err(DecodeError::Version), "version 2 had no flags");
         let mut c = wire;
         c[28] = PLAN_LEN as u8 + 1;
         assert_eq!(Message::decode(&reseal(c), &key()), Err(DecodeError::Count));
@@ -608,6 +627,12 @@ mod tests {
         let lines_at = 12 + 16 + 1 + PLAN_LEN * 8 + 1;
         l[lines_at] = 1; // one line, but the points run to 38
         assert_eq!(Message::decode(&reseal(l), &key()), Err(DecodeError::Lines));
+        let mut f = wire;
+        assert_eq!(f[lines_at + 2], 1, "the camera-frame flag");
+        f[lines_at + 2] = 0b10;
+        assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Flags));
+        f[lines_at + 2] = 0;
+        assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Lines), "lines without a frame");
     }
 
     #[test]

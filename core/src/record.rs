@@ -14,7 +14,8 @@
 //! given the key as the recorder's tracker was (the simulator derives it again from the run,
 //! the firmware's replay uses a test key) and checks the id before the first tick.
 //!
-//! Input: `now_s`, state (`f32` × 5); seen lines (`u16` count; per line a closed flag `u8`,
+//! Input: `now_s`, state (`f32` × 5); the camera (`u8`: 1 a frame, 0 a dropout, whose line and
+//! obstacle counts are then 0; new in version 6); seen lines (`u16` count; per line a closed flag `u8`,
 //! a `u16` point count, `f32` x, y per point); obstacles (`u8` count; per obstacle `u8`
 //! length and [`MAX_OBSTACLE_VERTICES`] vertices); messages (`u8` count × [`WIRE_LEN`] bytes);
 //! the initial front (`u16` ring count, 0 for none; per ring a `u16` point count and points).
@@ -30,13 +31,13 @@ use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
 use crate::link::{Key, WIRE_LEN};
 use crate::map::Line;
-use crate::tracker::{Member, Mode, TickInput, TickOutput};
+use crate::tracker::{CameraFrame, Member, Mode, TickInput, TickOutput};
 use crate::uav::State;
 
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 5;
+pub const VERSION: u8 = 6;
 /// Header size, bytes.
 pub const HEADER_LEN: usize = 28;
 /// Size of an encoded [`TickOutput`], bytes.
@@ -203,13 +204,15 @@ fn encode_input(w: &mut Cursor<'_>, input: &TickInput<'_>) {
     for v in [s.position.x, s.position.y, s.speed_m_s, s.heading_rad] {
         w.f32(v);
     }
-    w.put(&(input.seen.len() as u16).to_le_bytes());
-    for line in input.seen {
+    let frame = input.camera.unwrap_or_default();
+    w.put(&[u8::from(input.camera.is_some())]);
+    w.put(&(frame.seen.len() as u16).to_le_bytes());
+    for line in frame.seen {
         w.put(&[u8::from(line.closed)]);
         w.points(line.points);
     }
-    w.put(&[input.obstacles.len() as u8]);
-    for ob in input.obstacles {
+    w.put(&[frame.obstacles.len() as u8]);
+    for ob in frame.obstacles {
         w.put(&[ob.len]);
         for v in &ob.vertices {
             w.f32(v.x);
@@ -256,6 +259,7 @@ impl Cursor<'_> {
 /// Fixed buffers a record is decoded into; sized by the caller.
 pub struct Buffers<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: usize> {
     points: [Vec2; POINTS],
+    camera: bool,
     line_spans: [(usize, usize, bool); LINES],
     lines: usize,
     obstacles: [Obstacle; 4],
@@ -274,6 +278,7 @@ impl<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: us
     fn default() -> Self {
         Self {
             points: [Vec2::ZERO; POINTS],
+            camera: false,
             line_spans: [(0, 0, false); LINES],
             lines: 0,
             obstacles: [Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 }; 4],
@@ -346,6 +351,11 @@ impl<'a> Reader<'a> {
         buf.state =
             State { position: Vec2::new(r.f32()?, r.f32()?), speed_m_s: r.f32()?, heading_rad: r.f32()? };
         let mut used = 0usize;
+        buf.camera = match r.u8()? {
+            0 => false,
+            1 => true,
+            _ => return Err(Error::Truncated),
+        };
         buf.lines = usize::from(r.u16()?);
         if buf.lines > L {
             return Err(Error::Capacity);
@@ -361,6 +371,9 @@ impl<'a> Reader<'a> {
         buf.n_obstacles = usize::from(r.u8()?);
         if buf.n_obstacles > buf.obstacles.len() {
             return Err(Error::Capacity);
+        }
+        if !buf.camera && (buf.lines > 0 || buf.n_obstacles > 0) {
+            return Err(Error::Truncated);
         }
         for ob in buf.obstacles.iter_mut().take(buf.n_obstacles) {
             ob.len = r.u8()?;
@@ -409,8 +422,10 @@ impl<const P: usize, const L: usize, const M: usize, const R: usize> Buffers<P, 
         let input = TickInput {
             now_s: self.now_s,
             state: self.state,
-            seen: lines.get(..self.lines).unwrap_or(&[]),
-            obstacles: self.obstacles.get(..self.n_obstacles).unwrap_or(&[]),
+            camera: self.camera.then(|| CameraFrame {
+                seen: lines.get(..self.lines).unwrap_or(&[]),
+                obstacles: self.obstacles.get(..self.n_obstacles).unwrap_or(&[]),
+            }),
             messages: self.messages.get(..self.n_messages).unwrap_or(&[]),
             initial_front: if self.rings > 0 { rings.get(..self.rings) } else { None },
         };
@@ -511,8 +526,8 @@ mod tests {
             let input = TickInput {
                 now_s: t as f32,
                 state,
-                seen: &lines,
-                obstacles: &obstacles,
+                // Every 37th tick a dropout, recorded as one.
+                camera: (t % 37 != 0).then_some(CameraFrame { seen: &lines, obstacles: &obstacles }),
                 messages: &msgs,
                 initial_front: (t == 300).then_some(&initial[..]),
             };

@@ -64,15 +64,29 @@ pub struct TickInput<'a> {
     pub now_s: f32,
     /// The UAV's own state (navigation solution).
     pub state: State,
-    /// Fire lines the camera traced in the footprint, counter-clockwise.
-    pub seen: &'a [Line<'a>],
-    /// Obstacle polygons the camera sees in the footprint.
-    pub obstacles: &'a [Obstacle],
+    /// The camera's frame; `None` in a camera dropout, which tells nothing about the
+    /// footprint: the belief and the remembered obstacles stay as they were.
+    pub camera: Option<CameraFrame<'a>>,
     /// Raw datalink messages received since the last tick.
     pub messages: &'a [[u8; WIRE_LEN]],
     /// The known front to start from (the dissertation assumes the first 300 s are known);
     /// given once, on the first tick.
     pub initial_front: Option<&'a [&'a [Vec2]]>,
+}
+
+/// What the camera saw in the footprint this tick: all of it. A frame with no fire line says
+/// the footprint holds no fire, and the belief points in it go.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CameraFrame<'a> {
+    /// Fire lines traced in the footprint, counter-clockwise.
+    pub seen: &'a [Line<'a>],
+    /// Obstacle polygons in the footprint.
+    pub obstacles: &'a [Obstacle],
+}
+
+impl CameraFrame<'_> {
+    /// A frame with neither fire nor obstacles in the footprint.
+    pub const CLEAR: Self = CameraFrame { seen: &[], obstacles: &[] };
 }
 
 /// How the control was chosen.
@@ -323,7 +337,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
 
         // Obstacles: remember what the camera sees.
         let mut new_obstacle = false;
-        for ob in input.obstacles {
+        let frame = input.camera.unwrap_or_default();
+        for ob in frame.obstacles {
             if reflex::overlaps(&view, ob) && !self.obstacles.contains(ob) {
                 if self.obstacles.is_full() {
                     self.obstacles.remove(0);
@@ -333,13 +348,15 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         // Forget an obstacle the footprint now covers whole while the camera no longer reports
         // it: it is gone (smoke clears), and its penalty would otherwise stay for the mission.
-        self.obstacles
-            .retain(|ob| input.obstacles.contains(ob) || !ob.vertices().iter().all(|v| view.contains(*v)));
-        let in_view = input.obstacles.iter().any(|ob| reflex::overlaps(&view, ob));
-        if in_view && !self.obstacle_in_view {
-            new_obstacle = true;
+        // A dropout reports nothing and says nothing.
+        if input.camera.is_some() {
+            self.obstacles.retain(|ob| {
+                frame.obstacles.contains(ob) || !ob.vertices().iter().all(|v| view.contains(*v))
+            });
+            let in_view = frame.obstacles.iter().any(|ob| reflex::overlaps(&view, ob));
+            new_obstacle = in_view && !self.obstacle_in_view;
+            self.obstacle_in_view = in_view;
         }
-        self.obstacle_in_view = in_view;
 
         // 5–6: mode and plan.
         let mut report = Report {
@@ -357,10 +374,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             obstacles: self.obstacles.len() as u8,
         };
         let (control, plan) =
-            self.decide(&input.state, &view, targets, new_obstacle, input.obstacles, &mut report);
+            self.decide(&input.state, &view, targets, new_obstacle, frame.obstacles, &mut report);
 
         // 7: the broadcast.
-        let (message, lines_not_broadcast) = self.message(now_ms, &input.state, &plan, input.seen);
+        let (message, lines_not_broadcast) = self.message(now_ms, &input.state, &plan, input.camera);
         report.lines_not_broadcast = lines_not_broadcast;
         Ok(TickOutput { control, plan, report, message })
     }
@@ -397,8 +414,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 m.last = None;
             }
         }
-        if !input.seen.is_empty() {
-            map_degraded |= self.fold(input.now_s, view, input.seen);
+        if let Some(frame) = input.camera {
+            map_degraded |= self.fold(input.now_s, view, frame.seen);
         }
         for k in 0..TEAM {
             let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
@@ -410,13 +427,14 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             for (points, closed) in msg.lines() {
                 let _ = lines.push(Line { points, closed });
             }
-            if !lines.is_empty() {
+            if msg.camera_frame {
                 map_degraded |= self.fold(input.now_s, &mate_view, &lines);
             }
             // Fold each message's observations once.
             if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
                 slot.observed_len = 0;
                 slot.lines_len = 0;
+                slot.camera_frame = false;
             }
         }
 
@@ -451,10 +469,11 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         if !finite || s.speed_m_s < lim.speed_min_m_s || s.speed_m_s > lim.speed_max_m_s {
             return Err(Error::State);
         }
-        if input.seen.iter().any(|l| l.points.iter().any(|p| !within_range(*p))) {
+        let frame = input.camera.unwrap_or_default();
+        if frame.seen.iter().any(|l| l.points.iter().any(|p| !within_range(*p))) {
             return Err(Error::Observation);
         }
-        for ob in input.obstacles {
+        for ob in frame.obstacles {
             let n = usize::from(ob.len);
             if !(3..=cost::MAX_OBSTACLE_VERTICES).contains(&n)
                 || ob.vertices().iter().any(|v| !within_range(*v))
@@ -727,7 +746,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         now_ms: u32,
         state: &State,
         plan: &Plan,
-        seen: &[Line<'_>],
+        camera: Option<CameraFrame<'_>>,
     ) -> ([u8; WIRE_LEN], u8) {
         self.sequence = self.sequence.wrapping_add(1);
         let mut msg = Message::new(self.id, self.sequence, now_ms, *state);
@@ -735,6 +754,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             *dst = *src;
         }
         msg.plan_len = plan.positions().len().min(link::PLAN_LEN) as u8;
+        msg.camera_frame = camera.is_some();
+        let seen = camera.map_or(&[][..], |frame| frame.seen);
         let carried = msg.push_lines(seen.iter().map(|line| (line.points, line.closed)));
         let lines = seen.iter().filter(|line| !line.points.is_empty()).count();
         (msg.encode(&self.key), u8::try_from(lines.saturating_sub(carried)).unwrap_or(u8::MAX))
@@ -785,8 +806,7 @@ mod tests {
         let input = TickInput {
             now_s: t_s,
             state: State { position: Vec2::new(3000.0, 3000.0), speed_m_s: 18.0, heading_rad: 0.0 },
-            seen: &[],
-            obstacles: &[],
+            camera: Some(CameraFrame::CLEAR),
             messages,
             initial_front: None,
         };
@@ -907,8 +927,7 @@ mod tests {
             let input = TickInput {
                 now_s: t as f32,
                 state,
-                seen: if t == 301 { &seen } else { &[] },
-                obstacles: &[],
+                camera: Some(CameraFrame { seen: if t == 301 { &seen } else { &[] }, obstacles: &[] }),
                 messages: &[],
                 initial_front: (t == 300).then_some(&front[..]),
             };
@@ -926,5 +945,61 @@ mod tests {
         }
         // Every Δk (10 s) over 26 ticks: two or three advances, none on the other ticks.
         assert!((2..=3).contains(&advances), "{advances} advances");
+    }
+
+    #[test]
+    fn a_frame_without_fire_clears_the_belief_under_the_footprint_and_a_dropout_leaves_it() {
+        let key = Key::new(&KEY);
+        let cfg = Config::default();
+        let fp = cfg.camera.footprint().unwrap();
+        let mut tr = Box::new(Tracker::<256, 3>::new(&cfg, &key, Member { id: 0, team_size: 2 }, 1).unwrap());
+        let centre = Vec2::new(3000.0, 3000.0);
+        let ring: Vec<Vec2> = (0..60)
+            .map(|k| {
+                let a = k as f32 * core::f32::consts::TAU / 60.0;
+                centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * 600.0
+            })
+            .collect();
+        // Over the ring's east side, heading north; the teammate over its west side.
+        let own = State {
+            position: Vec2::new(3600.0, 3000.0),
+            speed_m_s: 18.0,
+            heading_rad: core::f32::consts::FRAC_PI_2,
+        };
+        let mate_state = State { position: Vec2::new(2400.0, 3000.0), ..own };
+        let (own_view, mate_view) = (fp.at(&own), fp.at(&mate_state));
+        let under = |tr: &Tracker<256, 3>, view: &View| {
+            tr.map().points().iter().filter(|p| view.contains(p.position)).count()
+        };
+        let front = [&ring[..]];
+        let step = |tr: &mut Tracker<256, 3>, t: f32, camera, messages: &[[u8; WIRE_LEN]]| {
+            let input = TickInput {
+                now_s: t,
+                state: own,
+                camera,
+                messages,
+                initial_front: (t == 300.0).then_some(&front[..]),
+            };
+            tr.step(&input).unwrap();
+        };
+        step(&mut tr, 300.0, None, &[]);
+        let (own_before, mate_before) = (under(&tr, &own_view), under(&tr, &mate_view));
+        assert!(own_before >= 5 && mate_before >= 5, "{own_before} {mate_before}");
+        // A dropout says nothing: the belief stays, and so does the teammate's.
+        let mut silent = mate(1, 1, 301_000);
+        silent.state = mate_state;
+        step(&mut tr, 301.0, None, &[silent.encode(&key)]);
+        assert_eq!((under(&tr, &own_view), under(&tr, &mate_view)), (own_before, mate_before));
+        // A clear frame of its own: no belief point left under its footprint.
+        step(&mut tr, 302.0, Some(CameraFrame::CLEAR), &[]);
+        assert_eq!(under(&tr, &own_view), 0);
+        assert_eq!(under(&tr, &mate_view), mate_before);
+        // The teammate's clear frame, over the datalink: none left under the teammate's.
+        let mut clear = mate(1, 2, 303_000);
+        clear.state = mate_state;
+        clear.camera_frame = true;
+        step(&mut tr, 303.0, None, &[clear.encode(&key)]);
+        assert_eq!(under(&tr, &mate_view), 0);
+        assert!(tr.map().len() >= 60 - own_before - mate_before, "the rest of the ring stays");
     }
 }

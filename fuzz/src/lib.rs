@@ -16,7 +16,7 @@ use firetrack_core::config::{Config, Form, MAX_HORIZON, Work};
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{self, KEY_LEN, Key, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{CameraFrame, MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
 use firetrack_sim::fire::{asc, fronts};
 use firetrack_sim::sim::scenario_toml::{self, Overrides};
@@ -347,6 +347,8 @@ fn config(u: &mut Unstructured<'_>) -> arbitrary::Result<Config> {
 struct Tick {
     now_s: f32,
     state: State,
+    /// False: a camera dropout (`seen` and `obstacles` are not handed over).
+    camera: bool,
     seen: Vec<(Vec<Vec2>, bool)>,
     obstacles: Vec<Obstacle>,
     messages: Vec<[u8; WIRE_LEN]>,
@@ -430,7 +432,8 @@ fn tick(
     } else {
         None
     };
-    Ok(Tick { now_s, state, seen, obstacles, messages, initial_front })
+    let camera = !u.ratio(1, 16)?;
+    Ok(Tick { now_s, state, camera, seen, obstacles, messages, initial_front })
 }
 
 /// Steps `tracker` through `tick`.
@@ -444,8 +447,7 @@ fn step(
     tracker.step(&TickInput {
         now_s: tick.now_s,
         state: tick.state,
-        seen: &lines,
-        obstacles: &tick.obstacles,
+        camera: tick.camera.then_some(CameraFrame { seen: &lines, obstacles: &tick.obstacles }),
         messages: &tick.messages,
         initial_front: tick.initial_front.as_ref().map(|_| rings.as_slice()),
     })

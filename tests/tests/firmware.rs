@@ -14,7 +14,7 @@ use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{Key, Message};
 use firetrack_core::map::Line;
 use firetrack_core::record::{Header, Writer, fingerprint};
-use firetrack_core::tracker::{Member, Mode, TickInput, Tracker};
+use firetrack_core::tracker::{CameraFrame, Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -98,8 +98,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
         let input = TickInput {
             now_s: now,
             state,
-            seen: &lines,
-            obstacles: &obstacles,
+            camera: Some(CameraFrame { seen: &lines, obstacles: &obstacles }),
             messages: &messages,
             initial_front: (t == 300).then_some(&initial[..]),
         };

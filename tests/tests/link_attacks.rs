@@ -27,7 +27,7 @@ use firetrack_core::config::Config;
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
 use firetrack_core::record::encode_output;
-use firetrack_core::tracker::{LinkCounts, Member, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{CameraFrame, LinkCounts, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
@@ -200,8 +200,7 @@ fn fly(attack: Attack) -> Flown {
             let input = TickInput {
                 now_s: t as f32,
                 state: states[i],
-                seen: &lines,
-                obstacles: &[],
+                camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
                 messages: &messages,
                 initial_front: (tick == 0).then_some(&initial[..]),
             };

@@ -10,7 +10,7 @@ use firetrack_core::config::Config;
 use firetrack_core::cost::{self, MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 use firetrack_core::map::Line;
-use firetrack_core::tracker::{Error, Member, Mode, TickInput, Tracker};
+use firetrack_core::tracker::{CameraFrame, Error, Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 
 const CENTRE: Vec2 = Vec2::new(3000.0, 3000.0);
@@ -100,8 +100,7 @@ impl Flight {
             let input = TickInput {
                 now_s: t,
                 state: self.states[i],
-                seen: &lines,
-                obstacles: &self.obstacles,
+                camera: Some(CameraFrame { seen: &lines, obstacles: &self.obstacles }),
                 messages: &inbox,
                 initial_front: (t == 300.0).then_some(&initial[..]),
             };
@@ -197,8 +196,7 @@ fn rejected_input_changes_nothing() {
     let bad = TickInput {
         now_s: 320.0,
         state: bad_state,
-        seen: &[],
-        obstacles: &[],
+        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
         messages: &[],
         initial_front: None,
     };
@@ -210,8 +208,7 @@ fn rejected_input_changes_nothing() {
     let bad_seen = TickInput {
         now_s: 320.0,
         state: b.states[0],
-        seen: &lines,
-        obstacles: &[],
+        camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
         messages: &[],
         initial_front: None,
     };
@@ -283,8 +280,7 @@ fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
         let input = TickInput {
             now_s: t as f32,
             state,
-            seen: &lines,
-            obstacles: &[],
+            camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
             messages: &[],
             initial_front: (t == 300).then_some(&initial[..]),
         };
@@ -419,8 +415,7 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     let input = |state: State| TickInput {
         now_s: 305.0,
         state,
-        seen: &[],
-        obstacles: &[],
+        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
         messages: &[],
         initial_front: None,
     };
@@ -435,14 +430,21 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     let points = [Vec2::new(3000.0, 4000.0), Vec2::new(far, 4000.0)];
     let lines = [Line { points: &points, closed: false }];
     assert_eq!(
-        b.trackers[0].step(&TickInput { seen: &lines, ..input(state) }).err(),
+        b.trackers[0]
+            .step(&TickInput { camera: Some(CameraFrame { seen: &lines, obstacles: &[] }), ..input(state) })
+            .err(),
         Some(Error::Observation)
     );
     let mut ob = Obstacle { vertices: [Vec2::new(3000.0, 4000.0); MAX_OBSTACLE_VERTICES], len: 3 };
     ob.vertices[1] = Vec2::new(1.0e30, 4000.0);
     let obstacles = [ob];
     assert_eq!(
-        b.trackers[0].step(&TickInput { obstacles: &obstacles, ..input(state) }).err(),
+        b.trackers[0]
+            .step(&TickInput {
+                camera: Some(CameraFrame { seen: &[], obstacles: &obstacles }),
+                ..input(state)
+            })
+            .err(),
         Some(Error::Obstacle)
     );
     let ring = [Vec2::new(0.0, 0.0), Vec2::new(far, 0.0), Vec2::new(0.0, 10.0)];
@@ -469,8 +471,7 @@ fn a_message_at_the_end_of_the_millisecond_clock_does_not_overflow() {
     let input = TickInput {
         now_s: 1.0e30,
         state,
-        seen: &[],
-        obstacles: &[],
+        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
         messages: &messages,
         initial_front: None,
     };

@@ -47,7 +47,7 @@ use firetrack_core::config::Config;
 use firetrack_core::cost::{self, Obstacle};
 use firetrack_core::link::WIRE_LEN;
 use firetrack_core::reflex;
-use firetrack_core::tracker::{self, Member, TickInput, TickOutput};
+use firetrack_core::tracker::{self, CameraFrame, Member, TickInput, TickOutput};
 use firetrack_core::uav::{Control, Model, State};
 use serde::Serialize;
 
@@ -491,8 +491,7 @@ pub fn run(
             let mut input = TickInput {
                 now_s: t_s as f32,
                 state: sensed,
-                seen: &lines,
-                obstacles: &in_view,
+                camera: (!camera_out).then_some(CameraFrame { seen: &lines, obstacles: &in_view }),
                 messages: &u.inbox,
                 initial_front: (index == 0).then_some(&initial[..]),
             };
