@@ -282,6 +282,10 @@ pub struct MapStats {
     pub rings_inside_removed: u64,
     /// Pairs of crossing rings the advances left apart (see `map::AdvanceReport`).
     pub merges_refused: u64,
+    /// Points the advances moved back because their move crossed their ring.
+    pub points_reverted: u64,
+    /// Rings an advance left wholly unmoved because their crossings could not be repaired.
+    pub rings_frozen: u64,
     /// Ticks with seen lines the broadcast could not carry (more than `link::OBS_LINES`).
     pub lines_not_broadcast_ticks: u64,
     #[serde(skip)]
@@ -466,6 +470,8 @@ impl UavStats {
             m.rings_merged += u64::from(a.rings_merged);
             m.rings_inside_removed += u64::from(a.rings_inside_removed);
             m.merges_refused += u64::from(a.merges_refused);
+            m.points_reverted += u64::from(a.reverted);
+            m.rings_frozen += u64::from(a.rings_frozen);
         }
         m.lines_not_broadcast_ticks += u64::from(r.lines_not_broadcast > 0);
         if let Some(p) = &r.predictor {
