@@ -198,8 +198,12 @@ fn old_outputs_survive_a_failed_run_and_a_double_interrupt() {
     // other): the run stops where it is.
     let mut child = start(&out);
     let partial = wait_until_logged(&mut child, &out);
+    // Both sent while the run is stopped, so that both are pending when it continues: sent to
+    // a running process, a loaded machine could let the run finish its outputs between them.
+    signal(&child, Signal::SIGSTOP);
     signal(&child, Signal::SIGTERM);
     signal(&child, Signal::SIGINT);
+    signal(&child, Signal::SIGCONT);
     let (_, stderr) = interrupted(&child.wait_with_output().unwrap());
     assert!(stderr.contains("interrupted again"), "{stderr}");
     assert!(stderr.contains(&partial.display().to_string()), "the partial log is named: {stderr}");
