@@ -631,8 +631,20 @@ mod tests {
         assert_eq!(f[lines_at + 2], 1, "the camera-frame flag");
         f[lines_at + 2] = 0b10;
         assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Flags));
-        f[lines_at + 2] = 0;
-        assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Lines), "lines without a frame");
+    }
+
+    #[test]
+    fn lines_without_a_camera_frame_are_refused() {
+        let mut m = sample();
+        m.camera_frame = false;
+        assert_eq!(Message::decode(&m.encode(&key()), &key()), Err(DecodeError::Lines));
+        m.lines_len = 0;
+        m.observed_len = 0;
+        assert_eq!(
+            Message::decode(&m.encode(&key()), &key()).map(|d| d.camera_frame),
+            Ok(false),
+            "a dropout"
+        );
     }
 
     #[test]

@@ -215,6 +215,7 @@ fn well_formed(m: &Message) -> bool {
         && m.observed[..obs].iter().all(|p| p.is_finite())
         && ends.windows(2).all(|w| w[0] < w[1])
         && ends.last().map_or(obs == 0, |&e| usize::from(e) == obs)
+        && (m.camera_frame || lines == 0)
 }
 
 /// Checks what `decode` made of `bytes`: on success, every count within its capacity, every
@@ -297,6 +298,7 @@ fn message(u: &mut Unstructured<'_>) -> arbitrary::Result<Message> {
         2 => m.lines_len = u.arbitrary()?,
         3 => m.line_ends = u.arbitrary()?,
         4 => m.closed_mask = u.arbitrary()?,
+        5 => m.camera_frame = u.arbitrary()?,
         _ => {}
     }
     Ok(m)
