@@ -787,11 +787,16 @@ impl<const N: usize> Map<N> {
                     }
                 }
             }
+            // More crossings than the rounds above repair one at a time (a bay closing): every
+            // crossing of a round at once, before the ring is given up and frozen.
+            if !fixed {
+                fixed = self.revert_every_crossing(s, e, &mut report);
+            }
             // A simple ring can still turn inside out (a sliver's vertex moved across the
             // opposite edge): that ring keeps its old, counter-clockwise positions too.
             let ring = self.points.get(s..e).unwrap_or(&[]);
             let inside_out = area2(ring) <= 0.0;
-            if inside_out || (!fixed && ring_problem(&mut self.grid, ring).is_some()) {
+            if inside_out || !fixed {
                 for (p, old) in self
                     .points
                     .get_mut(s..e)
@@ -808,6 +813,30 @@ impl<const N: usize> Map<N> {
         self.advanced_s = now_s;
         self.compute_zones();
         Ok(report)
+    }
+
+    /// Reverts, round by round, both ends of every edge of the ring at `s..e` that crosses
+    /// another and the points around every degenerate vertex, all of a round at once, to
+    /// their positions before the advance. True when the ring ends simple.
+    fn revert_every_crossing(&mut self, s: usize, e: usize, report: &mut AdvanceReport) -> bool {
+        let mut flags = [false; N];
+        for _ in 0..MAX_REPAIR_ROUNDS {
+            let ring = self.points.get(s..e).unwrap_or(&[]);
+            let flags = flags.get_mut(..ring.len()).unwrap_or(&mut []);
+            flags.fill(false);
+            if !ring_problems(&mut self.grid, ring, flags) {
+                return true;
+            }
+            let (now, old) =
+                (self.points.get_mut(s..e).unwrap_or(&mut []), self.scratch.get(s..e).unwrap_or(&[]));
+            for ((p, old), _) in now.iter_mut().zip(old).zip(flags.iter()).filter(|(_, f)| **f) {
+                if p.position != old.position {
+                    p.position = old.position;
+                    report.reverted += 1;
+                }
+            }
+        }
+        ring_problem(&mut self.grid, self.points.get(s..e).unwrap_or(&[])).is_none()
     }
 
     /// Replaces each pair of crossing rings by the outline of their union and removes rings
@@ -1666,6 +1695,43 @@ fn ring_problem<const N: usize>(grid: &mut Grid<N>, ring: &[Point]) -> Option<(u
     ring_problem_marked(grid, ring, None)
 }
 
+/// Flags (in `flags`, one per point) both ends of every edge of `ring` that crosses or
+/// touches a non-neighbouring edge, and the three points around every degenerate vertex (a
+/// zero-length edge or a reversal): every point that [`ring_problem`] could name, in one pass.
+/// True when it flagged any.
+fn ring_problems<const N: usize>(grid: &mut Grid<N>, ring: &[Point], flags: &mut [bool]) -> bool {
+    let n = ring.len();
+    if n < MIN_RING_POINTS {
+        return false;
+    }
+    let mut flag = |k: usize| {
+        if let Some(f) = flags.get_mut(k % n) {
+            *f = true;
+        }
+    };
+    let mut found = false;
+    let position = |p: &Point| p.position;
+    let next = ring.iter().cycle().skip(1).map(position);
+    let after = ring.iter().cycle().skip(2).map(position);
+    for (k, ((a, b), c)) in ring.iter().map(position).zip(next).zip(after).enumerate() {
+        let (u, v) = (b - a, c - b);
+        if u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0) {
+            for j in k..k + 3 {
+                flag(j);
+            }
+            found = true;
+        }
+    }
+    grid.each_crossing(ring, None, |i, j| {
+        for k in [i, i + 1, j, j + 1] {
+            flag(k);
+        }
+        found = true;
+        true
+    });
+    found
+}
+
 /// [`ring_problem`], crossings searched only among pairs with a marked edge.
 fn ring_problem_marked<const N: usize>(
     grid: &mut Grid<N>,
@@ -1764,6 +1830,22 @@ impl<const N: usize> Grid<N> {
     /// The first pair of non-neighbouring edges that touch; with `marks`, only pairs with at
     /// least one marked edge (`marks[k]`: edge k, from point k to k + 1).
     fn first_crossing(&mut self, ring: &[Point], marks: Option<&[bool]>) -> Option<(usize, usize)> {
+        let mut first = None;
+        self.each_crossing(ring, marks, |lo, hi| {
+            first = Some((lo, hi));
+            false
+        });
+        first
+    }
+
+    /// Hands `visit` every pair of non-neighbouring edges that touch, as (lower, higher) edge
+    /// index, until it returns false; with `marks`, only pairs with a marked edge.
+    fn each_crossing(
+        &mut self,
+        ring: &[Point],
+        marks: Option<&[bool]>,
+        mut visit: impl FnMut(usize, usize) -> bool,
+    ) {
         let n = ring.len().min(N);
         let seg = |k: usize| {
             let a = ring.get(k).map_or(Vec2::ZERO, |p| p.position);
@@ -1809,8 +1891,8 @@ impl<const N: usize> Grid<N> {
                         let fresh = tu > k || !marked(tu);
                         if tu != k && fresh && !neighbours {
                             let (c, d) = seg(tu);
-                            if segments_touch(a, b, c, d) {
-                                return Some((lo, hi));
+                            if segments_touch(a, b, c, d) && !visit(lo, hi) {
+                                return;
                             }
                         }
                         t = self.next.get(tu).copied().unwrap_or(NIL);
@@ -1819,7 +1901,6 @@ impl<const N: usize> Grid<N> {
                 }
             }
         }
-        None
     }
 }
 
@@ -2076,6 +2157,53 @@ mod tests {
         let small = ellipse((5000.0, 5000.0), 100.0, 100.0, 20);
         map.load_front(0.0, &[&ring, &small]).unwrap();
         assert_eq!((map.ring_count(), map.zone_count()), (2, 3));
+    }
+
+    #[test]
+    fn an_advance_that_crosses_its_ring_in_many_places_is_repaired_not_frozen() {
+        // Every point 5 m outward; every tenth also 2.5 spacings along the ring, past its next
+        // two neighbours: 20 places where the ring would cross itself, more than the repair
+        // rounds revert one at a time.
+        struct Spikes;
+        const N_POINTS: usize = 200;
+        let index = |p: Vec2| {
+            let d = p - Vec2::new(3000.0, 3000.0);
+            let step = core::f32::consts::TAU / N_POINTS as f32;
+            (libm::roundf(libm::atan2f(d.y, d.x).rem_euclid(core::f32::consts::TAU) / step) as usize)
+                % N_POINTS
+        };
+        impl Forecast for Spikes {
+            fn span_s(&self) -> f32 {
+                10.0
+            }
+            fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
+                let d = p - Vec2::new(3000.0, 3000.0);
+                let step = core::f32::consts::TAU / 200.0;
+                let a = libm::atan2f(d.y, d.x);
+                let k = (libm::roundf(a.rem_euclid(core::f32::consts::TAU) / step) as usize) % 200;
+                // On the circle 5 m out, a spike 2.5 spacings on: its edges cross its neighbours'.
+                let a = if k.is_multiple_of(10) { a + 2.5 * step } else { a };
+                Vec2::new(3000.0, 3000.0) + Vec2::new(libm::cosf(a), libm::sinf(a)) * (d.norm() + 5.0)
+            }
+        }
+        let mut map: Map = Map::new(&config()).unwrap();
+        let ring = ellipse((3000.0, 3000.0), 1000.0, 1000.0, N_POINTS);
+        map.load_front(0.0, &[&ring]).unwrap();
+        let r = map.advance(&Spikes, 10.0).unwrap();
+        assert_eq!(r.rings_frozen, 0, "{r:?}");
+        assert!(r.reverted >= 20, "{r:?}");
+        let mut grid = Grid::<1024> { heads: [NIL; GRID_BUCKETS], next: [0; 1024], marks: [false; 1024] };
+        assert_eq!(ring_problem(&mut grid, map.points()), None, "the ring stays simple");
+        // Away from the spikes the points made their move.
+        let mut away = 0;
+        for p in map.points() {
+            if index(p.position) % 10 == 5 {
+                let radius = p.position.distance(Vec2::new(3000.0, 3000.0));
+                assert!((radius - 1005.0).abs() < 0.01, "radius {radius}");
+                away += 1;
+            }
+        }
+        assert_eq!(away, 20);
     }
 
     #[test]
