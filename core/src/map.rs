@@ -1714,8 +1714,7 @@ fn ring_problems<const N: usize>(grid: &mut Grid<N>, ring: &[Point], flags: &mut
     let next = ring.iter().cycle().skip(1).map(position);
     let after = ring.iter().cycle().skip(2).map(position);
     for (k, ((a, b), c)) in ring.iter().map(position).zip(next).zip(after).enumerate() {
-        let (u, v) = (b - a, c - b);
-        if u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0) {
+        if degenerate(a, b, c) {
             for j in k..k + 3 {
                 flag(j);
             }
@@ -1730,6 +1729,13 @@ fn ring_problems<const N: usize>(grid: &mut Grid<N>, ring: &[Point], flags: &mut
         true
     });
     found
+}
+
+/// Whether the path `a → b → c` has a zero-length first edge or turns straight back at `b`.
+#[inline]
+fn degenerate(a: Vec2, b: Vec2, c: Vec2) -> bool {
+    let (u, v) = (b - a, c - b);
+    u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0)
 }
 
 /// [`ring_problem`], crossings searched only among pairs with a marked edge.
@@ -1751,8 +1757,7 @@ fn ring_problem_marked<const N: usize>(
         if !marked(k) && !marked(if k + 1 == n { 0 } else { k + 1 }) {
             continue;
         }
-        let (u, v) = (b - a, c - b);
-        if u.norm_sq() < SAME_POINT_M * SAME_POINT_M || (u.cross(v) == 0.0 && u.dot(v) < 0.0) {
+        if degenerate(a, b, c) {
             return Some((k, if k + 1 == n { 0 } else { k + 1 }));
         }
     }
@@ -2166,24 +2171,23 @@ mod tests {
         // rounds revert one at a time.
         struct Spikes;
         const N_POINTS: usize = 200;
-        let index = |p: Vec2| {
+        const STEP: f32 = core::f32::consts::TAU / N_POINTS as f32;
+        /// The point's angle around the centre, and which of the ring's points sits there.
+        fn spoke(p: Vec2) -> (f32, usize) {
             let d = p - Vec2::new(3000.0, 3000.0);
-            let step = core::f32::consts::TAU / N_POINTS as f32;
-            (libm::roundf(libm::atan2f(d.y, d.x).rem_euclid(core::f32::consts::TAU) / step) as usize)
-                % N_POINTS
-        };
+            let a = libm::atan2f(d.y, d.x);
+            (a, (libm::roundf(a.rem_euclid(core::f32::consts::TAU) / STEP) as usize) % N_POINTS)
+        }
         impl Forecast for Spikes {
             fn span_s(&self) -> f32 {
                 10.0
             }
             fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
-                let d = p - Vec2::new(3000.0, 3000.0);
-                let step = core::f32::consts::TAU / 200.0;
-                let a = libm::atan2f(d.y, d.x);
-                let k = (libm::roundf(a.rem_euclid(core::f32::consts::TAU) / step) as usize) % 200;
+                let (a, k) = spoke(p);
                 // On the circle 5 m out, a spike 2.5 spacings on: its edges cross its neighbours'.
-                let a = if k.is_multiple_of(10) { a + 2.5 * step } else { a };
-                Vec2::new(3000.0, 3000.0) + Vec2::new(libm::cosf(a), libm::sinf(a)) * (d.norm() + 5.0)
+                let a = if k.is_multiple_of(10) { a + 2.5 * STEP } else { a };
+                let r = p.distance(Vec2::new(3000.0, 3000.0)) + 5.0;
+                Vec2::new(3000.0, 3000.0) + Vec2::new(libm::cosf(a), libm::sinf(a)) * r
             }
         }
         let mut map: Map = Map::new(&config()).unwrap();
@@ -2197,7 +2201,7 @@ mod tests {
         // Away from the spikes the points made their move.
         let mut away = 0;
         for p in map.points() {
-            if index(p.position) % 10 == 5 {
+            if spoke(p.position).1 % 10 == 5 {
                 let radius = p.position.distance(Vec2::new(3000.0, 3000.0));
                 assert!((radius - 1005.0).abs() < 0.01, "radius {radius}");
                 away += 1;

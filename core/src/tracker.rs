@@ -801,6 +801,16 @@ mod tests {
         Message::new(sender, sequence, time_ms, state)
     }
 
+    /// `n` points counter-clockwise on the circle of `radius_m` around `centre`.
+    fn circle(centre: Vec2, radius_m: f32, n: usize) -> Vec<Vec2> {
+        (0..n)
+            .map(|k| {
+                let a = k as f32 * core::f32::consts::TAU / n as f32;
+                centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * radius_m
+            })
+            .collect()
+    }
+
     /// One tick at `t_s` receiving `messages`; the link counts after it.
     fn tick(tracker: &mut Tracker<64, 3>, t_s: f32, messages: &[[u8; WIRE_LEN]]) -> LinkCounts {
         let input = TickInput {
@@ -906,12 +916,7 @@ mod tests {
         let cfg = Config::default();
         let mut tr = Box::new(Tracker::<256, 3>::new(&cfg, &key, Member { id: 0, team_size: 2 }, 1).unwrap());
         let centre = Vec2::new(3000.0, 3000.0);
-        let ring: Vec<Vec2> = (0..40)
-            .map(|k| {
-                let a = k as f32 * core::f32::consts::TAU / 40.0;
-                centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * 600.0
-            })
-            .collect();
+        let ring = circle(centre, 600.0, 40);
         let state = State { position: centre, speed_m_s: 18.0, heading_rad: 0.0 };
         // Ten short pieces of line across the footprint, two more than a message carries.
         let pieces: Vec<[Vec2; 2]> = (0..10)
@@ -954,12 +959,7 @@ mod tests {
         let fp = cfg.camera.footprint().unwrap();
         let mut tr = Box::new(Tracker::<256, 3>::new(&cfg, &key, Member { id: 0, team_size: 2 }, 1).unwrap());
         let centre = Vec2::new(3000.0, 3000.0);
-        let ring: Vec<Vec2> = (0..60)
-            .map(|k| {
-                let a = k as f32 * core::f32::consts::TAU / 60.0;
-                centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * 600.0
-            })
-            .collect();
+        let ring = circle(centre, 600.0, 60);
         // Over the ring's east side, heading north; the teammate over its west side.
         let own = State {
             position: Vec2::new(3600.0, 3000.0),
