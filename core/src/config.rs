@@ -7,7 +7,8 @@
 //! | dissertation | field | default |
 //! | --- | --- | --- |
 //! | §3.4 α (eq 27–29) | `cost.alpha` | 0.9 |
-//! | §3.4 c (eq 35) | `cost.observed_reward` | 1 |
+//! | §3.4 c (eq 35) | `cost.observed_reward` | 1 (the literal form; the intended one is `cost.stale_reward`) |
+//! | (ours) stale-target reward, its radius and the staleness for the full reward | `cost.stale_reward`, `cost.stale_reward_radius_m`, `cost.stale_after_s` | 2400, 300 m, 300 s |
 //! | §3.4 ω (eq 36) | `cost.staleness_growth` | 0.8 |
 //! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
@@ -450,6 +451,16 @@ pub struct CostConfig {
     pub staleness_unit_s: f32,
     /// Cap on the staleness factor, so no weight overflows `f32`.
     pub staleness_cap: f32,
+    /// Peak in-view reward of a stale target (intended form of eq 35): `R·s·ρ/√(r² + ρ²)`,
+    /// `s` its staleness share, `ρ` [`stale_reward_radius_m`](Self::stale_reward_radius_m), in
+    /// the cost's units (metres of mean distance to unobserved targets).
+    pub stale_reward: f32,
+    /// Radius ρ of the stale-target reward, about the footprint's size: within it a target is
+    /// as good as in view, m.
+    pub stale_reward_radius_m: f32,
+    /// A target unseen this long earns the full stale reward; one seen more recently earns
+    /// its share of it, so a point just seen is worth nothing (intended form), s.
+    pub stale_after_s: f32,
     /// Weight of the fire-line term against the mean distance to unobserved targets.
     pub line_weight: f32,
     /// Softness τ of the smooth minimum over fire-line edges, m.
@@ -506,6 +517,9 @@ impl Default for CostConfig {
             staleness_growth: 0.8,
             staleness_unit_s: 100.0,
             staleness_cap: 1.0e6,
+            stale_reward: 2400.0,
+            stale_reward_radius_m: 300.0,
+            stale_after_s: 300.0,
             line_weight: 2.0,
             line_softness_m: 10.0,
             observed_reward_floor_m: 10.0,
@@ -535,6 +549,9 @@ impl CostConfig {
         non_negative("cost.observed_reward", self.observed_reward)?;
         non_negative("cost.staleness_growth", self.staleness_growth)?;
         positive("cost.staleness_unit_s", self.staleness_unit_s)?;
+        non_negative("cost.stale_reward", self.stale_reward)?;
+        positive("cost.stale_reward_radius_m", self.stale_reward_radius_m)?;
+        positive("cost.stale_after_s", self.stale_after_s)?;
         positive("cost.line_weight", self.line_weight)?;
         positive("cost.line_softness_m", self.line_softness_m)?;
         positive("cost.observed_reward_floor_m", self.observed_reward_floor_m)?;

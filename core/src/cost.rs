@@ -14,11 +14,22 @@
 //!   The printed `2Σr − B_sum` has the same minimiser as `Σr` (B_sum does not depend on the
 //!   UAV) and traps the UAV in the polygon's centre; it stays selectable ([`Form::Literal`]).
 //! - **Unobserved targets** (eq 36, 39–40): a weighted mean distance, the weight of target `m`
-//!   being its zone weight (eq 39) times a staleness factor `(1+ω)^(t_unobserved / unit)`,
-//!   capped. The printed `(1+ω)^k` indexes the horizon step instead; selectable.
+//!   being its zone weight (eq 39) times a staleness factor `(1+ω)^(t_unobserved / unit)`
+//!   relative to the stalest target's, floored at `1/cap` (relative, so that targets long
+//!   unseen never tie at a cap and pull toward their common centre). The printed `(1+ω)^k`
+//!   indexes the horizon step instead; selectable.
 //!   Targets beyond the horizon's reach enter through the exact second-order expansion of their
 //!   summed distance about the UAV's position, so their cost is `O(1)` per stage.
-//! - **Observed targets** (eq 35): reward `−c / √(r² + ε²)` (ε keeps it finite at r = 0).
+//! - **Stale targets in view** (eq 35's intent): each of the nearest targets earns
+//!   `−R·s·ρ/√(r² + ρ²)`, `s = min(1, t_unobserved / t_stale)`, so what is worth flying over is
+//!   fire nobody has seen lately, and a point just seen is worth nothing. The printed eq 35
+//!   rewards `−c/r` for every target in view *now*, that is for points being seen: an agile
+//!   airframe then circles over them (at a ±60° bank limit on `three-zones`, freshness fell to
+//!   24 % against 72 % at ±15°), and only a wide turn radius made the UAVs sweep. The mean
+//!   distance alone cannot make them sweep either: it pulls toward the weighted centre of the
+//!   stale points, which on a ring lies inside it, so a UAV held on the line parks at the
+//!   line's point nearest that centre. The literal form (`staleness = literal`) keeps
+//!   `−c/√(r² + ε²)` for targets in view (ε keeps it finite at r = 0).
 //! - **Collision** (eq 41–42): `μ·min(0, d − d_s − margin)²` *added* (the printed minus would
 //!   reward collisions), against each teammate's broadcast plan at the same stage; the margin
 //!   (`cost.separation_margin_m`) keeps the *flown* separation above d_s.
@@ -168,10 +179,11 @@ impl Staleness {
         }
     }
 
-    /// The factor for a target unobserved for `unobserved_s`.
+    /// The factor for a target unobserved for `unobserved_s`, relative to the stalest
+    /// target's (`stalest_s`): in `[1/cap, 1]`.
     #[inline]
-    pub fn factor(&self, unobserved_s: f32) -> f32 {
-        math::exp((self.ln_growth_per_s * unobserved_s.max(0.0)).min(self.ln_cap))
+    pub fn factor(&self, unobserved_s: f32, stalest_s: f32) -> f32 {
+        math::exp((self.ln_growth_per_s * (unobserved_s.max(0.0) - stalest_s)).max(-self.ln_cap))
     }
 }
 
@@ -289,7 +301,10 @@ impl Terms {
             alpha: cfg.alpha,
             line_weight: cfg.line_weight,
             softness_m: cfg.line_softness_m,
-            reward_floor_sq: cfg.observed_reward_floor_m * cfg.observed_reward_floor_m,
+            reward_floor_sq: match cfg.staleness {
+                Form::Intended => cfg.stale_reward_radius_m * cfg.stale_reward_radius_m,
+                Form::Literal => cfg.observed_reward_floor_m * cfg.observed_reward_floor_m,
+            },
             staleness_growth: cfg.staleness_growth,
             edge_a: Points::ZERO,
             edge_b: Points::ZERO,
@@ -368,10 +383,13 @@ impl Terms {
         }
         // Weights: zone × staleness (intended) or zone only (literal; staleness per stage).
         let staleness = Staleness::new(cfg);
+        let stalest_s = scene.targets.iter().fold(0.0f32, |m, t| m.max(t.unobserved_s));
+        // `R·ρ` of the intended reward `−R·s·ρ/√(r² + ρ²)`.
+        let stale_reward = cfg.stale_reward * cfg.stale_reward_radius_m;
         let weight = |t: &Target| {
             let zone = scene.zone_weight.get(usize::from(t.zone)).copied().unwrap_or(cfg.zone_weight_mid);
             match cfg.staleness {
-                Form::Intended => zone * staleness.factor(t.unobserved_s),
+                Form::Intended => zone * staleness.factor(t.unobserved_s, stalest_s),
                 Form::Literal => zone,
             }
         };
@@ -420,7 +438,11 @@ impl Terms {
                 {
                     self.near_pos.set(near, t.position);
                     *dw = w;
-                    *rw = if observed { cfg.observed_reward } else { 0.0 };
+                    *rw = match cfg.staleness {
+                        Form::Intended => stale_reward * (t.unobserved_s / cfg.stale_after_s).clamp(0.0, 1.0),
+                        Form::Literal if observed => cfg.observed_reward,
+                        Form::Literal => 0.0,
+                    };
                 }
                 near += 1;
                 continue;
@@ -1088,6 +1110,57 @@ mod tests {
                     "case {case}, point {p:?}"
                 );
             }
+        }
+    }
+
+    /// The intended in-view reward, isolated as the difference from a cost without it: a
+    /// point just seen is worth nothing, one unseen for `stale_after_s` or longer the full
+    /// `R·ρ/√(r² + ρ²)`, one between its share (by hand for a triangle of targets).
+    #[test]
+    fn the_in_view_reward_pays_for_stale_points_only() {
+        let state = crate::uav::State { position: Vec2::new(50.0, 30.0), speed_m_s: 18.0, heading_rad: 0.0 };
+        let view = crate::camera::FootprintSpec::DISSERTATION.footprint().unwrap().at(&state);
+        let mut targets = [t(0.0, 0.0, 0), t(100.0, 0.0, 0), t(50.0, 80.0, 0)];
+        let ages = [0.0, 150.0, 600.0];
+        for (target, age) in targets.iter_mut().zip(ages) {
+            target.unobserved_s = age;
+        }
+        let scene = Scene {
+            view: &view,
+            position: state.position,
+            reach_m: 260.0,
+            targets: &targets,
+            zone_weight: &[],
+            teammates: &[],
+            obstacles: &[],
+            objective: Objective::Track,
+        };
+        let cfg = CostConfig::default();
+        let without = CostConfig { stale_reward: 0.0, ..cfg };
+        let (with, without) =
+            (Terms::prepare(&cfg, &scene).unwrap(), Terms::prepare(&without, &scene).unwrap());
+        let rho = cfg.stale_reward_radius_m;
+        for p in [Vec2::new(20.0, 30.0), Vec2::new(-400.0, 250.0), Vec2::new(50.0, 80.0)] {
+            let expected: f32 = targets
+                .iter()
+                .zip(ages)
+                .map(|(target, age)| {
+                    let share = (age / cfg.stale_after_s).min(1.0);
+                    -cfg.stale_reward * share * rho / libm::sqrtf((p - target.position).norm_sq() + rho * rho)
+                })
+                .sum();
+            let reward = with.stage_cost(p, 1) - without.stage_cost(p, 1);
+            assert!((reward - expected).abs() <= 1e-3 * expected.abs(), "at {p:?}: {reward} vs {expected}");
+        }
+        // All just seen: no reward anywhere.
+        let fresh = [t(0.0, 0.0, 0), t(100.0, 0.0, 0), t(50.0, 80.0, 0)];
+        let scene = Scene { targets: &fresh, ..scene };
+        let (with, without) = (
+            Terms::prepare(&cfg, &scene).unwrap(),
+            Terms::prepare(&CostConfig { stale_reward: 0.0, ..cfg }, &scene).unwrap(),
+        );
+        for p in [Vec2::new(20.0, 30.0), Vec2::new(0.0, 0.0)] {
+            assert_eq!(with.stage_cost(p, 1), without.stage_cost(p, 1));
         }
     }
 
