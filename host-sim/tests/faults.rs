@@ -187,8 +187,9 @@ fn an_obstacle_appears_ahead_and_is_reported() {
         "obstacle ahead: {} incursion(s), {} tick(s) inside, closest {:.1} m to its centre (half-side 30 m)",
         o.incursions, o.incursion_ticks, o.closest_m
     );
-    let team = json["obstacle_incursions"].as_u64().unwrap();
-    assert!(team >= o.incursions, "the team's incursions count the spawned obstacle's");
+    let team = json["obstacle_incursions"].as_u64().unwrap()
+        + json["obstacle_incursions_unavoidable"].as_u64().unwrap();
+    assert!(team >= o.incursions, "the team's incursions, of both kinds, count the spawned obstacle's");
     assert_eq!(json["non_finite_controls"], 0);
 }
 
@@ -203,8 +204,20 @@ fn an_incursion_reports_where_the_camera_first_saw_the_obstacle() {
     let at = rec.uavs.iter().find(|s| s.id == 0 && s.t_s == 1000.0).unwrap().state;
     let uav = &json["uavs"][0];
     let events = uav["incursion_events"].as_array().unwrap();
-    assert_eq!(events.len() as u64, uav["obstacle_incursions"].as_u64().unwrap());
+    let count = |key: &str| uav[key].as_u64().unwrap();
+    assert_eq!(events.len() as u64, count("obstacle_incursions") + count("obstacle_incursions_unavoidable"));
+    assert_eq!(count("obstacle_incursions"), events.iter().filter(|e| e["avoidable"] == true).count() as u64);
+    assert_eq!(
+        json["obstacle_incursions_unavoidable"].as_u64(),
+        Some(count("obstacle_incursions_unavoidable"))
+    );
     let e = &events[0];
+    // 10 m off at 11–26 m/s: every manoeuvre of the family goes in, so it is not the planner's.
+    assert_eq!(e["avoidable"], false, "{e}");
+    let best = e["best_closest_approach_m"].as_f64().unwrap();
+    assert!(best <= 0.0, "{e}");
+    let name = e["best_manoeuvre"].as_str().unwrap();
+    assert!(name.starts_with("left") || name.starts_with("right"), "{e}");
     assert_eq!(e["obstacle"], "ahead of uav1 at 1000 s");
     assert!(e["t_s"].as_f64().unwrap() > 1000.0, "{e}");
     assert_eq!(e["first_seen_s"].as_f64(), Some(1000.0));

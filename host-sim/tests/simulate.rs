@@ -91,6 +91,7 @@ fn same_seed_same_summary_and_sane_metrics() {
         "real_time_factor",
         "min_separation_m",
         "obstacle_incursions",
+        "obstacle_incursions_unavoidable",
         "control_limit_violations",
         "no_fire_in_view_s",
         "front_freshness",
@@ -455,7 +456,7 @@ fn baselines_obstacles_and_replayed_fires() {
         let m = &s;
         assert_eq!(m["control_limit_violations"], 0, "{policy}");
         assert!(m["front_freshness"]["mean"].as_f64().unwrap() > 0.0, "{policy} saw nothing");
-        assert!(m["obstacle_incursions"].is_u64());
+        assert!(m["obstacle_incursions"].is_u64() && m["obstacle_incursions_unavoidable"].is_u64());
         if policy == "greedy" || policy == "loiter" {
             // Baselines replace the planner: no planner statistics beyond the reflex's none.
             assert_eq!(m["planner"]["ticks"], 0, "{policy}");
@@ -573,6 +574,10 @@ fn an_obstacle_appearing_over_a_uav_is_not_an_incursion() {
     assert!((4..=10).contains(&over), "{over} ticks inside");
     assert_eq!(s["obstacle_appeared_over_ticks"].as_u64().unwrap(), over);
     assert_eq!(s["obstacle_incursions"], 0);
+    assert_eq!(
+        s["obstacle_incursions_unavoidable"], 0,
+        "appearing over a UAV is no incursion of either kind"
+    );
     assert_eq!(s["obstacle_incursion_ticks"], 0);
 }
 

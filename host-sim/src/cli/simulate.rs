@@ -392,8 +392,9 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     );
     let _ = writeln!(
         o,
-        "  obstacle incursions {} (and {} ticks inside obstacles that appeared over a UAV), control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
+        "  obstacle incursions {} ({} unavoidable; and {} ticks inside obstacles that appeared over a UAV), control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
         m.obstacle_incursions,
+        m.obstacle_incursions_unavoidable,
         m.obstacle_appeared_over_ticks,
         m.control_limit_violations,
         m.modes.track,
@@ -408,7 +409,20 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
                 (Some(t), Some(d), Some(v)) => format!("first seen at {t:.0} s, {d:.0} m away at {v:.1} m/s"),
                 _ => "never seen by its camera".to_owned(),
             };
-            let _ = writeln!(o, "    uav{} entered {} at {:.0} s: {seen}", u.id + 1, e.obstacle, e.t_s);
+            let verdict = match (&e.best_manoeuvre, e.best_closest_approach_m) {
+                (Some(name), Some(c)) if e.avoidable => format!("avoidable: {name} keeps {c:.1} m off"),
+                (Some(name), Some(c)) => {
+                    format!("unavoidable: the best, {name}, goes {:.1} m inside", 0.0 - c)
+                }
+                _ => "unavoidable".to_owned(),
+            };
+            let _ = writeln!(
+                o,
+                "    uav{} entered {} at {:.0} s: {seen}; {verdict}",
+                u.id + 1,
+                e.obstacle,
+                e.t_s
+            );
         }
     }
     let l = &s.datalink.link;
@@ -433,7 +447,7 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
             f.uav_failures.iter().map(|x| format!("uav{} at {} s", x.uav, x.at_s)).collect();
         let _ = writeln!(
             o,
-            "  faults: camera dropout ticks {:?}, GNSS-noised ticks {:?} (rms {:.1} m), obstacles ahead {} ({} incursions), failed {}, non-finite controls {}",
+            "  faults: camera dropout ticks {:?}, GNSS-noised ticks {:?} (rms {:.1} m), obstacles ahead {} ({} entries, avoidable or not), failed {}, non-finite controls {}",
             f.camera_dropout_ticks,
             f.gnss_noised_ticks,
             f.gnss_position_error_rms_m,

@@ -234,7 +234,8 @@ pub struct SpawnedObstacle {
     pub centre_m: [f64; 2],
     /// Its side, m.
     pub size_m: f64,
-    /// Entries of any UAV into it.
+    /// Entries of any UAV into it, avoidable or not (`summary.json`'s `obstacle_incursions`
+    /// counts the avoidable ones).
     pub incursions: u64,
     /// Ticks any UAV spent inside it.
     pub incursion_ticks: u64,

@@ -1,5 +1,6 @@
 //! What a run is judged by: front freshness, time without fire in view, separation, obstacle
-//! incursions, control-limit violations, planner effort, modes, map size.
+//! incursions (avoidable and unavoidable apart, [`super::avoidability`]), control-limit
+//! violations, planner effort, modes, map size.
 //!
 //! **Front freshness** is the share of the true front that some UAV's camera has seen within the
 //! last [`FRESH_WINDOW_S`]. The true front is followed as material points: each point of a new
@@ -365,13 +366,18 @@ pub struct UavStats {
     pub non_finite_controls: u64,
     /// Ticks spent inside an active obstacle polygon.
     pub obstacle_incursion_ticks: u64,
-    /// Entries into an active obstacle polygon.
+    /// Avoidable entries into an active obstacle polygon: some manoeuvre from where its camera
+    /// first saw the obstacle would have kept out ([`super::avoidability`]), so the planner
+    /// failed.
     pub obstacle_incursions: u64,
+    /// The other entries: the obstacle was first seen too close for any manoeuvre of the
+    /// family, or never seen at all.
+    pub obstacle_incursions_unavoidable: u64,
     /// Ticks inside an obstacle that appeared on top of the UAV, until it got out (not
     /// incursions: nothing could have avoided them).
     pub obstacle_appeared_over_ticks: u64,
-    /// Each entry into an obstacle, with where the UAV's camera first saw that obstacle: the
-    /// evidence for whether it could have turned away.
+    /// Each entry into an obstacle, avoidable or not, with where the UAV's camera first saw
+    /// that obstacle and what the best manoeuvre from there would have done.
     pub incursion_events: Vec<IncursionEvent>,
     /// How the control was chosen (for greedy and loiter: the tracker's mode under the
     /// baseline's control, which replaces all but the reflex).
@@ -388,8 +394,6 @@ pub struct UavStats {
     pub failed_at_s: Option<f64>,
     /// Its state at the end (or at its failure): x, y m, speed m/s, heading rad.
     pub final_state: [f64; 4],
-    #[serde(skip)]
-    inside_obstacle: bool,
 }
 
 /// A UAV's entry into an obstacle polygon.
@@ -405,6 +409,14 @@ pub struct IncursionEvent {
     pub first_seen_distance_m: Option<f64>,
     /// Its speed then, m/s.
     pub first_seen_speed_m_s: Option<f64>,
+    /// Some manoeuvre of [`super::avoidability`]'s family, flown from the UAV's state at first
+    /// sight, keeps out of the obstacle (`false` when it was never seen: its tracker never knew).
+    pub avoidable: bool,
+    /// The manoeuvre that keeps farthest from it, e.g. `left-brake` (`None`: never seen).
+    pub best_manoeuvre: Option<String>,
+    /// That manoeuvre's closest approach, m: the least signed distance to the polygon over its
+    /// look-ahead (negative: even it goes inside).
+    pub best_closest_approach_m: Option<f64>,
 }
 
 /// Where a UAV is relative to the active obstacles.
@@ -422,6 +434,16 @@ impl UavStats {
     /// A record for UAV `id` under `policy`.
     pub fn new(id: usize, policy: &str) -> Self {
         Self { id, policy: policy.to_owned(), ..Self::default() }
+    }
+
+    /// Records an entry into an obstacle, counted as avoidable or not.
+    pub fn incursion(&mut self, event: IncursionEvent) {
+        if event.avoidable {
+            self.obstacle_incursions += 1;
+        } else {
+            self.obstacle_incursions_unavoidable += 1;
+        }
+        self.incursion_events.push(event);
     }
 
     /// Adds one tick: the output, whether the control was within the limits, whether fire was
@@ -448,11 +470,7 @@ impl UavStats {
         }
         if in_obstacle {
             self.obstacle_incursion_ticks += 1;
-            if !self.inside_obstacle {
-                self.obstacle_incursions += 1;
-            }
         }
-        self.inside_obstacle = in_obstacle;
         let r = &out.report;
         self.modes.add(r.mode);
         if let Some(s) = &r.plan {
@@ -526,8 +544,10 @@ pub struct TeamMetrics {
     pub min_separation_at_s: Option<f64>,
     /// Ticks any UAV spent inside an active obstacle.
     pub obstacle_incursion_ticks: u64,
-    /// Entries of UAVs into active obstacles.
+    /// Avoidable entries of UAVs into active obstacles ([`UavStats::obstacle_incursions`]).
     pub obstacle_incursions: u64,
+    /// Unavoidable entries ([`UavStats::obstacle_incursions_unavoidable`]).
+    pub obstacle_incursions_unavoidable: u64,
     /// Ticks UAVs spent inside obstacles that appeared on top of them (not incursions).
     pub obstacle_appeared_over_ticks: u64,
     /// Controls returned outside the limits, all UAVs.
@@ -609,6 +629,7 @@ impl Team {
         for u in uavs {
             m.obstacle_incursion_ticks += u.obstacle_incursion_ticks;
             m.obstacle_incursions += u.obstacle_incursions;
+            m.obstacle_incursions_unavoidable += u.obstacle_incursions_unavoidable;
             m.obstacle_appeared_over_ticks += u.obstacle_appeared_over_ticks;
             m.control_limit_violations += u.control_limit_violations;
             m.non_finite_controls += u.non_finite_controls;

@@ -11,7 +11,9 @@
 //!    dissertation assumes the first 300 s are known) are its whole [`TickInput`]; its
 //!    [`policy::Pilot`] returns the control, which core's UAV model integrates, and the
 //!    message it broadcasts;
-//! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick.
+//! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick. An entry into an
+//!    obstacle is judged avoidable or not from the UAV's state when its camera first saw the
+//!    obstacle ([`avoidability`]).
 //!
 //! Injected faults ([`faults`]) act at their places in this order: a failed UAV is skipped
 //! from its failure on, an obstacle spawned ahead exists from the tick it is due, a camera in
@@ -23,6 +25,7 @@
 //! A run is deterministic for its seed: every random draw comes from a [`rng`] stream derived
 //! from it.
 
+pub mod avoidability;
 pub mod camera;
 pub mod datalink;
 pub mod faults;
@@ -319,8 +322,40 @@ struct Uav {
     appeared_over: Vec<bool>,
     /// Per obstacle: this UAV was inside it (not appeared over) at the last tick.
     was_inside: Vec<bool>,
-    /// Per obstacle: when its camera first saw it, its distance to it then and its speed.
-    first_sight: Vec<Option<(f64, f64, f64)>>,
+    /// Per obstacle: when its camera first saw it.
+    first_sight: Vec<Option<FirstSight>>,
+}
+
+/// The tick a UAV's camera first saw an obstacle: the instant its tracker learnt of it, and
+/// the state whose control was the first that could answer it.
+#[derive(Clone, Copy, Debug)]
+struct FirstSight {
+    t_s: f64,
+    /// Its distance to the polygon then, m (0 inside).
+    distance_m: f64,
+    /// Its true state then (before that tick's control).
+    state: State,
+}
+
+/// The record of `ob`'s entry at `t_s`, judged from `sight` ([`avoidability::assess`]).
+fn incursion_event(
+    model: &Model,
+    t_s: f64,
+    ob: &TimedObstacle,
+    polygon: &Obstacle,
+    sight: Option<FirstSight>,
+) -> Result<IncursionEvent, firetrack_core::uav::Error> {
+    let verdict = sight.map(|s| avoidability::assess(model, &s.state, polygon)).transpose()?;
+    Ok(IncursionEvent {
+        t_s,
+        obstacle: ob.name.clone(),
+        first_seen_s: sight.map(|s| s.t_s),
+        first_seen_distance_m: sight.map(|s| s.distance_m),
+        first_seen_speed_m_s: sight.map(|s| f64::from(s.state.speed_m_s)),
+        avoidable: verdict.is_some_and(|v| v.avoidable),
+        best_manoeuvre: verdict.map(|v| v.best.name(model.dt_s())),
+        best_closest_approach_m: verdict.map(|v| v.closest_approach_m),
+    })
 }
 
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
@@ -454,7 +489,8 @@ pub fn run(
             for &i in &seen {
                 if u.first_sight[i].is_none() {
                     let distance = cost::signed_distance(&polygons[i], pos).0.max(0.0);
-                    u.first_sight[i] = Some((t_s, f64::from(distance), f64::from(u.state.speed_m_s)));
+                    u.first_sight[i] =
+                        Some(FirstSight { t_s, distance_m: f64::from(distance), state: u.state });
                 }
             }
             let mut contact = Contact::Clear;
@@ -468,14 +504,9 @@ pub fn run(
                 let entered = inside && !u.appeared_over[i];
                 injector.watch(k, i, pos, entered, entered && !u.was_inside[i]);
                 if entered && !u.was_inside[i] {
-                    let sight = u.first_sight[i];
-                    u.stats.incursion_events.push(IncursionEvent {
-                        t_s,
-                        obstacle: ob.name.clone(),
-                        first_seen_s: sight.map(|s| s.0),
-                        first_seen_distance_m: sight.map(|s| s.1),
-                        first_seen_speed_m_s: sight.map(|s| s.2),
-                    });
+                    let event = incursion_event(&model, t_s, ob, &polygons[i], u.first_sight[i])
+                        .map_err(|e| format!("uav{} at {t_s} s: avoidability of {}: {e}", k + 1, ob.name))?;
+                    u.stats.incursion(event);
                 }
                 u.was_inside[i] = entered;
                 if entered {

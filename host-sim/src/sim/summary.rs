@@ -1,7 +1,8 @@
 //! `summary.json`: what a run was and how it went.
 //!
 //! The headline figures are top-level keys (`policy`, `sim_time_s`, `wall_time_s`,
-//! `real_time_factor`, `min_separation_m`, `obstacle_incursions`, `control_limit_violations`,
+//! `real_time_factor`, `min_separation_m`, `obstacle_incursions` (avoidable ones),
+//! `obstacle_incursions_unavoidable`, `control_limit_violations`,
 //! `no_fire_in_view_s`, `non_finite_controls`, `front_freshness`, `prediction`, `planner`,
 //! `datalink`, `faults`), the detail
 //! beside them. Everything except `wall_time_s`, `real_time_factor` and `timings` depends only

@@ -545,11 +545,12 @@ pub fn merge(dir: &Path) -> Result<Merged, String> {
 }
 
 /// The table's metrics: column, heading, scale (100 for shares shown as %), digits.
-const TABLE: [(&str, &str, f64, usize); 8] = [
+const TABLE: [(&str, &str, f64, usize); 9] = [
     ("front_freshness.mean", "front freshness, %", 100.0, 1),
     ("belief_accuracy_from_2000s_mean", "belief accuracy from 2000 s, %", 100.0, 1),
     ("min_separation_m", "min separation, m", 1.0, 0),
-    ("obstacle_incursions", "obstacle incursions", 1.0, 0),
+    ("obstacle_incursions", "avoidable obstacle incursions", 1.0, 0),
+    ("obstacle_incursions_unavoidable", "unavoidable obstacle incursions", 1.0, 0),
     ("no_fire_in_view_share", "no fire in view, %", 100.0, 1),
     ("non_finite_controls", "non-finite controls", 1.0, 0),
     ("faults.freshness_after_first_failure_mean", "freshness after a failure, %", 100.0, 1),
