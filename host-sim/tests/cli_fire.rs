@@ -232,7 +232,17 @@ fn scenarios_are_listed() {
     let list = ok(&["fire", "scenarios"]);
     assert_eq!(ok(&["fire", "generate", "--list"]), list);
     let names: Vec<&str> = list.lines().map(|l| l.split_whitespace().next().unwrap()).collect();
-    assert_eq!(names, ["three-zones", "two-zones-slow", "two-zones-original", "two-zones-fast"]);
+    assert_eq!(
+        names,
+        [
+            "three-zones",
+            "three-zones-3uav",
+            "two-zones-slow",
+            "two-zones-original",
+            "two-zones-fast",
+            "two-zones-fast-high"
+        ]
+    );
     assert!(list.lines().next().unwrap().contains("3 ignitions, fuel GS2"), "{list}");
 }
 

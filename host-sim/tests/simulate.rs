@@ -419,6 +419,58 @@ fn the_mcap_log_reads_back_with_its_schemas() {
     assert_eq!(summary.stats.unwrap().message_count, counts.values().sum::<u64>());
 }
 
+/// Every built-in, as `scenario list` names it, printed by `scenario show` with its sections,
+/// flies from that file exactly as `--scenario NAME` flies it.
+#[test]
+fn every_builtin_shown_flies_as_the_builtin() {
+    let dir = Scratch::new("builtins");
+    let list = ok(&firetrack(&["scenario", "list"]));
+    let names: Vec<&str> = list.lines().collect();
+    assert_eq!(
+        names,
+        [
+            "three-zones",
+            "three-zones-3uav",
+            "two-zones-slow",
+            "two-zones-original",
+            "two-zones-fast",
+            "two-zones-fast-high"
+        ]
+    );
+    for name in names {
+        let shown = ok(&firetrack(&["scenario", "show", name]));
+        assert!(shown.contains("\n# The dissertation's experiment: §"), "{shown}");
+        let file = dir.path(&format!("{name}.toml"));
+        fs::write(&file, &shown).unwrap();
+        let run = |out: &str, source: [&str; 2]| {
+            let out = dir.path(out);
+            let args = [
+                "simulate",
+                source[0],
+                source[1],
+                "--end-s",
+                "330",
+                "--no-plots",
+                "--quiet",
+                "--out",
+                p(&out),
+            ];
+            ok(&firetrack(&args));
+            without_timings(summary(&out))
+        };
+        let from_file = run(&format!("{name}-file"), ["--config", p(&file)]);
+        let builtin = run(&format!("{name}-builtin"), ["--scenario", name]);
+        assert_eq!(from_file, builtin, "{name}");
+        let uavs = if name == "three-zones-3uav" { 3 } else { 2 };
+        assert_eq!(builtin["uavs"].as_array().unwrap().len(), uavs, "{name}");
+    }
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones-3uav"]));
+    assert_eq!(shown.matches("\n[[uav]]\n").count(), 3);
+    assert!(shown.contains(
+        "# §5.6: \"The bank angle limitation keeps strict as [-pi/12, pi/12].\"\nbank_max_rad = 0.2617994\n"
+    ));
+}
+
 #[test]
 fn baselines_obstacles_and_replayed_fires() {
     let dir = Scratch::new("baselines");
@@ -494,17 +546,17 @@ fn baselines_obstacles_and_replayed_fires() {
 /// Replays `bytes` through a fresh tracker of the team size `TEAM` under the mission key
 /// `key`, returning the ticks and how many outputs differ from the recorded ones.
 fn replay<const TEAM: usize>(bytes: &[u8], key: &[u8; firetrack_core::link::KEY_LEN]) -> (usize, usize) {
-    use firetrack_core::config::Config;
     use firetrack_core::link::Key;
     use firetrack_core::record::{self, Buffers, Reader};
     use firetrack_core::tracker::Tracker;
-    let cfg = Config::default();
+    use firetrack_sim::fire::scenario::Mission;
+    let cfg = Mission::builtin("three-zones").unwrap().flight();
     let key = Key::new(key);
     let mut reader = Reader::new(bytes).unwrap();
     assert_eq!(
         reader.header.config,
         record::fingerprint(&cfg),
-        "three-zones flies the default configuration"
+        "three-zones flies its own configuration (§3.4's bank limit)"
     );
     assert!(reader.header.sealed_under(&key), "the recording names another key");
     let mut tracker =

@@ -3,7 +3,7 @@
 use clap::Subcommand;
 use clap::builder::PossibleValuesParser;
 
-use firetrack_sim::fire::scenario::Scenario;
+use firetrack_sim::fire::scenario::{Mission, Scenario};
 use firetrack_sim::sim::policy::MAX_UAVS;
 use firetrack_sim::sim::scenario_toml::{self, DEFAULT_UAVS};
 
@@ -20,15 +20,16 @@ pub enum Command {
     List,
     /// Print a built-in scenario as a scenario file (TOML) that `simulate --config` reads:
     /// fire, UAVs, a fault-free datalink, the obstacles placed on its fire, and the flight
-    /// computers' whole configuration, every value explicit.
+    /// computers' whole configuration, every value explicit; comments name the dissertation's
+    /// section each value comes from.
     #[command(after_help = SHOW_EXAMPLES)]
     Show {
         /// The scenario.
         #[arg(value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
         name: String,
-        /// UAVs in the team, 1 to 8.
-        #[arg(long, value_name = "N", default_value_t = DEFAULT_UAVS, value_parser = parse_uavs)]
-        uavs: usize,
+        /// UAVs in the team, 1 to 8 [default: the experiment's, 3 for three-zones-3uav, else 2].
+        #[arg(long, value_name = "N", value_parser = parse_uavs)]
+        uavs: Option<usize>,
     },
 }
 
@@ -51,8 +52,8 @@ pub fn run(command: Command) -> Result<(), String> {
             print_out(&text)
         }
         Command::Show { name, uavs } => {
-            let file = scenario_toml::builtin(&name, uavs)?;
-            print_out(&scenario_toml::to_toml(&file)?)
+            let uavs = uavs.or_else(|| Mission::builtin(&name).map(|m| m.team.len())).unwrap_or(DEFAULT_UAVS);
+            print_out(&scenario_toml::builtin_toml(&name, uavs)?)
         }
     }
 }

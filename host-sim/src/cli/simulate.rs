@@ -46,8 +46,10 @@ Examples:
 #[command(after_help = EXAMPLES)]
 #[command(group(ArgGroup::new("source").args(["scenario", "fire", "fronts"]).multiple(false)))]
 pub struct SimulateArgs {
-    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`) [default, with
-    /// no --fire, --fronts or --config: three-zones].
+    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`); without
+    /// --config it flies as `firetrack scenario show NAME` prints it (the experiment's team,
+    /// obstacles and flight configuration) [default, with no --fire, --fronts or --config:
+    /// three-zones].
     #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
     scenario: Option<String>,
     /// Arrival-time raster (ESRI ASCII grid) to replay; contoured every 10 s.
@@ -64,7 +66,8 @@ pub struct SimulateArgs {
     /// obstacles ahead, datalink faults, UAV failures), in place of the scenario's.
     #[arg(long, value_name = "FILE.toml")]
     faults: Option<PathBuf>,
-    /// UAVs in the team, 1 to 8 [default: the scenario file's, else 2].
+    /// UAVs in the team, 1 to 8 [default: the scenario file's, else the built-in's (3 for
+    /// three-zones-3uav), else 2].
     #[arg(long, value_name = "N", value_parser = parse_uavs)]
     uavs: Option<usize>,
     /// Last tick, s since ignition [default: the fire's horizon]. The run starts at 300 s.
@@ -193,10 +196,6 @@ impl Observer for Interruptible<'_> {
 /// written all the same: the run to where it stopped, the plots drawn until then).
 pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let wall = Instant::now();
-    let file = match &args.config {
-        Some(p) => scenario_toml::load(p)?,
-        None => ScenarioFile::default(),
-    };
     let source = if let Some(name) = &args.scenario {
         Some(Source::Builtin(name.clone()))
     } else if let Some(p) = &args.fire {
@@ -208,6 +207,13 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
         Some(Source::Builtin(DEFAULT_SCENARIO.to_owned()))
     } else {
         None
+    };
+    // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
+    // footprint and retraining times, as `scenario show` prints them).
+    let file = match (&args.config, &source) {
+        (Some(p), _) => scenario_toml::load(p)?,
+        (None, Some(Source::Builtin(name))) => scenario_toml::builtin_defaults(name)?,
+        (None, _) => ScenarioFile::default(),
     };
     let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
     let over = Overrides {

@@ -40,7 +40,8 @@ enum SweepCommand {
 
 #[derive(Args, Debug)]
 struct RunArgs {
-    /// Built-in scenario [default, without --config: three-zones].
+    /// Built-in scenario, flown without --config as `firetrack scenario show NAME` prints it
+    /// [default, without --config: three-zones].
     #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
     scenario: Option<String>,
     /// Scenario file (TOML, as `firetrack scenario show` prints); --scenario replaces its fire.

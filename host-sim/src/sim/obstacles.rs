@@ -1,7 +1,8 @@
 //! Obstacles: polygons that exist over a time window, and the built-in placement.
 //!
-//! The built-ins follow the dissertation (§3.4, §4.1.2): a triangle, a rectangle and a pentagon
-//! inside the fire zones from 6000 s to 7000 s. Each is centred on the true fire line at 6000 s:
+//! The built-ins follow the dissertation: a triangle, a rectangle and a pentagon inside the fire
+//! zones while they exist (§3.4: from 6000 s to 7000 s; §4.1.2: from 7000 s to 8000 s; each
+//! built-in scenario names its window). Each is centred on the true fire line when they appear:
 //! obstacle `k` on ring `k mod rings` (rings largest first), at the point farthest from the
 //! ring's centroid (the fire's head) when it is the first on its ring, else at the ring's point
 //! farthest from the obstacles already on it. That is where a tracking UAV flies.
@@ -13,9 +14,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::fire::Front;
 
-/// When the built-in obstacles appear, s.
+/// When the built-in obstacles appear on a replayed fire, s (§3.4's window).
 pub const BUILTIN_FROM_S: f64 = 6000.0;
-/// When they disappear, s.
+/// When they disappear on a replayed fire, s.
 pub const BUILTIN_TO_S: f64 = 7000.0;
 /// Circumradius of the built-in triangle and pentagon, m.
 pub const BUILTIN_RADIUS_M: f64 = 60.0;
@@ -92,31 +93,44 @@ impl TimedObstacle {
     }
 }
 
-fn regular(name: &str, centre: (f64, f64), sides: usize, radius_m: f64) -> TimedObstacle {
+fn regular(
+    name: &str,
+    centre: (f64, f64),
+    sides: usize,
+    radius_m: f64,
+    (from_s, to_s): (f64, f64),
+) -> TimedObstacle {
     let vertices = (0..sides)
         .map(|k| {
             let a = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::TAU / sides as f64;
             [round_dm(centre.0 + radius_m * a.cos()), round_dm(centre.1 + radius_m * a.sin())]
         })
         .collect();
-    TimedObstacle { name: name.to_owned(), vertices, from_s: BUILTIN_FROM_S, to_s: BUILTIN_TO_S }
+    TimedObstacle { name: name.to_owned(), vertices, from_s, to_s }
 }
 
-fn rectangle(centre: (f64, f64)) -> TimedObstacle {
+fn rectangle(centre: (f64, f64), (from_s, to_s): (f64, f64)) -> TimedObstacle {
     let (hw, hh) = (0.5 * BUILTIN_RECTANGLE_M.0, 0.5 * BUILTIN_RECTANGLE_M.1);
     let (x, y) = centre;
     let vertices = [[x - hw, y - hh], [x + hw, y - hh], [x + hw, y + hh], [x - hw, y + hh]]
         .map(|[a, b]| [round_dm(a), round_dm(b)])
         .to_vec();
-    TimedObstacle { name: "rectangle".to_owned(), vertices, from_s: BUILTIN_FROM_S, to_s: BUILTIN_TO_S }
+    TimedObstacle { name: "rectangle".to_owned(), vertices, from_s, to_s }
 }
 
 fn round_dm(v: f64) -> f64 {
     (v * 10.0).round() / 10.0
 }
 
-/// The built-in obstacles on `front` (the true front at [`BUILTIN_FROM_S`]); none without rings.
+/// The built-in obstacles on `front` (the true front at [`BUILTIN_FROM_S`]), from
+/// [`BUILTIN_FROM_S`] to [`BUILTIN_TO_S`]; none without rings.
 pub fn builtin(front: &Front) -> Vec<TimedObstacle> {
+    builtin_between(front, (BUILTIN_FROM_S, BUILTIN_TO_S))
+}
+
+/// The built-in obstacles on `front` (the true front when they appear), existing over
+/// `window` (from, to), s; none without rings.
+pub fn builtin_between(front: &Front, window: (f64, f64)) -> Vec<TimedObstacle> {
     let rings: Vec<&crate::fire::Ring> = front.rings.iter().filter(|r| r.len() >= 3).collect();
     if rings.is_empty() {
         return Vec::new();
@@ -134,9 +148,9 @@ pub fn builtin(front: &Front) -> Vec<TimedObstacle> {
         let Some(&at) = ring.points_m.iter().max_by(|a, b| score(a).total_cmp(&score(b))) else { continue };
         placed[r].push(at);
         out.push(match k {
-            0 => regular("triangle", at, 3, BUILTIN_RADIUS_M),
-            1 => rectangle(at),
-            _ => regular("pentagon", at, 5, BUILTIN_RADIUS_M),
+            0 => regular("triangle", at, 3, BUILTIN_RADIUS_M, window),
+            1 => rectangle(at, window),
+            _ => regular("pentagon", at, 5, BUILTIN_RADIUS_M, window),
         });
     }
     out
@@ -180,10 +194,10 @@ mod tests {
 
     #[test]
     fn bad_obstacles_are_named() {
-        let mut o = regular("t", (0.0, 0.0), 3, 10.0);
+        let mut o = regular("t", (0.0, 0.0), 3, 10.0, (BUILTIN_FROM_S, BUILTIN_TO_S));
         o.vertices.truncate(2);
         assert!(o.validate().unwrap_err().contains("2 vertices"));
-        let mut o = regular("t", (0.0, 0.0), 3, 10.0);
+        let mut o = regular("t", (0.0, 0.0), 3, 10.0, (BUILTIN_FROM_S, BUILTIN_TO_S));
         o.to_s = o.from_s;
         assert!(o.validate().is_err());
     }

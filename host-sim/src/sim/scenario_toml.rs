@@ -45,7 +45,10 @@
 //! ```
 //!
 //! Every field may be left out: it takes its default (the fire then comes from the command
-//! line, the UAVs from the starting-state rule, the obstacles from the built-in placement).
+//! line; the UAVs and the obstacles from the built-in scenario whose fire it is, its team and
+//! its obstacles' window, or on a replayed fire from §3.4's; `[flight]` from `firetrack config
+//! defaults`, which is not every built-in's own: `scenario show` writes that out, and
+//! `simulate --scenario NAME` without a file flies it).
 //! An unknown field is an error naming it and its line; an impossible value is an error naming
 //! the file and the field (`flight.cost.alpha`, `uav[2].speed_m_s`). Relative paths are read
 //! from the scenario file's directory.
@@ -69,7 +72,7 @@ use super::obstacles::{self, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
 use super::{DEFAULT_START_S, Setup, Starts, UavSetup, default_start};
-use crate::fire::scenario::Scenario;
+use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{asc, fronts};
 
 /// The seed of a run that names none.
@@ -266,19 +269,20 @@ fn flight_error(path: &Path, e: &firetrack_core::config::Error) -> String {
 }
 
 /// The built-in scenario `name` as a file: every value explicit, the UAVs of a team of `uavs`,
-/// the obstacles placed on its fire (which is generated for that).
+/// the obstacles placed on its fire (which is generated for that), the experiment's own flight
+/// configuration ([`Mission::flight`]).
 ///
 /// # Errors
 /// A message for an unknown name.
 pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
     let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
+    let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
     let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
     let mut truth = Truth::from_raster(&raster, DEFAULT_FRAME_INTERVAL_S, Some(scenario.horizon_s))?;
-    let flight = Config::default();
-    let starts = Starts::for_scenario(name);
+    let flight = mission.flight();
     let uav = (0..uavs)
         .map(|k| {
-            let s = default_start(starts, k, uavs, flight.map.width_m, flight.map.height_m);
+            let s = start_of(Some(&mission), k, uavs, &flight);
             UavTable {
                 x_m: Some(f64::from(s.position.x)),
                 y_m: Some(f64::from(s.position.y)),
@@ -289,6 +293,7 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
             }
         })
         .collect();
+    let window = mission.obstacles_s;
     Ok(ScenarioFile {
         name: Some(name.to_owned()),
         seed: Some(DEFAULT_SEED),
@@ -300,9 +305,189 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
         datalink: None,
         faults: Faults { datalink: Some(LinkConfig::default()), ..Faults::default() },
         uav,
-        obstacles: Some(obstacles::builtin(&truth.front_at(obstacles::BUILTIN_FROM_S))),
+        obstacles: Some(obstacles::builtin_between(&truth.front_at(window.0), window)),
         flight,
     })
+}
+
+/// What `--scenario NAME` flies without a scenario file: the built-in's flight configuration;
+/// its team, obstacles and times are filled in by [`resolve`] (the same as [`builtin`] gives).
+///
+/// # Errors
+/// A message for an unknown name.
+pub fn builtin_defaults(name: &str) -> Result<ScenarioFile, String> {
+    let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
+    Ok(ScenarioFile { flight: mission.flight(), ..ScenarioFile::default() })
+}
+
+/// UAV `k`'s start in a team of `n`: a built-in's ([`Mission::start`]), else (a replayed fire,
+/// or a team of more than 3) the starting-state rule's, §3.4's ([`default_start`]).
+fn start_of(mission: Option<&Mission>, k: usize, n: usize, flight: &Config) -> State {
+    match mission.and_then(|m| m.start(k, n)) {
+        Some(u) => {
+            State { position: Vec2::new(u.x_m, u.y_m), speed_m_s: u.speed_m_s, heading_rad: u.heading_rad }
+        }
+        None => default_start(Starts::Chapter3, k, n, flight.map.width_m, flight.map.height_m),
+    }
+}
+
+/// The built-in scenario `name` as `firetrack scenario show` prints it: [`builtin`] as TOML,
+/// each value the dissertation gives under a comment naming its section and quoting it.
+///
+/// # Errors
+/// A message for an unknown name.
+pub fn builtin_toml(name: &str, uavs: usize) -> Result<String, String> {
+    let file = builtin(name, uavs)?;
+    let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
+    let mut notes: Vec<(String, String)> = vec![
+        (
+            "start_s".into(),
+            "§3.4: \"assume the first 300 seconds (5 minutes) fire data is obtained to train the first \
+             network\" (§4.1.1: \"the first training starts with 300s\")"
+                .into(),
+        ),
+        ("end_s".into(), mission.horizon_source.into()),
+        ("fire.builtin".into(), mission.fire_source.into()),
+        ("flight.uav.limits.speed_min_m_s".into(), mission.limits_source.into()),
+        ("flight.uav.limits.bank_max_rad".into(), mission.bank_source.into()),
+        ("flight.camera".into(), mission.footprint_source.into()),
+        (
+            "flight.map.width_m".into(),
+            "§3.4: \"the wildland is supposed to be a 200 by 200 cellular place with each cellular has an \
+             area of 30 meter by 30 meter\""
+                .into(),
+        ),
+        (
+            "flight.map.zone_distance_m".into(),
+            "§3.4: \"The fire zones sorting distance D_f is 500 meters.\"".into(),
+        ),
+        ("flight.predictor.retrain_at_s".into(), mission.retrain_source.into()),
+        (
+            "flight.reduce.trigger_points".into(),
+            "§5.3: \"the condition is set to be when the number of firing points greater than 300\"".into(),
+        ),
+        (
+            "flight.cost.alpha".into(),
+            "§3.4: \"The Q-function learning rate [...] is defined as alpha=0.9. The negative constant for \
+             observable fire points in (35) is -c=-1. The constant in the coefficient term for unobservable \
+             fire points in (36) is omega=0.8.\""
+                .into(),
+        ),
+        (
+            "flight.cost.safe_distance_m".into(),
+            "§3.4: \"The collision avoidance safe distance d_s for in (40) is set to be 200 meters.\"".into(),
+        ),
+        (
+            "flight.cost.collision_weight".into(),
+            "§3.4: \"The adjustable constant for UAV collision avoidance penalty term in (41) is mu=10.\""
+                .into(),
+        ),
+        (
+            "flight.cost.obstacle_weight".into(),
+            "§3.4: \"The constant for obstacle avoidance in (42) is -lambda=-50.\"".into(),
+        ),
+        (
+            "flight.reflex".into(),
+            "§3.4: \"1) gives an acceleration -5 m/s^2 to UAVs, 2) if the obstacle is on the left-hand side \
+             of the FOV, gives a bank angle pi/4, or if the obstacle is on the right-hand side of FOV, gives \
+             a bank angle -pi/4\" (within the bank limit)"
+                .into(),
+        ),
+    ];
+    for k in 0..uavs {
+        let note = match mission.start(k, uavs) {
+            Some(u) if k < mission.team.len() => u.source.to_owned(),
+            Some(u) => format!("the third UAV, added: the dissertation's only one, {}", u.source),
+            None => format!(
+                "firetrack's rule for a team of {uavs} (the dissertation flies at most 3): evenly on a circle \
+                 about the map's centre, heading along it, at 16 m/s"
+            ),
+        };
+        notes.push((format!("uav[{}]", k + 1), note));
+    }
+    let placed = "placed on the true fire line when they appear (firetrack's rule: the dissertation gives \
+                  no positions or sizes)";
+    for k in 0..file.obstacles.as_ref().map_or(0, Vec::len) {
+        notes.push((format!("obstacles[{}]", k + 1), format!("{}; {placed}", mission.obstacles_source)));
+    }
+    let header = format!(
+        "The dissertation's experiment: {}.\nTeam: {}.\nEach value it gives is under a comment naming its section; \
+         the others are `firetrack config defaults`.",
+        mission.experiment, mission.team_note
+    );
+    Ok(annotate(&to_toml(&file)?, &header, &notes))
+}
+
+/// `text` (as [`to_toml`] writes it) with `header` after its first comment lines and each
+/// note's comment above the line of its path: `end_s`, `fire.builtin`, `uav[2]` (the second
+/// `[[uav]]`), `flight.camera` (a table's header), `flight.uav.limits.bank_max_rad`.
+fn annotate(text: &str, header: &str, notes: &[(String, String)]) -> String {
+    let comment = |out: &mut String, note: &str| {
+        for line in wrap(note, 96) {
+            out.push_str("# ");
+            out.push_str(&line);
+            out.push('\n');
+        }
+    };
+    let mut out = String::with_capacity(text.len() * 2);
+    let mut table = String::new();
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    let mut in_head = true;
+    for line in text.lines() {
+        if in_head && !line.starts_with('#') {
+            in_head = false;
+            comment(&mut out, header);
+        }
+        let path = if let Some(name) = line.strip_prefix("[[").and_then(|l| l.strip_suffix("]]")) {
+            let n = match counts.iter_mut().find(|(t, _)| t == name) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n
+                }
+                None => {
+                    counts.push((name.to_owned(), 1));
+                    1
+                }
+            };
+            table = format!("{name}[{n}]");
+            Some(table.clone())
+        } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            table = name.to_owned();
+            Some(table.clone())
+        } else if let Some((key, _)) = line.split_once(" = ") {
+            Some(if table.is_empty() { key.to_owned() } else { format!("{table}.{key}") })
+        } else {
+            None
+        };
+        if let Some(path) = path {
+            for (_, note) in notes.iter().filter(|(p, _)| *p == path) {
+                comment(&mut out, note);
+            }
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// `text`'s lines, each broken at spaces into lines of at most `width` characters (a longer
+/// word stays whole).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    for para in text.lines() {
+        let mut line = String::new();
+        for word in para.split_whitespace() {
+            if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+                lines.push(std::mem::take(&mut line));
+            }
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(word);
+        }
+        lines.push(line);
+    }
+    lines
 }
 
 /// A heading as the shortest `f64` that reads back as the same `f32` (π/10 as 0.31415927,
@@ -404,7 +589,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     }
 
     let started = Instant::now();
-    let (truth, name, starts) = load_fire(&source, fire.frame_interval_s)?;
+    let (truth, name, mission) = load_fire(&source, fire.frame_interval_s)?;
     let fire_s = started.elapsed().as_secs_f64();
     let mut truth = truth;
     let name = file.name.clone().unwrap_or(name);
@@ -440,7 +625,8 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
     }
 
-    let n = over.uavs.unwrap_or(if file.uav.is_empty() { DEFAULT_UAVS } else { file.uav.len() });
+    let own_team = mission.as_ref().map_or(DEFAULT_UAVS, |m| m.team.len());
+    let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
     if n == 0 || n > MAX_UAVS {
         let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
         return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
@@ -451,7 +637,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     let limits = flight.uav.limits;
     let mut uavs = Vec::with_capacity(n);
     for k in 0..n {
-        let d = default_start(starts, k, n, flight.map.width_m, flight.map.height_m);
+        let d = start_of(mission.as_ref(), k, n, &flight);
         let t = file.uav.get(k).copied().unwrap_or_default();
         let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
             match v {
@@ -502,10 +688,16 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
             }
             list.clone()
         }
-        None if truth.horizon_s() >= obstacles::BUILTIN_FROM_S => {
-            obstacles::builtin(&truth.front_at(obstacles::BUILTIN_FROM_S))
+        None => {
+            let window = mission
+                .as_ref()
+                .map_or((obstacles::BUILTIN_FROM_S, obstacles::BUILTIN_TO_S), |m| m.obstacles_s);
+            if truth.horizon_s() >= window.0 {
+                obstacles::builtin_between(&truth.front_at(window.0), window)
+            } else {
+                Vec::new()
+            }
         }
-        None => Vec::new(),
     };
 
     let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
@@ -527,15 +719,16 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     Ok(Resolved { setup, truth, fire_s })
 }
 
-/// Loads the fire: the truth, a name for the run, and the starting-state rule.
-fn load_fire(source: &Source, frame_interval_s: f64) -> Result<(Truth, String, Starts), String> {
+/// Loads the fire: the truth, a name for the run, and a built-in's mission (its team and
+/// obstacles; none for a replayed fire).
+fn load_fire(source: &Source, frame_interval_s: f64) -> Result<(Truth, String, Option<Mission>), String> {
     match source {
         Source::Builtin(name) => {
             let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
             let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
             let truth = Truth::from_raster(&raster, frame_interval_s, Some(scenario.horizon_s))
                 .map_err(|e| format!("scenario {name}: {e}"))?;
-            Ok((truth, name.clone(), Starts::for_scenario(name)))
+            Ok((truth, name.clone(), Mission::builtin(name)))
         }
         Source::Asc(path) => {
             let raster = asc::read_path(path).map_err(|e| e.to_string())?;
@@ -544,12 +737,12 @@ fn load_fire(source: &Source, frame_interval_s: f64) -> Result<(Truth, String, S
             }
             let truth = Truth::from_raster(&raster, frame_interval_s, None)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
-            Ok((truth, stem(path), Starts::Chapter3))
+            Ok((truth, stem(path), None))
         }
         Source::Fronts(path) => {
             let list = fronts::read_path(path).map_err(|e| e.to_string())?;
             let truth = Truth::from_fronts(list).map_err(|e| format!("{}: {e}", path.display()))?;
-            Ok((truth, stem(path), Starts::Chapter3))
+            Ok((truth, stem(path), None))
         }
     }
 }
@@ -562,6 +755,8 @@ fn stem(path: &Path) -> String {
 
 #[cfg(test)]
 mod tests {
+    use firetrack_core::camera::FootprintSpec;
+
     use super::*;
 
     #[test]
@@ -574,6 +769,174 @@ mod tests {
         let back = parse(&text, Path::new("s.toml")).unwrap();
         assert_eq!(back, file);
         assert_eq!(back.obstacles.as_ref().map(Vec::len), Some(3));
+    }
+
+    /// What `scenario show NAME` prints reads back as the built-in, and flies as `--scenario NAME`
+    /// does without a file: the same run, value for value.
+    #[test]
+    fn every_builtin_as_shown_reads_back_and_flies_as_the_builtin() {
+        for name in Scenario::names() {
+            let own = Mission::builtin(name).unwrap().team.len();
+            for uavs in [own, 3, 4] {
+                let file = builtin(name, uavs).unwrap();
+                let text = builtin_toml(name, uavs).unwrap();
+                assert!(text.starts_with(&format!("# firetrack scenario `{name}`")), "{text}");
+                let back = parse(&text, Path::new("s.toml")).unwrap();
+                assert_eq!(back, file, "{name}, {uavs} UAVs");
+                if uavs != own {
+                    continue;
+                }
+                let over =
+                    Overrides { source: Some(Source::Builtin((*name).to_owned())), ..Overrides::default() };
+                let shown = resolve(&back, Some(Path::new("s.toml")), &Overrides::default()).unwrap().setup;
+                let flown = resolve(&builtin_defaults(name).unwrap(), None, &over).unwrap().setup;
+                assert_eq!(shown, flown, "{name}");
+                let more = Overrides { uavs: Some(3), ..over };
+                let flown = resolve(&builtin_defaults(name).unwrap(), None, &more).unwrap().setup;
+                let starts =
+                    |f: &ScenarioFile| f.uav.iter().map(|u| (u.x_m, u.y_m, u.speed_m_s)).collect::<Vec<_>>();
+                let resolved: Vec<_> = flown
+                    .uavs
+                    .iter()
+                    .map(|u| {
+                        let p = u.start.position;
+                        (Some(f64::from(p.x)), Some(f64::from(p.y)), Some(f64::from(u.start.speed_m_s)))
+                    })
+                    .collect();
+                assert_eq!(resolved, starts(&builtin(name, 3).unwrap()), "{name} with --uavs 3");
+            }
+        }
+    }
+
+    /// The comment lines right above the first line that starts with `line` in `text`.
+    fn comment_above<'a>(text: &'a str, line: &str) -> Vec<&'a str> {
+        let lines: Vec<&str> = text.lines().collect();
+        let at =
+            lines.iter().position(|l| l.starts_with(line)).unwrap_or_else(|| panic!("no `{line}`:\n{text}"));
+        let mut above: Vec<&str> =
+            lines[..at].iter().rev().take_while(|l| l.starts_with('#')).copied().collect();
+        above.reverse();
+        above
+    }
+
+    #[test]
+    fn every_builtin_names_the_section_of_its_values() {
+        for name in Scenario::names() {
+            for uavs in 1..=3 {
+                let text = builtin_toml(name, uavs).unwrap();
+                let head: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+                assert!(
+                    head.iter()
+                        .any(|l| l.starts_with("# The dissertation's experiment: §") && l.contains("Figure")),
+                    "{name}: no experiment in the header:\n{}",
+                    head.join("\n")
+                );
+                for line in
+                    ["bank_max_rad = ", "end_s = ", "builtin = ", "retrain_at_s = ", "[flight.camera]"]
+                {
+                    let above = comment_above(&text, line);
+                    assert!(
+                        above.first().is_some_and(|l| l.starts_with("# §") || l.contains(" §")),
+                        "{name}: {line}: {above:?}"
+                    );
+                }
+                // Each [[uav]] and [[obstacles]] entry under its own section.
+                for table in ["[[uav]]", "[[obstacles]]"] {
+                    let entries: Vec<&str> = text.split(&format!("\n{table}\n")).collect();
+                    assert!(entries.len() > 1, "{name}: no {table}");
+                    for before in &entries[..entries.len() - 1] {
+                        let comment: Vec<&str> =
+                            before.lines().rev().take_while(|l| l.starts_with('#')).collect();
+                        assert!(
+                            comment.iter().any(|l| l.contains('§')),
+                            "{name}, {uavs} UAVs: {table} {comment:?}"
+                        );
+                    }
+                }
+            }
+        }
+        let text = builtin_toml("three-zones", 2).unwrap();
+        assert_eq!(
+            comment_above(&text, "bank_max_rad = "),
+            ["# §3.4: \"the bank angle of is set to be [-pi/3, pi/3]\""]
+        );
+    }
+
+    /// The dissertation's values, pinned: a change to any of them fails here.
+    #[test]
+    fn builtins_fly_the_dissertations_values() {
+        use std::f32::consts::{FRAC_PI_3, PI};
+        type Start = (f32, f32, f32, f32);
+        /// Name, bank limit, footprint, obstacle window, retraining times, end.
+        type Want<'a> = (&'a str, f32, FootprintSpec, (f64, f64), &'a [u32], f64);
+        let starts = |name: &str, uavs: usize| -> Vec<Start> {
+            let file = builtin(name, uavs).unwrap();
+            file.uav
+                .iter()
+                .map(|u| {
+                    let f = |v: Option<f64>| v.unwrap() as f32;
+                    (f(u.x_m), f(u.y_m), f(u.speed_m_s), f(u.heading_rad))
+                })
+                .collect()
+        };
+        let third = (2000.0, 1500.0, 14.0, -PI / 10.0);
+        // §3.4: two UAVs, bank ±π/3, obstacles 6000–7000 s; with --uavs 3, §5.6's third UAV.
+        let three = [(4000.0, 5000.0, 18.0, PI / 10.0), (5500.0, 2000.0, 16.0, PI / 12.0)];
+        assert_eq!(starts("three-zones", 2), three);
+        assert_eq!(starts("three-zones", 3), [three[0], three[1], third]);
+        // §5.6: three UAVs, bank ±π/12.
+        let five_six = [(2000.0, 5000.0, 18.0, PI / 10.0), (5500.0, 2000.0, 16.0, PI / 6.0), third];
+        assert_eq!(starts("three-zones-3uav", 3), five_six);
+        // §4.1.2, §4.2.2, §4.3.2: speeds 18, 16 m/s, headings π/12, π/6.
+        let ch4 = |a: (f32, f32), b: (f32, f32)| [(a.0, a.1, 18.0, PI / 12.0), (b.0, b.1, 16.0, PI / 6.0)];
+        assert_eq!(starts("two-zones-original", 2), ch4((2000.0, 5000.0), (5500.0, 2000.0)));
+        assert_eq!(starts("two-zones-slow", 2), ch4((3500.0, 2000.0), (5500.0, 3500.0)));
+        assert_eq!(starts("two-zones-fast", 2), ch4((3500.0, 2000.0), (5000.0, 3000.0)));
+        assert_eq!(starts("two-zones-fast-high", 2), ch4((3500.0, 2000.0), (5000.0, 3000.0)));
+
+        let dissertation = FootprintSpec::Extents { along_track_m: 172.5273, across_track_m: 363.3973 };
+        let three_zones_retrain = [300, 1000, 2000, 6000, 10_000, 12_000, 16_000];
+        let fast_retrain = [300, 600, 1000, 1900, 2700, 3500, 4700, 6000, 7100, 12_000];
+        let (slow_retrain, original_retrain) = ([300, 1000, 2000, 12_000], [300, 1000, 2000, 3500]);
+        let high = FootprintSpec::Extents { along_track_m: 340.0, across_track_m: 716.148 };
+        let want: [Want; 6] = [
+            ("three-zones", FRAC_PI_3, dissertation, (6000.0, 7000.0), &three_zones_retrain, 18_000.0),
+            ("three-zones-3uav", PI / 12.0, dissertation, (6000.0, 7000.0), &three_zones_retrain, 18_000.0),
+            ("two-zones-slow", PI / 12.0, dissertation, (7000.0, 8000.0), &slow_retrain, 14_400.0),
+            ("two-zones-original", PI / 12.0, dissertation, (7000.0, 8000.0), &original_retrain, 14_400.0),
+            ("two-zones-fast", PI / 12.0, dissertation, (7000.0, 8000.0), &fast_retrain, 14_400.0),
+            ("two-zones-fast-high", PI / 12.0, high, (7000.0, 8000.0), &fast_retrain, 14_400.0),
+        ];
+        assert_eq!(want.map(|w| w.0), *Scenario::names());
+        for (name, bank, camera, window, retrain, end_s) in want {
+            let file = builtin(name, 2).unwrap();
+            let limits = file.flight.uav.limits;
+            assert_eq!(limits.bank_max_rad, bank, "{name}");
+            assert_eq!(
+                (limits.speed_min_m_s, limits.speed_max_m_s, limits.accel_min_m_s2, limits.accel_max_m_s2),
+                (11.0, 26.0, -5.0, 5.0),
+                "{name}"
+            );
+            assert_eq!(file.flight.camera, camera, "{name}");
+            assert_eq!(file.flight.predictor.retrain_at_s[..], *retrain, "{name}");
+            assert_eq!((file.start_s, file.end_s), (Some(300.0), Some(end_s)), "{name}");
+            let obstacles = file.obstacles.unwrap();
+            let shapes: Vec<(&str, usize, f64, f64)> =
+                obstacles.iter().map(|o| (o.name.as_str(), o.vertices.len(), o.from_s, o.to_s)).collect();
+            let (from, to) = window;
+            assert_eq!(
+                shapes,
+                [("triangle", 3, from, to), ("rectangle", 4, from, to), ("pentagon", 5, from, to)],
+                "{name}"
+            );
+            // Everything else is the dissertation's §3.4 defaults.
+            let mut rest = file.flight.clone();
+            rest.uav.limits.bank_max_rad = PI / 12.0;
+            rest.camera = FootprintSpec::default();
+            rest.predictor.retrain_at_s = Config::default().predictor.retrain_at_s;
+            assert_eq!(rest, Config::default(), "{name}");
+        }
+        assert_eq!(FootprintSpec::default(), dissertation);
     }
 
     /// Found by fuzzing (`scenario_toml`): a name with a line break broke out of the heading

@@ -636,10 +636,11 @@ fn freshness_plot(
     lines::lines(&series, &options).map_err(|e| format!("sweep plot: {e}"))
 }
 
-/// The plan's scenario from `--scenario NAME` or `--config FILE`.
+/// The plan's scenario from `--scenario NAME` (flown as the built-in is,
+/// [`scenario_toml::builtin_defaults`]) or `--config FILE`.
 ///
 /// # Errors
-/// The scenario file's message.
+/// The scenario file's message, or an unknown name's.
 pub fn scenario(
     name: Option<&str>,
     config: Option<&Path>,
@@ -649,7 +650,9 @@ pub fn scenario(
             let file = scenario_toml::load(path)?;
             Ok((file, Some(path.to_path_buf()), name.map(|n| Source::Builtin(n.to_owned()))))
         }
-        (Some(n), None) => Ok((ScenarioFile::default(), None, Some(Source::Builtin(n.to_owned())))),
-        (None, None) => Ok((ScenarioFile::default(), None, Some(Source::Builtin("three-zones".to_owned())))),
+        (_, None) => {
+            let n = name.unwrap_or("three-zones");
+            Ok((scenario_toml::builtin_defaults(n)?, None, Some(Source::Builtin(n.to_owned()))))
+        }
     }
 }
