@@ -117,43 +117,21 @@ impl Setup {
     }
 }
 
-/// Which of the dissertation's experiments the starting states follow.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Starts {
-    /// §3.4 (three zones): (4000, 5000), (5500, 2000) m at 18, 16 m/s, heading π/10, π/12.
-    Chapter3,
-    /// §4.1.2 (two zones): (2000, 5000), (5500, 2000) m at 18, 16 m/s, heading π/12, π/6.
-    Chapter4,
-}
-
-impl Starts {
-    /// The starts for a built-in scenario's name (`two-zones-*`: chapter 4), else chapter 3.
-    pub fn for_scenario(name: &str) -> Self {
-        if name.starts_with("two-zones") { Self::Chapter4 } else { Self::Chapter3 }
-    }
-}
-
 /// The starting state of UAV `k` of a team of `n`.
 ///
-/// Teams of 1 to 3 take the dissertation's starts ([`Starts`]); a third UAV starts at
-/// (2000, 1500) m at 14 m/s heading −π/10 (the dissertation's third UAV). Larger teams start
+/// Teams of 1 to 3 take §3.4's starts, (4000, 5000) and (5500, 2000) m at 18 and 16 m/s,
+/// heading π/10 and π/12, and §5.6's third UAV at (2000, 1500) m at 14 m/s heading −π/10
+/// (each built-in scenario names its own). Larger teams start
 /// evenly on a circle of 2500 m (at most 45 % of the shorter map side) about the centre of the
 /// `width × height` map, the first due east, counter-clockwise, each heading along the circle
 /// (counter-clockwise), at 16 m/s.
-pub fn default_start(starts: Starts, k: usize, n: usize, width_m: f32, height_m: f32) -> State {
+pub fn default_start(k: usize, n: usize, width_m: f32, height_m: f32) -> State {
     use std::f32::consts::PI;
-    let table: [(f32, f32, f32, f32); 3] = match starts {
-        Starts::Chapter3 => [
-            (4000.0, 5000.0, 18.0, PI / 10.0),
-            (5500.0, 2000.0, 16.0, PI / 12.0),
-            (2000.0, 1500.0, 14.0, -PI / 10.0),
-        ],
-        Starts::Chapter4 => [
-            (2000.0, 5000.0, 18.0, PI / 12.0),
-            (5500.0, 2000.0, 16.0, PI / 6.0),
-            (2000.0, 1500.0, 14.0, -PI / 10.0),
-        ],
-    };
+    let table: [(f32, f32, f32, f32); 3] = [
+        (4000.0, 5000.0, 18.0, PI / 10.0),
+        (5500.0, 2000.0, 16.0, PI / 12.0),
+        (2000.0, 1500.0, 14.0, -PI / 10.0),
+    ];
     if n <= table.len()
         && let Some(&(x, y, v, th)) = table.get(k)
     {

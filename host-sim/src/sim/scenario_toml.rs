@@ -71,7 +71,7 @@ use super::faults::Faults;
 use super::obstacles::{self, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
-use super::{DEFAULT_START_S, Setup, Starts, UavSetup, default_start};
+use super::{DEFAULT_START_S, Setup, UavSetup, default_start};
 use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{asc, fronts};
 
@@ -327,7 +327,7 @@ fn start_of(mission: Option<&Mission>, k: usize, n: usize, flight: &Config) -> S
         Some(u) => {
             State { position: Vec2::new(u.x_m, u.y_m), speed_m_s: u.speed_m_s, heading_rad: u.heading_rad }
         }
-        None => default_start(Starts::Chapter3, k, n, flight.map.width_m, flight.map.height_m),
+        None => default_start(k, n, flight.map.width_m, flight.map.height_m),
     }
 }
 
