@@ -31,7 +31,9 @@
 //!   line's point nearest that centre. The literal form (`staleness = literal`) keeps
 //!   `−c/√(r² + ε²)` for targets in view (ε keeps it finite at r = 0).
 //! - **Collision** (eq 41–42): `μ·min(0, d − d_s − margin)²` *added* (the printed minus would
-//!   reward collisions), against each teammate's broadcast plan at the same stage; the margin
+//!   reward collisions), against each teammate's broadcast plan at each stage and half-way
+//!   through each step (both moving straight between stages), so no pass falls between two
+//!   stages unseen; the margin
 //!   (`cost.separation_margin_m`) keeps the *flown* separation above d_s.
 //! - **Obstacles** (eq 43): `λ·max(0, d₀ − d_signed)²` from each remembered polygon's signed
 //!   distance (negative inside): bounded below by 0 and growing into the polygon, plus a
@@ -499,7 +501,8 @@ impl Terms {
     }
 
     /// Cost of being at `p` at stage `j` (1-based), and its gradient with respect to `p`,
-    /// but for the obstacle terms, which depend on the step ([`obstacle_step`](Self::obstacle_step)).
+    /// but for the obstacle and collision terms, which depend on the step
+    /// ([`obstacle_step`](Self::obstacle_step), [`collision_step`](Self::collision_step)).
     /// Work depends only on the table sizes.
     pub fn stage(&self, p: Vec2, j: usize) -> (f32, Vec2) {
         self.evaluate::<true>(p, j)
@@ -574,8 +577,6 @@ impl Terms {
                 add(reward, reward_grad);
             }
         }
-        let (c, g) = self.collision(p, j);
-        add(c, g);
         (cost, grad)
     }
 
@@ -682,28 +683,51 @@ impl Terms {
         (value, grad)
     }
 
-    /// Eq 41–42 with the sign that penalises: `μ·min(0, d − d_s)²`.
-    fn collision(&self, p: Vec2, j: usize) -> (f32, Vec2) {
-        let (mut value, mut grad) = (0.0f32, Vec2::ZERO);
-        let stage = j.saturating_sub(1).min(MAX_HORIZON - 1);
-        let mut charge = |q: Vec2| {
+    /// Whether any teammate's plan is known (else [`collision_step`](Self::collision_step)
+    /// is 0).
+    pub fn has_teammates(&self) -> bool {
+        self.mates_len > 0
+    }
+
+    /// Eq 41–42 with the sign that penalises, `μ·min(0, d − d_s)²`, for step `j` (1-based) of
+    /// the plan, from `from` to `to`, charged at the step's end and again at its midpoint
+    /// against each teammate's plan there (both moving straight between their stage positions;
+    /// the teammate static over the first step, where its position before stage 1 is not
+    /// known). The cost and its gradients with respect to `from` and `to`.
+    ///
+    /// Charged at the stage positions only, two UAVs closing head-on at 26 m/s each are 52 m
+    /// apart from one stage to the next: a plan could pass a teammate between two stages, and
+    /// one that dashed through at full speed spent fewer stages inside `d_s` than one that
+    /// turned away (8 UAVs on `three-zones`, seed 2: 64 m). With the midpoint, the closest
+    /// approach of such a pass is at most 13 m along the track from a charged point.
+    pub fn collision_step(&self, from: Vec2, to: Vec2, j: usize) -> (f32, Vec2, Vec2) {
+        let (mut value, mut g_from, mut g_to) = (0.0f32, Vec2::ZERO, Vec2::ZERO);
+        let end = j.saturating_sub(1).min(MAX_HORIZON - 1);
+        let start = end.saturating_sub(1);
+        let k = self.collision_weight;
+        let mid = (from + to) * 0.5;
+        // The penalty at `p` against `q` and its gradient with respect to `p`.
+        let charge = |p: Vec2, q: Vec2| {
             let dq = p - q;
             let d = dq.norm();
             let short = (d - self.safe_distance_m).min(0.0);
-            let k = self.collision_weight;
-            value += k * short * short;
-            if d > 0.0 {
-                grad = grad + dq * (2.0 * k * short / d);
-            }
+            let g = if d > 0.0 { dq * (2.0 * k * short / d) } else { Vec2::ZERO };
+            (k * short * short, g)
         };
         for (plan, shift) in self.mates.iter().zip(&self.mates_shift).take(self.mates_len) {
-            let q = plan.get(stage).copied().unwrap_or_default();
-            charge(q);
-            if self.give_way {
-                charge(q + *shift);
+            let q_to = plan.get(end).copied().unwrap_or_default();
+            let q_from = if j > 1 { plan.get(start).copied().unwrap_or(q_to) } else { q_to };
+            let q_mid = (q_from + q_to) * 0.5;
+            let shifts = [Vec2::ZERO, *shift];
+            for s in shifts.iter().take(if self.give_way { 2 } else { 1 }) {
+                let (c_end, g_end) = charge(to, q_to + *s);
+                let (c_mid, g_mid) = charge(mid, q_mid + *s);
+                value += c_end + c_mid;
+                g_from = g_from + g_mid * 0.5;
+                g_to = g_to + g_end + g_mid * 0.5;
             }
         }
-        (value, grad)
+        (value, g_from, g_to)
     }
 
     fn obstacle(&self, p: Vec2) -> (f32, Vec2) {
@@ -1161,6 +1185,60 @@ mod tests {
         );
         for p in [Vec2::new(20.0, 30.0), Vec2::new(0.0, 0.0)] {
             assert_eq!(with.stage_cost(p, 1), without.stage_cost(p, 1));
+        }
+    }
+
+    /// Two UAVs passing head-on 40 m abreast half-way through a step (65.6 m apart at the
+    /// stage positions either side) are charged for 40 m; the step's gradients against
+    /// central differences of its value.
+    #[test]
+    fn collision_is_charged_half_way_through_a_step() {
+        let state = crate::uav::State { position: Vec2::ZERO, speed_m_s: 26.0, heading_rad: 0.0 };
+        let view = crate::camera::FootprintSpec::DISSERTATION.footprint().unwrap().at(&state);
+        // The teammate flies west along y = 40 m, 52 m per stage: stages 3 and 4 (indices 2
+        // and 3) at x = 52 and 0 m.
+        let mut plan = [Vec2::ZERO; MAX_HORIZON];
+        for (j, q) in plan.iter_mut().enumerate() {
+            *q = Vec2::new(156.0 - 52.0 * j as f32, 40.0);
+        }
+        let targets = [t(0.0, 1000.0, 0), t(100.0, 1000.0, 0), t(50.0, 1080.0, 0)];
+        let mates = [Teammate { plan, len: MAX_HORIZON as u8 }];
+        let scene = Scene {
+            view: &view,
+            position: state.position,
+            reach_m: 260.0,
+            targets: &targets,
+            zone_weight: &[],
+            teammates: &mates,
+            obstacles: &[],
+            objective: Objective::Track,
+        };
+        let cfg = CostConfig { give_way_offset_m: 0.0, ..CostConfig::default() };
+        let terms = Terms::prepare(&cfg, &scene).unwrap();
+        let d_s = cfg.safe_distance_m + cfg.separation_margin_m;
+        let penalty = |d: f32| cfg.collision_weight * (d - d_s).min(0.0).powi(2);
+        // Own step 4 (stage 3 → 4) flies east from x = 0 to 52 m on y = 0.
+        let (from, to) = (Vec2::new(0.0, 0.0), Vec2::new(52.0, 0.0));
+        let (c, _, _) = terms.collision_step(from, to, 4);
+        let at_end = to.distance(Vec2::new(0.0, 40.0));
+        let expected = penalty(40.0) + penalty(at_end);
+        assert!((c - expected).abs() <= 1e-4 * expected, "{c} vs {expected}");
+        // Gradients, off the symmetric point.
+        let (from, to) = (Vec2::new(-7.0, 12.0), Vec2::new(47.0, 3.0));
+        let (_, g_from, g_to) = terms.collision_step(from, to, 4);
+        // Steps of 0.5 m: the f32 cost (about 10⁶) rounds by 0.06, 0.06 per unit of gradient.
+        let h = 0.5f32;
+        let f = |a: Vec2, b: Vec2| f64::from(terms.collision_step(a, b, 4).0);
+        let (dx, dy) = (Vec2::new(h, 0.0), Vec2::new(0.0, h));
+        let numeric = [
+            (f(from + dx, to) - f(from - dx, to)) / (2.0 * f64::from(h)),
+            (f(from + dy, to) - f(from - dy, to)) / (2.0 * f64::from(h)),
+            (f(from, to + dx) - f(from, to - dx)) / (2.0 * f64::from(h)),
+            (f(from, to + dy) - f(from, to - dy)) / (2.0 * f64::from(h)),
+        ];
+        let exact = [g_from.x, g_from.y, g_to.x, g_to.y].map(f64::from);
+        for (n, e) in numeric.iter().zip(exact) {
+            assert!((n - e).abs() <= 1e-3 * e.abs().max(1.0), "{numeric:?} vs {exact:?}");
         }
     }
 

@@ -8,7 +8,8 @@
 //! The projection also keeps every planned speed inside `[V_min, V_max]` by limiting the
 //! acceleration, so the model's speed clamp never flattens the cost.
 //!
-//! The obstacle terms are charged per step, by its length ([`Terms::obstacle_step`]).
+//! The obstacle and collision terms are charged per step ([`Terms::obstacle_step`],
+//! [`Terms::collision_step`]).
 //!
 //! In [`Work::Constant`] the solver runs exactly `K` iterations of exactly `L` trial steps,
 //! whatever the data: the step's work depends only on the buffer sizes.
@@ -310,6 +311,7 @@ impl<'a> Evaluator<'a> {
         let mut s = *self.state;
         let mut total = 0.0f32;
         let obstacles = self.terms.has_obstacles();
+        let teammates = self.terms.has_teammates();
         let per_speed = 1.0 / self.model.limits().speed_max_m_s;
         for j in 0..self.h {
             let from = s;
@@ -317,6 +319,9 @@ impl<'a> Evaluator<'a> {
             let mut c = self.terms.stage_cost(s.position, j + 1);
             if obstacles {
                 c += self.terms.obstacle_step(from.position, s.position, from.speed_m_s * per_speed).0;
+            }
+            if teammates {
+                c += self.terms.collision_step(from.position, s.position, j + 1).0;
             }
             total += self.stage_weight(j + 1) * c;
         }
@@ -335,6 +340,7 @@ impl<'a> Evaluator<'a> {
         let mut dv = [0.0f32; MAX_HORIZON + 1];
         let mut total = 0.0f32;
         let obstacles = self.terms.has_obstacles();
+        let teammates = self.terms.has_teammates();
         let per_speed = 1.0 / lim.speed_max_m_s;
         for j in 0..self.h {
             let prev = states.get(j).copied().unwrap_or(*self.state);
@@ -349,6 +355,14 @@ impl<'a> Evaluator<'a> {
                 if let (Some(d), Some(v)) = (dl.get_mut(j), dv.get_mut(j)) {
                     *d = *d + g_from * w;
                     *v = g_share * per_speed * w;
+                }
+            }
+            if teammates {
+                let (cc, g_from, g_to) = self.terms.collision_step(prev.position, next.position, j + 1);
+                c += cc;
+                g = g + g_to;
+                if let Some(d) = dl.get_mut(j) {
+                    *d = *d + g_from * w;
                 }
             }
             total += w * c;
