@@ -685,3 +685,85 @@ fn a_scenario_key_seals_the_run_and_is_written_nowhere() {
     assert!(!header.sealed_under(&Key::new(&seeded)));
     assert_eq!(replay::<8>(&bytes, &given), (61, 0));
 }
+
+/// Front freshness (mean) and belief accuracy from 2000 s (mean) of a run.
+fn freshness_and_belief(s: &Value) -> (f64, f64) {
+    let belief: Vec<f64> = s["prediction"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["t_s"].as_f64().unwrap() >= 2000.0)
+        .map(|e| e["accuracy"].as_f64().unwrap())
+        .collect();
+    assert!(!belief.is_empty(), "no belief scores from 2000 s");
+    (s["front_freshness"]["mean"].as_f64().unwrap(), belief.iter().sum::<f64>() / belief.len() as f64)
+}
+
+/// A more capable team never tracks worse: on three-zones (3000 s, seed 1), lowering the bank
+/// limit to ±15°, the maximum speed to 20 m/s, halving the footprint or flying one UAV fewer
+/// never leaves freshness or belief accuracy more than 1 point *above* the built-in's (±60°,
+/// 26 m/s, 172.5 × 363.4 m, 2 UAVs), and the more capable variants (35 m/s, twice the
+/// footprint, 3 UAVs) never more than 1 point below it. The cost once rewarded points in view
+/// now, and at ±60° the UAVs circled over them: freshness fell from 72 % at ±15° to 24 %.
+#[test]
+fn a_more_capable_team_never_tracks_worse() {
+    let dir = Scratch::new("capability");
+    let shown = ok(&firetrack(&["scenario", "show", "three-zones"]));
+    let set = |text: &str, key: &str, value: &str| -> String {
+        let line = text.lines().find(|l| l.starts_with(&format!("{key} = "))).unwrap().to_owned();
+        text.replace(&line, &format!("{key} = {value}"))
+    };
+    let run = |name: &str, text: &str, uavs: &str| -> (f64, f64) {
+        let file = dir.path(&format!("{name}.toml"));
+        fs::write(&file, text).unwrap();
+        let out = dir.path(name);
+        ok(&firetrack(&[
+            "simulate",
+            "--config",
+            p(&file),
+            "--uavs",
+            uavs,
+            "--end-s",
+            "3000",
+            "--quiet",
+            "--no-plots",
+            "--out",
+            p(&out),
+        ]));
+        freshness_and_belief(&summary(&out))
+    };
+    let base = run("base", &shown, "2");
+    let along =
+        shown.lines().find_map(|l| l.strip_prefix("along_track_m = ")).unwrap().parse::<f64>().unwrap();
+    let across =
+        shown.lines().find_map(|l| l.strip_prefix("across_track_m = ")).unwrap().parse::<f64>().unwrap();
+    let footprint = |k: f64| {
+        let t = set(&shown, "along_track_m", &format!("{}", along * k));
+        set(&t, "across_track_m", &format!("{}", across * k))
+    };
+    let less = [
+        ("bank-15", set(&shown, "bank_max_rad", "0.2617994"), "2"),
+        ("speed-20", set(&shown, "speed_max_m_s", "20.0"), "2"),
+        ("footprint-half", footprint(0.5), "2"),
+        ("one-uav", shown.clone(), "1"),
+    ];
+    let more = [
+        ("speed-35", set(&shown, "speed_max_m_s", "35.0"), "2"),
+        ("footprint-twice", footprint(2.0), "2"),
+        ("three-uavs", shown.clone(), "3"),
+    ];
+    for (name, text, uavs) in &less {
+        let (f, b) = run(name, text, uavs);
+        assert!(
+            f <= base.0 + 0.01 && b <= base.1 + 0.01,
+            "{name}: {f:.4}, {b:.4} against the built-in's {base:?}"
+        );
+    }
+    for (name, text, uavs) in &more {
+        let (f, b) = run(name, text, uavs);
+        assert!(
+            f >= base.0 - 0.01 && b >= base.1 - 0.01,
+            "{name}: {f:.4}, {b:.4} against the built-in's {base:?}"
+        );
+    }
+}
