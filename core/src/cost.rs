@@ -53,8 +53,9 @@ pub const MAX_EDGES: usize = 16;
 pub const MAX_NEAR: usize = 32;
 /// Teammates whose plans the collision term reads.
 pub const MAX_TEAMMATES: usize = 7;
-/// Obstacle polygons remembered at once.
-pub const MAX_OBSTACLES: usize = 4;
+/// Obstacle polygons the cost evaluates at once: the tracker's remembered obstacles and its
+/// geofences together ([`crate::tracker::MAX_REMEMBERED`] + [`crate::tracker::MAX_GEOFENCES`]).
+pub const MAX_OBSTACLES: usize = 8;
 /// Vertices of one obstacle polygon.
 pub const MAX_OBSTACLE_VERTICES: usize = 8;
 
@@ -190,8 +191,8 @@ impl Staleness {
 /// The fixed-size tables one tick's cost is evaluated from.
 ///
 /// # Memory
-/// `size_of::<Terms>()`: about 4.1 KiB (tables of `MAX_EDGES`, `MAX_NEAR`, `MAX_TEAMMATES ×
-/// MAX_HORIZON`, and `MAX_OBSTACLES × MAX_OBSTACLE_VERTICES` edges of 6 `f32`).
+/// `size_of::<Terms>()`: 4544 bytes, about 4.4 KiB (tables of `MAX_EDGES`, `MAX_NEAR`,
+/// `MAX_TEAMMATES × MAX_HORIZON`, and `MAX_OBSTACLES × MAX_OBSTACLE_VERTICES` edges of 6 `f32`).
 #[derive(Clone, Debug)]
 pub struct Terms {
     form_line: Form,

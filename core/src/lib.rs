@@ -20,7 +20,8 @@
 //! - [`reflex`]: the local obstacle reflex;
 //! - [`cost`]: the tracking cost of one planning stage and its gradient (eq 26–44);
 //! - [`plan`]: the bounded-iteration receding-horizon planner;
-//! - [`link`]: the datalink message and its checked wire format;
+//! - [`link`]: the datalink message, the ground station's fence message, and their checked
+//!   wire formats;
 //! - [`tracker`]: the flight-computer facade, one `step` per control tick;
 //! - [`autopilot`]: the tick's control as PX4 offboard and ArduPlane GUIDED setpoints, streamed;
 //! - [`mavlink`]: the MAVLink 2 frames those setpoints travel in;
@@ -70,6 +71,8 @@ pub enum Error {
     Predict(predict::Error),
     /// The tracker refused a tick's input.
     Tracker(tracker::Error),
+    /// The tracker refused a set of geofences.
+    Fence(tracker::FenceError),
     /// A geographic origin was refused.
     Geo(geo::Error),
 }
@@ -82,6 +85,7 @@ impl core::fmt::Display for Error {
             Self::Map(e) => e.fmt(f),
             Self::Predict(e) => e.fmt(f),
             Self::Tracker(e) => e.fmt(f),
+            Self::Fence(e) => e.fmt(f),
             Self::Geo(e) => e.fmt(f),
         }
     }
@@ -95,6 +99,7 @@ impl core::error::Error for Error {
             Self::Map(e) => Some(e),
             Self::Predict(e) => Some(e),
             Self::Tracker(e) => Some(e),
+            Self::Fence(e) => Some(e),
             Self::Geo(e) => Some(e),
         }
     }

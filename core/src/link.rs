@@ -29,6 +29,27 @@
 //! The tag is half of the hash, the shortest RFC 2104 §5 recommends: a forger's chance per
 //! attempt is 2⁻¹²⁸. It is compared in constant time (`hmac`'s `verify_truncated_left`).
 //!
+//! A ground station uploads no-fly zones (geofences, as PX4 and ArduPilot fences) in a second
+//! kind of message, the [`FenceMessage`], version 1, exactly [`FENCE_WIRE_LEN`] bytes, sealed
+//! and checked the same way under the same key:
+//!
+//! | bytes | field |
+//! | --- | --- |
+//! | 0–1 | magic `b"FG"` ([`FENCE_MAGIC`]) |
+//! | 2 | version (1) |
+//! | 3 | fence count `n ≤ MAX_GEOFENCES` (0 clears the fences) |
+//! | 4–7 | sequence number (`u32`, above the last one accepted) |
+//! | 8 … | per fence slot × [`MAX_GEOFENCES`]: vertex count (`u8`, 3 to [`MAX_OBSTACLE_VERTICES`] in the first `n` slots), vertices (`f32` x, y) × [`MAX_OBSTACLE_VERTICES`] (unused slots and vertices zero) |
+//! | next [`TAG_LEN`] | tag: HMAC-SHA256 under the mission [`Key`] of every byte before it, its leftmost 16 bytes |
+//! | last 4 | CRC-32 (IEEE) of every byte before it, the tag included |
+//!
+//! Its own magic and length keep the two kinds apart: a fence message handed to
+//! [`Message::decode`] fails on its length, a broadcast handed to [`FenceMessage::decode`]
+//! likewise, and the magic is under the tag, so no sealed bytes of one kind are a valid tag's
+//! input for the other. A fence message carries no sender and no time: fences are the ground
+//! station's, and hold until the next set replaces them; its sequence number alone orders them
+//! (see [`crate::tracker::Tracker::receive_fences`]).
+//!
 //! Decoding checks everything and returns a typed [`DecodeError`]; a message is never half
 //! trusted. Whether the sender belongs to the team, and replay protection (a time and sequence
 //! number newer than the sender's last accepted ones), are the receiver's: see
@@ -39,6 +60,7 @@ use hmac::{Hmac, KeyInit, Mac};
 use sha2::Sha256;
 use zeroize::Zeroize;
 
+use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
 use crate::uav::State;
 
@@ -60,6 +82,20 @@ pub const KEY_LEN: usize = 32;
 const SEALED_LEN: usize = 12 + 16 + 1 + PLAN_LEN * 8 + 4 + OBS_LEN * 8 + OBS_LINES;
 /// Size of a message on the wire, bytes.
 pub const WIRE_LEN: usize = SEALED_LEN + TAG_LEN + 4;
+
+/// Magic bytes that open every fence message: not [`MAGIC`], so that neither kind can be read
+/// as the other.
+pub const FENCE_MAGIC: [u8; 2] = *b"FG";
+/// Fence wire-format version this build writes and reads.
+pub const FENCE_VERSION: u8 = 1;
+/// Geofences one fence message carries (and a tracker holds).
+pub const MAX_GEOFENCES: usize = 4;
+/// Bytes of one fence slot: vertex count and every vertex slot.
+const FENCE_SLOT_LEN: usize = 1 + MAX_OBSTACLE_VERTICES * 8;
+/// Bytes the fence message's tag covers.
+const FENCE_SEALED_LEN: usize = 8 + MAX_GEOFENCES * FENCE_SLOT_LEN;
+/// Size of a fence message on the wire, bytes.
+pub const FENCE_WIRE_LEN: usize = FENCE_SEALED_LEN + TAG_LEN + 4;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -370,6 +406,115 @@ impl Message {
     }
 }
 
+/// A ground station's set of geofences: no-fly polygons that replace the receiver's whole set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FenceMessage {
+    /// Sequence number: a receiver accepts only one above the last it accepted.
+    pub sequence: u32,
+    /// The fences, `fences_len` of them first.
+    pub fences: [Obstacle; MAX_GEOFENCES],
+    /// Valid fences.
+    pub fences_len: u8,
+}
+
+impl FenceMessage {
+    const EMPTY: Obstacle = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 };
+
+    /// A message with no fences (which, accepted, clears the receiver's).
+    pub fn new(sequence: u32) -> Self {
+        Self { sequence, fences: [Self::EMPTY; MAX_GEOFENCES], fences_len: 0 }
+    }
+
+    /// The valid fences.
+    pub fn fences(&self) -> &[Obstacle] {
+        self.fences.get(..usize::from(self.fences_len)).unwrap_or(&[])
+    }
+
+    /// Appends a fence; a full message hands it back.
+    ///
+    /// # Errors
+    /// The fence, when the message already carries [`MAX_GEOFENCES`].
+    pub fn push(&mut self, fence: Obstacle) -> Result<(), Obstacle> {
+        match self.fences.get_mut(usize::from(self.fences_len)) {
+            Some(slot) => {
+                *slot = fence;
+                self.fences_len += 1;
+                Ok(())
+            }
+            None => Err(fence),
+        }
+    }
+
+    /// The message on the wire, sealed under `key`.
+    pub fn encode(&self, key: &Key) -> [u8; FENCE_WIRE_LEN] {
+        let mut w = Writer { buf: [0; FENCE_WIRE_LEN], at: 0 };
+        w.bytes(&FENCE_MAGIC);
+        w.bytes(&[FENCE_VERSION, self.fences_len]);
+        w.bytes(&self.sequence.to_le_bytes());
+        for fence in &self.fences {
+            w.bytes(&[fence.len]);
+            for v in &fence.vertices {
+                w.f32(v.x);
+                w.f32(v.y);
+            }
+        }
+        let tag = key.tag(w.buf.get(..FENCE_SEALED_LEN).unwrap_or(&[]));
+        w.bytes(&tag);
+        let crc = CRC.checksum(w.buf.get(..FENCE_WIRE_LEN - 4).unwrap_or(&[]));
+        w.bytes(&crc.to_le_bytes());
+        w.buf
+    }
+
+    /// Reads and checks a fence message sealed under `key`.
+    ///
+    /// # Errors
+    /// [`DecodeError`] for a wrong length, magic or version, a bad checksum, a tag that does
+    /// not hold under `key` (checked in that order), then a fence count beyond
+    /// [`MAX_GEOFENCES`] or a fence of fewer than 3 or more than [`MAX_OBSTACLE_VERTICES`]
+    /// vertices ([`DecodeError::Count`]), or a vertex that is not finite.
+    pub fn decode(bytes: &[u8], key: &Key) -> Result<Self, DecodeError> {
+        if bytes.len() != FENCE_WIRE_LEN {
+            return Err(DecodeError::Length);
+        }
+        let (body, tail) = bytes.split_at(FENCE_WIRE_LEN - 4);
+        let (sealed, tag) = body.split_at(FENCE_SEALED_LEN);
+        let mut r = Reader { buf: bytes, at: 0 };
+        if r.array::<2>() != FENCE_MAGIC {
+            return Err(DecodeError::Magic);
+        }
+        if r.u8() != FENCE_VERSION {
+            return Err(DecodeError::Version);
+        }
+        if CRC.checksum(body) != u32::from_le_bytes(tail.try_into().unwrap_or_default()) {
+            return Err(DecodeError::Checksum);
+        }
+        if !key.verify(sealed, tag) {
+            return Err(DecodeError::Mac);
+        }
+        let fences_len = r.u8();
+        let mut m = Self::new(u32::from_le_bytes(r.array()));
+        m.fences_len = fences_len;
+        for fence in &mut m.fences {
+            fence.len = r.u8();
+            for v in &mut fence.vertices {
+                *v = Vec2::new(r.f32(), r.f32());
+            }
+        }
+        if usize::from(m.fences_len) > MAX_GEOFENCES {
+            return Err(DecodeError::Count);
+        }
+        for fence in m.fences() {
+            if !(3..=MAX_OBSTACLE_VERTICES).contains(&usize::from(fence.len)) {
+                return Err(DecodeError::Count);
+            }
+            if !fence.vertices().iter().all(|v| v.is_finite()) {
+                return Err(DecodeError::NonFinite);
+            }
+        }
+        Ok(m)
+    }
+}
+
 /// Why a received message was dropped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DecodeError {
@@ -384,7 +529,8 @@ pub enum DecodeError {
     /// Intact, but the tag does not hold under the receiver's key: forged, or sealed under
     /// another mission's key.
     Mac,
-    /// A count exceeds its capacity.
+    /// A count exceeds its capacity (or, in a fence message, a fence has fewer than 3 or more
+    /// than [`MAX_OBSTACLE_VERTICES`] vertices).
     Count,
     /// Line ends are out of order or disagree with the point count, or lines come without a
     /// camera frame.
@@ -403,7 +549,9 @@ impl core::fmt::Display for DecodeError {
             Self::Version => "datalink message has an unknown version",
             Self::Checksum => "datalink message fails its checksum",
             Self::Mac => "datalink message fails its authentication (forged, or another mission's key)",
-            Self::Count => "datalink message has a count beyond its capacity",
+            Self::Count => {
+                "datalink message has a count beyond its capacity (or a fence of too few vertices)"
+            }
             Self::Lines => "datalink message has inconsistent observed lines",
             Self::NonFinite => "datalink message carries a non-finite number",
             Self::Flags => "datalink message sets a flag bit this version does not define",
@@ -413,12 +561,12 @@ impl core::fmt::Display for DecodeError {
 
 impl core::error::Error for DecodeError {}
 
-struct Writer {
-    buf: [u8; WIRE_LEN],
+struct Writer<const N: usize> {
+    buf: [u8; N],
     at: usize,
 }
 
-impl Writer {
+impl<const N: usize> Writer<N> {
     fn bytes(&mut self, b: &[u8]) {
         if let Some(dst) = self.buf.get_mut(self.at..self.at + b.len()) {
             dst.copy_from_slice(b);
@@ -657,5 +805,111 @@ mod tests {
         assert_eq!(m.observed[0], long[0]);
         assert_eq!(m.observed[OBS_LEN - 1], long[199]);
         assert!(!m.push_line(&long, false), "no room left");
+    }
+    fn fence(centre: Vec2, n: usize, radius_m: f32) -> Obstacle {
+        let mut ob = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: n as u8 };
+        for (k, v) in ob.vertices.iter_mut().take(n).enumerate() {
+            let a = k as f32 * core::f32::consts::TAU / n as f32;
+            *v = centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * radius_m;
+        }
+        ob
+    }
+
+    fn fences() -> FenceMessage {
+        let mut m = FenceMessage::new(9);
+        m.push(fence(Vec2::new(3000.0, 4000.0), 4, 300.0)).unwrap();
+        m.push(fence(Vec2::new(5000.0, 2000.0), MAX_OBSTACLE_VERTICES, 150.0)).unwrap();
+        m
+    }
+
+    /// Tag and CRC of a fence message recomputed under the right key.
+    fn reseal_fences(mut b: [u8; FENCE_WIRE_LEN]) -> [u8; FENCE_WIRE_LEN] {
+        let tag = key().tag(&b[..FENCE_SEALED_LEN]);
+        b[FENCE_SEALED_LEN..FENCE_SEALED_LEN + TAG_LEN].copy_from_slice(&tag);
+        let crc = CRC.checksum(&b[..FENCE_WIRE_LEN - 4]);
+        b[FENCE_WIRE_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn a_fence_message_round_trips_exactly_and_a_full_one_hands_the_fence_back() {
+        let m = fences();
+        let wire = m.encode(&key());
+        assert_eq!(FENCE_WIRE_LEN, 288);
+        assert_eq!(&wire[..4], b"FG\x01\x02");
+        assert_eq!(&wire[4..8], &9u32.to_le_bytes());
+        let back = FenceMessage::decode(&wire, &key()).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(back.fences().iter().map(|f| f.len).collect::<Vec<_>>(), [4, 8]);
+        let mut full = fences();
+        full.push(m.fences[0]).unwrap();
+        full.push(m.fences[1]).unwrap();
+        assert_eq!(full.push(m.fences[0]), Err(m.fences[0]));
+        assert_eq!(full.fences().len(), MAX_GEOFENCES);
+        // No fences: a message that clears them.
+        let none = FenceMessage::new(10);
+        assert_eq!(FenceMessage::decode(&none.encode(&key()), &key()).unwrap().fences(), &[]);
+    }
+
+    #[test]
+    fn neither_message_kind_reads_as_the_other() {
+        let broadcast = sample().encode(&key());
+        let fence = fences().encode(&key());
+        assert_eq!(FenceMessage::decode(&broadcast, &key()), Err(DecodeError::Length));
+        assert_eq!(Message::decode(&fence, &key()), Err(DecodeError::Length));
+        // A fence message given the broadcast's magic and version, sealed by a key holder.
+        let mut relabelled = fence;
+        relabelled[..3].copy_from_slice(b"FT\x03");
+        assert_eq!(FenceMessage::decode(&reseal_fences(relabelled), &key()), Err(DecodeError::Magic));
+        assert_ne!(FENCE_MAGIC, MAGIC);
+    }
+
+    #[test]
+    fn every_single_bit_flip_of_a_fence_message_fails_and_a_forgery_fails_the_tag() {
+        let wire = fences().encode(&key());
+        for byte in 0..FENCE_WIRE_LEN {
+            for bit in 0..8 {
+                let mut bad = wire;
+                bad[byte] ^= 1 << bit;
+                let expected = match byte {
+                    0 | 1 => DecodeError::Magic,
+                    2 => DecodeError::Version,
+                    _ => DecodeError::Checksum,
+                };
+                assert_eq!(FenceMessage::decode(&bad, &key()), Err(expected), "byte {byte} bit {bit}");
+            }
+        }
+        let other = fences().encode(&Key::new(&[8; KEY_LEN]));
+        assert_eq!(FenceMessage::decode(&other, &key()), Err(DecodeError::Mac));
+        let mut moved = wire;
+        moved[9..13].copy_from_slice(&100.0f32.to_le_bytes());
+        let crc = CRC.checksum(&moved[..FENCE_WIRE_LEN - 4]);
+        moved[FENCE_WIRE_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(FenceMessage::decode(&moved, &key()), Err(DecodeError::Mac));
+    }
+
+    #[test]
+    fn malformed_fence_messages_from_a_key_holder_are_typed_errors() {
+        let wire = fences().encode(&key());
+        assert_eq!(FenceMessage::decode(&wire[..FENCE_WIRE_LEN - 1], &key()), Err(DecodeError::Length));
+        let mut v = wire;
+        v[2] = 2;
+        assert_eq!(FenceMessage::decode(&reseal_fences(v), &key()), Err(DecodeError::Version));
+        let mut c = wire;
+        c[3] = MAX_GEOFENCES as u8 + 1;
+        assert_eq!(FenceMessage::decode(&reseal_fences(c), &key()), Err(DecodeError::Count));
+        // The first fence's vertex count: 2, and one beyond the slots.
+        for n in [0u8, 2, MAX_OBSTACLE_VERTICES as u8 + 1] {
+            let mut short = wire;
+            short[8] = n;
+            assert_eq!(FenceMessage::decode(&reseal_fences(short), &key()), Err(DecodeError::Count), "{n}");
+        }
+        // An unused fence slot is not read: a count of 1 leaves the second fence out.
+        let mut one = wire;
+        one[3] = 1;
+        assert_eq!(FenceMessage::decode(&reseal_fences(one), &key()).unwrap().fences().len(), 1);
+        let mut nan = wire;
+        nan[9..13].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert_eq!(FenceMessage::decode(&reseal_fences(nan), &key()), Err(DecodeError::NonFinite));
     }
 }

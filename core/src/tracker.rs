@@ -19,6 +19,12 @@
 //! a map that had to be reduced) degrades the step and says so in [`Report`], and a control
 //! within the limits is always returned.
 //!
+//! Geofences — no-fly polygons a ground station knows before flight, as PX4 and ArduPilot
+//! fences — are held apart from the obstacles the camera has seen: set before the mission with
+//! [`Tracker::set_geofences`] or over the datalink with [`Tracker::receive_fences`], never
+//! forgotten by the camera's logic and never evicted by a new sighting. The cost and the
+//! obstacle guard see both together; only the camera's sightings trigger the reflex.
+//!
 //! Teammates fly the same airframe and camera: a teammate's footprint is this UAV's footprint
 //! placed at the teammate's broadcast state.
 
@@ -26,7 +32,7 @@ use crate::camera::{Footprint, View};
 use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teammate, Terms};
 use crate::geometry::Vec2;
-use crate::link::{self, Message, WIRE_LEN};
+use crate::link::{self, FenceMessage, Message, WIRE_LEN};
 use crate::map::{self, Line, Map, Persistence};
 use crate::plan::{self, Plan, Planner};
 use crate::predict::{self, Predictor};
@@ -50,6 +56,13 @@ pub const MAX_COORDINATE_M: f32 = 1.0e7;
 /// whole day's flight, and far inside the range where `math::sin_cos` reduces its argument
 /// exactly (at 1e30 rad it returns nonsense, and the UAV would be flown to infinity).
 pub const MAX_HEADING_RAD: f32 = 1.0e4;
+/// Obstacles the camera has seen that the tracker remembers at once; a new sighting beyond
+/// them drops the oldest.
+pub const MAX_REMEMBERED: usize = 4;
+/// Geofences the tracker holds (the most a [`FenceMessage`] carries).
+pub use crate::link::MAX_GEOFENCES;
+// The cost evaluates the remembered obstacles and the geofences together.
+const _: () = assert!(MAX_REMEMBERED + MAX_GEOFENCES <= MAX_OBSTACLES, "the cost has no slot for them all");
 /// Most zones the zone weights distinguish; points of later zones weigh `wγ`.
 pub const MAX_ZONES: usize = 64;
 /// Sample-gradient evaluations of retraining per tick: a tick with a slice costs ≈ 2.4 M more
@@ -111,6 +124,10 @@ pub enum Mode {
 /// the mission key (`bad_mac`), the sender (`unknown_sender`), the replay window (`replayed`),
 /// the time (`stale`). Only an authenticated message reaches the last three, so they count what
 /// a key holder sent, and a forgery can never move a sender's replay window.
+///
+/// A ground station's fence message ([`Tracker::receive_fences`]) is counted in the same
+/// classes: `corrupt` (decoding, or a fence the tracker refuses), `bad_mac`, `replayed` (a
+/// sequence not above the last accepted fence message's), `accepted`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LinkCounts {
     /// Messages accepted.
@@ -157,8 +174,10 @@ pub struct Report {
     pub coverage: cost::Coverage,
     /// Datalink accounting so far.
     pub link: LinkCounts,
-    /// Obstacles remembered.
+    /// Obstacles remembered (the camera's).
     pub obstacles: u8,
+    /// Geofences held.
+    pub geofences: u8,
 }
 
 /// What the flight computer sends out this tick.
@@ -209,6 +228,34 @@ impl core::fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+/// Why a set of geofences was refused. The tracker is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FenceError {
+    /// More than [`MAX_GEOFENCES`] fences.
+    TooMany,
+    /// A fence has fewer than 3 or more than the supported vertices, or one that is not
+    /// finite or beyond [`MAX_COORDINATE_M`].
+    Malformed,
+    /// The fence message failed to decode (its length, magic, version, checksum, tag or
+    /// content).
+    Link(link::DecodeError),
+    /// The fence message's sequence is not above the last accepted one's.
+    Replayed,
+}
+
+impl core::fmt::Display for FenceError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::TooMany => write!(f, "tracker: more than {MAX_GEOFENCES} geofences"),
+            Self::Malformed => f.write_str("tracker: a geofence polygon is malformed"),
+            Self::Link(e) => write!(f, "tracker: fence message refused: {e}"),
+            Self::Replayed => f.write_str("tracker: fence message is not newer than the last accepted"),
+        }
+    }
+}
+
+impl core::error::Error for FenceError {}
+
 /// What [`Tracker::update_belief`] did.
 struct Belief {
     map_degraded: bool,
@@ -225,7 +272,9 @@ struct Mate {
 ///
 /// # Memory
 /// `POINTS` fire points (map, predictor history and the planning targets) and `TEAM` teammate
-/// slots, all inline: about 175 KiB for the defaults (`size_of` is printed by the benches).
+/// slots, all inline: about 182 KiB for the defaults (`size_of` is printed by the benches),
+/// of which [`MAX_REMEMBERED`] remembered obstacles and [`MAX_GEOFENCES`] geofences take
+/// 68 bytes each.
 pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     cfg: Config,
     key: link::Key,
@@ -237,7 +286,10 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     predictor: Predictor<POINTS>,
     planner: Planner,
     mates: [Mate; TEAM],
-    obstacles: heapless::Vec<Obstacle, MAX_OBSTACLES>,
+    obstacles: heapless::Vec<Obstacle, MAX_REMEMBERED>,
+    geofences: heapless::Vec<Obstacle, MAX_GEOFENCES>,
+    /// The last accepted fence message's sequence.
+    fence_sequence: Option<u32>,
     obstacle_in_view: bool,
     targets: [Target; POINTS],
     sequence: u32,
@@ -292,6 +344,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             planner: Planner::new(cfg.planner),
             mates: [Mate { last: None }; TEAM],
             obstacles: heapless::Vec::new(),
+            geofences: heapless::Vec::new(),
+            fence_sequence: None,
             obstacle_in_view: false,
             targets: [blank; POINTS],
             sequence: 0,
@@ -314,6 +368,68 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// This UAV's team id.
     pub fn id(&self) -> u8 {
         self.id
+    }
+
+    /// The geofences held.
+    pub fn geofences(&self) -> &[Obstacle] {
+        &self.geofences
+    }
+
+    /// Replaces the geofences with `fences` (none: clears them), each checked as a camera's
+    /// obstacle is. Fences given here do not move the fence messages' replay window.
+    ///
+    /// # Errors
+    /// [`FenceError::TooMany`] beyond [`MAX_GEOFENCES`]; [`FenceError::Malformed`] for a
+    /// polygon of fewer than 3 or more than the supported vertices, or with a vertex that is
+    /// not finite or beyond [`MAX_COORDINATE_M`]. The tracker is then unchanged.
+    ///
+    /// # Panics
+    /// Never.
+    pub fn set_geofences(&mut self, fences: &[Obstacle]) -> Result<(), FenceError> {
+        if !fences.iter().all(well_formed) {
+            return Err(FenceError::Malformed);
+        }
+        self.geofences = heapless::Vec::from_slice(fences).map_err(|_| FenceError::TooMany)?;
+        Ok(())
+    }
+
+    /// Takes a ground station's fence message: checks its checksum and tag under the mission
+    /// key, refuses a sequence not above the last accepted one's (a replay, or an older set),
+    /// then replaces the geofences. Counted in [`LinkCounts`] either way.
+    ///
+    /// The window does not survive a restart of the flight computer: the ground station sends
+    /// its current set again, with a sequence above every one before.
+    ///
+    /// # Errors
+    /// [`FenceError::Link`] for a message that does not decode or authenticate,
+    /// [`FenceError::Malformed`] for a fence [`Tracker::set_geofences`] refuses,
+    /// [`FenceError::Replayed`]. Nothing but the counts then changes.
+    ///
+    /// # Panics
+    /// Never.
+    pub fn receive_fences(&mut self, bytes: &[u8]) -> Result<(), FenceError> {
+        let msg = match FenceMessage::decode(bytes, &self.key) {
+            Ok(m) => m,
+            Err(e) => {
+                if e == link::DecodeError::Mac {
+                    self.link.bad_mac += 1;
+                } else {
+                    self.link.corrupt += 1;
+                }
+                return Err(FenceError::Link(e));
+            }
+        };
+        if self.fence_sequence.is_some_and(|last| msg.sequence <= last) {
+            self.link.replayed += 1;
+            return Err(FenceError::Replayed);
+        }
+        if let Err(e) = self.set_geofences(msg.fences()) {
+            self.link.corrupt += 1;
+            return Err(e);
+        }
+        self.fence_sequence = Some(msg.sequence);
+        self.link.accepted += 1;
+        Ok(())
     }
 
     /// One control tick.
@@ -339,7 +455,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let mut new_obstacle = false;
         let frame = input.camera.unwrap_or_default();
         for ob in frame.obstacles {
-            if reflex::overlaps(&view, ob) && !self.obstacles.contains(ob) {
+            // A geofence the camera sees is known already, and stays known.
+            if reflex::overlaps(&view, ob) && !self.obstacles.contains(ob) && !self.geofences.contains(ob) {
                 if self.obstacles.is_full() {
                     self.obstacles.remove(0);
                 }
@@ -372,6 +489,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             coverage: cost::Coverage::default(),
             link: self.link,
             obstacles: self.obstacles.len() as u8,
+            geofences: self.geofences.len() as u8,
         };
         let (control, plan) =
             self.decide(&input.state, &view, targets, new_obstacle, frame.obstacles, &mut report);
@@ -473,13 +591,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         if frame.seen.iter().any(|l| l.points.iter().any(|p| !within_range(*p))) {
             return Err(Error::Observation);
         }
-        for ob in frame.obstacles {
-            let n = usize::from(ob.len);
-            if !(3..=cost::MAX_OBSTACLE_VERTICES).contains(&n)
-                || ob.vertices().iter().any(|v| !within_range(*v))
-            {
-                return Err(Error::Obstacle);
-            }
+        if !frame.obstacles.iter().all(well_formed) {
+            return Err(Error::Obstacle);
         }
         if let Some(front) = input.initial_front
             && front.iter().any(|r| r.iter().any(|p| !within_range(*p)))
@@ -692,6 +805,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
             let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
         }
+        let known = self.known_obstacles();
         let scene = Scene {
             view,
             position: state.position,
@@ -701,7 +815,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             targets,
             zone_weight: weights.get(..zones).unwrap_or(&[]),
             teammates: &teammates,
-            obstacles: &self.obstacles,
+            obstacles: &known,
             objective,
         };
         let planned = Terms::prepare(&self.cfg.cost, &scene).ok().and_then(|terms| {
@@ -712,20 +826,12 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             Some((plan, status)) => {
                 report.plan = Some(status);
                 let len = usize::from(plan.len).min(MAX_HORIZON);
-                if let Some(hit) = reflex::first_contact(
-                    state.position,
-                    plan.positions.get(..len).unwrap_or(&[]),
-                    &self.obstacles,
-                ) {
+                if let Some(hit) =
+                    reflex::first_contact(state.position, plan.positions.get(..len).unwrap_or(&[]), &known)
+                {
                     let prefer_left = plan.first().bank_rad >= 0.0;
-                    let (escape, contact) = reflex::escape(
-                        &self.cfg.reflex,
-                        &self.model,
-                        state,
-                        &self.obstacles,
-                        len,
-                        prefer_left,
-                    );
+                    let (escape, contact) =
+                        reflex::escape(&self.cfg.reflex, &self.model, state, &known, len, prefer_left);
                     if contact.is_none_or(|c| c > hit) {
                         report.mode = Mode::Reflex;
                         return (escape.first(), escape);
@@ -738,6 +844,16 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 (Control::default(), hold(state))
             }
         }
+    }
+
+    /// The geofences and the remembered obstacles, together: what the cost and the guard avoid.
+    fn known_obstacles(&self) -> heapless::Vec<Obstacle, MAX_OBSTACLES> {
+        let mut known = heapless::Vec::new();
+        for ob in self.geofences.iter().chain(&self.obstacles) {
+            // Never full: MAX_REMEMBERED + MAX_GEOFENCES ≤ MAX_OBSTACLES, asserted above.
+            let _ = known.push(*ob);
+        }
+        known
     }
 
     /// The broadcast, and how many of the seen lines it could not carry.
@@ -768,9 +884,21 @@ impl From<Error> for crate::Error {
     }
 }
 
+impl From<FenceError> for crate::Error {
+    fn from(e: FenceError) -> Self {
+        crate::Error::Fence(e)
+    }
+}
+
 /// Keeps `uav` in the module graph for the docs' links.
 #[allow(unused_imports)]
 use uav as _;
+
+/// Whether an obstacle or fence polygon has 3 to the supported vertices, each within range.
+fn well_formed(ob: &Obstacle) -> bool {
+    (3..=cost::MAX_OBSTACLE_VERTICES).contains(&usize::from(ob.len))
+        && ob.vertices().iter().all(|v| within_range(*v))
+}
 
 /// Whether both coordinates are finite and within [`MAX_COORDINATE_M`].
 fn within_range(p: Vec2) -> bool {
@@ -1001,5 +1129,137 @@ mod tests {
         step(&mut tr, 303.0, None, &[clear.encode(&key)]);
         assert_eq!(under(&tr, &mate_view), 0);
         assert!(tr.map().len() >= 60 - own_before - mate_before, "the rest of the ring stays");
+    }
+    /// A square of half side `half_m` about `centre`, counter-clockwise.
+    fn square(centre: Vec2, half_m: f32) -> Obstacle {
+        let mut ob = Obstacle { vertices: [Vec2::ZERO; cost::MAX_OBSTACLE_VERTICES], len: 4 };
+        for (v, (dx, dy)) in ob.vertices.iter_mut().zip([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+        {
+            *v = centre + Vec2::new(dx, dy) * half_m;
+        }
+        ob
+    }
+
+    fn tracker() -> Box<Tracker<64, 3>> {
+        let key = Key::new(&KEY);
+        Box::new(Tracker::<64, 3>::new(&Config::default(), &key, Member { id: 0, team_size: 3 }, 1).unwrap())
+    }
+
+    #[test]
+    fn geofences_are_set_whole_or_not_at_all() {
+        let mut tr = tracker();
+        let fences = [square(Vec2::new(1000.0, 1000.0), 100.0), square(Vec2::new(5000.0, 1000.0), 200.0)];
+        tr.set_geofences(&fences).unwrap();
+        assert_eq!(tr.geofences(), &fences);
+        let five = [fences[0]; MAX_GEOFENCES + 1];
+        assert_eq!(tr.set_geofences(&five), Err(FenceError::TooMany));
+        assert_eq!(tr.geofences(), &fences, "unchanged");
+        let mut two = fences[0];
+        two.len = 2;
+        let mut nine = fences[0];
+        nine.len = cost::MAX_OBSTACLE_VERTICES as u8 + 1;
+        let mut nan = fences[0];
+        nan.vertices[2].x = f32::NAN;
+        let mut far = fences[0];
+        far.vertices[1].y = 2.0 * MAX_COORDINATE_M;
+        for bad in [two, nine, nan, far] {
+            assert_eq!(tr.set_geofences(&[fences[1], bad]), Err(FenceError::Malformed), "{bad:?}");
+            assert_eq!(tr.geofences(), &fences, "unchanged");
+        }
+        let counts = tick(&mut tr, 300.0, &[]);
+        assert_eq!(counts, LinkCounts::default(), "set locally, not over the link");
+        tr.set_geofences(&[]).unwrap();
+        assert!(tr.geofences().is_empty());
+    }
+
+    #[test]
+    fn a_fence_message_replaces_the_fences_once_and_every_refusal_is_counted() {
+        let key = Key::new(&KEY);
+        let mut tr = tracker();
+        let (a, b) = (square(Vec2::new(1000.0, 1000.0), 100.0), square(Vec2::new(5000.0, 1000.0), 200.0));
+        let message = |sequence, fences: &[Obstacle], key: &Key| {
+            let mut m = FenceMessage::new(sequence);
+            for f in fences {
+                m.push(*f).unwrap();
+            }
+            m.encode(key)
+        };
+        let first = message(5, &[a, b], &key);
+        tr.receive_fences(&first).unwrap();
+        assert_eq!(tr.geofences(), &[a, b]);
+        let counts = |tr: &Tracker<64, 3>| {
+            let l = tr.link;
+            (l.accepted, l.corrupt, l.bad_mac, l.replayed)
+        };
+        assert_eq!(counts(&tr), (1, 0, 0, 0));
+        // The same bytes again, and an older set: replays.
+        assert_eq!(tr.receive_fences(&first), Err(FenceError::Replayed));
+        assert_eq!(tr.receive_fences(&message(4, &[b], &key)), Err(FenceError::Replayed));
+        // Another mission's key, far ahead in sequence: a forgery, and the window stays at 5.
+        let forged = message(u32::MAX, &[], &Key::new(&[0x12; KEY_LEN]));
+        assert_eq!(tr.receive_fences(&forged), Err(FenceError::Link(link::DecodeError::Mac)));
+        // Damaged in transit; cut short; a teammate's broadcast offered as fences.
+        let mut flipped = message(6, &[b], &key);
+        flipped[40] ^= 0x10;
+        assert_eq!(tr.receive_fences(&flipped), Err(FenceError::Link(link::DecodeError::Checksum)));
+        assert_eq!(tr.receive_fences(&first[..100]), Err(FenceError::Link(link::DecodeError::Length)));
+        let broadcast = mate(1, 7, 300_000).encode(&key);
+        assert_eq!(tr.receive_fences(&broadcast), Err(FenceError::Link(link::DecodeError::Length)));
+        // A key holder's fence beyond the tracker's range.
+        let mut far = b;
+        far.vertices[0].x = 2.0 * MAX_COORDINATE_M;
+        assert_eq!(tr.receive_fences(&message(6, &[far], &key)), Err(FenceError::Malformed));
+        assert_eq!(counts(&tr), (1, 4, 1, 2));
+        assert_eq!(tr.geofences(), &[a, b], "no refusal changed the fences");
+        // The window moved only on acceptance: sequence 6 is still new. An empty set clears.
+        tr.receive_fences(&message(6, &[b], &key)).unwrap();
+        assert_eq!(tr.geofences(), &[b]);
+        tr.receive_fences(&message(7, &[], &key)).unwrap();
+        assert!(tr.geofences().is_empty());
+        assert_eq!(counts(&tr), (3, 4, 1, 2));
+        // And a tick's report carries the counts.
+        assert_eq!(tick(&mut tr, 300.0, &[]).accepted, 3);
+    }
+
+    #[test]
+    fn the_camera_never_forgets_nor_evicts_a_geofence() {
+        let cfg = Config::default();
+        let fp = cfg.camera.footprint().unwrap();
+        let mut tr = tracker();
+        let state = State { position: Vec2::new(3000.0, 3000.0), speed_m_s: 18.0, heading_rad: 0.0 };
+        let view = fp.at(&state);
+        let centre = view.corners().iter().fold(Vec2::ZERO, |s, c| s + *c) * 0.25;
+        // A small fence wholly inside the footprint, and a camera obstacle beside it.
+        let fence = square(centre, 10.0);
+        tr.set_geofences(&[fence]).unwrap();
+        let step = |tr: &mut Tracker<64, 3>, t: f32, obstacles: &[Obstacle]| {
+            let input = TickInput {
+                now_s: t,
+                state,
+                camera: Some(CameraFrame { seen: &[], obstacles }),
+                messages: &[],
+                initial_front: None,
+            };
+            tr.step(&input).unwrap().report
+        };
+        let seen = square(centre + Vec2::new(30.0, 0.0), 10.0);
+        assert!(view.contains(seen.vertices[0]) && view.contains(fence.vertices[2]));
+        let r = step(&mut tr, 300.0, &[seen, fence]);
+        assert_eq!((r.obstacles, r.geofences), (1, 1), "the fence seen is not remembered twice");
+        // The footprint covers both whole and the camera reports neither: the sighting goes.
+        let r = step(&mut tr, 301.0, &[]);
+        assert_eq!((r.obstacles, r.geofences), (0, 1));
+        // More sightings than the memory holds (each frame reporting those before it too):
+        // the oldest sighting goes, never the fence.
+        let many: Vec<Obstacle> = (0..=MAX_REMEMBERED)
+            .map(|k| square(centre + Vec2::new(-60.0 + 25.0 * k as f32, 40.0), 5.0))
+            .collect();
+        for k in 0..many.len() {
+            let r = step(&mut tr, 302.0 + k as f32, &many[..=k]);
+            assert_eq!(r.geofences, 1);
+            assert_eq!(usize::from(r.obstacles), (k + 1).min(MAX_REMEMBERED));
+        }
+        assert_eq!(tr.geofences(), &[fence]);
+        assert_eq!(tr.obstacles.as_slice(), &many[1..]);
     }
 }

@@ -14,7 +14,9 @@ use arbitrary::Unstructured;
 use firetrack_core::Vec2;
 use firetrack_core::config::{Config, Form, MAX_HORIZON, Work};
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
-use firetrack_core::link::{self, KEY_LEN, Key, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN};
+use firetrack_core::link::{
+    self, FENCE_WIRE_LEN, FenceMessage, KEY_LEN, Key, MAX_GEOFENCES, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN,
+};
 use firetrack_core::map::Line;
 use firetrack_core::tracker::{CameraFrame, MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
@@ -244,13 +246,17 @@ fn key() -> Key {
     Key::new(&FUZZ_KEY)
 }
 
-/// The datalink decoder. Mode byte even: the rest decoded as raw bytes. Odd: a message built
+/// The datalink decoders. Mode byte even: the rest decoded as raw bytes. Odd: a message built
 /// from the bytes (lines pushed, then fields tampered with), sealed (under another mission's key
 /// when the mode has bit 2), perhaps one bit flipped, decoded: accepted exactly when well
 /// formed, sealed under our key and not flipped (CRC-32 catches every single-bit error), and
-/// then bit for bit what was sent.
+/// then bit for bit what was sent. Mode bit 3: the same for the ground station's fence message.
 pub fn link_decode(data: &[u8]) {
     let Some((&mode, rest)) = data.split_first() else { return };
+    if mode & 8 != 0 {
+        fence_decode(mode, rest);
+        return;
+    }
     if mode & 1 == 0 {
         check_decoded(rest, &Message::decode(rest, &key()));
         return;
@@ -271,6 +277,65 @@ pub fn link_decode(data: &[u8]) {
         None if foreign => assert!(decoded.is_err(), "a message sealed under another key was accepted"),
         None => assert_eq!(decoded.is_ok(), well_formed(&m), "{decoded:?} for {m:?}"),
     }
+}
+
+/// Whether a fence message is what [`FenceMessage::decode`] may accept.
+fn fences_well_formed(m: &FenceMessage) -> bool {
+    usize::from(m.fences_len) <= MAX_GEOFENCES
+        && m.fences().iter().all(|f| {
+            (3..=MAX_OBSTACLE_VERTICES).contains(&usize::from(f.len)) && f.vertices().iter().all(|v| v.is_finite())
+        })
+}
+
+/// [`link_decode`]'s fence half: raw bytes (mode even), or a fence message built, sealed,
+/// perhaps flipped and decoded.
+fn fence_decode(mode: u8, rest: &[u8]) {
+    let check = |bytes: &[u8], decoded: &Result<FenceMessage, link::DecodeError>| {
+        let Ok(m) = decoded else { return };
+        assert!(fences_well_formed(m), "decode accepted a malformed fence message: {m:?}");
+        assert_eq!(m.encode(&key()).as_slice(), bytes, "decode then encode must give the same bytes");
+    };
+    if mode & 1 == 0 {
+        check(rest, &FenceMessage::decode(rest, &key()));
+        return;
+    }
+    let u = &mut Unstructured::new(rest);
+    let Ok(m) = fence_message(u) else { return };
+    let foreign = mode & 4 != 0;
+    let mut wire = if foreign { m.encode(&Key::new(&OTHER_KEY)) } else { m.encode(&key()) };
+    let flip: Option<u16> = u.arbitrary().ok().filter(|_| mode & 2 != 0);
+    if let Some(bit) = flip {
+        let bit = usize::from(bit) % (FENCE_WIRE_LEN * 8);
+        wire[bit / 8] ^= 1 << (bit % 8);
+    }
+    let decoded = FenceMessage::decode(&wire, &key());
+    check(&wire, &decoded);
+    assert!(Message::decode(&wire, &key()).is_err(), "a fence message read as a broadcast");
+    match flip {
+        Some(bit) => assert!(decoded.is_err(), "a flip of bit {bit} was accepted"),
+        None if foreign => assert!(decoded.is_err(), "a fence message sealed under another key was accepted"),
+        None => assert_eq!(decoded.is_ok(), fences_well_formed(&m), "{decoded:?} for {m:?}"),
+    }
+}
+
+/// A fence message from fuzzed bytes: fences pushed through the public API, then maybe a
+/// count set to anything.
+fn fence_message(u: &mut Unstructured<'_>) -> arbitrary::Result<FenceMessage> {
+    let mut m = FenceMessage::new(u.arbitrary()?);
+    for _ in 0..u.int_in_range(0..=MAX_GEOFENCES + 1)? {
+        let mut fence = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 };
+        fence.len = u.int_in_range(0..=MAX_OBSTACLE_VERTICES as u8)?;
+        for v in &mut fence.vertices[..usize::from(fence.len)] {
+            *v = point_near(u, Vec2::new(3000.0, 3000.0), 3000.0);
+        }
+        if m.push(fence).is_err() {
+            break;
+        }
+    }
+    if u.arbitrary::<u8>()? == 0 {
+        m.fences_len = u.arbitrary()?;
+    }
+    Ok(m)
 }
 
 /// A message from fuzzed bytes: lines pushed through the public API, then maybe a field set

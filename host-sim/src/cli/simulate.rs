@@ -398,10 +398,11 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
     );
     let _ = writeln!(
         o,
-        "  obstacle incursions {} ({} unavoidable; and {} ticks inside obstacles that appeared over a UAV), control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
+        "  obstacle incursions {} ({} unavoidable; and {} ticks inside obstacles that appeared over a UAV), geofence entries {}, control-limit violations {}, modes track {} / nearest {} / relocate {} / reflex {} / hold {}",
         m.obstacle_incursions,
         m.obstacle_incursions_unavoidable,
         m.obstacle_appeared_over_ticks,
+        m.geofence_entries,
         m.control_limit_violations,
         m.modes.track,
         m.modes.nearest,
@@ -519,6 +520,7 @@ fn draw_plots(
             .iter()
             .filter(|o| o.from_s < t1 && o.to_s > t0)
             .map(|o| o.vertices.iter().map(|v| (v[0], v[1])).collect())
+            .chain(setup.geofences.iter().map(|g| g.vertices.iter().map(|v| (v[0], v[1])).collect()))
             .collect();
         let name = format!("trajectories-{}-{}s.png", format_time_s(t0), format_time_s(t1));
         let options = plot::Options {

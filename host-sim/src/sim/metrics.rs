@@ -379,6 +379,10 @@ pub struct UavStats {
     /// Each entry into an obstacle, avoidable or not, with where the UAV's camera first saw
     /// that obstacle and what the best manoeuvre from there would have done.
     pub incursion_events: Vec<IncursionEvent>,
+    /// Entries into a geofence: ticks its true position is inside one after a tick outside
+    /// it (or at the first tick). Every flight computer knows every geofence from the start,
+    /// so each one is the planner's failure.
+    pub geofence_entries: u64,
     /// How the control was chosen (for greedy and loiter: the tracker's mode under the
     /// baseline's control, which replaces all but the reflex).
     pub modes: ModeCounts,
@@ -550,6 +554,8 @@ pub struct TeamMetrics {
     pub obstacle_incursions_unavoidable: u64,
     /// Ticks UAVs spent inside obstacles that appeared on top of them (not incursions).
     pub obstacle_appeared_over_ticks: u64,
+    /// Entries of UAVs into geofences ([`UavStats::geofence_entries`]).
+    pub geofence_entries: u64,
     /// Controls returned outside the limits, all UAVs.
     pub control_limit_violations: u64,
     /// Controls that were not finite, all UAVs.
@@ -631,6 +637,7 @@ impl Team {
             m.obstacle_incursions += u.obstacle_incursions;
             m.obstacle_incursions_unavoidable += u.obstacle_incursions_unavoidable;
             m.obstacle_appeared_over_ticks += u.obstacle_appeared_over_ticks;
+            m.geofence_entries += u.geofence_entries;
             m.control_limit_violations += u.control_limit_violations;
             m.non_finite_controls += u.non_finite_controls;
             m.planner.merge(&u.planner);

@@ -11,7 +11,9 @@
 //!    dissertation assumes the first 300 s are known) are its whole [`TickInput`]; its
 //!    [`policy::Pilot`] returns the control, which core's UAV model integrates, and the
 //!    message it broadcasts;
-//! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick. An entry into an
+//! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick: among them each
+//!    entry of a UAV into a geofence (a no-fly zone known before flight, which every flight
+//!    computer gets over the datalink's fence message before the first tick). An entry into an
 //!    obstacle is judged avoidable or not from the UAV's state when its camera first saw the
 //!    obstacle ([`avoidability`]).
 //!
@@ -48,7 +50,7 @@ use std::time::Instant;
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::cost::{self, Obstacle};
-use firetrack_core::link::WIRE_LEN;
+use firetrack_core::link::{FenceMessage, WIRE_LEN};
 use firetrack_core::reflex;
 use firetrack_core::tracker::{self, CameraFrame, Member, TickInput, TickOutput};
 use firetrack_core::uav::{Control, Model, State};
@@ -58,7 +60,7 @@ use camera::Sighting;
 use datalink::{Datalink, LinkConfig, LinkStats};
 use faults::{FaultStats, Faults, Injector};
 use metrics::{Contact, IncursionEvent, ReceivedCounts, Team, TeamMetrics, UavStats};
-use obstacles::TimedObstacle;
+use obstacles::{Geofence, TimedObstacle};
 use policy::{Computer, MAX_UAVS, Pilot, Policy};
 use rng::{SplitMix64, Stream};
 use truth::{Frame, Source, Truth};
@@ -100,6 +102,8 @@ pub struct Setup {
     pub disturbance_m: f64,
     /// Obstacles and when they exist.
     pub obstacles: Vec<TimedObstacle>,
+    /// No-fly zones, always active: every flight computer gets them at the start.
+    pub geofences: Vec<Geofence>,
     /// The injected faults (the datalink's are in [`Setup::datalink`], failures in
     /// [`UavSetup::fail_at_s`]).
     pub faults: Faults,
@@ -179,7 +183,7 @@ pub struct Tick<'a> {
     pub frame: &'a Frame,
     /// A new frame of the truth began at this tick.
     pub frame_changed: bool,
-    /// The obstacles that exist now.
+    /// The obstacles that exist now, and the geofences (always).
     pub obstacles: &'a [TimedObstacle],
     /// The flying UAVs.
     pub uavs: &'a [UavTick<'a>],
@@ -302,6 +306,8 @@ struct Uav {
     was_inside: Vec<bool>,
     /// Per obstacle: when its camera first saw it.
     first_sight: Vec<Option<FirstSight>>,
+    /// Per geofence: this UAV was inside it at the last tick.
+    in_fence: Vec<bool>,
 }
 
 /// The tick a UAV's camera first saw an obstacle: the instant its tracker learnt of it, and
@@ -334,6 +340,25 @@ fn incursion_event(
         best_manoeuvre: verdict.map(|v| v.best.name(model.dt_s())),
         best_closest_approach_m: verdict.map(|v| v.closest_approach_m),
     })
+}
+
+/// Gives every flight computer the scenario's geofences as a ground station would: one fence
+/// message, sequence 1, sealed under the mission key.
+fn deliver_fences(setup: &Setup, key: &firetrack_core::link::Key, uavs: &mut [Uav]) -> Result<(), String> {
+    if setup.geofences.is_empty() {
+        return Ok(());
+    }
+    let mut message = FenceMessage::new(1);
+    for g in &setup.geofences {
+        message
+            .push(g.polygon())
+            .map_err(|_| format!("more than {} geofences", firetrack_core::tracker::MAX_GEOFENCES))?;
+    }
+    let bytes = message.encode(key);
+    for (k, u) in uavs.iter_mut().enumerate() {
+        u.pilot.receive_fences(&bytes).map_err(|e| format!("uav{}: geofences: {e}", k + 1))?;
+    }
+    Ok(())
 }
 
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
@@ -374,8 +399,10 @@ pub fn run(
             appeared_over: vec![false; setup.obstacles.len()],
             was_inside: vec![false; setup.obstacles.len()],
             first_sight: vec![None; setup.obstacles.len()],
+            in_fence: vec![false; setup.geofences.len()],
         });
     }
+    deliver_fences(setup, &key, &mut uavs)?;
     // Faults may spawn obstacles: the run's list grows from the scenario's.
     let mut obstacles = setup.obstacles.clone();
     let mut polygons: Vec<Obstacle> = obstacles.iter().map(TimedObstacle::polygon).collect();
@@ -388,6 +415,13 @@ pub fn run(
     let first = Member { id: 0, team_size: n as u8 };
     let mut scorer =
         prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), &key, first, twin_seed)?;
+    if setup.record_inputs && !setup.geofences.is_empty() {
+        return Err(
+            "--record-inputs: a recording does not carry geofences, and its replay would fly without them; \
+                    record a scenario without [[geofences]]"
+                .to_owned(),
+        );
+    }
     // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
     if setup.record_inputs
         && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
@@ -493,6 +527,13 @@ pub fn run(
                     contact = Contact::AppearedOver;
                 }
             }
+            for (inside, g) in u.in_fence.iter_mut().zip(&setup.geofences) {
+                let now = g.contains(f64::from(pos.x), f64::from(pos.y));
+                if now && !*inside {
+                    u.stats.geofence_entries += 1;
+                }
+                *inside = now;
+            }
             timings.camera_s += t1.elapsed().as_secs_f64();
             link.receive(k, index, &mut u.inbox);
             let lines = u.sighting.lines();
@@ -563,7 +604,11 @@ pub fn run(
         let freshness = frame_changed.then(|| team.sample_freshness(t_s));
 
         let t3 = Instant::now();
-        let active_obstacles: Vec<TimedObstacle> = active.iter().map(|&i| obstacles[i].clone()).collect();
+        let active_obstacles: Vec<TimedObstacle> = active
+            .iter()
+            .map(|&i| obstacles[i].clone())
+            .chain(setup.geofences.iter().map(Geofence::as_obstacle))
+            .collect();
         let views: Vec<UavTick<'_>> = outputs
             .iter()
             .map(|o| UavTick {

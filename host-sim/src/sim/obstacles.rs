@@ -1,4 +1,5 @@
-//! Obstacles: polygons that exist over a time window, and the built-in placement.
+//! Obstacles: polygons that exist over a time window, and the built-in placement; geofences:
+//! no-fly polygons known before flight, always active.
 //!
 //! The built-ins follow the dissertation: a triangle, a rectangle and a pentagon inside the fire
 //! zones while they exist (§3.4: from 6000 s to 7000 s; §4.1.2: from 7000 s to 8000 s; each
@@ -88,6 +89,58 @@ impl TimedObstacle {
         }
         if self.to_s <= self.from_s {
             return Err(format!("ends ({} s) before it starts ({} s)", self.to_s, self.from_s));
+        }
+        Ok(())
+    }
+}
+
+/// A no-fly zone known before flight (a scenario's `[[geofences]]`, as PX4 and ArduPilot
+/// fences): every flight computer gets it at the start, over the datalink's fence message.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geofence {
+    /// A name for logs and plots.
+    #[serde(default)]
+    pub name: String,
+    /// Vertices `[x, y]`, m, in order around the polygon (3 to 8 of them).
+    pub vertices: Vec<[f64; 2]>,
+}
+
+impl Geofence {
+    /// As an obstacle that always exists: the same polygon, test and drawing.
+    pub fn as_obstacle(&self) -> TimedObstacle {
+        TimedObstacle {
+            name: self.name.clone(),
+            vertices: self.vertices.clone(),
+            from_s: f64::NEG_INFINITY,
+            to_s: f64::INFINITY,
+        }
+    }
+
+    /// The polygon as the flight computer takes it.
+    pub fn polygon(&self) -> Obstacle {
+        self.as_obstacle().polygon()
+    }
+
+    /// Whether `(x, y)` lies inside the polygon ([`TimedObstacle::contains`]).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.as_obstacle().contains(x, y)
+    }
+
+    /// The first problem with it, if any.
+    ///
+    /// # Errors
+    /// A sentence naming what is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.vertices.len();
+        if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
+            return Err(format!("has {n} vertices; a geofence has 3 to {MAX_OBSTACLE_VERTICES}"));
+        }
+        if self.vertices.iter().flatten().any(|c| !c.is_finite()) {
+            return Err("holds a number that is not finite".to_owned());
+        }
+        if self.vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
+            return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
         }
         Ok(())
     }
@@ -200,5 +253,23 @@ mod tests {
         let mut o = regular("t", (0.0, 0.0), 3, 10.0, (BUILTIN_FROM_S, BUILTIN_TO_S));
         o.to_s = o.from_s;
         assert!(o.validate().is_err());
+    }
+
+    #[test]
+    fn geofences_always_exist_and_bad_ones_are_named() {
+        let square = vec![[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]];
+        let g = Geofence { name: "school".into(), vertices: square };
+        g.validate().unwrap();
+        assert!(g.contains(50.0, 50.0) && !g.contains(150.0, 50.0));
+        assert!(g.as_obstacle().active(0.0) && g.as_obstacle().active(1e9));
+        assert_eq!(g.polygon().len, 4);
+        let two = Geofence { vertices: g.vertices[..2].to_vec(), ..g.clone() };
+        assert!(two.validate().unwrap_err().contains("2 vertices; a geofence has 3 to 8"));
+        let mut nan = g.clone();
+        nan.vertices[1][0] = f64::NAN;
+        assert!(nan.validate().unwrap_err().contains("not finite"));
+        let mut far = g;
+        far.vertices[1][1] = 1e8;
+        assert!(far.validate().unwrap_err().contains("beyond"));
     }
 }

@@ -21,7 +21,7 @@
 use firetrack_core::Vec2;
 use firetrack_core::config::{Config, Form};
 use firetrack_core::link::{Key, Message, WIRE_LEN};
-use firetrack_core::tracker::{Error, Member, Mode, TickInput, TickOutput, Tracker};
+use firetrack_core::tracker::{Error, FenceError, Member, Mode, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, GRAVITY_M_S2, Model, State};
 use serde::{Deserialize, Serialize};
 
@@ -115,6 +115,14 @@ impl Pilot {
     /// The flight computer (its belief map, predictor).
     pub fn computer(&self) -> &Computer {
         &self.computer
+    }
+
+    /// A ground station's fence message, for the flight computer ([`Tracker::receive_fences`]).
+    ///
+    /// # Errors
+    /// The tracker's refusal (its geofences unchanged).
+    pub fn receive_fences(&mut self, bytes: &[u8]) -> Result<(), FenceError> {
+        self.computer.receive_fences(bytes)
     }
 
     /// One tick: the tracker's step, then the policy's control.

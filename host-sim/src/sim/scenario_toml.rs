@@ -40,6 +40,10 @@
 //! from_s = 6000.0
 //! to_s = 7000.0
 //!
+//! [[geofences]]               # no-fly zones known before flight: always active, at most 4
+//! name = "school"
+//! vertices = [[3400.0, 3900.0], [3800.0, 3900.0], [3800.0, 4200.0], [3400.0, 4200.0]]
+//!
 //! [flight.cost]                # the flight computer's Config, as `firetrack config defaults`
 //! alpha = 0.9
 //! ```
@@ -50,7 +54,7 @@
 //! defaults`, which is not every built-in's own: `scenario show` writes that out, and
 //! `simulate --scenario NAME` without a file flies it).
 //! An unknown field is an error naming it and its line; an impossible value is an error naming
-//! the file and the field (`flight.cost.alpha`, `uav[2].speed_m_s`). Relative paths are read
+//! the file and the field (`flight.cost.alpha`, `uav[2].speed_m_s`, `geofences[1]`). Relative paths are read
 //! from the scenario file's directory.
 //!
 //! The datalink's faults and UAV failures were once a top-level `[datalink]` table and a
@@ -62,13 +66,13 @@ use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
-use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_HEADING_RAD};
+use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_GEOFENCES, MAX_HEADING_RAD};
 use firetrack_core::uav::State;
 use serde::{Deserialize, Serialize};
 
 use super::datalink::{KeyHex, LinkConfig};
 use super::faults::Faults;
-use super::obstacles::{self, TimedObstacle};
+use super::obstacles::{self, Geofence, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
 use super::{DEFAULT_START_S, Setup, UavSetup, default_start};
@@ -118,6 +122,10 @@ pub struct ScenarioFile {
     /// Obstacles (`[[obstacles]]`); left out: the built-in placement; `obstacles = []`: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub obstacles: Option<Vec<TimedObstacle>>,
+    /// No-fly zones (`[[geofences]]`), always active, given to every flight computer at the
+    /// start over the datalink's fence message; at most [`MAX_GEOFENCES`].
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub geofences: Vec<Geofence>,
     /// The flight computers' configuration.
     pub flight: Config,
 }
@@ -306,6 +314,7 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
         faults: Faults { datalink: Some(LinkConfig::default()), ..Faults::default() },
         uav,
         obstacles: Some(obstacles::builtin_between(&truth.front_at(window.0), window)),
+        geofences: Vec::new(),
         flight,
     })
 }
@@ -415,8 +424,20 @@ pub fn builtin_toml(name: &str, uavs: usize) -> Result<String, String> {
          the others are `firetrack config defaults`.",
         mission.experiment, mission.team_note
     );
-    Ok(annotate(&to_toml(&file)?, &header, &notes))
+    let mut text = annotate(&to_toml(&file)?, &header, &notes);
+    text.push_str(GEOFENCE_EXAMPLE);
+    Ok(text)
 }
+
+/// What `scenario show` ends with: a geofence, commented out (the dissertation has none).
+const GEOFENCE_EXAMPLE: &str = "
+# No-fly zones known before flight (as PX4 and ArduPilot fences): always active, given to every
+# flight computer at the start over the datalink, never entered; at most 4, each of 3 to 8
+# vertices in order around it. The dissertation has none; uncomment to add one.
+# [[geofences]]
+# name = \"school\"
+# vertices = [[3400.0, 3900.0], [3800.0, 3900.0], [3800.0, 4200.0], [3400.0, 4200.0]]
+";
 
 /// `text` (as [`to_toml`] writes it) with `header` after its first comment lines and each
 /// note's comment above the line of its path: `end_s`, `fire.builtin`, `uav[2]` (the second
@@ -700,6 +721,17 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         }
     };
 
+    if file.geofences.len() > MAX_GEOFENCES {
+        return Err(field(
+            "geofences",
+            &format!("has {} entries; a flight computer holds at most {MAX_GEOFENCES}", file.geofences.len()),
+        ));
+    }
+    for (i, g) in file.geofences.iter().enumerate() {
+        let name = if g.name.is_empty() { String::new() } else { format!("(`{}`) ", g.name) };
+        g.validate().map_err(|why| field(&format!("geofences[{}]", i + 1), &format!("{name}{why}")))?;
+    }
+
     let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
     let setup = Setup {
         name,
@@ -712,6 +744,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         mission_key_hex: file.mission_key_hex,
         disturbance_m,
         obstacles,
+        geofences: file.geofences.clone(),
         faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
         flight,
         record_inputs: false,
@@ -948,6 +981,40 @@ mod tests {
         let text = to_toml(&file).unwrap();
         assert!(text.starts_with("# firetrack scenario `two\\nlines"), "{text}");
         assert_eq!(parse(&text, Path::new("n.toml")).unwrap(), file);
+    }
+
+    #[test]
+    fn geofences_read_back_and_bad_ones_name_the_file_and_entry() {
+        let over = Overrides { source: Some(Source::Builtin("three-zones".into())), ..Overrides::default() };
+        let text = "[[geofences]]\nname = \"school\"\nvertices = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]\n";
+        let file = parse(text, Path::new("g.toml")).unwrap();
+        assert_eq!(file.geofences.len(), 1);
+        assert_eq!(parse(&to_toml(&file).unwrap(), Path::new("g.toml")).unwrap(), file);
+        let setup = resolve(&file, Some(Path::new("g.toml")), &over).unwrap().setup;
+        assert_eq!(setup.geofences, file.geofences);
+        let two = parse(
+            "[[geofences]]\nvertices = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0]]\n\
+             [[geofences]]\nname = \"line\"\nvertices = [[0.0, 0.0], [1.0, 1.0]]\n",
+            Path::new("g.toml"),
+        )
+        .unwrap();
+        let e = resolve(&two, Some(Path::new("g.toml")), &over).err().unwrap();
+        assert_eq!(e, "g.toml: field `geofences[2]` (`line`) has 2 vertices; a geofence has 3 to 8");
+        let many = ScenarioFile { geofences: vec![file.geofences[0].clone(); 5], ..file.clone() };
+        let e = resolve(&many, Some(Path::new("m.toml")), &over).err().unwrap();
+        assert!(e.starts_with("m.toml: field `geofences` has 5 entries"), "{e}");
+        let e = parse("[[geofences]]\nvertices = []\nfrom_s = 1.0\n", Path::new("u.toml")).unwrap_err();
+        assert!(e.starts_with("u.toml:3:1: unknown field `from_s`"), "{e}");
+        // `scenario show` ends with a commented example that reads as one fence.
+        let shown = builtin_toml("three-zones", 2).unwrap();
+        let example: String = shown
+            .lines()
+            .skip_while(|l| *l != "# [[geofences]]")
+            .map(|l| format!("{}\n", l.trim_start_matches("# ")))
+            .collect();
+        let back = parse(&example, Path::new("x.toml")).unwrap();
+        assert_eq!(back.geofences.len(), 1);
+        back.geofences[0].validate().unwrap();
     }
 
     #[test]

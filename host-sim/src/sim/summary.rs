@@ -2,7 +2,7 @@
 //!
 //! The headline figures are top-level keys (`policy`, `sim_time_s`, `wall_time_s`,
 //! `real_time_factor`, `min_separation_m`, `obstacle_incursions` (avoidable ones),
-//! `obstacle_incursions_unavoidable`, `control_limit_violations`,
+//! `obstacle_incursions_unavoidable`, `geofence_entries`, `control_limit_violations`,
 //! `no_fire_in_view_s`, `non_finite_controls`, `front_freshness`, `prediction`, `planner`,
 //! `datalink`, `faults`), the detail
 //! beside them. Everything except `wall_time_s`, `real_time_factor` and `timings` depends only
@@ -78,6 +78,8 @@ pub struct ScenarioInfo {
     pub disturbance_m: f64,
     /// The obstacles' names and windows: `name from_s–to_s`.
     pub obstacles: Vec<String>,
+    /// The geofences' names and vertex counts: `name (n vertices)`.
+    pub geofences: Vec<String>,
     /// The footprint, m: along and across the track.
     pub footprint_m: [f64; 2],
 }
@@ -154,6 +156,11 @@ impl Summary {
                 .obstacles
                 .iter()
                 .map(|o| format!("{} {}–{} s", o.name, o.from_s, o.to_s))
+                .collect(),
+            geofences: setup
+                .geofences
+                .iter()
+                .map(|g| format!("{} ({} vertices)", g.name, g.vertices.len()))
                 .collect(),
             footprint_m: fp
                 .map_or([0.0; 2], |f| [f64::from(f.along_track_m()), f64::from(f.across_track_m())]),
