@@ -403,6 +403,8 @@ pub fn run(
         });
     }
     deliver_fences(setup, &key, &mut uavs)?;
+    // The geofences as the observer draws them: obstacles that always exist.
+    let fence_obstacles: Vec<TimedObstacle> = setup.geofences.iter().map(Geofence::as_obstacle).collect();
     // Faults may spawn obstacles: the run's list grows from the scenario's.
     let mut obstacles = setup.obstacles.clone();
     let mut polygons: Vec<Obstacle> = obstacles.iter().map(TimedObstacle::polygon).collect();
@@ -604,11 +606,8 @@ pub fn run(
         let freshness = frame_changed.then(|| team.sample_freshness(t_s));
 
         let t3 = Instant::now();
-        let active_obstacles: Vec<TimedObstacle> = active
-            .iter()
-            .map(|&i| obstacles[i].clone())
-            .chain(setup.geofences.iter().map(Geofence::as_obstacle))
-            .collect();
+        let active_obstacles: Vec<TimedObstacle> =
+            active.iter().map(|&i| obstacles[i].clone()).chain(fence_obstacles.iter().cloned()).collect();
         let views: Vec<UavTick<'_>> = outputs
             .iter()
             .map(|o| UavTick {

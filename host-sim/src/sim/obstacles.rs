@@ -47,26 +47,13 @@ impl TimedObstacle {
 
     /// The polygon as the flight computer takes it.
     pub fn polygon(&self) -> Obstacle {
-        let mut ob = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 };
-        for (dst, v) in ob.vertices.iter_mut().zip(&self.vertices) {
-            *dst = Vec2::new(v[0] as f32, v[1] as f32);
-            ob.len += 1;
-        }
-        ob
+        polygon(&self.vertices)
     }
 
     /// Whether `(x, y)` lies inside the polygon (even-odd rule; the boundary counts as inside
     /// only where the ray test says so).
     pub fn contains(&self, x: f64, y: f64) -> bool {
-        let v = &self.vertices;
-        let mut inside = false;
-        for i in 0..v.len() {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
-                inside = !inside;
-            }
-        }
-        inside
+        contains(&self.vertices, x, y)
     }
 
     /// The first problem with it, if any.
@@ -74,19 +61,10 @@ impl TimedObstacle {
     /// # Errors
     /// A sentence naming what is wrong.
     pub fn validate(&self) -> Result<(), String> {
-        let n = self.vertices.len();
-        if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
-            return Err(format!("has {n} vertices; an obstacle has 3 to {MAX_OBSTACLE_VERTICES}"));
-        }
-        if self.vertices.iter().flatten().any(|c| !c.is_finite())
-            || !self.from_s.is_finite()
-            || !self.to_s.is_finite()
-        {
+        if !self.from_s.is_finite() || !self.to_s.is_finite() {
             return Err("holds a number that is not finite".to_owned());
         }
-        if self.vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
-            return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
-        }
+        vertex_problem(&self.vertices, "an obstacle")?;
         if self.to_s <= self.from_s {
             return Err(format!("ends ({} s) before it starts ({} s)", self.to_s, self.from_s));
         }
@@ -119,12 +97,12 @@ impl Geofence {
 
     /// The polygon as the flight computer takes it.
     pub fn polygon(&self) -> Obstacle {
-        self.as_obstacle().polygon()
+        polygon(&self.vertices)
     }
 
-    /// Whether `(x, y)` lies inside the polygon ([`TimedObstacle::contains`]).
+    /// Whether `(x, y)` lies inside the polygon ([`TimedObstacle::contains`]'s rule).
     pub fn contains(&self, x: f64, y: f64) -> bool {
-        self.as_obstacle().contains(x, y)
+        contains(&self.vertices, x, y)
     }
 
     /// The first problem with it, if any.
@@ -132,18 +110,45 @@ impl Geofence {
     /// # Errors
     /// A sentence naming what is wrong.
     pub fn validate(&self) -> Result<(), String> {
-        let n = self.vertices.len();
-        if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
-            return Err(format!("has {n} vertices; a geofence has 3 to {MAX_OBSTACLE_VERTICES}"));
-        }
-        if self.vertices.iter().flatten().any(|c| !c.is_finite()) {
-            return Err("holds a number that is not finite".to_owned());
-        }
-        if self.vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
-            return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
-        }
-        Ok(())
+        vertex_problem(&self.vertices, "a geofence")
     }
+}
+
+/// `vertices` as the flight computer's polygon.
+fn polygon(vertices: &[[f64; 2]]) -> Obstacle {
+    let mut ob = Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 };
+    for (dst, v) in ob.vertices.iter_mut().zip(vertices) {
+        *dst = Vec2::new(v[0] as f32, v[1] as f32);
+        ob.len += 1;
+    }
+    ob
+}
+
+/// Whether `(x, y)` lies inside the polygon `v` (even-odd rule).
+fn contains(v: &[[f64; 2]], x: f64, y: f64) -> bool {
+    let mut inside = false;
+    for i in 0..v.len() {
+        let (a, b) = (v[i], v[(i + 1) % v.len()]);
+        if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+/// The first problem with the vertices of `what` (an obstacle, a geofence), if any.
+fn vertex_problem(vertices: &[[f64; 2]], what: &str) -> Result<(), String> {
+    let n = vertices.len();
+    if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
+        return Err(format!("has {n} vertices; {what} has 3 to {MAX_OBSTACLE_VERTICES}"));
+    }
+    if vertices.iter().flatten().any(|c| !c.is_finite()) {
+        return Err("holds a number that is not finite".to_owned());
+    }
+    if vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
+        return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
+    }
+    Ok(())
 }
 
 fn regular(
