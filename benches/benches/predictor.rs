@@ -9,7 +9,7 @@ use firetrack_benches::predictor::{Full, fire, run, started};
 use firetrack_core::Vec2;
 use firetrack_core::camera::FootprintSpec;
 use firetrack_core::config::MapConfig;
-use firetrack_core::map::{Forecast, Frame, Line, Map};
+use firetrack_core::map::{Forecast, Frame, Ground, Line, Map};
 use firetrack_core::uav::State;
 use std::hint::black_box;
 
@@ -60,7 +60,10 @@ fn predictor(c: &mut Criterion) {
     c.bench_function("map: fold one footprint into 880 points", |b| {
         b.iter_batched_ref(
             || map.clone(),
-            |m| m.fold_observation(2010.0, &view, &[Line { points: &seen, closed: false }]).unwrap(),
+            |m| {
+                m.fold_observation(2010.0, &view, &[Line { points: &seen, closed: false }], Ground::Unburned)
+                    .unwrap()
+            },
             BatchSize::LargeInput,
         )
     });

@@ -8,7 +8,7 @@ pub mod tracker {
     use firetrack_core::camera::Footprint;
     use firetrack_core::config::Config;
     use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
-    use firetrack_core::map::Line;
+    use firetrack_core::map::{Ground, Line};
     use firetrack_core::tracker::{CameraFrame, Member, TickInput, TickOutput, Tracker};
     use firetrack_core::uav::{Control, Model, State};
     use std::hint::black_box;
@@ -113,6 +113,7 @@ pub mod tracker {
                 camera: Some(CameraFrame {
                     seen: if tick.seen.len() >= 2 { &lines } else { &[] },
                     obstacles: &[],
+                    ground: Ground::Unburned,
                 }),
                 messages: &tick.messages,
                 initial_front: (tick.now_s == FIRST_S as f32).then_some(&initial[..]),

@@ -185,6 +185,60 @@ impl View {
         (self.footprint.half_along_m, self.footprint.half_across_m)
     }
 
+    /// The same footprint grown by `margin_m` on every side (shrunk when negative, never below
+    /// a millimetre).
+    pub fn grown(&self, margin_m: f32) -> View {
+        let grow = |half: f32| (half + margin_m).max(1e-3);
+        let footprint = Footprint {
+            half_along_m: grow(self.footprint.half_along_m),
+            half_across_m: grow(self.footprint.half_across_m),
+        };
+        View { footprint, ..*self }
+    }
+
+    /// Where the segment from `outside` to `inside` (a point of the footprint) crosses the
+    /// footprint's edge (the latest entry over the two slabs, Liang–Barsky); `inside` itself
+    /// when `outside` is inside too.
+    pub fn edge_crossing(&self, outside: Vec2, inside: Vec2) -> Vec2 {
+        let (a, c) = self.half_extents();
+        let (p, q) = (self.to_body(outside), self.to_body(inside));
+        let d = q - p;
+        let mut t = 0.0f32;
+        for (from, step, half) in [(p.x, d.x, a), (p.y, d.y, c)] {
+            if step != 0.0 {
+                let (t1, t2) = ((-half - from) / step, (half - from) / step);
+                t = t.max(t1.min(t2));
+            }
+        }
+        self.to_ground(p + d * t.clamp(0.0, 1.0))
+    }
+
+    /// Where `point` (on or near the edge) lies along the footprint's boundary, counter-
+    /// clockwise from the front-left corner: `k + f` on the edge from corner `k` to `k + 1`
+    /// of [`View::corners`], `f` in `[0, 1]`.
+    pub fn perimeter_position(&self, point: Vec2) -> f32 {
+        let (a, c) = self.half_extents();
+        let b = self.to_body(point);
+        let along =
+            |v: f32, half: f32| if half > 0.0 { ((half - v) / (2.0 * half)).clamp(0.0, 1.0) } else { 0.0 };
+        // The nearest edge: left (y = c), back (x = −a), right (y = −c), front (x = a).
+        let gaps = [(b.y - c).abs(), (b.x + a).abs(), (b.y + c).abs(), (b.x - a).abs()];
+        let mut edge = 0usize;
+        let mut best = f32::INFINITY;
+        for (k, g) in gaps.iter().enumerate() {
+            if *g < best {
+                best = *g;
+                edge = k;
+            }
+        }
+        match edge {
+            0 => along(b.x, a),
+            1 => 1.0 + along(b.y, c),
+            2 => 2.0 + (1.0 - along(b.x, a)),
+            _ => 3.0 + (1.0 - along(b.y, c)),
+        }
+    }
+
     /// The four corners in the ground frame, counter-clockwise from front-left.
     pub fn corners(&self) -> [Vec2; 4] {
         let (a, c) = (self.footprint.half_along_m, self.footprint.half_across_m);

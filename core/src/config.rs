@@ -12,7 +12,7 @@
 //! | §3.4 ω (eq 36) | `cost.staleness_growth` | 0.8 |
 //! | §3.4 d_s (eq 41) | `cost.safe_distance_m` | 200 m |
 //! | §3.4 μ (eq 42) | `cost.collision_weight` | 10 |
-//! | (ours) margin added to d_s in eq 41 | `cost.separation_margin_m` | 50 m |
+//! | (ours) margin added to d_s in eq 41 | `cost.separation_margin_m` | 100 m |
 //! | (ours) right-of-way shift of the second collision term | `cost.give_way_offset_m` | 150 m |
 //! | §3.4 λ (eq 43) | `cost.obstacle_weight` | 50 |
 //! | §3.4 D_f (eq 38) | `map.zone_distance_m` | 500 m |
@@ -475,7 +475,8 @@ pub struct CostConfig {
     /// teammate's plan is a tick old, so a plan that keeps exactly d_s flies a few metres
     /// inside it (196 m with no margin on `three-zones`), and two UAVs closing head-on at the
     /// 11 m/s minimum need the term to start early enough to turn apart (183 m with 25 m on
-    /// `two-zones-original`, 3 UAVs, seed 1), m.
+    /// `two-zones-original`, 3 UAVs, seed 1; with the stale-fire reward pulling two UAVs to
+    /// the same stretch, 178 m with 50 m on seed 9, ≥ 281 m over seeds 1–10 with 100 m), m.
     pub separation_margin_m: f32,
     /// The collision term repels a second time from each teammate's plan moved this far to
     /// the left of the line of sight to it (0 = off): head-on, a repulsion straight back only
@@ -525,7 +526,7 @@ impl Default for CostConfig {
             observed_reward_floor_m: 10.0,
             obstacle_clearance_m: 150.0,
             safe_distance_m: 200.0,
-            separation_margin_m: 50.0,
+            separation_margin_m: 100.0,
             give_way_offset_m: 150.0,
             collision_weight: 10.0,
             relocate_after_s: 600.0,

@@ -5,19 +5,19 @@
 //! place its footprint), its planned trajectory (eq 41–42 against each stage) and a bounded
 //! batch of the fire line it observed this tick (folded into the teammates' belief maps).
 //!
-//! Wire format, version 3, little-endian, exactly [`WIRE_LEN`] bytes:
+//! Wire format, version 4, little-endian, exactly [`WIRE_LEN`] bytes:
 //!
 //! | bytes | field |
 //! | --- | --- |
 //! | 0–1 | magic `b"FT"` |
-//! | 2 | version (3) |
+//! | 2 | version (4) |
 //! | 3 | sender id |
 //! | 4–7 | sequence number (`u32`, +1 per message) |
 //! | 8–11 | send time, ms since ignition (`u32`) |
 //! | 12–27 | state: x, y, speed, heading (`f32` × 4) |
 //! | 28 | plan length `n ≤ PLAN_LEN` |
 //! | 29 … | plan positions (`f32` x, y) × `PLAN_LEN` (unused slots zero) |
-//! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask, flags (bit 0: [`Message::camera_frame`]; the others zero) |
+//! | … | observed point count `m ≤ OBS_LEN`, line count `l ≤ OBS_LINES`, closed-line bit mask, flags (bit 0: [`Message::camera_frame`]; bit 1: [`Message::ground`] burned, only in a frame without lines; the others zero) |
 //! | … | observed points (`f32` x, y) × `OBS_LEN`, line ends (`u8`, exclusive) × `OBS_LINES` |
 //! | next [`TAG_LEN`] | tag: HMAC-SHA256 under the mission [`Key`] of every byte before it, its leftmost 16 bytes |
 //! | last 4 | CRC-32 (IEEE) of every byte before it, the tag included |
@@ -62,12 +62,13 @@ use zeroize::Zeroize;
 
 use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
+use crate::map::Ground;
 use crate::uav::State;
 
 /// Magic bytes that open every message.
 pub const MAGIC: [u8; 2] = *b"FT";
 /// Wire-format version this build writes and reads.
-pub const VERSION: u8 = 3;
+pub const VERSION: u8 = 4;
 /// Planned positions carried.
 pub const PLAN_LEN: usize = 16;
 /// Observed fire points carried.
@@ -193,8 +194,10 @@ pub struct Message {
     /// Bit `k` set: line `k` is a whole ring seen at once.
     pub closed_mask: u8,
     /// The sender's camera delivered this tick's frame: the lines are all the fire it saw, and
-    /// with none its footprint held no fire. False in a camera dropout, which tells nothing.
+    /// with none its footprint held no fire line. False in a camera dropout, which tells nothing.
     pub camera_frame: bool,
+    /// In a frame without lines: the footprint's ground (see [`crate::tracker::CameraFrame`]).
+    pub ground: Ground,
 }
 
 impl Message {
@@ -213,6 +216,7 @@ impl Message {
             lines_len: 0,
             closed_mask: 0,
             camera_frame: false,
+            ground: Ground::Unburned,
         }
     }
 
@@ -308,7 +312,8 @@ impl Message {
             w.f32(p.x);
             w.f32(p.y);
         }
-        w.bytes(&[self.observed_len, self.lines_len, self.closed_mask, u8::from(self.camera_frame)]);
+        let burned = u8::from(self.ground == Ground::Burned) << 1;
+        w.bytes(&[self.observed_len, self.lines_len, self.closed_mask, u8::from(self.camera_frame) | burned]);
         for p in &self.observed {
             w.f32(p.x);
             w.f32(p.y);
@@ -365,10 +370,15 @@ impl Message {
         m.lines_len = r.u8();
         m.closed_mask = r.u8();
         let flags = r.u8();
-        if flags & !1 != 0 {
+        if flags & !3 != 0 {
             return Err(DecodeError::Flags);
         }
         m.camera_frame = flags & 1 != 0;
+        m.ground = if flags & 2 != 0 { Ground::Burned } else { Ground::Unburned };
+        // The ground is a frame's without lines; anywhere else the bit contradicts the message.
+        if m.ground == Ground::Burned && (!m.camera_frame || m.lines_len > 0) {
+            return Err(DecodeError::Flags);
+        }
         for p in &mut m.observed {
             *p = Vec2::new(r.f32(), r.f32());
         }
@@ -537,7 +547,8 @@ pub enum DecodeError {
     Lines,
     /// A NaN or infinite number.
     NonFinite,
-    /// A flag bit this version does not define is set.
+    /// A flag bit this version does not define is set, or burned ground outside a camera
+    /// frame without lines.
     Flags,
 }
 
@@ -554,7 +565,9 @@ impl core::fmt::Display for DecodeError {
             }
             Self::Lines => "datalink message has inconsistent observed lines",
             Self::NonFinite => "datalink message carries a non-finite number",
-            Self::Flags => "datalink message sets a flag bit this version does not define",
+            Self::Flags => {
+                "datalink message sets an undefined flag bit, or burned ground outside a frame without lines"
+            }
         })
     }
 }
@@ -649,7 +662,7 @@ mod tests {
         let wire = m.encode(&key());
         assert_eq!(wire.len(), WIRE_LEN);
         assert_eq!(WIRE_LEN, 573);
-        assert_eq!(&wire[..3], b"FT\x03");
+        assert_eq!(&wire[..3], b"FT\x04");
         let back = Message::decode(&wire, &key()).unwrap();
         assert_eq!(back, m);
         let lines: Vec<(usize, bool)> = back.lines().map(|(p, c)| (p.len(), c)).collect();
@@ -777,8 +790,24 @@ mod tests {
         assert_eq!(Message::decode(&reseal(l), &key()), Err(DecodeError::Lines));
         let mut f = wire;
         assert_eq!(f[lines_at + 2], 1, "the camera-frame flag");
-        f[lines_at + 2] = 0b10;
+        f[lines_at + 2] = 0b101;
         assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Flags));
+        // Burned ground is a frame's without lines: with lines it contradicts them.
+        f[lines_at + 2] = 0b11;
+        assert_eq!(Message::decode(&reseal(f), &key()), Err(DecodeError::Flags));
+    }
+
+    #[test]
+    fn a_frame_without_lines_carries_its_ground() {
+        let state = State { position: Vec2::new(10.0, 20.0), speed_m_s: 18.0, heading_rad: 0.5 };
+        let mut m = Message::new(1, 7, 9000, state);
+        m.camera_frame = true;
+        m.ground = Ground::Burned;
+        let d = Message::decode(&m.encode(&key()), &key()).unwrap();
+        assert_eq!((d.camera_frame, d.lines_len, d.ground), (true, 0, Ground::Burned));
+        // In a dropout there is no ground to tell.
+        m.camera_frame = false;
+        assert_eq!(Message::decode(&m.encode(&key()), &key()), Err(DecodeError::Flags));
     }
 
     #[test]
@@ -859,7 +888,7 @@ mod tests {
         assert_eq!(Message::decode(&fence, &key()), Err(DecodeError::Length));
         // A fence message given the broadcast's magic and version, sealed by a key holder.
         let mut relabelled = fence;
-        relabelled[..3].copy_from_slice(b"FT\x03");
+        relabelled[..3].copy_from_slice(b"FT\x04");
         assert_eq!(FenceMessage::decode(&reseal_fences(relabelled), &key()), Err(DecodeError::Magic));
         assert_ne!(FENCE_MAGIC, MAGIC);
     }

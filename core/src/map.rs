@@ -13,8 +13,8 @@
 //!
 //! One control tick of the tracker, in order (each call is bounded, see `# Memory`):
 //!
-//! 1. [`Map::fold_observation`] for each footprint that saw the fire this tick (own and
-//!    teammates'): inside that footprint the belief is replaced by what it saw.
+//! 1. [`Map::fold_observation`] for each footprint of this tick (own and teammates'): inside
+//!    that footprint the belief is replaced by what it saw, a line or burned or unburned ground.
 //! 2. every Δk, [`Map::advance`] with the predictor: unobserved points move, observed ones stay.
 //! 3. [`Map::resample`]: rings get points every `map.point_spacing_m`, so a growing front gains
 //!    points; a map that would overflow is coarsened, and the report says so.
@@ -69,6 +69,8 @@ const MAX_SPACING_ROUNDS: usize = 24;
 /// Resampling keeps a ring as it was when the result would enclose less than this share of
 /// its area.
 const KEPT_AREA_SHARE: f32 = 0.5;
+/// How far outside a footprint over burned ground the belief's line is routed, per ring, m.
+const DETOUR_MARGIN_M: f32 = 0.5;
 /// Consecutive points closer than this are one point, m.
 const SAME_POINT_M: f32 = 1e-3;
 
@@ -261,6 +263,8 @@ pub struct LoadReport {
 pub struct FoldReport {
     /// Observed points spliced in.
     pub points_added: u32,
+    /// Points of a line routed round a footprint that saw burned ground and no line.
+    pub points_routed: u32,
     /// Belief points inside the footprint removed.
     pub points_removed: u32,
     /// Line points outside the footprint, dropped.
@@ -487,7 +491,10 @@ impl<const N: usize> Map<N> {
     /// line's ends (within `map.match_distance_m`); the ring's points inside the footprint are
     /// removed. A closed line replaces the ring nearest to it whole. Rings that no footprint
     /// line matches lose their points inside the footprint (the fire line is not there); a ring
-    /// wholly inside it and not seen is removed. A line far from every ring starts a ring
+    /// wholly inside it and not seen is removed. A footprint that saw no line at all over
+    /// [`Ground::Burned`] routes each ring's stretch through it round its far side instead, just
+    /// outside it (the fire has passed: the line lies beyond), checked now; over unburned
+    /// ground the stretch goes straight across, as the belief only ever moves outward. A line far from every ring starts a ring
     /// (open lines need 3 points). A ring update that would not give a simple
     /// counter-clockwise ring is refused and that ring keeps its belief (counted).
     ///
@@ -503,6 +510,7 @@ impl<const N: usize> Map<N> {
         now_s: f32,
         view: &View,
         lines: &[Line<'_>],
+        ground: Ground,
     ) -> Result<FoldReport, Error> {
         if !now_s.is_finite() {
             return Err(Error::NonFiniteTime);
@@ -586,7 +594,11 @@ impl<const N: usize> Map<N> {
                 report.lines_unmatched +=
                     assigns.iter().filter(|b| b.target.ring() == Some(r) && b.line != a.line).count() as u32;
             } else {
-                let outcome = splice_ring(
+                // A frame with no line over burned ground: the ring's stretches through the
+                // footprint go round it; if that ring is not simple, straight across.
+                let burned = lines.is_empty() && ground == Ground::Burned;
+                let (room_before, report_before) = (room, report);
+                let mut outcome = splice_ring(
                     &mut self.scratch,
                     &mut self.grid.marks,
                     &mut room,
@@ -598,8 +610,29 @@ impl<const N: usize> Map<N> {
                     &assigns,
                     r,
                     now_s,
+                    burned,
                     &mut report,
                 );
+                let slice = self.scratch.get(start..).unwrap_or(&[]);
+                if burned && outcome.ok && check_new_edges(&mut self.grid, slice, start).is_err() {
+                    self.scratch.truncate(start);
+                    (room, report) = (room_before, report_before);
+                    outcome = splice_ring(
+                        &mut self.scratch,
+                        &mut self.grid.marks,
+                        &mut room,
+                        ring,
+                        ring_covered,
+                        ring_out,
+                        view,
+                        lines,
+                        &assigns,
+                        r,
+                        now_s,
+                        false,
+                        &mut report,
+                    );
+                }
                 ok &= outcome.ok;
                 spliced = outcome.lines;
                 emitted_any = outcome.emitted;
@@ -1118,6 +1151,19 @@ impl<const N: usize> Map<N> {
     }
 }
 
+/// What a footprint in which the camera saw no fire line covers: the ground on either side of
+/// a fire line looks different (burned, or not yet), so a frame without a line still says
+/// which side of the fire the footprint lies on. Over burned ground the belief's line through
+/// the footprint is pushed beyond it (see [`Map::fold_observation`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Ground {
+    /// Unburned: the fire has not reached the footprint.
+    #[default]
+    Unburned,
+    /// Burned: the fire line has passed beyond it.
+    Burned,
+}
+
 /// Where one observed line goes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Target {
@@ -1169,6 +1215,16 @@ impl<const N: usize> Sink<'_, N> {
     }
 
     fn line_point(&mut self, p: Vec2, report: &mut FoldReport) {
+        self.point(p, true, report);
+    }
+
+    /// A point of a ring routed around a footprint that saw no line: checked now, but not
+    /// where the fire line is (that lies beyond it).
+    fn bound_point(&mut self, p: Vec2, report: &mut FoldReport) {
+        self.point(p, false, report);
+    }
+
+    fn point(&mut self, p: Vec2, observed: bool, report: &mut FoldReport) {
         if let Some(last) = self.out.last()
             && usize::from(last.ring) == self.ring
             && last.position.distance(p) < SAME_POINT_M
@@ -1179,11 +1235,14 @@ impl<const N: usize> Sink<'_, N> {
             report.points_dropped += 1;
             return;
         }
-        let point =
-            Point { position: p, observed_s: self.now_s, ring: self.ring as u16, zone: 0, observed: true };
+        let point = Point { position: p, observed_s: self.now_s, ring: self.ring as u16, zone: 0, observed };
         if self.out.push(point).is_ok() {
             *self.room -= 1;
-            report.points_added += 1;
+            if observed {
+                report.points_added += 1;
+            } else {
+                report.points_routed += 1;
+            }
             self.mark(true);
         } else {
             self.ok = false;
@@ -1213,6 +1272,7 @@ fn splice_ring<const N: usize>(
     assigns: &[Assign],
     r: usize,
     now_s: f32,
+    burned: bool,
     report: &mut FoldReport,
 ) -> SpliceOutcome {
     let n = ring.len();
@@ -1269,6 +1329,14 @@ fn splice_ring<const N: usize>(
                 spliced += 1;
             },
         );
+        if run > 0
+            && sink.out.len() == before
+            && burned
+            && let (Some(a), Some(p), Some(q), Some(b)) =
+                (ring.get(i), ring.get((i + 1) % n), ring.get((j + n - 1) % n), ring.get(j))
+        {
+            route_around(&mut sink, view, [a.position, p.position, q.position, b.position], report);
+        }
         if (run > 0 || sink.out.len() > before)
             && let Some(m) = sink.marks.get_mut(at)
         {
@@ -1284,6 +1352,46 @@ fn splice_ring<const N: usize>(
         i = j;
     }
     SpliceOutcome { ok: sink.ok, lines: spliced, emitted: true }
+}
+
+/// Routes a ring's stretch through a footprint that saw no fire line over burned ground round
+/// the footprint's far side: from where the stretch entered (`a` outside to `p` inside) to
+/// where it left (`q` inside to `b` outside), counter-clockwise round it, so the footprint
+/// joins the ring's burned side (its left). The fire line lies beyond; the route is checked
+/// now, so the planner has no reason to look there again soon, and the predictor moves it
+/// outward as it does any line. Without it the chord between `a` and `b` would put the line
+/// back where the camera has just seen none, stale, to be chased again.
+///
+/// The route runs just outside the footprint, a little further out for each ring
+/// ([`DETOUR_MARGIN_M`] × 1 to 4): two fires that met under one footprint then cross cleanly
+/// and the next advance merges them, where routes along the very same edges would overlap and
+/// the merge would be refused.
+fn route_around<const N: usize>(
+    sink: &mut Sink<'_, N>,
+    view: &View,
+    [a, p, q, b]: [Vec2; 4],
+    report: &mut FoldReport,
+) {
+    let view = view.grown(DETOUR_MARGIN_M * (1 + sink.ring % 4) as f32);
+    let corners = view.corners();
+    let entry = view.edge_crossing(a, p);
+    let exit = view.edge_crossing(b, q);
+    let (from, to) = (view.perimeter_position(entry), view.perimeter_position(exit));
+    // Corner k (mod 4) sits at perimeter position k; the walk goes `span` round from `from`.
+    let span = {
+        let r = (to - from) % 4.0;
+        if r < 0.0 { r + 4.0 } else { r }
+    };
+    sink.bound_point(entry, report);
+    for step in 0..4u8 {
+        let k = libm::floorf(from) + 1.0 + f32::from(step);
+        if k - from < span
+            && let Some(c) = corners.get((k as i32).rem_euclid(4) as usize)
+        {
+            sink.bound_point(*c, report);
+        }
+    }
+    sink.bound_point(exit, report);
 }
 
 /// Calls `f` with the line index of every assignment whose target passes `filter`, in order
@@ -2046,7 +2154,9 @@ mod tests {
         // Footprint x ∈ [80, 120], y ∈ [30, 70]: only (100, 50) is inside.
         let v = view(100.0, 50.0, 0.0, 40.0, 40.0);
         let seen = [Vec2::new(110.0, 40.0), Vec2::new(110.0, 60.0), Vec2::new(500.0, 500.0)];
-        let report = map.fold_observation(10.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        let report = map
+            .fold_observation(10.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+            .unwrap();
         assert_eq!(
             pts(&map),
             vec![
@@ -2074,6 +2184,110 @@ mod tests {
         assert_eq!(report.disagreement_count, 0);
     }
 
+    /// A 100 m square, a point every 10 m, counter-clockwise from the origin.
+    fn fine_square() -> Vec<Vec2> {
+        let mut ring = Vec::new();
+        for (from, step) in [
+            ((0., 0.), (10., 0.)),
+            ((100., 0.), (0., 10.)),
+            ((100., 100.), (-10., 0.)),
+            ((0., 100.), (0., -10.)),
+        ] {
+            for k in 0..10 {
+                ring.push(Vec2::new(from.0 + step.0 * k as f32, from.1 + step.1 * k as f32));
+            }
+        }
+        ring
+    }
+
+    #[test]
+    fn a_footprint_without_fire_over_burned_ground_pushes_the_line_beyond_it() {
+        // Footprint x ∈ [80, 120], y ∈ [30, 70] on the square's east edge; no line seen.
+        // Any heading a multiple of a right angle gives the same square footprint.
+        for heading in
+            [0.0, core::f32::consts::FRAC_PI_2, core::f32::consts::PI, -core::f32::consts::FRAC_PI_2]
+        {
+            let mut map: Map = Map::new(&config()).unwrap();
+            map.load_front(0.0, &[&fine_square()]).unwrap();
+            let v = view(100.0, 50.0, heading, 40.0, 40.0);
+            let r = map.fold_observation(10.0, &v, &[], Ground::Burned).unwrap();
+            // The five points x = 100, y = 30..70 go; the line runs round the footprint's far
+            // side: (100, 30), (120, 30), (120, 70), (100, 70), checked now.
+            assert_eq!(r.points_removed, 5, "heading {heading}");
+            // Just outside it: 0.5 m out for ring 0.
+            assert!(!map.points().iter().any(|p| v.contains(p.position)));
+            assert!(
+                (0.5 * area2(map.points()) - (10_800.0 + 20.0 + 20.5)).abs() < 0.5,
+                "{}",
+                0.5 * area2(map.points())
+            );
+            let new: Vec<(f32, f32)> = map
+                .points()
+                .iter()
+                .filter(|p| p.observed_s == 10.0 && !p.observed)
+                .map(|p| (p.position.x, p.position.y))
+                .collect();
+            let want = [(100.0, 29.5), (120.5, 29.5), (120.5, 70.5), (100.0, 70.5)];
+            assert_eq!(new.len(), want.len(), "heading {heading}: {new:?}");
+            for (got, want) in new.iter().zip(want) {
+                assert!(
+                    (got.0 - want.0).abs() < 1e-3 && (got.1 - want.1).abs() < 1e-3,
+                    "heading {heading}: {new:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_footprint_without_fire_over_unburned_ground_removes_the_line_in_it() {
+        let mut map: Map = Map::new(&config()).unwrap();
+        map.load_front(0.0, &[&fine_square()]).unwrap();
+        let v = view(100.0, 50.0, 0.0, 40.0, 40.0);
+        let r = map.fold_observation(10.0, &v, &[], Ground::Unburned).unwrap();
+        // Straight across from (100, 20) to (100, 80): the square's area, no point in the
+        // footprint, none checked now (the fire may come yet).
+        assert_eq!(r.points_removed, 5);
+        assert!((0.5 * area2(map.points()) - 10_000.0).abs() < 0.5);
+        assert!(!map.points().iter().any(|p| v.contains(p.position) || p.observed_s == 10.0));
+    }
+
+    #[test]
+    fn a_stretch_across_a_footprint_corner_goes_round_the_corner() {
+        // Footprint x ∈ [90, 130], y ∈ [80, 120] holds the square's corner (100, 100).
+        let v = view(110.0, 100.0, 0.0, 40.0, 40.0);
+        // Burned: round the far side of the footprint grown by 0.5 m, [89.5, 130.5]²-ish.
+        let burned = 10_000.0 + 41.0 * 41.0 - 10.5 * 20.5;
+        // Unburned: straight from (100, 70) to (80, 100), cutting 20 × 30 / 2 m².
+        for (ground, area) in [(Ground::Burned, burned), (Ground::Unburned, 10_000.0 - 300.0)] {
+            let mut map: Map = Map::new(&config()).unwrap();
+            map.load_front(0.0, &[&fine_square()]).unwrap();
+            map.fold_observation(10.0, &v, &[], ground).unwrap();
+            assert!(
+                (0.5 * area2(map.points()) - area).abs() < 0.5,
+                "{ground:?}: {}",
+                0.5 * area2(map.points())
+            );
+        }
+    }
+
+    #[test]
+    fn two_rings_seen_burned_between_them_merge() {
+        // Two squares 20 m apart; a footprint over the gap, x ∈ [80, 140], y ∈ [30, 70],
+        // sees no line and burned ground: the fires have met there.
+        let mut map: Map = Map::new(&config()).unwrap();
+        let east: Vec<Vec2> = fine_square().iter().map(|p| Vec2::new(p.x + 120.0, p.y)).collect();
+        map.load_front(0.0, &[&fine_square(), &east]).unwrap();
+        let v = view(110.0, 50.0, 0.0, 60.0, 40.0);
+        map.fold_observation(10.0, &v, &[], Ground::Burned).unwrap();
+        let r = map.advance(&Persistence { span_s: 100.0 }, 20.0).unwrap();
+        assert_eq!(map.rings().count(), 1, "{r:?}");
+        assert!(
+            !map.points()
+                .iter()
+                .any(|p| v.contains(p.position) && p.position.y > 30.5 && p.position.y < 69.5)
+        );
+    }
+
     #[test]
     fn disagreement_measures_distance_to_the_predicted_belief() {
         let mut map: Map = Map::new(&config()).unwrap();
@@ -2087,7 +2301,9 @@ mod tests {
         let v = view(100.0, 50.0, 0.0, 40.0, 40.0);
         // The belief's edge is x = 100; observed points 7 m and 9 m beyond it.
         let seen = [Vec2::new(107.0, 40.0), Vec2::new(109.0, 60.0)];
-        let r = map.fold_observation(20.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        let r = map
+            .fold_observation(20.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+            .unwrap();
         assert_eq!(r.disagreement_count, 2);
         assert!((r.disagreement_mean_m().unwrap() - 8.0).abs() < 1e-4);
         assert!((r.disagreement_max_m - 9.0).abs() < 1e-4);
@@ -2102,21 +2318,21 @@ mod tests {
         let v = view(3500.0, 3000.0, 0.5, 172.5, 363.4);
         let nan = [Vec2::new(3500.0, f32::NAN)];
         assert_eq!(
-            map.fold_observation(1.0, &v, &[Line { points: &nan, closed: false }]),
+            map.fold_observation(1.0, &v, &[Line { points: &nan, closed: false }], Ground::Unburned),
             Err(Error::NonFinitePoint)
         );
-        assert_eq!(map.fold_observation(f32::NAN, &v, &[]), Err(Error::NonFiniteTime));
+        assert_eq!(map.fold_observation(f32::NAN, &v, &[], Ground::Unburned), Err(Error::NonFiniteTime));
         assert_eq!(
-            map.fold_observation(1.0, &v, &[Line { points: &[], closed: false }]),
+            map.fold_observation(1.0, &v, &[Line { points: &[], closed: false }], Ground::Unburned),
             Err(Error::EmptyLine)
         );
         let two = [Vec2::new(3500.0, 3000.0), Vec2::new(3501.0, 3001.0)];
         assert_eq!(
-            map.fold_observation(1.0, &v, &[Line { points: &two, closed: true }]),
+            map.fold_observation(1.0, &v, &[Line { points: &two, closed: true }], Ground::Unburned),
             Err(Error::RingTooSmall)
         );
         let many = [Line { points: &two, closed: false }; MAX_LINES + 1];
-        assert_eq!(map.fold_observation(1.0, &v, &many), Err(Error::TooManyLines));
+        assert_eq!(map.fold_observation(1.0, &v, &many, Ground::Unburned), Err(Error::TooManyLines));
         let clockwise: Vec<Vec2> = ring.iter().rev().copied().collect();
         assert_eq!(map.load_front(1.0, &[&clockwise]), Err(Error::NotCounterClockwise));
         let bow_tie =
@@ -2247,7 +2463,7 @@ mod tests {
             s.sort_by(|a, b| (a.y).partial_cmp(&b.y).unwrap());
             s
         };
-        map.fold_observation(30.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        map.fold_observation(30.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned).unwrap();
         let observed: Vec<Point> = map.points().iter().filter(|p| p.observed).copied().collect();
         assert_eq!(observed.len(), seen.len());
         map.advance(&Radial(50.0), 30.0).unwrap();
@@ -2431,7 +2647,9 @@ mod tests {
         // An observation with more points than room: the map is thinned first.
         let v = view(4000.0, 3000.0, 0.0, 172.5, 363.4);
         let seen: Vec<Vec2> = (0..40).map(|k| Vec2::new(4010.0, 2850.0 + 7.5 * k as f32)).collect();
-        let r = map.fold_observation(5.0, &v, &[Line { points: &seen, closed: false }]).unwrap();
+        let r = map
+            .fold_observation(5.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+            .unwrap();
         assert!(r.reduced && r.degraded(), "{r:?}");
         assert!(map.len() <= 64);
         check_invariants(&map, 500.0);
@@ -2444,15 +2662,18 @@ mod tests {
         map.load_front(0.0, &[&a]).unwrap();
         let v = view(3000.0, 3000.0, 0.0, 172.5, 363.4);
         let seen = ellipse((3010.0, 3000.0), 60.0, 45.0, 20);
-        let r = map.fold_observation(5.0, &v, &[Line { points: &seen, closed: true }]).unwrap();
+        let r =
+            map.fold_observation(5.0, &v, &[Line { points: &seen, closed: true }], Ground::Unburned).unwrap();
         assert_eq!((r.rings_replaced, map.ring_count(), map.len()), (1, 1, 20));
         // A fire far from every ring starts one.
         let v2 = view(1000.0, 1000.0, 0.0, 172.5, 363.4);
         let spot = ellipse((1000.0, 1000.0), 30.0, 30.0, 8);
-        let r = map.fold_observation(6.0, &v2, &[Line { points: &spot, closed: true }]).unwrap();
+        let r = map
+            .fold_observation(6.0, &v2, &[Line { points: &spot, closed: true }], Ground::Unburned)
+            .unwrap();
         assert_eq!((r.rings_added, map.ring_count()), (1, 2));
         // A ring wholly inside a footprint that sees nothing is gone.
-        let r = map.fold_observation(7.0, &v2, &[]).unwrap();
+        let r = map.fold_observation(7.0, &v2, &[], Ground::Unburned).unwrap();
         assert_eq!((r.rings_removed, map.ring_count()), (1, 1));
         check_invariants(&map, 500.0);
     }
@@ -2550,7 +2771,7 @@ mod tests {
                     let lines: Vec<Line<'_>> =
                         lines.iter().take(MAX_LINES).map(|l| Line { points: l, closed }).collect();
                     let before = map.points().to_vec();
-                    let r = map.fold_observation(t, &v, &lines).unwrap();
+                    let r = map.fold_observation(t, &v, &lines, Ground::Unburned).unwrap();
                     if r.abandoned {
                         assert_eq!(map.points(), &before[..]);
                     }

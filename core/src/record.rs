@@ -14,8 +14,9 @@
 //! given the key as the recorder's tracker was (the simulator derives it again from the run,
 //! the firmware's replay uses a test key) and checks the id before the first tick.
 //!
-//! Input: `now_s`, state (`f32` × 5); the camera (`u8`: 1 a frame, 0 a dropout, whose line and
-//! obstacle counts are then 0; new in version 6); seen lines (`u16` count; per line a closed flag `u8`,
+//! Input: `now_s`, state (`f32` × 5); the camera (`u8`: 1 a frame, 2 a frame over burned
+//! ground (new in version 7), 0 a dropout, whose line and obstacle counts are then 0; new in
+//! version 6); seen lines (`u16` count; per line a closed flag `u8`,
 //! a `u16` point count, `f32` x, y per point); obstacles (`u8` count; per obstacle `u8`
 //! length and [`MAX_OBSTACLE_VERTICES`] vertices); messages (`u8` count × [`WIRE_LEN`] bytes);
 //! the initial front (`u16` ring count, 0 for none; per ring a `u16` point count and points).
@@ -30,14 +31,14 @@ use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
 use crate::link::{Key, WIRE_LEN};
-use crate::map::Line;
+use crate::map::{Ground, Line};
 use crate::tracker::{CameraFrame, Member, Mode, TickInput, TickOutput};
 use crate::uav::State;
 
 /// Magic bytes of a recording.
 pub const MAGIC: [u8; 5] = *b"FTREC";
 /// Format version written and read.
-pub const VERSION: u8 = 6;
+pub const VERSION: u8 = 7;
 /// Header size, bytes.
 pub const HEADER_LEN: usize = 28;
 /// Size of an encoded [`TickOutput`], bytes.
@@ -205,7 +206,12 @@ fn encode_input(w: &mut Cursor<'_>, input: &TickInput<'_>) {
         w.f32(v);
     }
     let frame = input.camera.unwrap_or_default();
-    w.put(&[u8::from(input.camera.is_some())]);
+    let camera = match input.camera {
+        None => 0,
+        Some(CameraFrame { ground: Ground::Unburned, .. }) => 1,
+        Some(CameraFrame { ground: Ground::Burned, .. }) => 2,
+    };
+    w.put(&[camera]);
     w.put(&(frame.seen.len() as u16).to_le_bytes());
     for line in frame.seen {
         w.put(&[u8::from(line.closed)]);
@@ -260,6 +266,7 @@ impl Cursor<'_> {
 pub struct Buffers<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: usize> {
     points: [Vec2; POINTS],
     camera: bool,
+    ground: Ground,
     line_spans: [(usize, usize, bool); LINES],
     lines: usize,
     obstacles: [Obstacle; 4],
@@ -279,6 +286,7 @@ impl<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: us
         Self {
             points: [Vec2::ZERO; POINTS],
             camera: false,
+            ground: Ground::Unburned,
             line_spans: [(0, 0, false); LINES],
             lines: 0,
             obstacles: [Obstacle { vertices: [Vec2::ZERO; MAX_OBSTACLE_VERTICES], len: 0 }; 4],
@@ -351,9 +359,10 @@ impl<'a> Reader<'a> {
         buf.state =
             State { position: Vec2::new(r.f32()?, r.f32()?), speed_m_s: r.f32()?, heading_rad: r.f32()? };
         let mut used = 0usize;
-        buf.camera = match r.u8()? {
-            0 => false,
-            1 => true,
+        (buf.camera, buf.ground) = match r.u8()? {
+            0 => (false, Ground::Unburned),
+            1 => (true, Ground::Unburned),
+            2 => (true, Ground::Burned),
             _ => return Err(Error::Truncated),
         };
         buf.lines = usize::from(r.u16()?);
@@ -425,6 +434,7 @@ impl<const P: usize, const L: usize, const M: usize, const R: usize> Buffers<P, 
             camera: self.camera.then(|| CameraFrame {
                 seen: lines.get(..self.lines).unwrap_or(&[]),
                 obstacles: self.obstacles.get(..self.n_obstacles).unwrap_or(&[]),
+                ground: self.ground,
             }),
             messages: self.messages.get(..self.n_messages).unwrap_or(&[]),
             initial_front: if self.rings > 0 { rings.get(..self.rings) } else { None },
@@ -527,7 +537,11 @@ mod tests {
                 now_s: t as f32,
                 state,
                 // Every 37th tick a dropout, recorded as one.
-                camera: (t % 37 != 0).then_some(CameraFrame { seen: &lines, obstacles: &obstacles }),
+                camera: (t % 37 != 0).then_some(CameraFrame {
+                    seen: &lines,
+                    obstacles: &obstacles,
+                    ground: Ground::Unburned,
+                }),
                 messages: &msgs,
                 initial_front: (t == 300).then_some(&initial[..]),
             };

@@ -33,7 +33,7 @@ use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teammate, Terms};
 use crate::geometry::Vec2;
 use crate::link::{self, FenceMessage, Message, WIRE_LEN};
-use crate::map::{self, Line, Map, Persistence};
+use crate::map::{self, Ground, Line, Map, Persistence};
 use crate::plan::{self, Plan, Planner};
 use crate::predict::{self, Predictor};
 use crate::reduce;
@@ -88,18 +88,22 @@ pub struct TickInput<'a> {
 }
 
 /// What the camera saw in the footprint this tick: all of it. A frame with no fire line says
-/// the footprint holds no fire, and the belief points in it go.
+/// the footprint holds no fire line: the belief's line through it goes round it, on the side
+/// its `ground` says.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CameraFrame<'a> {
     /// Fire lines traced in the footprint, counter-clockwise.
     pub seen: &'a [Line<'a>],
     /// Obstacle polygons in the footprint.
     pub obstacles: &'a [Obstacle],
+    /// With no fire line in the footprint: whether its ground has burned (the fire line lies
+    /// beyond it) or not (the fire has not reached it). Ignored when `seen` holds a line.
+    pub ground: Ground,
 }
 
 impl CameraFrame<'_> {
-    /// A frame with neither fire nor obstacles in the footprint.
-    pub const CLEAR: Self = CameraFrame { seen: &[], obstacles: &[] };
+    /// A frame with neither fire nor obstacles in the footprint, over unburned ground.
+    pub const CLEAR: Self = CameraFrame { seen: &[], obstacles: &[], ground: Ground::Unburned };
 }
 
 /// How the control was chosen.
@@ -533,7 +537,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
         }
         if let Some(frame) = input.camera {
-            map_degraded |= self.fold(input.now_s, view, frame.seen);
+            map_degraded |= self.fold(input.now_s, view, frame.seen, frame.ground);
         }
         for k in 0..TEAM {
             let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
@@ -546,7 +550,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 let _ = lines.push(Line { points, closed });
             }
             if msg.camera_frame {
-                map_degraded |= self.fold(input.now_s, &mate_view, &lines);
+                map_degraded |= self.fold(input.now_s, &mate_view, &lines, msg.ground);
             }
             // Fold each message's observations once.
             if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
@@ -642,8 +646,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         self.link.accepted += 1;
     }
 
-    fn fold(&mut self, now_s: f32, view: &View, lines: &[Line<'_>]) -> bool {
-        match self.map.fold_observation(now_s, view, lines) {
+    fn fold(&mut self, now_s: f32, view: &View, lines: &[Line<'_>], ground: Ground) -> bool {
+        match self.map.fold_observation(now_s, view, lines, ground) {
             Ok(report) => {
                 self.predictor.note_fold(&report);
                 report.degraded()
@@ -870,10 +874,14 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             *dst = *src;
         }
         msg.plan_len = plan.positions().len().min(link::PLAN_LEN) as u8;
-        msg.camera_frame = camera.is_some();
         let seen = camera.map_or(&[][..], |frame| frame.seen);
         let carried = msg.push_lines(seen.iter().map(|line| (line.points, line.closed)));
         let lines = seen.iter().filter(|line| !line.points.is_empty()).count();
+        // A frame whose lines all failed to fit would read as one without fire: say nothing.
+        msg.camera_frame = camera.is_some() && (lines == 0 || carried > 0);
+        if lines == 0 {
+            msg.ground = camera.map_or(Ground::Unburned, |frame| frame.ground);
+        }
         (msg.encode(&self.key), u8::try_from(lines.saturating_sub(carried)).unwrap_or(u8::MAX))
     }
 }
@@ -1060,7 +1068,11 @@ mod tests {
             let input = TickInput {
                 now_s: t as f32,
                 state,
-                camera: Some(CameraFrame { seen: if t == 301 { &seen } else { &[] }, obstacles: &[] }),
+                camera: Some(CameraFrame {
+                    seen: if t == 301 { &seen } else { &[] },
+                    obstacles: &[],
+                    ground: Ground::Unburned,
+                }),
                 messages: &[],
                 initial_front: (t == 300).then_some(&front[..]),
             };
@@ -1122,12 +1134,17 @@ mod tests {
         step(&mut tr, 302.0, Some(CameraFrame::CLEAR), &[]);
         assert_eq!(under(&tr, &own_view), 0);
         assert_eq!(under(&tr, &mate_view), mate_before);
-        // The teammate's clear frame, over the datalink: none left under the teammate's.
+        // The teammate's clear frame over burned ground, over the datalink: none left under the
+        // teammate's footprint, and the line runs round its far side (the footprint is burned).
         let mut clear = mate(1, 2, 303_000);
         clear.state = mate_state;
         clear.camera_frame = true;
+        clear.ground = Ground::Burned;
         step(&mut tr, 303.0, None, &[clear.encode(&key)]);
         assert_eq!(under(&tr, &mate_view), 0);
+        let points = tr.map().points();
+        let edges = points.iter().zip(points.iter().cycle().skip(1)).map(|(a, b)| (a.position, b.position));
+        assert!(mate_view.corners().iter().all(|c| crate::geometry::encloses(edges.clone(), *c)));
         assert!(tr.map().len() >= 60 - own_before - mate_before, "the rest of the ring stays");
     }
     /// A square of half side `half_m` about `centre`, counter-clockwise.
@@ -1236,7 +1253,7 @@ mod tests {
             let input = TickInput {
                 now_s: t,
                 state,
-                camera: Some(CameraFrame { seen: &[], obstacles }),
+                camera: Some(CameraFrame { seen: &[], obstacles, ground: Ground::Unburned }),
                 messages: &[],
                 initial_front: None,
             };

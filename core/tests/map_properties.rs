@@ -10,7 +10,9 @@
 use firetrack_core::Vec2;
 use firetrack_core::camera::{Footprint, View};
 use firetrack_core::config::MapConfig;
-use firetrack_core::map::{Error, Forecast, Frame, Line, MAX_LINES, MAX_RINGS, MIN_RING_POINTS, Map, Point};
+use firetrack_core::map::{
+    Error, Forecast, Frame, Ground, Line, MAX_LINES, MAX_RINGS, MIN_RING_POINTS, Map, Point,
+};
 use firetrack_core::uav::State;
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, RngAlgorithm, TestRng, TestRunner};
@@ -56,6 +58,7 @@ enum Op {
         along_m: f32,
         across_m: f32,
         lines: Vec<LineSpec>,
+        burned: bool,
     },
     Advance {
         dt_s: f32,
@@ -106,14 +109,16 @@ fn op() -> impl Strategy<Value = Op> {
             20.0f32..900.0,
             20.0f32..900.0,
             proptest::collection::vec(line_spec(), 0..5),
+            any::<bool>(),
         )
-            .prop_map(|(angle, offset_m, heading, along_m, across_m, lines)| Op::Fold {
+            .prop_map(|(angle, offset_m, heading, along_m, across_m, lines, burned)| Op::Fold {
                 angle,
                 offset_m,
                 heading,
                 along_m,
                 across_m,
-                lines
+                lines,
+                burned
             }),
         3 => (0.0f32..60.0, 1.0f32..300.0, forecast_spec())
             .prop_map(|(dt_s, span_s, forecast)| Op::Advance { dt_s, span_s, forecast }),
@@ -299,7 +304,9 @@ fn refuse<const N: usize>(map: &mut Map<N>, k: u8, now_s: f32) -> (Result<(), Er
     let near = CENTRE + Vec2::new(500.0, 0.0);
     let good = [near, near + Vec2::new(5.0, 40.0), near + Vec2::new(0.0, 80.0)];
     let circle = circle(12, 300.0);
-    let fold = |map: &mut Map<N>, t: f32, lines: &[Line<'_>]| map.fold_observation(t, &v, lines).map(|_| ());
+    let fold = |map: &mut Map<N>, t: f32, lines: &[Line<'_>]| {
+        map.fold_observation(t, &v, lines, Ground::Unburned).map(|_| ())
+    };
     let bad_value = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][usize::from(k / 16 % 3)];
     match k % 16 {
         0 => (fold(map, bad_value, &[]), &[Error::NonFiniteTime]),
@@ -427,7 +434,8 @@ fn run<const N: usize>(ops: &[Op], reached: &mut Reached) -> Result<(), TestCase
                     Err(_) => prop_assert_eq!(snapshot(&map), before, "a refused front changed the map"),
                 }
             }
-            Op::Fold { angle, offset_m, heading, along_m, across_m, lines } => {
+            Op::Fold { angle, offset_m, heading, along_m, across_m, lines, burned } => {
+                let ground = if *burned { Ground::Burned } else { Ground::Unburned };
                 t += 1.0;
                 let v = view(*angle, *offset_m, *heading, *along_m, *across_m, radius_m);
                 let owned: Vec<(Vec<Vec2>, bool)> =
@@ -435,8 +443,8 @@ fn run<const N: usize>(ops: &[Op], reached: &mut Reached) -> Result<(), TestCase
                 let lines: Vec<Line<'_>> =
                     owned.iter().map(|(p, closed)| Line { points: p, closed: *closed }).collect();
                 let before = snapshot(&map);
-                let r = map.fold_observation(t, &v, &lines);
-                prop_assert_eq!(twin.fold_observation(t, &v, &lines), r);
+                let r = map.fold_observation(t, &v, &lines, ground);
+                prop_assert_eq!(twin.fold_observation(t, &v, &lines, ground), r);
                 if owned.iter().map(|(p, _)| p.len()).sum::<usize>() > N {
                     // More line points than the map holds: refused whole, as documented.
                     prop_assert_eq!(r, Err(Error::TooManyPoints));
@@ -456,8 +464,16 @@ fn run<const N: usize>(ops: &[Op], reached: &mut Reached) -> Result<(), TestCase
                     owned.iter().map(|(p, _)| p.len()).sum::<usize>() - kept.len()
                 );
                 let fresh = map.points().iter().filter(|p| p.observed && p.observed_s == t).count();
+                let routed = map.points().iter().filter(|p| !p.observed && p.observed_s == t).count();
                 if report.splices_rejected == 0 {
                     prop_assert_eq!(fresh, report.points_added as usize, "{:?}", report);
+                    prop_assert_eq!(routed, report.points_routed as usize, "{:?}", report);
+                }
+                if lines.is_empty() && !report.degraded() {
+                    // The camera saw no line: none is left inside the footprint, over either ground.
+                    let inner = v.grown(-1e-2);
+                    prop_assert!(!map.points().iter().any(|p| inner.contains(p.position)), "{:?}", report);
+                    prop_assert!(report.points_routed == 0 || *burned);
                 }
                 if report.degraded() {
                     reached.folds_degraded += 1;

@@ -17,7 +17,7 @@ use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{
     self, FENCE_WIRE_LEN, FenceMessage, KEY_LEN, Key, MAX_GEOFENCES, Message, OBS_LEN, OBS_LINES, PLAN_LEN, WIRE_LEN,
 };
-use firetrack_core::map::Line;
+use firetrack_core::map::{Ground, Line};
 use firetrack_core::tracker::{CameraFrame, MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
 use firetrack_sim::fire::{asc, fronts};
@@ -364,6 +364,7 @@ fn message(u: &mut Unstructured<'_>) -> arbitrary::Result<Message> {
         3 => m.line_ends = u.arbitrary()?,
         4 => m.closed_mask = u.arbitrary()?,
         5 => m.camera_frame = u.arbitrary()?,
+        6 => m.ground = if u.arbitrary()? { Ground::Burned } else { Ground::Unburned },
         _ => {}
     }
     Ok(m)
@@ -416,6 +417,7 @@ struct Tick {
     state: State,
     /// False: a camera dropout (`seen` and `obstacles` are not handed over).
     camera: bool,
+    ground: Ground,
     seen: Vec<(Vec<Vec2>, bool)>,
     obstacles: Vec<Obstacle>,
     messages: Vec<[u8; WIRE_LEN]>,
@@ -500,7 +502,8 @@ fn tick(
         None
     };
     let camera = !u.ratio(1, 16)?;
-    Ok(Tick { now_s, state, camera, seen, obstacles, messages, initial_front })
+    let ground = if u.arbitrary()? { Ground::Burned } else { Ground::Unburned };
+    Ok(Tick { now_s, state, camera, ground, seen, obstacles, messages, initial_front })
 }
 
 /// Steps `tracker` through `tick`.
@@ -514,7 +517,7 @@ fn step(
     tracker.step(&TickInput {
         now_s: tick.now_s,
         state: tick.state,
-        camera: tick.camera.then_some(CameraFrame { seen: &lines, obstacles: &tick.obstacles }),
+        camera: tick.camera.then_some(CameraFrame { seen: &lines, obstacles: &tick.obstacles, ground: tick.ground }),
         messages: &tick.messages,
         initial_front: tick.initial_front.as_ref().map(|_| rings.as_slice()),
     })

@@ -12,7 +12,7 @@ use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{Key, Message};
-use firetrack_core::map::Line;
+use firetrack_core::map::{Ground, Line};
 use firetrack_core::record::{Header, Writer, fingerprint};
 use firetrack_core::tracker::{CameraFrame, Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
@@ -98,7 +98,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
         let input = TickInput {
             now_s: now,
             state,
-            camera: Some(CameraFrame { seen: &lines, obstacles: &obstacles }),
+            camera: Some(CameraFrame { seen: &lines, obstacles: &obstacles, ground: Ground::Unburned }),
             messages: &messages,
             initial_front: (t == 300).then_some(&initial[..]),
         };

@@ -25,7 +25,7 @@ use common::seen_runs;
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
-use firetrack_core::map::Line;
+use firetrack_core::map::{Ground, Line};
 use firetrack_core::record::encode_output;
 use firetrack_core::tracker::{CameraFrame, LinkCounts, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Model, State};
@@ -200,7 +200,7 @@ fn fly(attack: Attack) -> Flown {
             let input = TickInput {
                 now_s: t as f32,
                 state: states[i],
-                camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
+                camera: Some(CameraFrame { seen: &lines, obstacles: &[], ground: Ground::Unburned }),
                 messages: &messages,
                 initial_front: (tick == 0).then_some(&initial[..]),
             };

@@ -9,7 +9,7 @@ use firetrack_core::camera::Footprint;
 use firetrack_core::config::Config;
 use firetrack_core::cost::{self, MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
-use firetrack_core::map::Line;
+use firetrack_core::map::{Ground, Line};
 use firetrack_core::tracker::{CameraFrame, Error, Member, Mode, TickInput, Tracker};
 use firetrack_core::uav::{Model, State};
 
@@ -100,7 +100,11 @@ impl Flight {
             let input = TickInput {
                 now_s: t,
                 state: self.states[i],
-                camera: Some(CameraFrame { seen: &lines, obstacles: &self.obstacles }),
+                camera: Some(CameraFrame {
+                    seen: &lines,
+                    obstacles: &self.obstacles,
+                    ground: Ground::Unburned,
+                }),
                 messages: &inbox,
                 initial_front: (t == 300.0).then_some(&initial[..]),
             };
@@ -196,7 +200,7 @@ fn rejected_input_changes_nothing() {
     let bad = TickInput {
         now_s: 320.0,
         state: bad_state,
-        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
+        camera: Some(CameraFrame { seen: &[], obstacles: &[], ground: Ground::Unburned }),
         messages: &[],
         initial_front: None,
     };
@@ -208,7 +212,7 @@ fn rejected_input_changes_nothing() {
     let bad_seen = TickInput {
         now_s: 320.0,
         state: b.states[0],
-        camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
+        camera: Some(CameraFrame { seen: &lines, obstacles: &[], ground: Ground::Unburned }),
         messages: &[],
         initial_front: None,
     };
@@ -280,7 +284,7 @@ fn the_unpredicted_twin_folds_the_same_and_only_prediction_differs() {
         let input = TickInput {
             now_s: t as f32,
             state,
-            camera: Some(CameraFrame { seen: &lines, obstacles: &[] }),
+            camera: Some(CameraFrame { seen: &lines, obstacles: &[], ground: Ground::Unburned }),
             messages: &[],
             initial_front: (t == 300).then_some(&initial[..]),
         };
@@ -415,7 +419,7 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     let input = |state: State| TickInput {
         now_s: 305.0,
         state,
-        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
+        camera: Some(CameraFrame { seen: &[], obstacles: &[], ground: Ground::Unburned }),
         messages: &[],
         initial_front: None,
     };
@@ -431,7 +435,10 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     let lines = [Line { points: &points, closed: false }];
     assert_eq!(
         b.trackers[0]
-            .step(&TickInput { camera: Some(CameraFrame { seen: &lines, obstacles: &[] }), ..input(state) })
+            .step(&TickInput {
+                camera: Some(CameraFrame { seen: &lines, obstacles: &[], ground: Ground::Unburned }),
+                ..input(state)
+            })
             .err(),
         Some(Error::Observation)
     );
@@ -441,7 +448,7 @@ fn positions_beyond_the_coordinate_range_are_refused() {
     assert_eq!(
         b.trackers[0]
             .step(&TickInput {
-                camera: Some(CameraFrame { seen: &[], obstacles: &obstacles }),
+                camera: Some(CameraFrame { seen: &[], obstacles: &obstacles, ground: Ground::Unburned }),
                 ..input(state)
             })
             .err(),
@@ -471,7 +478,7 @@ fn a_message_at_the_end_of_the_millisecond_clock_does_not_overflow() {
     let input = TickInput {
         now_s: 1.0e30,
         state,
-        camera: Some(CameraFrame { seen: &[], obstacles: &[] }),
+        camera: Some(CameraFrame { seen: &[], obstacles: &[], ground: Ground::Unburned }),
         messages: &messages,
         initial_front: None,
     };

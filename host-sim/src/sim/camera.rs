@@ -4,11 +4,12 @@
 //! footprint (a run may wrap past the ring's first point); a ring wholly inside is one closed
 //! line. Runs of a single point are not a line and are left out, as are lines beyond the
 //! tracker's [`MAX_LINES`] (the shortest go first). An optional disturbance moves each seen
-//! point uniformly within a disc, drawn from the UAV's own seeded stream.
+//! point uniformly within a disc, drawn from the UAV's own seeded stream. A footprint that
+//! holds no front point sees the ground at its centre: burned or not.
 
 use firetrack_core::Vec2;
 use firetrack_core::camera::View;
-use firetrack_core::map::{Line, MAX_LINES};
+use firetrack_core::map::{Ground, Line, MAX_LINES};
 
 use super::rng::SplitMix64;
 use super::truth::Frame;
@@ -24,6 +25,8 @@ pub struct Sighting {
     inside: Vec<bool>,
     /// Frame points inside the footprint (before dropping single points and extra lines).
     pub seen_points: usize,
+    /// With no front point inside: the ground at the footprint's centre.
+    pub ground: Ground,
 }
 
 impl Sighting {
@@ -34,7 +37,11 @@ impl Sighting {
         self.inside.clear();
         self.inside.extend(frame.points.iter().map(|p| view.contains(*p)));
         self.seen_points = self.inside.iter().filter(|b| **b).count();
+        self.ground = Ground::Unburned;
         if self.seen_points == 0 {
+            if frame.burned_at(view.to_ground(Vec2::ZERO)) {
+                self.ground = Ground::Burned;
+            }
             return;
         }
         let all_inside = std::mem::take(&mut self.inside);
@@ -93,6 +100,7 @@ impl Sighting {
         self.lines.clear();
         self.inside.clear();
         self.seen_points = 0;
+        self.ground = Ground::Unburned;
     }
 
     fn close_run(&mut self, start: usize) {
@@ -161,6 +169,21 @@ mod tests {
         // Counter-clockwise: y increases along the line through the east-most point.
         assert!(l.points.windows(2).all(|w| w[1].y > w[0].y), "{:?}", l.points);
         assert_eq!(s.seen_points, l.points.len());
+    }
+
+    #[test]
+    fn a_footprint_without_fire_sees_the_ground_at_its_centre() {
+        let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 1000.0, 360)] });
+        let mut s = Sighting::default();
+        for (x, ground) in [(0.0, Ground::Burned), (600.0, Ground::Burned), (1400.0, Ground::Unburned)] {
+            s.look(&frame, &view_at(x, 0.0), 0.0, &mut SplitMix64::new(1));
+            assert_eq!((s.seen_points, s.ground), (0, ground), "at x = {x}");
+        }
+        // Over the line the frame has lines, and the ground is not told.
+        s.look(&frame, &view_at(1000.0, 0.0), 0.0, &mut SplitMix64::new(1));
+        assert!(s.saw_fire() && s.ground == Ground::Unburned);
+        s.blind();
+        assert_eq!(s.ground, Ground::Unburned);
     }
 
     #[test]

@@ -543,7 +543,11 @@ pub fn run(
             let mut input = TickInput {
                 now_s: t_s as f32,
                 state: sensed,
-                camera: (!camera_out).then_some(CameraFrame { seen: &lines, obstacles: &in_view }),
+                camera: (!camera_out).then_some(CameraFrame {
+                    seen: &lines,
+                    obstacles: &in_view,
+                    ground: u.sighting.ground,
+                }),
                 messages: &u.inbox,
                 initial_front: (index == 0).then_some(&initial[..]),
             };

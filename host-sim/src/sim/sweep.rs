@@ -320,6 +320,10 @@ fn derived(s: &Value) -> Vec<(String, String)> {
         ("belief_accuracy_from_2000s_mean".into(), mean(|p| p.0)),
         ("belief_accuracy_from_2000s_lowest".into(), lowest),
         ("belief_accuracy_from_2000s_unpredicted_mean".into(), mean(|p| p.1)),
+        (
+            "belief_accuracy_from_2000s_scores_below_unpredicted".into(),
+            later.iter().filter(|p| p.0 < p.1).count().to_string(),
+        ),
         ("faults.camera_dropout_ticks_total".into(), sum("camera_dropout_ticks").to_string()),
         ("faults.gnss_noised_ticks_total".into(), sum("gnss_noised_ticks").to_string()),
         ("faults.obstacles_ahead_spawned".into(), spawned.len().to_string()),

@@ -59,6 +59,22 @@ impl Frame {
         frame
     }
 
+    /// Whether `p` lies on burned ground: inside an odd number of the rings (crossing count).
+    pub fn burned_at(&self, p: Vec2) -> bool {
+        let mut inside = false;
+        for ring in self.rings() {
+            let Some(&last) = ring.last() else { continue };
+            let mut a = last;
+            for &b in ring {
+                if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+                    inside = !inside;
+                }
+                a = b;
+            }
+        }
+        inside
+    }
+
     /// The rings as slices, in order.
     pub fn rings(&self) -> impl Iterator<Item = &[Vec2]> + '_ {
         self.ring_ranges().map(|(a, b)| self.points.get(a..b).unwrap_or(&[]))
