@@ -598,23 +598,8 @@ impl<const N: usize> Map<N> {
                 // footprint go round it; if that ring is not simple, straight across.
                 let burned = lines.is_empty() && ground == Ground::Burned;
                 let (room_before, report_before) = (room, report);
-                let mut outcome = splice_ring(
-                    &mut self.scratch,
-                    &mut self.grid.marks,
-                    &mut room,
-                    ring,
-                    ring_covered,
-                    ring_out,
-                    view,
-                    lines,
-                    &assigns,
-                    r,
-                    now_s,
-                    burned,
-                    &mut report,
-                );
-                let slice = self.scratch.get(start..).unwrap_or(&[]);
-                if burned && outcome.ok && check_new_edges(&mut self.grid, slice, start).is_err() {
+                let mut outcome = SpliceOutcome { ok: true, lines: 0, emitted: true };
+                for route in [burned, false].into_iter().take(1 + usize::from(burned)) {
                     self.scratch.truncate(start);
                     (room, report) = (room_before, report_before);
                     outcome = splice_ring(
@@ -629,9 +614,13 @@ impl<const N: usize> Map<N> {
                         &assigns,
                         r,
                         now_s,
-                        false,
+                        route,
                         &mut report,
                     );
+                    let slice = self.scratch.get(start..).unwrap_or(&[]);
+                    if !route || !outcome.ok || check_new_edges(&mut self.grid, slice, start).is_ok() {
+                        break;
+                    }
                 }
                 ok &= outcome.ok;
                 spliced = outcome.lines;
