@@ -573,6 +573,7 @@ impl<const N: usize> Map<N> {
                 continue;
             }
             let mut spliced = 0u32;
+            let mut simple = false;
             let mut emitted_any = true;
             if let Some(a) = replace {
                 if let Some(line) = lines.get(a.line) {
@@ -599,6 +600,7 @@ impl<const N: usize> Map<N> {
                 let burned = lines.is_empty() && ground == Ground::Burned;
                 let (room_before, report_before) = (room, report);
                 let mut outcome = SpliceOutcome { ok: true, lines: 0, emitted: true };
+                // A routed ring already checked simple is not checked again below.
                 for route in [burned, false].into_iter().take(1 + usize::from(burned)) {
                     self.scratch.truncate(start);
                     (room, report) = (room_before, report_before);
@@ -617,8 +619,12 @@ impl<const N: usize> Map<N> {
                         route,
                         &mut report,
                     );
+                    if !route || !outcome.ok {
+                        break;
+                    }
                     let slice = self.scratch.get(start..).unwrap_or(&[]);
-                    if !route || !outcome.ok || check_new_edges(&mut self.grid, slice, start).is_ok() {
+                    if check_new_edges(&mut self.grid, slice, start).is_ok() {
+                        simple = true;
                         break;
                     }
                 }
@@ -631,7 +637,7 @@ impl<const N: usize> Map<N> {
                 continue;
             }
             let slice = self.scratch.get(start..).unwrap_or(&[]);
-            if check_new_edges(&mut self.grid, slice, start).is_ok() {
+            if simple || check_new_edges(&mut self.grid, slice, start).is_ok() {
                 report.lines_spliced += spliced;
                 if replace.is_some() {
                     report.rings_replaced += 1;
