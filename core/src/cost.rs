@@ -841,6 +841,51 @@ pub fn signed_distance(ob: &Obstacle, p: Vec2) -> (f32, Vec2) {
     Polygon::new(ob).signed_distance(p)
 }
 
+/// The obstacles near a point, prepared once for many distance queries: what the obstacle
+/// guard flies its manoeuvres against.
+#[derive(Clone, Copy, Debug)]
+pub struct Clearance {
+    polygons: [Polygon; MAX_OBSTACLES],
+    len: usize,
+}
+
+impl Clearance {
+    /// The obstacles of `obstacles` (the first [`MAX_OBSTACLES`]) whose bounding box lies
+    /// within `reach_m` of `centre`: the others cannot come nearer than `reach_m` to a path
+    /// that stays within `reach_m` of `centre`.
+    pub fn near(obstacles: &[Obstacle], centre: Vec2, reach_m: f32) -> Self {
+        let mut c = Self { polygons: [Polygon::PAD; MAX_OBSTACLES], len: 0 };
+        for ob in obstacles.iter().take(MAX_OBSTACLES) {
+            let poly = Polygon::new(ob);
+            if !poly.beyond(centre, reach_m)
+                && let Some(slot) = c.polygons.get_mut(c.len)
+            {
+                *slot = poly;
+                c.len += 1;
+            }
+        }
+        c
+    }
+
+    /// No obstacle is near.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The least signed distance from `p` to the obstacles, m (negative: inside one;
+    /// infinite when there are none). An obstacle whose bounding box lies farther than the
+    /// least so far is skipped: it cannot be nearer.
+    pub fn distance(&self, p: Vec2) -> f32 {
+        let mut least = f32::INFINITY;
+        for poly in self.polygons.get(..self.len).unwrap_or(&[]) {
+            if !poly.beyond(p, least) {
+                least = least.min(poly.signed_distance(p).0);
+            }
+        }
+        least
+    }
+}
+
 /// An obstacle's edges, slot `i` from vertex `i` to the next (the last one closing the
 /// polygon), with what does not depend on the query point computed once: the same operations
 /// ([`Vec2`]'s `b − a`, `norm_sq`) the per-point test would do, so the bits are the same.

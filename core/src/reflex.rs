@@ -2,17 +2,21 @@
 //! camera footprint, slow down and bank away from the obstacle's side for that tick, before the
 //! planner takes the remembered obstacle into its cost.
 //!
-//! And the guard over the planner: the cost only penalises stages near an obstacle, so a plan
-//! may still cross one (between stages, or when every way round costs more). A plan that meets
-//! a remembered obstacle is checked against an [`escape`], and the escape flies when it meets
-//! none, or meets one later.
+//! And the guard over every control the tracker flies (the plan's, the reflex's, hold's): the
+//! cost only penalises stages near an obstacle, so a plan may still head into one, and the
+//! reflex's one tick may not be enough. A control flies only when the state it leads to keeps a
+//! way out: some held turn of the [`Manoeuvre`] family from there keeps outside every known
+//! obstacle for a whole circle. Otherwise the best manoeuvre of the family flies (the one
+//! whose closest approach is largest), and is held while it keeps out, until a control of the
+//! planner is safe again. The simulator judges an incursion avoidable with the same family,
+//! so an avoidable incursion is one the guard avoids.
 
 use crate::camera::View;
-use crate::config::{MAX_HORIZON, ReflexConfig};
-use crate::cost::Obstacle;
-use crate::geometry::{Vec2, encloses, segments_touch};
-use crate::plan::Plan;
-use crate::uav::{self, Control, Limits, State};
+use crate::config::ReflexConfig;
+use crate::cost::{Clearance, Obstacle};
+use crate::geometry::{Vec2, encloses};
+use crate::math;
+use crate::uav::{Control, GRAVITY_M_S2, Limits, Model, State};
 
 /// Whether any part of `obstacle` lies inside the footprint `view`.
 pub fn overlaps(view: &View, obstacle: &Obstacle) -> bool {
@@ -55,60 +59,240 @@ pub fn react(cfg: &ReflexConfig, limits: &Limits, view: &View, obstacles: &[Obst
     Some(limits.clamp(Control { accel_m_s2: cfg.accel_m_s2, bank_rad: bank }))
 }
 
-/// The first stage (1-based) at which the path from `from` through `stages` meets one of
-/// `obstacles`: a stage inside one, or the leg to it crossing an edge; `None` when it meets none.
-pub fn first_contact(from: Vec2, stages: &[Vec2], obstacles: &[Obstacle]) -> Option<usize> {
-    let mut a = from;
-    for (k, &b) in stages.iter().enumerate() {
-        let hit = obstacles.iter().any(|ob| {
-            let v = ob.vertices();
-            contains(v, b)
-                || (0..v.len()).any(|i| {
-                    let (c, d) = (
-                        v.get(i).copied().unwrap_or_default(),
-                        v.get((i + 1) % v.len()).copied().unwrap_or_default(),
-                    );
-                    segments_touch(a, b, c, d)
-                })
-        });
-        if hit {
-            return Some(k + 1);
-        }
-        a = b;
-    }
-    None
+/// Which way an extremal manoeuvre holds the bank.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// Bank at `+bank_max`: turning counter-clockwise.
+    Left,
+    /// Bank at `−bank_max`: turning clockwise.
+    Right,
 }
 
-/// The way out of `obstacles` for `steps` steps (at most [`MAX_HORIZON`]) from `state`: the
-/// reflex's deceleration with the full bank to one side, the side whose path meets no
-/// obstacle, else the one that meets its first later; `prefer_left` breaks a tie. Returns the
-/// plan (a constant control) and its [`first_contact`].
-pub fn escape(
-    cfg: &ReflexConfig,
-    model: &uav::Model,
-    state: &State,
-    obstacles: &[Obstacle],
-    steps: usize,
-    prefer_left: bool,
-) -> (Plan, Option<usize>) {
-    let steps = steps.clamp(1, MAX_HORIZON);
-    let bank = cfg.bank_rad.abs();
-    let side = |bank_rad: f32| {
-        let u = model.limits().clamp(Control { accel_m_s2: cfg.accel_m_s2, bank_rad });
-        let mut plan =
-            Plan { controls: [u; MAX_HORIZON], positions: [state.position; MAX_HORIZON], len: steps as u8 };
-        let mut s = *state;
-        for p in plan.positions.iter_mut().take(steps) {
-            s = model.propagate(&s, u);
-            *p = s.position;
+impl Side {
+    /// The other side.
+    pub fn other(self) -> Self {
+        match self {
+            Self::Left => Self::Right,
+            Self::Right => Self::Left,
         }
-        let contact = first_contact(state.position, plan.positions.get(..steps).unwrap_or(&[]), obstacles);
-        (plan, contact)
-    };
-    let (first, second) = if prefer_left { (side(bank), side(-bank)) } else { (side(-bank), side(bank)) };
-    // Later is better, and no contact latest of all.
-    let later = |c: Option<usize>| c.unwrap_or(usize::MAX);
-    if later(second.1) > later(first.1) { second } else { first }
+    }
+
+    fn bank_rad(self, limits: &Limits) -> f32 {
+        match self {
+            Self::Left => limits.bank_max_rad,
+            Self::Right => -limits.bank_max_rad,
+        }
+    }
+}
+
+/// The acceleration an extremal manoeuvre holds throughout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Throttle {
+    /// `accel_min`: slowing to `V_min` tightens the turn.
+    Brake,
+    /// 0: the speed at the start.
+    Cruise,
+    /// `accel_max`: the obstacle is passed sooner, on a wider turn.
+    Accelerate,
+}
+
+impl Throttle {
+    /// The order manoeuvres are tried in (and ties broken by).
+    pub const ALL: [Self; 3] = [Self::Brake, Self::Cruise, Self::Accelerate];
+
+    fn accel_m_s2(self, limits: &Limits) -> f32 {
+        match self {
+            Self::Brake => limits.accel_min_m_s2,
+            Self::Cruise => 0.0,
+            Self::Accelerate => limits.accel_max_m_s2,
+        }
+    }
+}
+
+/// One extremal manoeuvre, flown from its start (tick 0): the bank at its limit to one side,
+/// reversed once to the other at `switch_tick` or held, with the acceleration held at a limit
+/// or 0.
+///
+/// Flown until, after its reversal and once its speed has stopped changing, it has turned
+/// through a further 360° (or for a given most ticks): from then on it flies the same circle
+/// again, so a manoeuvre that kept out of a fixed obstacle over its look-ahead keeps out of it
+/// for good.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Manoeuvre {
+    /// The side the bank is held to first.
+    pub first: Side,
+    /// The tick from which the bank is held to the other side, if it is reversed (≥ 1).
+    pub switch_tick: Option<u32>,
+    /// The acceleration.
+    pub throttle: Throttle,
+}
+
+impl Manoeuvre {
+    /// The bank held to `first` throughout.
+    pub const fn held(first: Side, throttle: Throttle) -> Self {
+        Self { first, switch_tick: None, throttle }
+    }
+
+    /// The control at tick `tick` (0: the start).
+    pub fn control(&self, tick: u32, limits: &Limits) -> Control {
+        let side = match self.switch_tick {
+            Some(k) if tick >= k => self.first.other(),
+            _ => self.first,
+        };
+        Control { accel_m_s2: self.throttle.accel_m_s2(limits), bank_rad: side.bank_rad(limits) }
+    }
+
+    /// The same manoeuvre started one tick later: what is left of it after its first control.
+    pub fn after_one_tick(&self) -> Self {
+        match self.switch_tick {
+            Some(k) if k > 1 => Self { switch_tick: Some(k - 1), ..*self },
+            Some(_) => Self::held(self.first.other(), self.throttle),
+            None => *self,
+        }
+    }
+
+    /// Flies it from `start` with `model` over its look-ahead, at most `max_ticks` ticks,
+    /// calling `visit` with each tick's state, tick 0 (`start`) included, until `visit`
+    /// returns `false`; returns the ticks flown.
+    pub fn fly(
+        &self,
+        model: &Model,
+        start: &State,
+        max_ticks: u32,
+        mut visit: impl FnMut(u32, &State) -> bool,
+    ) -> u32 {
+        let limits = model.limits();
+        // The heading change of a tick at full bank is this over the speed (the model's eq 18).
+        let turn_m_rad = GRAVITY_M_S2 * model.dt_s() * math::tan(limits.bank_max_rad);
+        let mut state = *start;
+        let mut tick = 0;
+        let mut turned_rad = 0.0f32;
+        if !visit(tick, &state) {
+            return tick;
+        }
+        while tick < max_ticks && turned_rad < core::f32::consts::TAU {
+            let next = model.propagate(&state, self.control(tick, limits));
+            // The final circle begins once the bank no longer reverses and the speed has
+            // stopped changing; its 360° are counted from there.
+            let reversed = self.switch_tick.is_none_or(|k| tick >= k);
+            if reversed && next.speed_m_s == state.speed_m_s {
+                turned_rad += turn_m_rad / state.speed_m_s;
+            }
+            state = next;
+            tick += 1;
+            if !visit(tick, &state) {
+                break;
+            }
+        }
+        tick
+    }
+}
+
+/// Most ticks the guard flies one manoeuvre: a held turn at 26 m/s closes in 62 ticks at
+/// ±15° and 1 s, in 128 at ±7.4°; a slower turn is judged over its first 128 ticks. Bounds
+/// the guard's work per tick.
+pub const LOOKAHEAD_TICKS: u32 = 128;
+/// Latest reversal the guard tries, ticks after now (the simulator's judgement tries every
+/// one).
+pub const LATEST_REVERSAL_TICKS: u32 = 16;
+
+/// The known obstacles near a state, and the manoeuvres flown against them.
+#[derive(Clone, Copy, Debug)]
+pub struct Guard<'a> {
+    model: &'a Model,
+    clearance: Clearance,
+}
+
+impl<'a> Guard<'a> {
+    /// The guard for manoeuvres from `state` (or one tick on) among `obstacles`: only those a
+    /// manoeuvre could reach are kept.
+    pub fn new(model: &'a Model, state: &State, obstacles: &[Obstacle]) -> Self {
+        Self { model, clearance: Clearance::near(obstacles, state.position, reach_m(model)) }
+    }
+
+    /// No obstacle is within reach: every control is safe.
+    pub fn is_clear(&self) -> bool {
+        self.clearance.is_empty()
+    }
+
+    /// The closest approach of `m` flown from `start`, m (negative: it goes inside), or a
+    /// value at or below `floor` as soon as it comes that close (flying on cannot raise it).
+    pub fn closest_approach_m(&self, m: &Manoeuvre, start: &State, floor: f32) -> f32 {
+        let mut closest = f32::INFINITY;
+        m.fly(self.model, start, LOOKAHEAD_TICKS, |_, s| {
+            closest = closest.min(self.clearance.distance(s.position));
+            closest > floor
+        });
+        closest
+    }
+
+    /// Whether some held turn from `state` keeps out of every obstacle; `prefer`'s turns are
+    /// tried first (the one a control already banks to).
+    pub fn has_way_out(&self, state: &State, prefer: Side) -> bool {
+        [prefer, prefer.other()].into_iter().any(|side| {
+            Throttle::ALL
+                .into_iter()
+                .any(|throttle| self.closest_approach_m(&Manoeuvre::held(side, throttle), state, 0.0) > 0.0)
+        })
+    }
+
+    /// The manoeuvre from `state` whose closest approach is largest (held turns, then each
+    /// reversal up to [`LATEST_REVERSAL_TICKS`]; the first on a tie), and that approach.
+    pub fn best(&self, state: &State) -> (Manoeuvre, f32) {
+        let mut best = (Manoeuvre::held(Side::Left, Throttle::Brake), f32::NEG_INFINITY);
+        // Per tick of the held turn: its closest approach up to then, shared by every reversal
+        // from a later tick.
+        let mut prefix_m = [f32::NEG_INFINITY; LATEST_REVERSAL_TICKS as usize + 1];
+        for throttle in Throttle::ALL {
+            for first in [Side::Left, Side::Right] {
+                let held = Manoeuvre::held(first, throttle);
+                let mut closest = f32::INFINITY;
+                let ticks = held.fly(self.model, state, LOOKAHEAD_TICKS, |t, s| {
+                    closest = closest.min(self.clearance.distance(s.position));
+                    if let Some(p) = prefix_m.get_mut(t as usize) {
+                        *p = closest;
+                    }
+                    true
+                });
+                if closest > best.1 {
+                    best = (held, closest);
+                }
+                for k in 1..ticks.min(LATEST_REVERSAL_TICKS + 1) {
+                    // A reversal at `k` flies the held turn's ticks 0..=k: it comes no farther
+                    // from the obstacles than the held turn did up to then.
+                    if prefix_m.get(k as usize).is_none_or(|&shared| shared <= best.1) {
+                        continue;
+                    }
+                    let m = Manoeuvre { switch_tick: Some(k), ..held };
+                    let c = self.closest_approach_m(&m, state, best.1);
+                    if c > best.1 {
+                        best = (m, c);
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// How far from its start a manoeuvre of the guard can fly, m: the distance covered at the
+/// top speed until its speed has settled and its bank no longer reverses, then the diameter
+/// of the widest circle; at most the look-ahead's length.
+fn reach_m(model: &Model) -> f32 {
+    let l = model.limits();
+    let dt = model.dt_s();
+    let v = l.speed_max_m_s;
+    let path = v * dt * LOOKAHEAD_TICKS as f32;
+    let slowest = l.accel_max_m_s2.min(-l.accel_min_m_s2);
+    let tan = math::tan(l.bank_max_rad);
+    if !(slowest > 0.0 && tan > 0.0) {
+        return path;
+    }
+    // Whole ticks, rounded up.
+    let settle_ticks = (l.speed_max_m_s - l.speed_min_m_s) / (slowest * dt) + 1.0;
+    let circle = 2.0 * v * v / (GRAVITY_M_S2 * tan);
+    // A metre of slack for rounding.
+    (v * dt * (settle_ticks + LATEST_REVERSAL_TICKS as f32) + circle + 1.0).min(path)
 }
 
 /// Whether `p` lies inside the polygon `poly`.
@@ -207,52 +391,90 @@ mod tests {
     }
 
     #[test]
-    fn first_contact_counts_a_leg_that_crosses_between_stages() {
-        let ob = [square(Vec2::new(100.0, 0.0), 10.0)];
-        let o = Vec2::ZERO;
-        assert_eq!(first_contact(o, &[Vec2::new(50.0, 0.0), Vec2::new(150.0, 0.0)], &ob), Some(2));
-        assert_eq!(first_contact(o, &[Vec2::new(50.0, 0.0), Vec2::new(95.0, 0.0)], &ob), Some(2));
-        assert_eq!(first_contact(o, &[Vec2::new(100.0, 0.0)], &ob), Some(1));
-        assert_eq!(first_contact(o, &[Vec2::new(50.0, 20.0), Vec2::new(150.0, 20.0)], &ob), None);
-        // Grazing a corner counts.
-        assert_eq!(first_contact(Vec2::new(80.0, -20.0), &[Vec2::new(100.0, 0.0)], &ob), Some(1));
-        assert_eq!(first_contact(o, &[], &ob), None);
-        assert_eq!(first_contact(o, &[Vec2::new(150.0, 0.0)], &[]), None);
+    fn the_guard_takes_the_side_that_stays_clear() {
+        // Due east at 26 m/s, braking at 5 m/s² with a 15° bank: the left path is
+        // (0, 0), (26, 0), (46.9, 2.1), (62.5, 5.7), (72.7, 9.9), (81.5, 16.4), (88.7, 24.8), …, its
+        // farthest east 96.0 m at 45 m north; the right path is its mirror.
+        let model = Model::new(Limits::CHAPTERS_4_5, 1.0).unwrap();
+        let state = State { position: Vec2::ZERO, speed_m_s: 26.0, heading_rad: 0.0 };
+        let mut path = [Vec2::ZERO; 6];
+        Manoeuvre::held(Side::Left, Throttle::Brake).fly(&model, &state, 5, |t, s| {
+            path[t as usize] = s.position;
+            true
+        });
+        assert!((path[5].x - 81.5).abs() < 0.1 && (path[5].y - 16.4).abs() < 0.1, "{path:?}");
+        // Ahead and to the right: only a left turn clears it, whichever side is preferred.
+        let right = [rect(85.0, -100.0, 200.0, 10.0)];
+        let guard = Guard::new(&model, &state, &right);
+        assert!(!guard.is_clear());
+        assert!(guard.has_way_out(&state, Side::Right));
+        let (best, closest) = guard.best(&state);
+        assert_eq!(best.first, Side::Left, "{best:?}");
+        assert!(closest > 0.0 && closest == guard.closest_approach_m(&best, &state, f32::NEG_INFINITY));
+        for throttle in Throttle::ALL {
+            assert!(guard.closest_approach_m(&Manoeuvre::held(Side::Right, throttle), &state, 0.0) <= 0.0);
+        }
+        // Its mirror.
+        let left = [rect(85.0, -10.0, 200.0, 100.0)];
+        assert_eq!(Guard::new(&model, &state, &left).best(&state).0.first, Side::Right);
+        // A wall across both: no way out, and the best goes least deep.
+        let wall = [rect(60.0, -300.0, 200.0, 300.0)];
+        let guard = Guard::new(&model, &state, &wall);
+        assert!(!guard.has_way_out(&state, Side::Left));
+        let (best, closest) = guard.best(&state);
+        assert!(closest <= 0.0);
+        for first in [Side::Left, Side::Right] {
+            for throttle in Throttle::ALL {
+                let c =
+                    guard.closest_approach_m(&Manoeuvre::held(first, throttle), &state, f32::NEG_INFINITY);
+                assert!(c <= closest, "{best:?} {closest} m, held {first:?} {throttle:?} {c} m");
+            }
+        }
+        // Far away: nothing to guard against.
+        assert!(Guard::new(&model, &state, &[rect(5000.0, 0.0, 5100.0, 100.0)]).is_clear());
     }
 
     #[test]
-    fn the_escape_takes_the_side_that_stays_clear() {
-        // Due east at 26 m/s, braking at 5 m/s² with a 15° bank: the left path is
-        // (26, 0), (46.9, 2.1), (62.5, 5.7), (72.7, 9.9), (81.5, 16.4), (88.7, 24.8), …, its
-        // farthest east 96.0 m at 45 m north; the right path is its mirror.
-        let model = uav::Model::new(Limits::CHAPTERS_4_5, 1.0).unwrap();
-        let cfg = ReflexConfig::default();
-        let state = State { position: Vec2::ZERO, speed_m_s: 26.0, heading_rad: 0.0 };
-        // Ahead and to the right: only the left turn clears it.
-        let right = [rect(85.0, -100.0, 200.0, 10.0)];
-        assert_eq!(
-            first_contact(Vec2::ZERO, &[Vec2::new(26.0, 0.0), Vec2::new(130.0, 0.0)], &right),
-            Some(2)
-        );
-        let (plan, contact) = escape(&cfg, &model, &state, &right, 10, false);
-        assert_eq!(contact, None);
-        assert_eq!(plan.len, 10);
-        assert_eq!(plan.first(), Control { accel_m_s2: -5.0, bank_rad: core::f32::consts::PI / 12.0 });
-        let mut s = state;
-        for p in &plan.positions[..10] {
-            s = model.propagate(&s, plan.first());
-            assert_eq!(*p, s.position);
+    fn a_manoeuvre_one_tick_on_flies_the_rest_of_it() {
+        let model = Model::new(Limits::CHAPTER_3, 1.0).unwrap();
+        let state = State { position: Vec2::new(10.0, -20.0), speed_m_s: 15.0, heading_rad: 1.0 };
+        for m in [
+            Manoeuvre::held(Side::Right, Throttle::Accelerate),
+            Manoeuvre { first: Side::Left, switch_tick: Some(1), throttle: Throttle::Brake },
+            Manoeuvre { first: Side::Right, switch_tick: Some(4), throttle: Throttle::Cruise },
+        ] {
+            let mut whole = [state; 12];
+            m.fly(&model, &state, 11, |t, s| {
+                whole[t as usize] = *s;
+                true
+            });
+            let rest = m.after_one_tick();
+            rest.fly(&model, &whole[1], 10, |t, s| {
+                assert_eq!(*s, whole[t as usize + 1], "{m:?} tick {t}");
+                true
+            });
+            assert_eq!(model.propagate(&state, m.control(0, model.limits())), whole[1]);
         }
-        assert!((plan.positions[5].x - 88.7).abs() < 0.1 && (plan.positions[5].y - 24.8).abs() < 0.1);
-        // Its mirror: the right turn, whichever side is preferred.
-        let left = [rect(85.0, -10.0, 200.0, 100.0)];
-        let (plan, contact) = escape(&cfg, &model, &state, &left, 10, true);
-        assert_eq!((contact, plan.first().bank_rad), (None, -core::f32::consts::PI / 12.0));
-        // A wall across both: each side meets it at the same stage, and the preferred side flies.
-        let wall = [rect(60.0, -300.0, 200.0, 300.0)];
-        let (plan, contact) = escape(&cfg, &model, &state, &wall, 10, true);
-        assert_eq!((contact, plan.first().bank_rad > 0.0), (Some(3), true));
-        let (plan, _) = escape(&cfg, &model, &state, &wall, 10, false);
-        assert!(plan.first().bank_rad < 0.0);
+    }
+
+    #[test]
+    fn no_manoeuvre_flies_beyond_the_guards_reach() {
+        for (bank_deg, dt) in [(5.0f32, 1.0f32), (15.0, 1.0), (60.0, 1.0), (30.0, 0.2), (45.0, 2.0)] {
+            let limits = Limits { bank_max_rad: bank_deg.to_radians(), ..Limits::CHAPTER_3 };
+            let model = Model::new(limits, dt).unwrap();
+            let reach = reach_m(&model);
+            for v in [limits.speed_min_m_s, 18.0, limits.speed_max_m_s] {
+                let state = State { position: Vec2::new(100.0, 200.0), speed_m_s: v, heading_rad: -2.0 };
+                for throttle in Throttle::ALL {
+                    for switch_tick in [None, Some(1), Some(LATEST_REVERSAL_TICKS)] {
+                        let m = Manoeuvre { first: Side::Left, switch_tick, throttle };
+                        m.fly(&model, &state, LOOKAHEAD_TICKS, |_, s| {
+                            assert!(s.position.distance(state.position) <= reach, "{m:?} ±{bank_deg}°");
+                            true
+                        });
+                    }
+                }
+            }
+        }
     }
 }

@@ -295,6 +295,8 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     /// The last accepted fence message's sequence.
     fence_sequence: Option<u32>,
     obstacle_in_view: bool,
+    /// The guard's manoeuvre being flown, from the next tick on.
+    escape: Option<reflex::Manoeuvre>,
     targets: [Target; POINTS],
     sequence: u32,
     last_now_s: f32,
@@ -351,6 +353,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             geofences: heapless::Vec::new(),
             fence_sequence: None,
             obstacle_in_view: false,
+            escape: None,
             targets: [blank; POINTS],
             sequence: 0,
             last_now_s: f32::NEG_INFINITY,
@@ -725,7 +728,51 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         views
     }
 
+    /// The control to fly and the plan to broadcast: the mode's choice, through the obstacle
+    /// guard ([`reflex`]'s module docs).
     fn decide(
+        &mut self,
+        state: &State,
+        view: &View,
+        n_targets: usize,
+        new_obstacle: bool,
+        seen_obstacles: &[Obstacle],
+        report: &mut Report,
+    ) -> (Control, Plan) {
+        let (control, plan) = self.choose(state, view, n_targets, new_obstacle, seen_obstacles, report);
+        let known = self.known_obstacles();
+        let guard = reflex::Guard::new(&self.model, state, &known);
+        let prefer = if control.bank_rad >= 0.0 { reflex::Side::Left } else { reflex::Side::Right };
+        if guard.is_clear() || guard.has_way_out(&self.model.propagate(state, control), prefer) {
+            self.escape = None;
+            return (control, plan);
+        }
+        // Keep flying the escape chosen before while it keeps out: a fresh search could pick
+        // one that only the last tick's reversal made possible.
+        let escape = match self.escape {
+            Some(m) if guard.closest_approach_m(&m, state, 0.0) > 0.0 => m,
+            _ => guard.best(state).0,
+        };
+        self.escape = Some(escape.after_one_tick());
+        report.mode = Mode::Reflex;
+        let limits = self.model.limits();
+        let len = (self.cfg.planner.horizon_steps as usize).clamp(1, MAX_HORIZON);
+        let mut plan = Plan {
+            controls: [Control::default(); MAX_HORIZON],
+            positions: [state.position; MAX_HORIZON],
+            len: len as u8,
+        };
+        let mut s = *state;
+        for (k, (u, p)) in plan.controls.iter_mut().zip(plan.positions.iter_mut()).take(len).enumerate() {
+            *u = escape.control(k as u32, limits);
+            s = self.model.propagate(&s, *u);
+            *p = s.position;
+        }
+        (plan.first(), plan)
+    }
+
+    /// The mode's control and plan (reflex, hold, relocate, nearest or track), unguarded.
+    fn choose(
         &mut self,
         state: &State,
         view: &View,
@@ -829,18 +876,6 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         match planned {
             Some((plan, status)) => {
                 report.plan = Some(status);
-                let len = usize::from(plan.len).min(MAX_HORIZON);
-                if let Some(hit) =
-                    reflex::first_contact(state.position, plan.positions.get(..len).unwrap_or(&[]), &known)
-                {
-                    let prefer_left = plan.first().bank_rad >= 0.0;
-                    let (escape, contact) =
-                        reflex::escape(&self.cfg.reflex, &self.model, state, &known, len, prefer_left);
-                    if contact.is_none_or(|c| c > hit) {
-                        report.mode = Mode::Reflex;
-                        return (escape.first(), escape);
-                    }
-                }
                 (plan.first(), plan)
             }
             None => {

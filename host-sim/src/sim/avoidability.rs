@@ -28,167 +28,73 @@
 //! a tie) and that closest approach, negative when even the best one goes inside.
 
 use firetrack_core::cost::{self, Obstacle};
-use firetrack_core::uav::{self, Control, GRAVITY_M_S2, Limits, Model, State};
+pub use firetrack_core::reflex::{Manoeuvre, Side, Throttle};
+use firetrack_core::uav::{self, Model, State};
 
 /// Most ticks one manoeuvre is flown: the work stays bounded for a small `dt` or a slow turn
 /// (at dt 1 s a held turn at 15° and 26 m/s closes in 62 ticks). A manoeuvre cut short is
 /// judged over the ticks flown.
 pub const MAX_TICKS: u32 = 2048;
 
-/// Which way the bank is held.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    /// Bank at `+bank_max`: turning counter-clockwise.
-    Left,
-    /// Bank at `−bank_max`: turning clockwise.
-    Right,
-}
-
-impl Side {
-    fn other(self) -> Self {
-        match self {
-            Self::Left => Self::Right,
-            Self::Right => Self::Left,
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Self::Left => "left",
-            Self::Right => "right",
-        }
-    }
-
-    fn bank_rad(self, limits: &Limits) -> f32 {
-        match self {
-            Self::Left => limits.bank_max_rad,
-            Self::Right => -limits.bank_max_rad,
-        }
+/// A short name of `m`: `left-brake`, `right-then-left-at-3s-accelerate` (the reversal's time
+/// after first sight, for a control period of `dt_s`).
+pub fn name(m: &Manoeuvre, dt_s: f32) -> String {
+    let side = |s: Side| match s {
+        Side::Left => "left",
+        Side::Right => "right",
+    };
+    let throttle = match m.throttle {
+        Throttle::Brake => "brake",
+        Throttle::Cruise => "cruise",
+        Throttle::Accelerate => "accelerate",
+    };
+    match m.switch_tick {
+        None => format!("{}-{throttle}", side(m.first)),
+        Some(k) => format!(
+            "{}-then-{}-at-{}s-{throttle}",
+            side(m.first),
+            side(m.first.other()),
+            seconds(f64::from(k) * f64::from(dt_s)),
+        ),
     }
 }
 
-/// The acceleration held throughout.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Throttle {
-    /// `accel_min`: slowing to `V_min` tightens the turn.
-    Brake,
-    /// 0: the speed at first sight.
-    Cruise,
-    /// `accel_max`: the obstacle is passed sooner, on a wider turn.
-    Accelerate,
+/// Flies `m` from `start` over its look-ahead (at most [`MAX_TICKS`] ticks), calling `visit`
+/// with each tick's state, tick 0 (`start`) included; returns the ticks flown.
+///
+/// # Errors
+/// The model's [`uav::Error`] when `start` cannot be flown (not finite, or its speed outside
+/// the envelope). Every later state comes from a flown one, so none fails.
+pub fn fly(
+    m: &Manoeuvre,
+    model: &Model,
+    start: &State,
+    mut visit: impl FnMut(u32, &State),
+) -> Result<u32, uav::Error> {
+    // The first step checks the start as the run's model would.
+    model.step(start, m.control(0, model.limits()))?;
+    Ok(m.fly(model, start, MAX_TICKS, |t, s| {
+        visit(t, s);
+        true
+    }))
 }
 
-impl Throttle {
-    /// The order manoeuvres are tried in (and ties broken by).
-    pub const ALL: [Self; 3] = [Self::Brake, Self::Cruise, Self::Accelerate];
-
-    fn name(self) -> &'static str {
-        match self {
-            Self::Brake => "brake",
-            Self::Cruise => "cruise",
-            Self::Accelerate => "accelerate",
-        }
-    }
-
-    fn accel_m_s2(self, limits: &Limits) -> f32 {
-        match self {
-            Self::Brake => limits.accel_min_m_s2,
-            Self::Cruise => 0.0,
-            Self::Accelerate => limits.accel_max_m_s2,
-        }
-    }
-}
-
-/// One manoeuvre of the family, flown from first sight (tick 0).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Manoeuvre {
-    /// The side the bank is held to first.
-    pub first: Side,
-    /// The tick from which the bank is held to the other side, if it is reversed (≥ 1).
-    pub switch_tick: Option<u32>,
-    /// The acceleration.
-    pub throttle: Throttle,
-}
-
-impl Manoeuvre {
-    /// The control at tick `tick` (0: the tick of first sight).
-    pub fn control(&self, tick: u32, limits: &Limits) -> Control {
-        let side = match self.switch_tick {
-            Some(k) if tick >= k => self.first.other(),
-            _ => self.first,
-        };
-        Control { accel_m_s2: self.throttle.accel_m_s2(limits), bank_rad: side.bank_rad(limits) }
-    }
-
-    /// A short name: `left-brake`, `right-then-left-at-3s-accelerate` (the reversal's time
-    /// after first sight, for a control period of `dt_s`).
-    pub fn name(&self, dt_s: f32) -> String {
-        match self.switch_tick {
-            None => format!("{}-{}", self.first.name(), self.throttle.name()),
-            Some(k) => format!(
-                "{}-then-{}-at-{}s-{}",
-                self.first.name(),
-                self.first.other().name(),
-                seconds(f64::from(k) * f64::from(dt_s)),
-                self.throttle.name()
-            ),
-        }
-    }
-
-    /// Flies it from `start` over its look-ahead (module docs), calling `visit` with each
-    /// tick's state, tick 0 (`start`) included; returns the ticks flown.
-    ///
-    /// # Errors
-    /// The model's [`uav::Error`] when `start` cannot be flown (not finite, or its speed
-    /// outside the envelope). Every later state comes from a flown one, so none fails.
-    pub fn fly(
-        &self,
-        model: &Model,
-        start: &State,
-        mut visit: impl FnMut(u32, &State),
-    ) -> Result<u32, uav::Error> {
-        let limits = model.limits();
-        // The heading change of a tick at full bank is this over the speed (the model's eq 18).
-        let turn_m_rad = GRAVITY_M_S2 * model.dt_s() * limits.bank_max_rad.tan();
-        let mut state = *start;
-        let mut tick = 0;
-        let mut turned_rad = 0.0f32;
-        visit(tick, &state);
-        while tick < MAX_TICKS && turned_rad < std::f32::consts::TAU {
-            let control = self.control(tick, limits);
-            // The first step checks the start as the run's model would; the rest follow from it.
-            let next =
-                if tick == 0 { model.step(&state, control)? } else { model.propagate(&state, control) };
-            // The final circle begins once the bank no longer reverses and the speed has
-            // stopped changing; its 360° are counted from there.
-            let reversed = self.switch_tick.is_none_or(|k| tick >= k);
-            if reversed && next.speed_m_s == state.speed_m_s {
-                turned_rad += turn_m_rad / state.speed_m_s;
-            }
-            state = next;
-            tick += 1;
-            visit(tick, &state);
-        }
-        Ok(tick)
-    }
-
-    /// Its closest approach to `obstacle` from `start`, m: the least signed distance over the
-    /// ticks flown (negative: it went inside).
-    ///
-    /// # Errors
-    /// As [`Manoeuvre::fly`].
-    pub fn closest_approach_m(
-        &self,
-        model: &Model,
-        start: &State,
-        obstacle: &Obstacle,
-    ) -> Result<f64, uav::Error> {
-        let mut closest = f64::INFINITY;
-        self.fly(model, start, |_, s| {
-            closest = closest.min(f64::from(cost::signed_distance(obstacle, s.position).0));
-        })?;
-        Ok(closest)
-    }
+/// The closest approach of `m` to `obstacle` from `start`, m: the least signed distance over
+/// the ticks flown (negative: it went inside).
+///
+/// # Errors
+/// As [`fly`].
+pub fn closest_approach_m(
+    m: &Manoeuvre,
+    model: &Model,
+    start: &State,
+    obstacle: &Obstacle,
+) -> Result<f64, uav::Error> {
+    let mut closest = f64::INFINITY;
+    fly(m, model, start, |_, s| {
+        closest = closest.min(f64::from(cost::signed_distance(obstacle, s.position).0));
+    })?;
+    Ok(closest)
 }
 
 /// What the manoeuvres showed about one incursion.
@@ -229,7 +135,7 @@ pub fn assess(model: &Model, start: &State, obstacle: &Obstacle) -> Result<Verdi
             let held = Manoeuvre { first, switch_tick: None, throttle };
             prefix_m.clear();
             let mut closest = f64::INFINITY;
-            let ticks = held.fly(model, start, |_, s| {
+            let ticks = fly(&held, model, start, |_, s| {
                 closest = closest.min(distance(s));
                 prefix_m.push(closest);
             })?;
@@ -245,7 +151,7 @@ pub fn assess(model: &Model, start: &State, obstacle: &Obstacle) -> Result<Verdi
                     continue;
                 }
                 let m = Manoeuvre { switch_tick: Some(k), ..held };
-                let c = m.closest_approach_m(model, start, obstacle)?;
+                let c = closest_approach_m(&m, model, start, obstacle)?;
                 flown += 1;
                 if c > best.1 {
                     best = (m, c);
@@ -268,6 +174,7 @@ mod tests {
     use super::*;
     use firetrack_core::Vec2;
     use firetrack_core::cost::MAX_OBSTACLE_VERTICES;
+    use firetrack_core::uav::{Control, Limits};
 
     /// The envelope: v ∈ [11, 26] m/s, a ∈ [−5, 5] m/s², dt 1 s, bank ±`bank_rad`.
     fn model(bank_rad: f32) -> Model {
@@ -320,7 +227,7 @@ mod tests {
         for throttle in Throttle::ALL {
             for first in [Side::Left, Side::Right] {
                 let held = Manoeuvre { first, switch_tick: None, throttle };
-                let c = held.closest_approach_m(&model(BANK_15), &start, &ob).unwrap();
+                let c = closest_approach_m(&held, &model(BANK_15), &start, &ob).unwrap();
                 assert!(c <= tight.closest_approach_m, "{held:?}: {c} m");
             }
         }
@@ -329,7 +236,7 @@ mod tests {
         assert!(wide.avoidable, "{wide:?}");
         assert!(wide.closest_approach_m > 0.0);
         // The best manoeuvre really keeps out, flown on its own.
-        let again = wide.best.closest_approach_m(&model(BANK_60), &start, &ob).unwrap();
+        let again = closest_approach_m(&wide.best, &model(BANK_60), &start, &ob).unwrap();
         assert_eq!(again, wide.closest_approach_m);
         assert!(again > 0.0);
     }
@@ -352,7 +259,7 @@ mod tests {
         assert!(v.avoidable, "{v:?}");
         assert_eq!(v.best.first, Side::Right, "{v:?}");
         let left = Manoeuvre { first: Side::Left, switch_tick: None, throttle: Throttle::Cruise };
-        assert!(left.closest_approach_m(&m, &east(20.0), &ob).unwrap() < 0.0);
+        assert!(closest_approach_m(&left, &m, &east(20.0), &ob).unwrap() < 0.0);
     }
 
     #[test]
@@ -370,14 +277,13 @@ mod tests {
         let centre = (0.5 * v * dt, r * (0.5 * dth).cos());
         let left = Manoeuvre { first: Side::Left, switch_tick: None, throttle: Throttle::Cruise };
         let mut top = f64::NEG_INFINITY;
-        let ticks = left
-            .fly(&m, &east(26.0), |t, s| {
-                let (x, y) = (f64::from(s.position.x), f64::from(s.position.y));
-                let off = (x - centre.0).hypot(y - centre.1) - r;
-                assert!(off.abs() < 0.05, "tick {t}: {off} m off the circle");
-                top = top.max(y);
-            })
-            .unwrap();
+        let ticks = fly(&left, &m, &east(26.0), |t, s| {
+            let (x, y) = (f64::from(s.position.x), f64::from(s.position.y));
+            let off = (x - centre.0).hypot(y - centre.1) - r;
+            assert!(off.abs() < 0.05, "tick {t}: {off} m off the circle");
+            top = top.max(y);
+        })
+        .unwrap();
         // 360° at Δθ a tick.
         assert_eq!(ticks, (std::f64::consts::TAU / dth).ceil() as u32);
         assert!((top - (centre.1 + r)).abs() < r * (1.0 - (0.5 * dth).cos()) + 0.05, "top {top}");
@@ -394,7 +300,7 @@ mod tests {
             Vec2::new(cx - 15.0, beyond + 30.0),
         ]);
         let ob = Obstacle { vertices, len: 4 };
-        let closest = left.closest_approach_m(&m, &east(26.0), &ob).unwrap();
+        let closest = closest_approach_m(&left, &m, &east(26.0), &ob).unwrap();
         let sag = r * (1.0 - (0.5 * dth).cos());
         assert!(closest >= 50.0 - 0.01 && closest <= 50.0 + sag + 0.01, "closest {closest} m, sag {sag} m");
     }
@@ -406,13 +312,13 @@ mod tests {
         let r = Manoeuvre { first: Side::Right, switch_tick: Some(3), throttle: Throttle::Accelerate };
         assert_eq!(r.control(2, limits), Control { accel_m_s2: 5.0, bank_rad: -BANK_15 });
         assert_eq!(r.control(3, limits), Control { accel_m_s2: 5.0, bank_rad: BANK_15 });
-        assert_eq!(r.name(1.0), "right-then-left-at-3s-accelerate");
-        assert_eq!(r.name(0.1), "right-then-left-at-0.3s-accelerate");
+        assert_eq!(name(&r, 1.0), "right-then-left-at-3s-accelerate");
+        assert_eq!(name(&r, 0.1), "right-then-left-at-0.3s-accelerate");
         let l = Manoeuvre { first: Side::Left, switch_tick: None, throttle: Throttle::Brake };
-        assert_eq!(l.name(1.0), "left-brake");
+        assert_eq!(name(&l, 1.0), "left-brake");
         // After the reversal the UAV turns the other way: its heading comes back towards 0.
         let mut headings = Vec::new();
-        r.fly(&m, &east(20.0), |_, s| headings.push(s.heading_rad)).unwrap();
+        fly(&r, &m, &east(20.0), |_, s| headings.push(s.heading_rad)).unwrap();
         assert!(headings[3] < headings[2] && headings[5] > headings[3], "{headings:?}");
     }
 

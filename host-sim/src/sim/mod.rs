@@ -337,7 +337,7 @@ fn incursion_event(
         first_seen_distance_m: sight.map(|s| s.distance_m),
         first_seen_speed_m_s: sight.map(|s| f64::from(s.state.speed_m_s)),
         avoidable: verdict.is_some_and(|v| v.avoidable),
-        best_manoeuvre: verdict.map(|v| v.best.name(model.dt_s())),
+        best_manoeuvre: verdict.map(|v| avoidability::name(&v.best, model.dt_s())),
         best_closest_approach_m: verdict.map(|v| v.closest_approach_m),
     })
 }
