@@ -66,14 +66,18 @@ impl Freshness {
     }
 }
 
-/// Points filed in square cells of [`INHERIT_RADIUS_M`] over their bounding box (a counting
-/// sort: one pass to count, one to place), for nearest-point queries within that radius.
+/// Points filed in square cells of [`INHERIT_RADIUS_M`] over their bounding box, for
+/// nearest-point queries within that radius. Only occupied cells take memory: the points are
+/// sorted by cell (stably, so a cell lists its points in index order), and a query looks its
+/// cells up by binary search. Memory follows the point count, never the extent (two rings
+/// 12 700 km apart are as cheap as two side by side).
 struct Grid {
     origin: Vec2,
-    cols: i32,
-    rows: i32,
-    /// Cell `c` holds `order[starts[c]..starts[c + 1]]`.
-    starts: Vec<u32>,
+    cols: i64,
+    rows: i64,
+    /// The cell of each entry of `order`, ascending.
+    cells: Vec<i64>,
+    /// Point indices, by cell.
     order: Vec<u32>,
 }
 
@@ -86,48 +90,37 @@ impl Grid {
             Vec2::new(a.x.max(p.x), a.y.max(p.y))
         });
         if points.is_empty() || !(lo.is_finite() && hi.is_finite()) {
-            return Self { origin: Vec2::ZERO, cols: 0, rows: 0, starts: vec![0], order: Vec::new() };
+            return Self { origin: Vec2::ZERO, cols: 0, rows: 0, cells: Vec::new(), order: Vec::new() };
         }
-        let cols = ((hi.x - lo.x) / INHERIT_RADIUS_M) as i32 + 1;
-        let rows = ((hi.y - lo.y) / INHERIT_RADIUS_M) as i32 + 1;
-        let mut grid = Self {
-            origin: lo,
-            cols,
-            rows,
-            starts: vec![0; (cols * rows) as usize + 1],
-            order: vec![0; points.len()],
-        };
-        for p in points {
-            let c = grid.cell(*p);
-            grid.starts[c + 1] += 1;
-        }
-        for c in 1..grid.starts.len() {
-            grid.starts[c] += grid.starts[c - 1];
-        }
-        let mut next = grid.starts.clone();
-        for (i, p) in points.iter().enumerate() {
-            let c = grid.cell(*p);
-            grid.order[next[c] as usize] = i as u32;
-            next[c] += 1;
-        }
+        let cols = ((hi.x - lo.x) / INHERIT_RADIUS_M) as i64 + 1;
+        let rows = ((hi.y - lo.y) / INHERIT_RADIUS_M) as i64 + 1;
+        let mut grid =
+            Self { origin: lo, cols, rows, cells: Vec::new(), order: (0..points.len() as u32).collect() };
+        let cell_of: Vec<i64> = points.iter().map(|p| grid.cell(*p)).collect();
+        grid.order.sort_by_key(|&i| cell_of[i as usize]);
+        grid.cells = grid.order.iter().map(|&i| cell_of[i as usize]).collect();
         grid
     }
 
-    fn cell(&self, p: Vec2) -> usize {
-        let c = (((p.x - self.origin.x) / INHERIT_RADIUS_M) as i32).clamp(0, self.cols - 1);
-        let r = (((p.y - self.origin.y) / INHERIT_RADIUS_M) as i32).clamp(0, self.rows - 1);
-        (r * self.cols + c) as usize
+    fn cell(&self, p: Vec2) -> i64 {
+        let c = (((p.x - self.origin.x) / INHERIT_RADIUS_M) as i64).clamp(0, self.cols - 1);
+        let r = (((p.y - self.origin.y) / INHERIT_RADIUS_M) as i64).clamp(0, self.rows - 1);
+        r * self.cols + c
     }
 
-    /// Indices of the points in the 3 × 3 cells about `p` (every point within the radius).
+    /// Indices of the points in the 3 × 3 cells about `p` (every point within the radius), row
+    /// by row from the south-west.
     fn near(&self, p: Vec2) -> impl Iterator<Item = usize> + '_ {
-        let c = ((p.x - self.origin.x) / INHERIT_RADIUS_M).floor() as i32;
-        let r = ((p.y - self.origin.y) / INHERIT_RADIUS_M).floor() as i32;
+        let c = ((p.x - self.origin.x) / INHERIT_RADIUS_M).floor() as i64;
+        let r = ((p.y - self.origin.y) / INHERIT_RADIUS_M).floor() as i64;
         (r - 1..=r + 1).filter(move |row| (0..self.rows).contains(row)).flat_map(move |row| {
             let (c0, c1) = ((c - 1).max(0), (c + 1).min(self.cols - 1));
             let (a, b) = if c0 <= c1 {
-                let base = (row * self.cols) as usize;
-                (self.starts[base + c0 as usize] as usize, self.starts[base + c1 as usize + 1] as usize)
+                let base = row * self.cols;
+                (
+                    self.cells.partition_point(|&k| k < base + c0),
+                    self.cells.partition_point(|&k| k <= base + c1),
+                )
             } else {
                 (0, 0)
             };
@@ -676,6 +669,24 @@ mod tests {
                 .collect(),
         );
         Frame::from_front(&Front { t_s: 0.0, rings: vec![ring] })
+    }
+
+    #[test]
+    fn rings_a_continent_apart_cost_no_more_than_rings_side_by_side() {
+        // Two small rings 12 700 km apart: a grid over the bounding box would hold 4.5e10 cells.
+        let ring = |x0: f64| {
+            Ring::new((0..8).map(|i| (x0 + 10.0 * f64::from(i % 4), 10.0 * f64::from(i / 4))).collect())
+        };
+        let far = Frame::from_front(&Front { t_s: 0.0, rings: vec![ring(0.0), ring(1.27e7)] });
+        let mut f = Freshness::default();
+        f.new_frame(&far);
+        f.mark(&[true; 16], 5.0);
+        f.new_frame(&far);
+        assert_eq!(f.share(5.0), 1.0, "each point inherits from itself across the gap");
+        let grid = Grid::of(&far.points);
+        assert_eq!(grid.order.len(), 16);
+        assert_eq!(grid.near(far.points[12]).filter(|&i| i >= 8).count(), 8);
+        assert_eq!(grid.near(far.points[0]).filter(|&i| i >= 8).count(), 0);
     }
 
     #[test]
