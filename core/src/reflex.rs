@@ -215,6 +215,12 @@ impl<'a> Guard<'a> {
         self.clearance.is_empty()
     }
 
+    /// `state` is inside an obstacle already (one that appeared over the UAV): no manoeuvre of
+    /// the family keeps out, and each turns about inside; the way out is the planner's.
+    pub fn is_inside(&self, state: &State) -> bool {
+        self.clearance.distance(state.position) <= 0.0
+    }
+
     /// The closest approach of `m` flown from `start`, m (negative: it goes inside), or a
     /// value at or below `floor` as soon as it comes that close (flying on cannot raise it).
     pub fn closest_approach_m(&self, m: &Manoeuvre, start: &State, floor: f32) -> f32 {

@@ -743,7 +743,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let known = self.known_obstacles();
         let guard = reflex::Guard::new(&self.model, state, &known);
         let prefer = if control.bank_rad >= 0.0 { reflex::Side::Left } else { reflex::Side::Right };
-        if guard.is_clear() || guard.has_way_out(&self.model.propagate(state, control), prefer) {
+        if guard.is_clear()
+            || guard.is_inside(state)
+            || guard.has_way_out(&self.model.propagate(state, control), prefer)
+        {
             self.escape = None;
             return (control, plan);
         }

@@ -56,9 +56,11 @@ fn square_in_a_square() {
     assert!(close(s.accuracy, 0.25, 1e-12));
     assert!(close(s.jaccard, 0.25, 1e-12));
     assert_eq!((s.cells.hits, s.cells.misses, s.cells.false_alarms), (25, 75, 0));
-    // Predicting the big one for the small truth: off by three times the true area.
+    // Predicting the big one for the small truth: off by three times the true area, where the
+    // printed form would score 1 − 3; an accuracy stays within [0, 1].
     let s = score(&big, &small);
-    assert!(close(s.accuracy, 1.0 - 3.0, 1e-12));
+    assert!(close(s.symmetric_difference_m2, 3.0 * 2500.0, 1e-6));
+    assert_eq!(s.accuracy, 0.0);
     assert_eq!((s.cells.hits, s.cells.misses, s.cells.false_alarms), (25, 0, 75));
 }
 

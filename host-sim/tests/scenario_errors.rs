@@ -122,6 +122,9 @@ fn run_times() {
     // A run of more than 10 million ticks: no file name, the numbers say what is wrong.
     let e = f.resolve("end_s = 1.0e9\n", false).unwrap_err();
     assert!(e.contains("more than 10 million ticks"), "{e}");
+    // Beyond the fire's last frame there is no truth to fly or score against.
+    let e = f.resolve("end_s = 9000.0\n", false).unwrap_err();
+    assert!(e.contains("end_s 9000 s is beyond the fire's horizon, 8000 s"), "{e}");
 }
 
 #[test]

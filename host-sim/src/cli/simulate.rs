@@ -253,6 +253,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let f = File::create(out.mcap.path()).map_err(|e| out.mcap.failed(&e))?;
     let mut log = McapLog::create(BufWriter::with_capacity(1 << 20, f), setup.uavs.len())
         .map_err(|e| out.mcap.failed(&e))?;
+    log.write_frame(&setup.frame).map_err(|e| out.mcap.failed(&e))?;
     if let Some(map) = interfaces.map(&setup) {
         log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
     }
@@ -317,8 +318,9 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     print_report(&setup, &summary, &written)?;
     if interrupted {
         eprintln!(
-            "firetrack: interrupted at {} s: the outputs above cover the run to there; plots skipped",
-            format_time_s(setup.start_s + summary.sim_time_s)
+            "firetrack: interrupted at t = {} s ({} s simulated; summary.json's last_tick_s and sim_time_s): the outputs above cover the run to there; plots skipped",
+            format_time_s(summary.last_tick_s),
+            format_time_s(summary.sim_time_s)
         );
     } else if interrupt_requested() && !args.no_plots {
         eprintln!("firetrack: interrupted after the simulation: the plots not listed above were skipped");

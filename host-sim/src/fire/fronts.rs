@@ -261,6 +261,13 @@ pub enum ReadErrorKind {
         /// Points it had.
         points: usize,
     },
+    /// A ring crosses or touches itself: it bounds no one region.
+    RingNotSimple {
+        /// Frame time, s.
+        t_s: f64,
+        /// Ring id.
+        ring: usize,
+    },
     /// A ring id that does not continue the frame's 0, 1, 2, … sequence.
     RingNotContiguous {
         /// Frame time, s.
@@ -302,6 +309,10 @@ impl fmt::Display for ReadErrorKind {
             Self::RingTooShort { t_s, ring, points } => {
                 write!(f, "ring {ring} of frame t_s {t_s} has {points} point(s), a ring needs at least 3")
             }
+            Self::RingNotSimple { t_s, ring } => write!(
+                f,
+                "ring {ring} of frame t_s {t_s} crosses or touches itself: a front's ring must bound one region"
+            ),
             Self::RingNotContiguous { t_s, expected, found } => write!(
                 f,
                 "ring ids not contiguous in frame t_s {t_s}: found ring {found}, expected {expected}"
@@ -441,7 +452,13 @@ impl RingInProgress {
         if points.len() < 3 {
             return Err(ReadErrorKind::RingTooShort { t_s, ring: self.id, points: points.len() });
         }
-        Ok(Ring { points_m: points })
+        use geo::Validation;
+        let line: geo::LineString<f64> = points.iter().copied().collect();
+        if !geo::Polygon::new(line, Vec::new()).is_valid() {
+            return Err(ReadErrorKind::RingNotSimple { t_s, ring: self.id });
+        }
+        // Either orientation is read; the fire's side is the left of a counter-clockwise ring.
+        Ok(Ring { points_m: points }.into_ccw())
     }
 }
 
@@ -731,6 +748,20 @@ mod tests {
         }
         // A small ring still gets the minimum point count.
         assert_eq!(square(0.0, 0.0, 10.0).resampled(30.0, 8).len(), 8);
+    }
+
+    #[test]
+    fn a_clockwise_ring_reads_as_the_counter_clockwise_one_and_a_crossing_ring_is_refused() {
+        let ccw = read_str("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,10,0\n0,0,10,10\n0,0,0,10\n").unwrap();
+        let cw = read_str("t_s,ring,x_m,y_m\n0,0,0,0\n0,0,0,10\n0,0,10,10\n0,0,10,0\n").unwrap();
+        assert!(ccw[0].rings[0].is_ccw() && cw[0].rings[0].is_ccw());
+        assert_eq!(cw, ccw, "the same ring, from the same start");
+        // A bow tie: its edges (0,0)–(10,10) and (10,0)–(0,10) cross; named at its last line.
+        assert_error(
+            "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,10,10\n0,0,10,0\n0,0,0,10\n",
+            5,
+            "ring 0 of frame t_s 0 crosses",
+        );
     }
 
     #[test]

@@ -294,10 +294,11 @@ pub fn symmetric_difference_m2(predicted: &Region, truth: &Region) -> f64 {
     predicted.shape.xor(&truth.shape).unsigned_area()
 }
 
-/// Eq 15 from the symmetric difference: `1 − symmetric_difference / true_area` (NaN when the
-/// true region is empty).
+/// Eq 15 from the symmetric difference: `1 − symmetric_difference / true_area`, at least 0 (a
+/// prediction wrong by more than the true area is as wrong as none: the printed form would go
+/// negative, without bound); NaN when the true region is empty.
 pub fn accuracy(symmetric_difference_m2: f64, truth: &Region) -> f64 {
-    if truth.area_m2 > 0.0 { 1.0 - symmetric_difference_m2 / truth.area_m2 } else { f64::NAN }
+    if truth.area_m2 > 0.0 { (1.0 - symmetric_difference_m2 / truth.area_m2).max(0.0) } else { f64::NAN }
 }
 
 /// Scores `predicted` against `truth`; the cell scores on `grid`.

@@ -133,6 +133,26 @@ impl<W: Write + Seek> McapLog<W> {
         })
     }
 
+    /// Records the run's local frame as the `firetrack.frame` metadata: `origin_x_m`,
+    /// `origin_y_m` (the local origin in the fire source's coordinates), `width_m`, `height_m`.
+    ///
+    /// # Errors
+    /// The MCAP writer's message.
+    pub fn write_frame(&mut self, frame: &super::LocalFrame) -> Result<(), String> {
+        let metadata = [
+            ("origin_x_m", frame.origin_m[0]),
+            ("origin_y_m", frame.origin_m[1]),
+            ("width_m", frame.width_m),
+            ("height_m", frame.height_m),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v.to_string()))
+        .collect();
+        self.writer
+            .write_metadata(&mcap::records::Metadata { name: "firetrack.frame".to_owned(), metadata })
+            .map_err(err)
+    }
+
     /// Adds the map channels: `map` turns local positions into WGS84.
     ///
     /// # Errors

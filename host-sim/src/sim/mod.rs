@@ -53,7 +53,7 @@ use firetrack_core::cost::{self, Obstacle};
 use firetrack_core::link::{FenceMessage, WIRE_LEN};
 use firetrack_core::reflex;
 use firetrack_core::tracker::{self, CameraFrame, Member, TickInput, TickOutput};
-use firetrack_core::uav::{Control, Model, State};
+use firetrack_core::uav::{Control, Limits, Model, State};
 use serde::Serialize;
 
 use camera::Sighting;
@@ -111,6 +111,43 @@ pub struct Setup {
     pub flight: Config,
     /// Record UAV 1's ticks ([`recording`]) into [`Outcome::recording`].
     pub record_inputs: bool,
+    /// Where the run's coordinates lie in the fire source's.
+    pub frame: LocalFrame,
+}
+
+/// The run's local frame: every position of a run (the truth, the UAVs, obstacles, outputs) is
+/// relative to `origin_m`, the south-west corner of the mission area, so the flight computers'
+/// `f32` positions keep their precision wherever the fire source lies.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LocalFrame {
+    /// The local origin in the fire source's coordinates, m (0, 0 for a fire flown where it
+    /// is).
+    pub origin_m: [f64; 2],
+    /// The mission area's east–west extent from the origin, m (`flight.map.width_m`).
+    pub width_m: f64,
+    /// Its north–south extent, m.
+    pub height_m: f64,
+}
+
+/// An axis-aligned bounding box, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    /// South-west corner.
+    pub lo: (f64, f64),
+    /// North-east corner.
+    pub hi: (f64, f64),
+}
+
+impl Extent {
+    /// The box about `points` (inverted, lo > hi, when there are none).
+    pub fn of<'a>(points: impl IntoIterator<Item = &'a (f64, f64)>) -> Self {
+        let mut e = Self { lo: (f64::INFINITY, f64::INFINITY), hi: (f64::NEG_INFINITY, f64::NEG_INFINITY) };
+        for &(x, y) in points {
+            e.lo = (e.lo.0.min(x), e.lo.1.min(y));
+            e.hi = (e.hi.0.max(x), e.hi.1.max(y));
+        }
+        e
+    }
 }
 
 impl Setup {
@@ -121,34 +158,55 @@ impl Setup {
     }
 }
 
-/// The starting state of UAV `k` of a team of `n`.
-///
-/// Teams of 1 to 3 take §3.4's starts, (4000, 5000) and (5500, 2000) m at 18 and 16 m/s,
-/// heading π/10 and π/12, and §5.6's third UAV at (2000, 1500) m at 14 m/s heading −π/10
-/// (each built-in scenario names its own). Larger teams start
-/// evenly on a circle of 2500 m (at most 45 % of the shorter map side) about the centre of the
-/// `width × height` map, the first due east, counter-clockwise, each heading along the circle
-/// (counter-clockwise), at 16 m/s.
+/// The starting state of UAV `k` of a team of `n` on a built-in larger than the
+/// dissertation's teams (each built-in names its own starts for up to 3): evenly on a circle of
+/// 2500 m (at most 45 % of the shorter map side) about the centre of the `width × height` map,
+/// the first due east, counter-clockwise, each heading along the circle (counter-clockwise), at
+/// 16 m/s.
 pub fn default_start(k: usize, n: usize, width_m: f32, height_m: f32) -> State {
-    use std::f32::consts::PI;
-    let table: [(f32, f32, f32, f32); 3] = [
-        (4000.0, 5000.0, 18.0, PI / 10.0),
-        (5500.0, 2000.0, 16.0, PI / 12.0),
-        (2000.0, 1500.0, 14.0, -PI / 10.0),
-    ];
-    if n <= table.len()
-        && let Some(&(x, y, v, th)) = table.get(k)
-    {
-        return State { position: Vec2::new(x, y), speed_m_s: v, heading_rad: th };
-    }
     let a = k as f32 / n as f32 * std::f32::consts::TAU;
     let r = 2500.0f32.min(0.45 * width_m.min(height_m));
     let centre = Vec2::new(0.5 * width_m, 0.5 * height_m);
     State {
         position: centre + Vec2::new(r * a.cos(), r * a.sin()),
         speed_m_s: 16.0,
-        heading_rad: firetrack_core::math::wrap_pi(a + 0.5 * PI),
+        heading_rad: firetrack_core::math::wrap_pi(a + 0.5 * std::f32::consts::PI),
     }
+}
+
+/// How far outside the first known front a UAV starts on a replayed fire, m: about two
+/// footprint lengths, so its camera meets the front within a minute.
+pub const REPLAY_START_OFFSET_M: f32 = 500.0;
+/// How far inside the mission area's edge a start is kept, m.
+pub const REPLAY_START_EDGE_M: f32 = 100.0;
+
+/// The starting state of UAV `k` of a team of `n` on a replayed fire, in the run's local frame:
+/// evenly on a circle about the centre of `first` (the bounding box of the front known at the
+/// start; the mission area's centre when there is none), of radius half its diagonal plus
+/// [`REPLAY_START_OFFSET_M`], the first due east, counter-clockwise; each heading toward the
+/// centre, at the middle of the speed envelope. A start beyond the `area` is moved to
+/// [`REPLAY_START_EDGE_M`] inside it. A `[[uav]]` in the scenario file overrides any of it.
+pub fn replay_start(k: usize, n: usize, first: Option<Extent>, area: (f32, f32), limits: &Limits) -> State {
+    let (centre, r) = match first {
+        Some(Extent { lo, hi }) => {
+            let centre = Vec2::new((0.5 * (lo.0 + hi.0)) as f32, (0.5 * (lo.1 + hi.1)) as f32);
+            let half_diagonal = (0.5 * (hi.0 - lo.0).hypot(hi.1 - lo.1)) as f32;
+            (centre, half_diagonal + REPLAY_START_OFFSET_M)
+        }
+        None => (Vec2::new(0.5 * area.0, 0.5 * area.1), REPLAY_START_OFFSET_M),
+    };
+    let a = k as f32 / n as f32 * std::f32::consts::TAU;
+    let edge = REPLAY_START_EDGE_M;
+    let p = centre + Vec2::new(r * a.cos(), r * a.sin());
+    let position =
+        Vec2::new(p.x.clamp(edge, (area.0 - edge).max(edge)), p.y.clamp(edge, (area.1 - edge).max(edge)));
+    let to_centre = centre - position;
+    let heading_rad = if to_centre.norm_sq() > 0.0 {
+        to_centre.y.atan2(to_centre.x)
+    } else {
+        firetrack_core::math::wrap_pi(a + std::f32::consts::PI)
+    };
+    State { position, speed_m_s: 0.5 * (limits.speed_min_m_s + limits.speed_max_m_s), heading_rad }
 }
 
 /// One flying UAV in one tick, as the observer sees it.
@@ -678,4 +736,38 @@ pub fn run(
         ticks: ticks_run,
         recording: recorder.map(recording::Recorder::finish),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn on_a_replayed_fire_the_team_starts_round_its_first_front_heading_in() {
+        let limits = Limits::CHAPTERS_4_5;
+        let front = Extent { lo: (2000.0, 2500.0), hi: (2600.0, 3300.0) };
+        let centre = Vec2::new(2300.0, 2900.0);
+        // Half the diagonal (500 m) and the offset.
+        let r = 500.0 + REPLAY_START_OFFSET_M;
+        for n in 1..=8 {
+            for k in 0..n {
+                let s = replay_start(k, n, Some(front), (6000.0, 6000.0), &limits);
+                assert!((s.position.distance(centre) - r).abs() < 1e-2, "{k}/{n}: {s:?}");
+                let bearing = (centre - s.position).y.atan2((centre - s.position).x);
+                assert!(
+                    firetrack_core::math::wrap_pi(bearing - s.heading_rad).abs() < 1e-5,
+                    "{k}/{n}: {s:?}"
+                );
+                assert_eq!(s.speed_m_s, 0.5 * (limits.speed_min_m_s + limits.speed_max_m_s));
+            }
+        }
+        // The first due east; a start beyond the area is kept inside it.
+        let east = replay_start(0, 2, Some(front), (6000.0, 6000.0), &limits);
+        assert!((east.position.x - (2300.0 + r)).abs() < 1e-2 && (east.position.y - 2900.0).abs() < 1e-2);
+        let edge = replay_start(0, 1, Some(front), (3000.0, 6000.0), &limits);
+        assert_eq!(edge.position.x, 3000.0 - REPLAY_START_EDGE_M);
+        // No front known: about the area's centre.
+        let none = replay_start(0, 1, None, (6000.0, 4000.0), &limits);
+        assert!((none.position.distance(Vec2::new(3000.0, 2000.0)) - REPLAY_START_OFFSET_M).abs() < 1e-3);
+    }
 }

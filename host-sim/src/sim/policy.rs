@@ -131,7 +131,12 @@ impl Pilot {
     /// The tracker's refusal of the input (nothing changed).
     pub fn step(&mut self, input: &TickInput<'_>) -> Result<TickOutput, Error> {
         let mut out = self.computer.step(input)?;
-        if matches!(self.policy, Policy::Firetrack | Policy::Literal) || out.report.mode == Mode::Reflex {
+        if matches!(self.policy, Policy::Firetrack | Policy::Literal) {
+            return Ok(out);
+        }
+        if out.report.mode == Mode::Reflex {
+            // The tracker's obstacle reflex flies; its planner is not the baseline's.
+            out.report.plan = None;
             return Ok(out);
         }
         let control = match self.policy {

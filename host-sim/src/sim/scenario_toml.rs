@@ -75,9 +75,16 @@ use super::faults::Faults;
 use super::obstacles::{self, Geofence, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
-use super::{DEFAULT_START_S, Setup, UavSetup, default_start};
+use super::{DEFAULT_START_S, Extent, LocalFrame, Setup, UavSetup, default_start, replay_start};
 use crate::fire::scenario::{Mission, Scenario};
-use crate::fire::{asc, fronts};
+use crate::fire::{Front, Raster, asc, fronts};
+
+/// Largest side of a mission area, m: what a flight computer's map holds (`map.width_m`,
+/// `map.height_m` ≤ 30 km; its 16-bit history grid is 0.46 m there).
+pub const MAX_AREA_M: f64 = 30_000.0;
+/// Room kept about a recorded fire's rings when the mission area is fitted to them, m: the
+/// UAVs start and turn outside the front.
+pub const FRONTS_MARGIN_M: f64 = 1_000.0;
 
 /// The seed of a run that names none.
 pub const DEFAULT_SEED: u64 = 1;
@@ -290,7 +297,7 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
     let flight = mission.flight();
     let uav = (0..uavs)
         .map(|k| {
-            let s = start_of(Some(&mission), k, uavs, &flight);
+            let s = start_of(Some(&mission), k, uavs, &flight, None);
             UavTable {
                 x_m: Some(f64::from(s.position.x)),
                 y_m: Some(f64::from(s.position.y)),
@@ -329,14 +336,17 @@ pub fn builtin_defaults(name: &str) -> Result<ScenarioFile, String> {
     Ok(ScenarioFile { flight: mission.flight(), ..ScenarioFile::default() })
 }
 
-/// UAV `k`'s start in a team of `n`: a built-in's ([`Mission::start`]), else (a replayed fire,
-/// or a team of more than 3) the starting-state rule's, §3.4's ([`default_start`]).
-fn start_of(mission: Option<&Mission>, k: usize, n: usize, flight: &Config) -> State {
-    match mission.and_then(|m| m.start(k, n)) {
-        Some(u) => {
+/// UAV `k`'s start in a team of `n`: a built-in's ([`Mission::start`]), a larger team's on a
+/// built-in ([`default_start`]), or on a replayed fire the rule about its front at the start,
+/// `first` ([`replay_start`]).
+fn start_of(mission: Option<&Mission>, k: usize, n: usize, flight: &Config, first: Option<Extent>) -> State {
+    let area = (flight.map.width_m, flight.map.height_m);
+    match (mission, mission.and_then(|m| m.start(k, n))) {
+        (_, Some(u)) => {
             State { position: Vec2::new(u.x_m, u.y_m), speed_m_s: u.speed_m_s, heading_rad: u.heading_rad }
         }
-        None => default_start(k, n, flight.map.width_m, flight.map.height_m),
+        (Some(_), None) => default_start(k, n, area.0, area.1),
+        (None, None) => replay_start(k, n, first, area, &flight.uav.limits),
     }
 }
 
@@ -610,7 +620,25 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     }
 
     let started = Instant::now();
-    let (truth, name, mission) = load_fire(&source, fire.frame_interval_s)?;
+    let mut flight = flight;
+    let (truth, name, mission, frame) = load_fire(&source, fire.frame_interval_s, &flight)?;
+    // The mission area covers the fire: the flight computers normalise and quantise over it.
+    // A larger area than the configured one keeps as many belief points across it (the
+    // dissertation's 200 cells), so a fire tens of kilometres across fits the map's capacity.
+    let grown =
+        (frame.width_m / f64::from(flight.map.width_m)).max(frame.height_m / f64::from(flight.map.height_m));
+    if grown > 1.0 {
+        flight.map.point_spacing_m *= grown as f32;
+    }
+    (flight.map.width_m, flight.map.height_m) = (frame.width_m as f32, frame.height_m as f32);
+    if let Err(e) = flight.validate() {
+        let what = format!(
+            "{} (its mission area fitted to the fire)",
+            origin.unwrap_or(Path::new("scenario")).display()
+        );
+        return Err(flight_error(Path::new(&what), &e));
+    }
+    let to_local = |[x, y]: [f64; 2]| [x - frame.origin_m[0], y - frame.origin_m[1]];
     let fire_s = started.elapsed().as_secs_f64();
     let mut truth = truth;
     let name = file.name.clone().unwrap_or(name);
@@ -645,6 +673,14 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     if (end_s - start_s) / dt > 1.0e7 {
         return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
     }
+    if end_s > truth.horizon_s() + 1e-6 {
+        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
+        return Err(format!(
+            "{what} {end_s} s is beyond the fire's horizon, {} s: {} describes the fire only to there",
+            truth.horizon_s(),
+            source.describe()
+        ));
+    }
 
     let own_team = mission.as_ref().map_or(DEFAULT_UAVS, |m| m.team.len());
     let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
@@ -656,9 +692,13 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         return Err(field(&name, &why));
     }
     let limits = flight.uav.limits;
+    let first = mission.is_none().then(|| truth.front_at(start_s)).and_then(|front| {
+        let points: Vec<&(f64, f64)> = front.rings.iter().flat_map(|r| &r.points_m).collect();
+        (!points.is_empty()).then(|| Extent::of(points))
+    });
     let mut uavs = Vec::with_capacity(n);
     for k in 0..n {
-        let d = start_of(mission.as_ref(), k, n, &flight);
+        let d = start_of(mission.as_ref(), k, n, &flight, first);
         let t = file.uav.get(k).copied().unwrap_or_default();
         let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
             match v {
@@ -672,8 +712,13 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         };
         // Within what the flight computer takes (positions, headings) or holds (`f32`).
         let far = MAX_COORDINATE_M;
+        // A start the file gives is in the fire source's coordinates.
+        let local = |v: Option<f64>, axis: usize| v.map(|x| x - frame.origin_m[axis]);
         let start = State {
-            position: Vec2::new(num(t.x_m, d.position.x, "x_m", far)?, num(t.y_m, d.position.y, "y_m", far)?),
+            position: Vec2::new(
+                num(local(t.x_m, 0), d.position.x, "x_m", far)?,
+                num(local(t.y_m, 1), d.position.y, "y_m", far)?,
+            ),
             speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", f32::MAX)?,
             heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
         };
@@ -707,7 +752,12 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
             for (i, o) in list.iter().enumerate() {
                 o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
             }
-            list.clone()
+            list.iter()
+                .map(|o| TimedObstacle {
+                    vertices: o.vertices.iter().copied().map(to_local).collect(),
+                    ..o.clone()
+                })
+                .collect()
         }
         None => {
             let window = mission
@@ -744,7 +794,12 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         mission_key_hex: file.mission_key_hex,
         disturbance_m,
         obstacles,
-        geofences: file.geofences.clone(),
+        geofences: file
+            .geofences
+            .iter()
+            .map(|g| Geofence { vertices: g.vertices.iter().copied().map(to_local).collect(), ..g.clone() })
+            .collect(),
+        frame,
         faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
         flight,
         record_inputs: false,
@@ -752,32 +807,141 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     Ok(Resolved { setup, truth, fire_s })
 }
 
-/// Loads the fire: the truth, a name for the run, and a built-in's mission (its team and
-/// obstacles; none for a replayed fire).
-fn load_fire(source: &Source, frame_interval_s: f64) -> Result<(Truth, String, Option<Mission>), String> {
+/// A fire as read, in its source's coordinates.
+enum Fire {
+    /// An arrival-time raster, complete to the horizon if one is given (else its last arrival).
+    Raster(Box<Raster>, Option<f64>),
+    /// Recorded fronts.
+    Fronts(Vec<Front>),
+}
+
+impl Fire {
+    /// The bounding box of what the source covers: a raster's grid, a recording's rings.
+    fn extent(&self) -> Extent {
+        match self {
+            Self::Raster(r, _) => {
+                let (x0, y0) = r.origin_m;
+                Extent { lo: (x0, y0), hi: (x0 + r.cols as f64 * r.cell_m, y0 + r.rows as f64 * r.cell_m) }
+            }
+            Self::Fronts(list) => Extent::of(list.iter().flat_map(|f| &f.rings).flat_map(|r| &r.points_m)),
+        }
+    }
+
+    /// Moves it into the frame whose origin is `origin_m`.
+    fn shift(&mut self, origin_m: (f64, f64)) {
+        let (ox, oy) = origin_m;
+        match self {
+            Self::Raster(r, _) => r.origin_m = (r.origin_m.0 - ox, r.origin_m.1 - oy),
+            Self::Fronts(list) => {
+                for p in list.iter_mut().flat_map(|f| &mut f.rings).flat_map(|r| &mut r.points_m) {
+                    *p = (p.0 - ox, p.1 - oy);
+                }
+            }
+        }
+    }
+
+    fn into_truth(self, frame_interval_s: f64) -> Result<Truth, String> {
+        match self {
+            Self::Raster(r, horizon_s) => Truth::from_raster(&r, frame_interval_s, horizon_s),
+            Self::Fronts(list) => Truth::from_fronts(list),
+        }
+    }
+}
+
+/// Reads the fire: the fire in its source's coordinates, a name for the run, and a built-in's
+/// mission (its team and obstacles; none for a replayed fire).
+fn read_fire(source: &Source) -> Result<(Fire, String, Option<Mission>), String> {
     match source {
         Source::Builtin(name) => {
             let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
             let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
-            let truth = Truth::from_raster(&raster, frame_interval_s, Some(scenario.horizon_s))
-                .map_err(|e| format!("scenario {name}: {e}"))?;
-            Ok((truth, name.clone(), Mission::builtin(name)))
+            Ok((
+                Fire::Raster(Box::new(raster), Some(scenario.horizon_s)),
+                name.clone(),
+                Mission::builtin(name),
+            ))
         }
         Source::Asc(path) => {
             let raster = asc::read_path(path).map_err(|e| e.to_string())?;
             if raster.last_arrival_s().is_none() {
                 return Err(format!("{}: no cell ever burns: there is no fire to track", path.display()));
             }
-            let truth = Truth::from_raster(&raster, frame_interval_s, None)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            Ok((truth, stem(path), None))
+            Ok((Fire::Raster(Box::new(raster), None), stem(path), None))
         }
         Source::Fronts(path) => {
             let list = fronts::read_path(path).map_err(|e| e.to_string())?;
-            let truth = Truth::from_fronts(list).map_err(|e| format!("{}: {e}", path.display()))?;
-            Ok((truth, stem(path), None))
+            if list.iter().all(|f| f.rings.is_empty()) {
+                return Err(format!("{}: holds no ring: there is no fire to track", path.display()));
+            }
+            Ok((Fire::Fronts(list), stem(path), None))
         }
     }
+}
+
+/// Where the run's local frame lies on a fire whose source covers `extent` (its own
+/// coordinates), for a configured mission area of `width_m × height_m` (`flight.map`).
+///
+/// A fire inside `[0, width] × [0, height]` is flown where it is (the built-ins, and any file
+/// in their frame). Any other — a raster in UTM coordinates, a recording far from the origin,
+/// a fire larger than the area — is flown in a local frame: a mission area that covers the
+/// source (a recording's rings with [`FRONTS_MARGIN_M`] about them), at least the configured
+/// size, centred on the fire; the frame's origin is its south-west corner. A source larger
+/// than [`MAX_AREA_M`] on a side is refused.
+///
+/// # Errors
+/// One line naming `what` when the source is larger than [`MAX_AREA_M`], or not finite.
+pub fn local_frame(
+    extent: Extent,
+    margin_m: f64,
+    width_m: f64,
+    height_m: f64,
+    what: &str,
+) -> Result<LocalFrame, String> {
+    let Extent { lo: (x0, y0), hi: (x1, y1) } = extent;
+    if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) || x1 < x0 || y1 < y0 {
+        return Err(format!("{what}: covers no finite area"));
+    }
+    let (w, h) = (x1 - x0, y1 - y0);
+    if w > MAX_AREA_M || h > MAX_AREA_M {
+        return Err(format!(
+            "{what}: the fire covers {w:.0} × {h:.0} m; the largest mission area a flight computer holds is \
+             {MAX_AREA_M:.0} × {MAX_AREA_M:.0} m (crop the source, or split the fire between missions)"
+        ));
+    }
+    if x0 >= 0.0 && y0 >= 0.0 && x1 <= width_m && y1 <= height_m {
+        return Ok(LocalFrame { origin_m: [0.0, 0.0], width_m, height_m });
+    }
+    let width_m = (w + 2.0 * margin_m).max(width_m).min(MAX_AREA_M);
+    let height_m = (h + 2.0 * margin_m).max(height_m).min(MAX_AREA_M);
+    // Measured from the source's own corner: a raster as large as the area gets its corner as
+    // the origin exactly, and flies bit for bit as it would at the origin.
+    let origin_m = [x0 - 0.5 * (width_m - w), y0 - 0.5 * (height_m - h)];
+    Ok(LocalFrame { origin_m, width_m, height_m })
+}
+
+/// Loads the fire into the run's local frame ([`local_frame`]): the truth, a name for the run,
+/// a built-in's mission, and the frame.
+fn load_fire(
+    source: &Source,
+    frame_interval_s: f64,
+    flight: &Config,
+) -> Result<(Truth, String, Option<Mission>, LocalFrame), String> {
+    let (mut fire, name, mission) = read_fire(source)?;
+    let what = match source {
+        Source::Builtin(name) => format!("scenario {name}"),
+        Source::Asc(p) | Source::Fronts(p) => p.display().to_string(),
+    };
+    let margin_m = if matches!(fire, Fire::Fronts(_)) { FRONTS_MARGIN_M } else { 0.0 };
+    let frame = local_frame(
+        fire.extent(),
+        margin_m,
+        f64::from(flight.map.width_m),
+        f64::from(flight.map.height_m),
+        &what,
+    )?;
+    fire.shift((frame.origin_m[0], frame.origin_m[1]));
+    let truth = fire.into_truth(frame_interval_s).map_err(|e| format!("{what}: {e}"))?;
+    Ok((truth, name, mission, frame))
 }
 
 fn stem(path: &Path) -> String {
@@ -791,6 +955,30 @@ mod tests {
     use firetrack_core::camera::FootprintSpec;
 
     use super::*;
+
+    #[test]
+    fn a_fire_is_flown_where_it_is_when_it_fits_the_area_else_in_a_frame_about_it() {
+        let e = |x0: f64, y0: f64, x1: f64, y1: f64| Extent { lo: (x0, y0), hi: (x1, y1) };
+        let at_origin = local_frame(e(0.0, 0.0, 6000.0, 6000.0), 0.0, 6000.0, 6000.0, "f").unwrap();
+        assert_eq!(at_origin, LocalFrame { origin_m: [0.0, 0.0], width_m: 6000.0, height_m: 6000.0 });
+        // A UTM corner: the raster's own corner is the origin, exactly.
+        let utm = local_frame(e(512_340.5, 4_187_650.25, 518_340.5, 4_193_650.25), 0.0, 6000.0, 6000.0, "f");
+        assert_eq!(utm.unwrap().origin_m, [512_340.5, 4_187_650.25]);
+        // A recording's rings get the margin, and a small fire the configured area, centred.
+        let small = local_frame(e(-100.0, -200.0, 900.0, 800.0), 1000.0, 6000.0, 6000.0, "f").unwrap();
+        assert_eq!(small, LocalFrame { origin_m: [-2600.0, -2700.0], width_m: 6000.0, height_m: 6000.0 });
+        let wide = local_frame(e(0.0, 0.0, 20_000.0, 1000.0), 1000.0, 6000.0, 6000.0, "f").unwrap();
+        assert_eq!((wide.origin_m, wide.width_m, wide.height_m), ([-1000.0, -2500.0], 22_000.0, 6000.0));
+        // 30 km is the largest; the margin never takes an area beyond it.
+        let thirty = local_frame(e(0.0, 0.0, 30_000.0, 100.0), 1000.0, 6000.0, 6000.0, "f").unwrap();
+        assert_eq!(thirty.width_m, MAX_AREA_M);
+        let e2 = local_frame(e(0.0, 0.0, 30_001.0, 100.0), 0.0, 6000.0, 6000.0, "big.asc").unwrap_err();
+        assert!(
+            e2.starts_with("big.asc: the fire covers 30001 × 100 m") && e2.contains("30000 × 30000"),
+            "{e2}"
+        );
+        assert!(local_frame(e(0.0, 0.0, f64::NAN, 1.0), 0.0, 6000.0, 6000.0, "f").is_err());
+    }
 
     #[test]
     fn a_builtin_round_trips_through_toml() {

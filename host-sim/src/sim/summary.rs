@@ -27,8 +27,11 @@ pub struct Summary {
     pub seed: u64,
     /// The team's policy (`mixed` when the UAVs fly different ones).
     pub policy: String,
-    /// Simulated time, s: to the last tick run (`scenario.start_s + sim_time_s`).
+    /// Simulated time, s: from the first tick to the last one run.
     pub sim_time_s: f64,
+    /// The time of the last tick run, s since ignition (`scenario.start_s + sim_time_s`): where
+    /// an interrupted run stopped, as the console says.
+    pub last_tick_s: f64,
     /// The run was stopped (Ctrl-C) before `scenario.end_s`: the metrics cover
     /// `scenario.ticks` ticks.
     pub interrupted: bool,
@@ -82,6 +85,9 @@ pub struct ScenarioInfo {
     pub geofences: Vec<String>,
     /// The footprint, m: along and across the track.
     pub footprint_m: [f64; 2],
+    /// The run's local frame: every position in the outputs is relative to its origin, given
+    /// in the fire source's coordinates.
+    pub frame: super::LocalFrame,
 }
 
 /// The datalink: its faults, what it did, what the receivers made of it.
@@ -164,6 +170,7 @@ impl Summary {
                 .collect(),
             footprint_m: fp
                 .map_or([0.0; 2], |f| [f64::from(f.along_track_m()), f64::from(f.across_track_m())]),
+            frame: setup.frame,
         };
         let mut policies = scenario.policies.clone();
         policies.dedup();
@@ -176,6 +183,7 @@ impl Summary {
             seed: setup.seed,
             policy,
             sim_time_s,
+            last_tick_s: setup.start_s + sim_time_s,
             interrupted,
             wall_time_s,
             real_time_factor: sim_time_s / wall_time_s.max(1e-9),
