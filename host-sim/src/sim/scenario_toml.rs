@@ -623,13 +623,9 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     let mut flight = flight;
     let (truth, name, mission, frame) = load_fire(&source, fire.frame_interval_s, &flight)?;
     // The mission area covers the fire: the flight computers normalise and quantise over it.
-    // A larger area than the configured one keeps as many belief points across it (the
-    // dissertation's 200 cells), so a fire tens of kilometres across fits the map's capacity.
-    let grown =
-        (frame.width_m / f64::from(flight.map.width_m)).max(frame.height_m / f64::from(flight.map.height_m));
-    if grown > 1.0 {
-        flight.map.point_spacing_m *= grown as f32;
-    }
+    // The belief's point spacing stays as configured: on the 30 km fire (three-zones at 150 m
+    // cells, 3 UAVs, seed 1) a spacing grown with the area to 150 m scored 83.3 % from 2000 s,
+    // 30 m 88.9 %.
     (flight.map.width_m, flight.map.height_m) = (frame.width_m as f32, frame.height_m as f32);
     if let Err(e) = flight.validate() {
         let what = format!(
