@@ -1,5 +1,7 @@
 //! The host side of firetrack: everything around the flight computer that needs `std`.
 //!
+//! - [`input`]: the bounds every reader of a user's file keeps, and how its errors quote the
+//!   file;
 //! - [`config`]: reading and writing the flight-computer configuration as TOML;
 //! - [`fire`]: fire ground truth (arrival-time rasters, fronts, generator, replay);
 //! - [`plot`]: PNG and SVG plots, text drawn with an embedded font;
@@ -10,6 +12,7 @@
 
 pub mod config;
 pub mod fire;
+pub mod input;
 pub mod plot;
 pub mod predict_eval;
 pub mod sim;

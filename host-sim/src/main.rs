@@ -70,7 +70,9 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(message) => {
-            eprintln!("firetrack: {message}");
+            // One line, whatever a message took in: a file name or a library's text with a
+            // control character in it cannot reach the terminal raw.
+            eprintln!("firetrack: {}", firetrack_sim::input::escape(&message));
             ExitCode::FAILURE
         }
     }

@@ -1,0 +1,378 @@
+//! Bounds on what the readers take in, and the one way their errors quote it.
+//!
+//! A user's file may be anything: a gigabyte of zeros, a binary given the wrong name, a gzip
+//! stream that unpacks a thousandfold. The line-oriented readers ([`crate::fire::asc`],
+//! [`crate::fire::fronts`]) read through [`read_line`], which refuses a line longer than its
+//! limit or holding a byte no text format here has as soon as it meets it, so a bad file costs
+//! one line's buffer whatever its size; the whole-document readers (GeoJSON, TOML) read through
+//! [`read_to_end`], which refuses a file beyond their limit before holding it.
+//!
+//! What an error echoes of a file goes through [`excerpt`]: at most [`MAX_EXCERPT_BYTES`] of
+//! it, every control character and every byte that is not UTF-8 written as an escape, so an
+//! error is one short line that cannot move a terminal's cursor or change its colours.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
+)]
+
+use std::borrow::Cow;
+use std::fmt::{self, Write as _};
+use std::io::{self, BufRead, Read};
+
+/// Longest line the line-oriented formats take (an `.asc` header line, a fronts CSV row), bytes.
+///
+/// Every writer we know puts a few dozen bytes on such a line; 64 KiB leaves room for any
+/// padding and is still a small buffer. A file without line breaks is refused after it.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Most a reader holds of a file while it does not yet know the whole file is good, bytes.
+///
+/// A file found bad costs no more than this (and one line) whatever its size or what its
+/// header claims; a good file larger than this is read twice, once to check it and once to
+/// keep it. 16 MiB holds a million front points or a 1000 × 1000 raster, more than any fire
+/// we replay (the 18000 s `three-zones` fronts at 10 s are 0.6 million points).
+pub const MAX_HELD_BYTES: usize = 16 << 20;
+
+/// Most bytes of a file an error quotes. Escaped, they print as at most four times as many
+/// characters: enough to recognise the text, short enough for one line.
+pub const MAX_EXCERPT_BYTES: usize = 64;
+
+/// Why a reader refused its input before understanding it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refusal {
+    /// A line longer than the format takes: not a file of this format, or its line breaks are
+    /// missing.
+    LineTooLong {
+        /// The limit, bytes.
+        limit_bytes: usize,
+    },
+    /// A control byte (other than tab, line feed, form feed, carriage return): a binary file.
+    Binary {
+        /// The byte.
+        byte: u8,
+        /// Its 1-based byte column in the line.
+        column: usize,
+    },
+    /// More input than the reader takes (after decompression, for a gzip stream).
+    TooLarge {
+        /// The limit, bytes.
+        limit_bytes: u64,
+        /// Whether the limit applies to a gzip stream's unpacked bytes.
+        unpacked: bool,
+    },
+}
+
+impl fmt::Display for Refusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::LineTooLong { limit_bytes } => {
+                write!(f, "line longer than {} (not a text file of this format?)", Size(limit_bytes as u64))
+            }
+            Self::Binary { byte, column } => {
+                write!(f, "byte \\x{byte:02x} at column {column}: a binary file, not text")
+            }
+            Self::TooLarge { limit_bytes, unpacked: false } => {
+                write!(f, "larger than {}, the most this reader takes", Size(limit_bytes))
+            }
+            Self::TooLarge { limit_bytes, unpacked: true } => {
+                write!(
+                    f,
+                    "gzip stream unpacks to more than {}, the most this reader takes",
+                    Size(limit_bytes)
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for Refusal {}
+
+/// A size in bytes as the limits are stated: whole MiB or KiB where exact.
+struct Size(u64);
+
+impl fmt::Display for Size {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            n if n >= 1 << 20 && n.is_multiple_of(1 << 20) => write!(f, "{} MiB", n >> 20),
+            n if n >= 1 << 10 && n.is_multiple_of(1 << 10) => write!(f, "{} KiB", n >> 10),
+            n => write!(f, "{n} bytes"),
+        }
+    }
+}
+
+/// How much of a file a reader holds before it knows the file is good: all of it
+/// ([`HoldAll`], for input that cannot be read twice), or up to a budget ([`HoldUpTo`]).
+pub trait Hold {
+    /// What it means to pass the budget: nothing for [`HoldAll`], which has none.
+    type Spent;
+    /// Whether `bytes` in all may be held.
+    ///
+    /// # Errors
+    /// [`Self::Spent`] when they may not: the reader drops what it holds and only checks the
+    /// rest.
+    fn hold(&self, bytes: usize) -> Result<(), Self::Spent>;
+}
+
+/// Holds everything read.
+#[derive(Clone, Copy, Debug)]
+pub struct HoldAll;
+
+impl Hold for HoldAll {
+    type Spent = std::convert::Infallible;
+    fn hold(&self, _: usize) -> Result<(), Self::Spent> {
+        Ok(())
+    }
+}
+
+/// Holds up to this many bytes.
+#[derive(Clone, Copy, Debug)]
+pub struct HoldUpTo(pub usize);
+
+/// A file good as far as it was read, but larger than the budget: read it again to keep it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Spent;
+
+impl Hold for HoldUpTo {
+    type Spent = Spent;
+    fn hold(&self, bytes: usize) -> Result<(), Spent> {
+        if bytes <= self.0 { Ok(()) } else { Err(Spent) }
+    }
+}
+
+/// Why [`read_line`] or [`read_to_end`] stopped.
+#[derive(Debug)]
+pub enum Fault {
+    /// The source failed (or a gzip stream is corrupt).
+    Io(io::Error),
+    /// The input is not what a text reader takes.
+    Refused(Refusal),
+}
+
+impl From<io::Error> for Fault {
+    fn from(e: io::Error) -> Self {
+        Self::Io(e)
+    }
+}
+
+/// Whether `byte` is a control byte no text format here has. Tab, line feed, form feed and
+/// carriage return are the ASCII whitespace the readers split and trim on.
+pub const fn is_binary(byte: u8) -> bool {
+    (byte < 0x20 && !matches!(byte, b'\t' | b'\n' | 0x0c | b'\r')) || byte == 0x7f
+}
+
+/// Reads one line (up to and including `\n`, or to the end of the input) into `buf`, which is
+/// cleared first; returns the bytes read, 0 at the end of the input.
+///
+/// # Errors
+/// [`Refusal::LineTooLong`] once the line passes `limit_bytes`, [`Refusal::Binary`] at the first
+/// control byte ([`is_binary`]), either before anything after it is read; the source's failure.
+///
+/// # Memory
+/// `buf` grows to at most `limit_bytes` plus one read buffer.
+pub fn read_line<R: BufRead + ?Sized>(
+    input: &mut R,
+    buf: &mut Vec<u8>,
+    limit_bytes: usize,
+) -> Result<usize, Fault> {
+    buf.clear();
+    loop {
+        let chunk = match input.fill_buf() {
+            Ok(chunk) => chunk,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(Fault::Io(e)),
+        };
+        if chunk.is_empty() {
+            return Ok(buf.len());
+        }
+        let stop = chunk.iter().position(|&b| b == b'\n' || is_binary(b));
+        let take = stop.map_or(chunk.len(), |i| i + 1);
+        let head = chunk.get(..take).unwrap_or(chunk);
+        if let Some(&byte) = head.last().filter(|&&b| is_binary(b)) {
+            return Err(Fault::Refused(Refusal::Binary { byte, column: buf.len() + take }));
+        }
+        // The line feed does not count toward the limit: a line of exactly the limit is taken.
+        let content = take - usize::from(stop.is_some());
+        if buf.len() + content > limit_bytes {
+            return Err(Fault::Refused(Refusal::LineTooLong { limit_bytes }));
+        }
+        buf.extend_from_slice(head);
+        input.consume(take);
+        if stop.is_some() {
+            return Ok(buf.len());
+        }
+    }
+}
+
+/// Reads all of `input`, refusing it as soon as it passes `limit_bytes` (read through
+/// [`Read::take`], so at most one byte more is ever read). `unpacked` says whether the limit
+/// is on a gzip stream's unpacked bytes, for the message.
+///
+/// # Errors
+/// [`Refusal::TooLarge`], or the source's failure.
+///
+/// # Memory
+/// At most `limit_bytes + 1` bytes.
+pub fn read_to_end<R: Read>(input: R, limit_bytes: u64, unpacked: bool) -> Result<Vec<u8>, Fault> {
+    let mut bytes = Vec::new();
+    input.take(limit_bytes.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit_bytes {
+        return Err(Fault::Refused(Refusal::TooLarge { limit_bytes, unpacked }));
+    }
+    Ok(bytes)
+}
+
+/// Whether `c` must be escaped to print safely: control characters (C0, DEL, C1) and the
+/// bidirectional formatting characters that reorder what follows them on a line.
+fn needs_escape(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+fn push_escaped(out: &mut String, text: &str) {
+    for c in text.chars() {
+        if !needs_escape(c) {
+            out.push(c);
+        } else if c.is_ascii() {
+            let _ = write!(out, "\\x{:02x}", u32::from(c));
+        } else {
+            let _ = write!(out, "\\u{{{:x}}}", u32::from(c));
+        }
+    }
+}
+
+/// At most [`MAX_EXCERPT_BYTES`] of `bytes`, as printable text: control characters written
+/// `\x1b` (or `\u{9b}` above ASCII), bytes that are not UTF-8 as `\xff`, and `…` after the
+/// excerpt when the text went on.
+pub fn excerpt(bytes: &[u8]) -> String {
+    let cut = bytes.len() > MAX_EXCERPT_BYTES;
+    let mut end = bytes.len().min(MAX_EXCERPT_BYTES);
+    // A character the limit cuts is dropped whole rather than shown as broken bytes.
+    if cut
+        && let Some(start) =
+            (end.saturating_sub(3)..end).rev().find(|&i| bytes.get(i).is_some_and(|b| b & 0xc0 != 0x80))
+    {
+        let width = bytes.get(start).map_or(1, |&b| match b {
+            0xc0..=0xdf => 2,
+            0xe0..=0xef => 3,
+            0xf0..=0xf7 => 4,
+            _ => 1,
+        });
+        let whole = bytes.get(start..start + width).is_some_and(|c| std::str::from_utf8(c).is_ok());
+        if start + width > end && whole {
+            end = start;
+        }
+    }
+    let shown = bytes.get(..end).unwrap_or(bytes);
+    let mut out = String::with_capacity(shown.len() + 3);
+    for chunk in shown.utf8_chunks() {
+        push_escaped(&mut out, chunk.valid());
+        for byte in chunk.invalid() {
+            let _ = write!(out, "\\x{byte:02x}");
+        }
+    }
+    if cut {
+        out.push('…');
+    }
+    out
+}
+
+/// `text` with every control character escaped as [`excerpt`] does, nothing cut: for names
+/// the user gave (file names), and the last line of defence before a message is printed.
+pub fn escape(text: &str) -> Cow<'_, str> {
+    if !text.chars().any(needs_escape) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    push_escaped(&mut out, text);
+    Cow::Owned(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn excerpt_escapes_controls_and_bad_utf8() {
+        assert_eq!(excerpt(b"plain 12x"), "plain 12x");
+        assert_eq!(excerpt(b"\x1b[31mred\x07\x00\x7f"), "\\x1b[31mred\\x07\\x00\\x7f");
+        assert_eq!(excerpt(b"tab\there\r\n"), "tab\\x09here\\x0d\\x0a");
+        assert_eq!(excerpt(b"\xff\xfe1"), "\\xff\\xfe1");
+        // C1 controls (CSI is U+009B) and a bidirectional override.
+        assert_eq!(excerpt("a\u{9b}b\u{202e}c".as_bytes()), "a\\u{9b}b\\u{202e}c");
+        assert_eq!(excerpt("température".as_bytes()), "température");
+    }
+
+    #[test]
+    fn excerpt_is_bounded() {
+        let long = vec![b'7'; 10 * MAX_EXCERPT_BYTES];
+        let e = excerpt(&long);
+        assert_eq!(e, format!("{}…", "7".repeat(MAX_EXCERPT_BYTES)));
+        // Escaped, the worst case is four characters a byte, and a cut character is dropped.
+        let worst = excerpt(&[0u8; 1000]);
+        assert_eq!(worst.len(), 4 * MAX_EXCERPT_BYTES + '…'.len_utf8());
+        let mut cut = vec![b'a'; MAX_EXCERPT_BYTES - 1];
+        cut.extend_from_slice("é and more".as_bytes());
+        assert_eq!(excerpt(&cut), format!("{}…", "a".repeat(MAX_EXCERPT_BYTES - 1)));
+    }
+
+    #[test]
+    fn escape_keeps_clean_text_as_is() {
+        assert!(matches!(escape("fire.asc: 12 × 3 cells"), Cow::Borrowed(_)));
+        assert_eq!(escape("bad\x1b]0;name\x07.asc"), "bad\\x1b]0;name\\x07.asc");
+        assert_eq!(escape("two\nlines"), "two\\x0alines");
+    }
+
+    #[test]
+    fn lines_are_read_whole_up_to_the_limit() {
+        let mut input: &[u8] = b"first\nsecond line\r\nlast";
+        let mut buf = Vec::new();
+        let mut lines = Vec::new();
+        while read_line(&mut input, &mut buf, 12).expect("text") > 0 {
+            lines.push(String::from_utf8(buf.clone()).expect("UTF-8"));
+        }
+        assert_eq!(lines, ["first\n", "second line\r\n", "last"]);
+    }
+
+    #[test]
+    fn a_long_line_is_refused_without_reading_on() {
+        let text = [b"ok\n".as_slice(), &[b'9'; 100_000], b"\nafter\n"].concat();
+        // A small read buffer: the refusal comes within one buffer of the limit.
+        let mut input = io::BufReader::with_capacity(64, text.as_slice());
+        let mut buf = Vec::new();
+        assert_eq!(read_line(&mut input, &mut buf, 1000).expect("first line"), 3);
+        let e = read_line(&mut input, &mut buf, 1000).expect_err("too long");
+        assert!(matches!(e, Fault::Refused(Refusal::LineTooLong { limit_bytes: 1000 })), "{e:?}");
+        assert!(buf.len() <= 1000);
+        let unread = input.get_ref().len();
+        assert!(unread >= text.len() - 3 - 1000 - 2 * 64, "read {} bytes", text.len() - unread);
+        // Exactly the limit is taken.
+        let mut exact: &[u8] = b"12345\n";
+        assert_eq!(read_line(&mut exact, &mut buf, 5).expect("fits"), 6);
+    }
+
+    #[test]
+    fn a_control_byte_is_refused_where_it_is() {
+        let mut buf = Vec::new();
+        let mut input: &[u8] = b"ncols 3\nnr\x00ows";
+        read_line(&mut input, &mut buf, 100).expect("first line");
+        let e = read_line(&mut input, &mut buf, 100).expect_err("binary");
+        assert!(matches!(e, Fault::Refused(Refusal::Binary { byte: 0, column: 3 })), "{e:?}");
+        for ok in [b'\t', 0x0c, b'\r'] {
+            let line = [b'a', ok, b'b'];
+            assert_eq!(read_line(&mut line.as_slice(), &mut buf, 100).expect("whitespace"), 3);
+        }
+        assert_eq!(
+            Refusal::Binary { byte: 0x1b, column: 9 }.to_string(),
+            "byte \\x1b at column 9: a binary file, not text"
+        );
+    }
+
+    #[test]
+    fn read_to_end_stops_one_byte_past_the_limit() {
+        assert_eq!(read_to_end(&b"12345"[..], 5, false).expect("fits"), b"12345");
+        let endless = io::repeat(b'x');
+        let e = read_to_end(endless, 1 << 20, true).expect_err("too large");
+        assert!(matches!(e, Fault::Refused(Refusal::TooLarge { limit_bytes: 1048576, unpacked: true })));
+        let Fault::Refused(r) = e else { unreachable!() };
+        assert_eq!(r.to_string(), "gzip stream unpacks to more than 1 MiB, the most this reader takes");
+    }
+}
