@@ -15,17 +15,23 @@
 //! The reader is a hand-written splitter over one reused line buffer: the format has no
 //! quoting, and parsing the four fields in place is what keeps it above 100 MB/s. Gzipped
 //! files (`.csv.gz`) are recognised by their magic bytes, not by their name.
+//!
+//! Lines are read through [`input::read_line`]: a control byte (a binary file) or a line past
+//! [`input::MAX_LINE_BYTES`] is refused where it is met, and at most [`MAX_CSV_BYTES`] of CSV
+//! are taken, plain or unpacked; a gzip stream is unpacked through [`Read::take`], so a small
+//! file that unpacks to gigabytes stops there.
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
 )]
 
+use crate::input;
 use firetrack_core::tracker::MAX_COORDINATE_M;
 use flate2::read::MultiGzDecoder;
 use flate2::write::GzEncoder;
 use std::fmt;
 use std::fs::File;
-use std::io::{self, BufRead, BufReader, BufWriter, Write};
+use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 /// The header line every fronts CSV starts with.
@@ -220,6 +226,9 @@ fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
 pub enum ReadErrorKind {
     /// The file could not be opened or read (or its gzip stream is corrupt).
     Io(io::ErrorKind, String),
+    /// Not text this reader takes (a binary file, a line past its limit), or more of it than
+    /// [`MAX_CSV_BYTES`].
+    Refused(input::Refusal),
     /// The file holds no bytes (not even a header).
     Empty,
     /// The first line is not `t_s,ring,x_m,y_m`.
@@ -273,6 +282,7 @@ pub enum ReadErrorKind {
 }
 
 /// A bad fronts file: which file, which line (1-based; 0 when not tied to a line) and why.
+/// Text quoted from the file is an [`input::excerpt`]: short, its control characters escaped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadError {
     /// The file, as given to the reader.
@@ -287,6 +297,7 @@ impl fmt::Display for ReadErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Io(_, msg) => write!(f, "read failed: {msg}"),
+            Self::Refused(r) => write!(f, "{r}"),
             Self::Empty => write!(f, "empty file (expected the header `{HEADER}`)"),
             Self::BadHeader(found) => write!(f, "bad header `{found}` (expected `{HEADER}`)"),
             Self::FieldCount(n) => write!(f, "expected 4 fields (t_s,ring,x_m,y_m), found {n}"),
@@ -312,21 +323,51 @@ impl fmt::Display for ReadErrorKind {
 
 impl fmt::Display for ReadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = input::escape(&self.file);
         if self.line == 0 {
-            write!(f, "{}: {}", self.file, self.kind)
+            write!(f, "{file}: {}", self.kind)
         } else {
-            write!(f, "{}:{}: {}", self.file, self.line, self.kind)
+            write!(f, "{file}:{}: {}", self.line, self.kind)
         }
     }
 }
 
 impl std::error::Error for ReadError {}
 
+/// Most bytes of CSV the reader takes, plain or unpacked from gzip: twenty times the largest
+/// replay we make (the 18000 s `three-zones` fronts every 10 s, 13 MB). A gzip stream that
+/// unpacks further is refused there, having held at most [`input::MAX_HELD_BYTES`] of it.
+pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
 /// Reads a fronts CSV, plain or gzipped.
 ///
 /// # Errors
 /// [`ReadError`] naming the file, the line and the reason of the first bad record.
+///
+/// # Memory
+/// The fronts (16 bytes a point) and one line. A file found bad costs at most
+/// [`input::MAX_HELD_BYTES`] whatever its size: past that the rest is only checked, and a good
+/// file is read (and unpacked) a second time to keep it.
 pub fn read_path(path: &Path) -> Result<Vec<Front>, ReadError> {
+    read_path_within(path, MAX_CSV_BYTES, input::MAX_HELD_BYTES)
+}
+
+/// [`read_path`] with its limits given.
+fn read_path_within(path: &Path, max_bytes: u64, held_bytes: usize) -> Result<Vec<Front>, ReadError> {
+    match read_file(path, max_bytes, input::HoldUpTo(held_bytes))? {
+        Ok(fronts) => Ok(fronts),
+        Err(input::Spent) => {
+            let Ok(fronts) = read_file(path, max_bytes, input::HoldAll)?;
+            Ok(fronts)
+        }
+    }
+}
+
+fn read_file<H: input::Hold>(
+    path: &Path,
+    max_bytes: u64,
+    hold: H,
+) -> Result<Result<Vec<Front>, H::Spent>, ReadError> {
     let name = path.display().to_string();
     let io_err = |e: io::Error| ReadError {
         file: name.clone(),
@@ -336,10 +377,13 @@ pub fn read_path(path: &Path) -> Result<Vec<Front>, ReadError> {
     let file = File::open(path).map_err(io_err)?;
     let mut reader = BufReader::with_capacity(1 << 16, file);
     let gzipped = reader.fill_buf().map_err(io_err)?.starts_with(&[0x1f, 0x8b]);
+    // Through `take`: past the limit not one byte more is read, or unpacked.
+    let limit = Limit { bytes: max_bytes, unpacked: gzipped };
     if gzipped {
-        read(BufReader::with_capacity(1 << 16, MultiGzDecoder::new(reader)), &name)
+        let unpacked = MultiGzDecoder::new(reader).take(max_bytes.saturating_add(1));
+        read_held(BufReader::with_capacity(1 << 16, unpacked), &name, limit, hold)
     } else {
-        read(reader, &name)
+        read_held(reader.take(max_bytes.saturating_add(1)), &name, limit, hold)
     }
 }
 
@@ -347,13 +391,50 @@ pub fn read_path(path: &Path) -> Result<Vec<Front>, ReadError> {
 ///
 /// # Errors
 /// [`ReadError`] naming `file`, the line and the reason of the first bad record.
-pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadError> {
+///
+/// # Memory
+/// The fronts as they are read (a bad file costs what was read of it before the fault) and
+/// one line of at most [`input::MAX_LINE_BYTES`]; at most [`MAX_CSV_BYTES`] are read.
+pub fn read<R: BufRead>(input: R, file: &str) -> Result<Vec<Front>, ReadError> {
+    let limit = Limit { bytes: MAX_CSV_BYTES, unpacked: false };
+    let Ok(fronts) = read_held(input, file, limit, input::HoldAll)?;
+    Ok(fronts)
+}
+
+/// How much CSV a read takes.
+#[derive(Clone, Copy)]
+struct Limit {
+    bytes: u64,
+    /// The bytes are a gzip stream's, unpacked (for the message).
+    unpacked: bool,
+}
+
+/// Reads fronts, holding them as `hold` allows: `Ok(Err(spent))` for a good file past the
+/// budget, whose rows were checked but not kept.
+fn read_held<R: BufRead, H: input::Hold>(
+    mut input: R,
+    file: &str,
+    limit: Limit,
+    hold: H,
+) -> Result<Result<Vec<Front>, H::Spent>, ReadError> {
     let err = |line: usize, kind: ReadErrorKind| ReadError { file: file.to_owned(), line, kind };
     let mut buf = Vec::with_capacity(128);
     let mut line_no = 0usize;
-    let read_line = |input: &mut R, buf: &mut Vec<u8>, line_no: usize| -> Result<usize, ReadError> {
-        buf.clear();
-        input.read_until(b'\n', buf).map_err(|e| err(line_no + 1, ReadErrorKind::Io(e.kind(), e.to_string())))
+    let mut total_bytes = 0u64;
+    let mut read_line = |input: &mut R, buf: &mut Vec<u8>, line_no: usize| -> Result<usize, ReadError> {
+        let n = input::read_line(input, buf, input::MAX_LINE_BYTES).map_err(|fault| {
+            let kind = match fault {
+                input::Fault::Io(e) => ReadErrorKind::Io(e.kind(), e.to_string()),
+                input::Fault::Refused(r) => ReadErrorKind::Refused(r),
+            };
+            err(line_no + 1, kind)
+        })?;
+        total_bytes += n as u64;
+        if total_bytes > limit.bytes {
+            let refusal = input::Refusal::TooLarge { limit_bytes: limit.bytes, unpacked: limit.unpacked };
+            return Err(err(line_no + 1, ReadErrorKind::Refused(refusal)));
+        }
+        Ok(n)
     };
 
     // Header.
@@ -363,10 +444,11 @@ pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadErro
     line_no += 1;
     let header = trim(strip_bom(&buf));
     if !header_matches(header) {
-        return Err(err(line_no, ReadErrorKind::BadHeader(String::from_utf8_lossy(header).into_owned())));
+        return Err(err(line_no, ReadErrorKind::BadHeader(input::excerpt(header))));
     }
 
-    let mut fronts: Vec<Front> = Vec::new();
+    let mut kept = Kept { fronts: Vec::new(), points: 0, hold, spent: None };
+    let mut frame_s: Option<f64> = None;
     let mut ring = RingInProgress::default();
     let mut t_cache = None;
     loop {
@@ -379,8 +461,8 @@ pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadErro
             continue;
         }
         let (t_s, ring_id, x, y) = parse_row(row, &mut t_cache).map_err(|kind| err(line_no, kind))?;
-        match fronts.last_mut() {
-            Some(front) if t_s == front.t_s => {
+        match frame_s {
+            Some(frame) if t_s == frame => {
                 if ring_id != ring.id {
                     if ring_id != ring.id + 1 {
                         let kind =
@@ -388,17 +470,17 @@ pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadErro
                         return Err(err(line_no, kind));
                     }
                     let last_line = ring.last_line;
-                    front.rings.push(ring.finish(t_s).map_err(|kind| err(last_line, kind))?);
+                    kept.ring(ring.finish(t_s).map_err(|kind| err(last_line, kind))?);
                     ring.id = ring_id;
                 }
             }
-            Some(front) if t_s < front.t_s => {
-                return Err(err(line_no, ReadErrorKind::TimeBackwards { previous_s: front.t_s, t_s }));
+            Some(frame) if t_s < frame => {
+                return Err(err(line_no, ReadErrorKind::TimeBackwards { previous_s: frame, t_s }));
             }
-            last => {
-                if let Some(front) = last {
+            previous => {
+                if let Some(frame) = previous {
                     let last_line = ring.last_line;
-                    front.rings.push(ring.finish(front.t_s).map_err(|kind| err(last_line, kind))?);
+                    kept.ring(ring.finish(frame).map_err(|kind| err(last_line, kind))?);
                 }
                 if ring_id != 0 {
                     return Err(err(
@@ -407,29 +489,129 @@ pub fn read<R: BufRead>(mut input: R, file: &str) -> Result<Vec<Front>, ReadErro
                     ));
                 }
                 ring.id = 0;
-                fronts.push(Front { t_s, rings: Vec::new() });
+                kept.front(t_s);
+                frame_s = Some(t_s);
             }
         }
-        ring.points.push((x, y));
+        ring.push((x, y));
         ring.last_line = line_no;
+        if kept.point_spends_budget() {
+            ring.stop_keeping();
+        }
     }
-    if let Some(front) = fronts.last_mut() {
+    if let Some(frame) = frame_s {
         let last_line = ring.last_line;
-        front.rings.push(ring.finish(front.t_s).map_err(|kind| err(last_line, kind))?);
+        kept.ring(ring.finish(frame).map_err(|kind| err(last_line, kind))?);
     }
-    Ok(fronts)
+    Ok(kept.finish())
+}
+
+/// The fronts read so far, while the budget allows.
+struct Kept<H: input::Hold> {
+    fronts: Vec<Front>,
+    /// Points kept.
+    points: usize,
+    hold: H,
+    spent: Option<H::Spent>,
+}
+
+impl<H: input::Hold> Kept<H> {
+    fn front(&mut self, t_s: f64) {
+        if self.spent.is_none() {
+            self.fronts.push(Front { t_s, rings: Vec::new() });
+        }
+    }
+
+    fn ring(&mut self, ring: Option<Ring>) {
+        if let (Some(ring), Some(front)) = (ring, self.fronts.last_mut()) {
+            front.rings.push(ring);
+        }
+    }
+
+    /// Counts a point kept; true when it spends the budget: everything kept is dropped, and
+    /// nothing more is kept.
+    fn point_spends_budget(&mut self) -> bool {
+        if self.spent.is_some() {
+            return false;
+        }
+        self.points += 1;
+        match self.hold.hold(self.points.saturating_mul(std::mem::size_of::<(f64, f64)>())) {
+            Ok(()) => false,
+            Err(spent) => {
+                self.spent = Some(spent);
+                self.fronts = Vec::new();
+                true
+            }
+        }
+    }
+
+    fn finish(self) -> Result<Vec<Front>, H::Spent> {
+        match self.spent {
+            None => Ok(self.fronts),
+            Some(spent) => Err(spent),
+        }
+    }
 }
 
 #[derive(Default)]
 struct RingInProgress {
     id: usize,
+    /// The points, while they are kept.
     points: Vec<(f64, f64)>,
+    /// Once they are not: what [`RingInProgress::finish`] needs of them.
+    counted: Option<Counted>,
     last_line: usize,
 }
 
+/// A ring's points reduced to what decides whether it is one: its distinct points in a row,
+/// the first and the last.
+#[derive(Clone, Copy, Default)]
+struct Counted {
+    first: Option<(f64, f64)>,
+    last: Option<(f64, f64)>,
+    distinct: usize,
+}
+
+impl Counted {
+    fn add(&mut self, p: (f64, f64)) {
+        if self.last != Some(p) {
+            self.first.get_or_insert(p);
+            self.last = Some(p);
+            self.distinct += 1;
+        }
+    }
+}
+
 impl RingInProgress {
-    /// Hands the collected points over as a ring, leaving an empty buffer for the next one.
-    fn finish(&mut self, t_s: f64) -> Result<Ring, ReadErrorKind> {
+    fn push(&mut self, p: (f64, f64)) {
+        match &mut self.counted {
+            None => self.points.push(p),
+            Some(c) => c.add(p),
+        }
+    }
+
+    /// Counts the ring's points from now on instead of keeping them.
+    fn stop_keeping(&mut self) {
+        let mut c = Counted::default();
+        for &p in &self.points {
+            c.add(p);
+        }
+        self.points = Vec::new();
+        self.counted = Some(c);
+    }
+
+    /// Hands the collected points over as a ring (`None` when they are only counted), leaving
+    /// an empty buffer for the next one.
+    fn finish(&mut self, t_s: f64) -> Result<Option<Ring>, ReadErrorKind> {
+        let too_short = |points| ReadErrorKind::RingTooShort { t_s, ring: self.id, points };
+        if let Some(c) = self.counted.as_mut() {
+            // As below: repeats in a row are one point, and after them a closing point equal
+            // to the first can only be the last one.
+            let closing = c.distinct > 1 && c.first == c.last;
+            let points = c.distinct - usize::from(closing);
+            *c = Counted::default();
+            return if points < 3 { Err(too_short(points)) } else { Ok(None) };
+        }
         let mut points = std::mem::take(&mut self.points);
         // A point repeated in a row is one point (the belief map refuses a ring with a
         // zero-length edge), and a closing point some writers add, although the format says
@@ -439,9 +621,9 @@ impl RingInProgress {
             points.pop();
         }
         if points.len() < 3 {
-            return Err(ReadErrorKind::RingTooShort { t_s, ring: self.id, points: points.len() });
+            return Err(too_short(points.len()));
         }
-        Ok(Ring { points_m: points })
+        Ok(Some(Ring { points_m: points }))
     }
 }
 
@@ -492,8 +674,7 @@ fn parse_f64(field: &[u8], column: &'static str) -> Result<f64, ReadErrorKind> {
     if let Some(v) = fast_decimal(field) {
         return Ok(v);
     }
-    let not_numeric =
-        || ReadErrorKind::NotNumeric { column, text: String::from_utf8_lossy(field).into_owned() };
+    let not_numeric = || ReadErrorKind::NotNumeric { column, text: input::excerpt(field) };
     let v: f64 = std::str::from_utf8(field).ok().and_then(|s| s.parse().ok()).ok_or_else(not_numeric)?;
     if v.is_finite() { Ok(v) } else { Err(ReadErrorKind::NotFinite { column }) }
 }
@@ -536,8 +717,7 @@ fn fast_decimal(field: &[u8]) -> Option<f64> {
 
 fn parse_usize(field: &[u8]) -> Result<usize, ReadErrorKind> {
     let field = trim(field);
-    let not_numeric =
-        || ReadErrorKind::NotNumeric { column: "ring", text: String::from_utf8_lossy(field).into_owned() };
+    let not_numeric = || ReadErrorKind::NotNumeric { column: "ring", text: input::excerpt(field) };
     if field.is_empty() || field.len() > 12 || !field.iter().all(u8::is_ascii_digit) {
         return Err(not_numeric());
     }
@@ -840,6 +1020,103 @@ mod tests {
         let e = read_path(&path).expect_err("corrupt gzip");
         assert!(matches!(e.kind, ReadErrorKind::Io(..)), "{e:?}");
         assert!(e.to_string().starts_with(&format!("{}:", path.display())), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn binary_and_overlong_lines_are_refused_where_they_are() {
+        assert_error("\0\0\0", 1, "byte \\x00 at column 1: a binary file, not text");
+        assert_error("t_s,ring,x_m,y_m\n0,0,\x1b[31m0,0\n", 2, "byte \\x1b at column 5");
+        let long = format!("t_s,ring,x_m,y_m\n0,0,{},0\n", "1".repeat(input::MAX_LINE_BYTES));
+        assert_error(&long, 2, "line longer than 64 KiB");
+        // Text quoted from the file is short and escaped.
+        let e = read(b"t_s,ring,x_m,y_m\n0,0,\xff\xfe,0\n".as_slice(), "fronts.csv").expect_err("not UTF-8");
+        assert_eq!(e.to_string(), "fronts.csv:2: column `x_m`: `\\xff\\xfe` is not a number");
+        let header = format!("t_s,ring,{}\n", "x".repeat(5000));
+        let e = read_str(&header).expect_err("bad header");
+        assert!(e.to_string().len() < 200, "{e}");
+    }
+
+    /// Past its budget a read keeps checking but holds nothing: a good file comes back as
+    /// spent (to be read again), a bad one with the error it has when held.
+    #[test]
+    fn a_file_past_the_budget_is_checked_not_held() {
+        let limit = Limit { bytes: MAX_CSV_BYTES, unpacked: false };
+        let tiny = input::HoldUpTo(40);
+        let good =
+            "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,1,0\n0,0,0,1\n0,0,0,0\n5,0,0,0\n5,0,2,0\n5,0,0,2\n";
+        assert_eq!(read_held(good.as_bytes(), "fronts.csv", limit, tiny), Ok(Err(input::Spent)));
+        let bad = [
+            "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,0,1\n0,0,0,0\n0,0,1,0\n0,1,0,0\n",
+            "t_s,ring,x_m,y_m\n0,0,5,5\n0,0,6,5\n0,0,5,5\n0,0,5,5\n",
+            "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,0,1\n0,0,0,2\n0,0,0,0\n0,0,0,0\n0,2,1,1\n",
+            "t_s,ring,x_m,y_m\n9,0,0,0\n9,0,1,0\n9,0,0,1\n9,0,0,2\n1,0,0,0\n",
+            "t_s,ring,x_m,y_m\n0,0,0,0\n0,0,1,0\n0,0,0,1\n0,0,0,2\n0,0,3,0\n1,0,0,0\n1,0,0,0\n",
+        ];
+        for text in bad {
+            let held = read_held(text.as_bytes(), "fronts.csv", limit, tiny).expect_err(text);
+            assert_eq!(Err(held), read_str(text), "{text}");
+        }
+    }
+
+    fn temp_dir(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("firetrack-fronts-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        dir
+    }
+
+    /// gzip members of `chunk`, one after another (as `cat a.gz b.gz` makes): a file of a few
+    /// kilobytes that unpacks to `times × chunk`, written without compressing it all.
+    fn gzip_repeated(path: &Path, first: &[u8], chunk: &[u8], times: usize) {
+        let member = |bytes: &[u8]| {
+            let mut gz = GzEncoder::new(Vec::new(), flate2::Compression::fast());
+            gz.write_all(bytes).expect("in memory");
+            gz.finish().expect("in memory")
+        };
+        let (head, body) = (member(first), member(chunk));
+        let mut file = BufWriter::new(File::create(path).expect("creates"));
+        file.write_all(&head).expect("writes");
+        for _ in 0..times {
+            file.write_all(&body).expect("writes");
+        }
+        file.flush().expect("writes");
+    }
+
+    #[test]
+    fn a_gzip_bomb_is_refused_without_unpacking_it() {
+        let dir = temp_dir("bomb");
+        // A gigabyte of zeros: refused at its first byte.
+        let zeros = dir.join("zeros.csv.gz");
+        gzip_repeated(&zeros, &[], &vec![0u8; 1 << 20], 1024);
+        let e = read_path(&zeros).expect_err("binary");
+        assert_eq!(
+            e.to_string(),
+            format!("{}:1: byte \\x00 at column 1: a binary file, not text", zeros.display())
+        );
+        // Good rows past the limit (1 MiB here, to keep the test short): refused where they
+        // pass it, plain or gzipped.
+        let rows = "0,0,0,0\n0,0,1,0\n0,0,0,1\n".repeat(10_000);
+        let bomb = dir.join("rows.csv.gz");
+        gzip_repeated(&bomb, b"t_s,ring,x_m,y_m\n", rows.as_bytes(), 10);
+        let e = read_path_within(&bomb, 1 << 20, 1 << 16).expect_err("too large");
+        assert!(
+            matches!(e.kind, ReadErrorKind::Refused(input::Refusal::TooLarge { unpacked: true, .. })),
+            "{e}"
+        );
+        assert!(
+            e.to_string().ends_with("gzip stream unpacks to more than 1 MiB, the most this reader takes"),
+            "{e}"
+        );
+        // The header's 17 bytes, then rows of 8: the row that passes 1 MiB.
+        assert_eq!(e.line, 2 + ((1 << 20) - 17) / 8, "{e}");
+        let plain = dir.join("rows.csv");
+        std::fs::write(&plain, format!("{HEADER}\n{}", rows.repeat(10))).expect("writes");
+        let e = read_path_within(&plain, 1 << 20, 1 << 16).expect_err("too large");
+        assert!(e.to_string().ends_with(": larger than 1 MiB, the most this reader takes"), "{e}");
+        // Under the limit, the same file reads, past the budget, through a second pass.
+        let fronts = read_path_within(&bomb, 8 << 20, 1 << 16).expect("reads");
+        assert_eq!(fronts.len(), 1);
+        assert_eq!(fronts[0].rings[0].points_m, [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)].repeat(100_000));
         std::fs::remove_dir_all(&dir).ok();
     }
 
