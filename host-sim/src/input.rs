@@ -37,6 +37,10 @@ pub const MAX_HELD_BYTES: usize = 16 << 20;
 /// characters: enough to recognise the text, short enough for one line.
 pub const MAX_EXCERPT_BYTES: usize = 64;
 
+/// Most bytes of a library's message (a parser's error, which may quote the file) an error
+/// passes on, escaped as an excerpt is.
+pub const MAX_MESSAGE_BYTES: usize = 240;
+
 /// Why a reader refused its input before understanding it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Refusal {
@@ -243,8 +247,18 @@ fn push_escaped(out: &mut String, text: &str) {
 /// `\x1b` (or `\u{9b}` above ASCII), bytes that are not UTF-8 as `\xff`, and `…` after the
 /// excerpt when the text went on.
 pub fn excerpt(bytes: &[u8]) -> String {
-    let cut = bytes.len() > MAX_EXCERPT_BYTES;
-    let mut end = bytes.len().min(MAX_EXCERPT_BYTES);
+    excerpt_at_most(bytes, MAX_EXCERPT_BYTES)
+}
+
+/// A library's message (which may quote the file) as one safe line: at most
+/// [`MAX_MESSAGE_BYTES`] of it, escaped as [`excerpt`] does.
+pub fn message(text: &str) -> String {
+    excerpt_at_most(text.as_bytes(), MAX_MESSAGE_BYTES)
+}
+
+fn excerpt_at_most(bytes: &[u8], limit: usize) -> String {
+    let cut = bytes.len() > limit;
+    let mut end = bytes.len().min(limit);
     // A character the limit cuts is dropped whole rather than shown as broken bytes.
     if cut
         && let Some(start) =
@@ -312,6 +326,18 @@ mod tests {
         let mut cut = vec![b'a'; MAX_EXCERPT_BYTES - 1];
         cut.extend_from_slice("é and more".as_bytes());
         assert_eq!(excerpt(&cut), format!("{}…", "a".repeat(MAX_EXCERPT_BYTES - 1)));
+    }
+
+    #[test]
+    fn a_library_message_is_one_bounded_line() {
+        let quoted = format!("unknown variant `\x1b[2J{}`, expected one of ...", "v".repeat(1000));
+        let m = message(&quoted);
+        assert!(m.starts_with("unknown variant `\\x1b[2Jvvv") && m.ends_with("vvv…"), "{m}");
+        assert!(m.len() <= MAX_MESSAGE_BYTES + 3 + 3, "{} bytes", m.len());
+        assert_eq!(
+            message("line 1, column 2: EOF\nwhile parsing"),
+            "line 1, column 2: EOF\\x0awhile parsing"
+        );
     }
 
     #[test]

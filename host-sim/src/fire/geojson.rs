@@ -21,10 +21,12 @@
 )]
 
 use super::fronts::{Front, Ring};
+use crate::input;
 use ::geojson::{
     Feature, FeatureCollection, GeoJson, Geometry, GeometryValue, JsonObject, JsonValue, Position,
 };
 use std::fmt;
+use std::io::Read;
 use std::path::Path;
 
 /// The tie between WGS84 and the local frame: core's tangent-plane origin (one conversion for
@@ -251,13 +253,15 @@ pub const DEFAULT_TIME_PROPERTIES: [&str; 2] = ["t_s", "time"];
 pub enum ReadErrorKind {
     /// The file could not be read.
     Io(String),
+    /// More than [`MAX_GEOJSON_BYTES`].
+    Refused(input::Refusal),
     /// Not valid JSON, or not valid GeoJSON.
     Json {
         /// 1-based line.
         line: usize,
         /// 1-based column.
         column: usize,
-        /// The parser's message.
+        /// The parser's message (an [`input::message`]: it may quote the file).
         message: String,
     },
     /// A bare geometry: there is no property to take the time from.
@@ -278,7 +282,8 @@ pub enum ReadErrorKind {
     RingTooShort(usize),
 }
 
-/// A bad perimeter file: which file, which feature (0-based) and why.
+/// A bad perimeter file: which file, which feature (0-based) and why. Text quoted from the
+/// file is an [`input::excerpt`]: short, its control characters escaped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadError {
     /// The file, as given to the reader.
@@ -293,6 +298,7 @@ impl fmt::Display for ReadErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Io(msg) => write!(f, "read failed: {msg}"),
+            Self::Refused(r) => write!(f, "{r}"),
             Self::Json { line, column, message } => write!(f, "line {line}, column {column}: {message}"),
             Self::NoFeatures => write!(f, "a bare geometry has no time property: expected features"),
             Self::MissingTime(names) => write!(f, "no time property (tried {names})"),
@@ -310,27 +316,65 @@ impl fmt::Display for ReadErrorKind {
 
 impl fmt::Display for ReadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = input::escape(&self.file);
         match self.feature {
-            Some(i) => write!(f, "{}: feature {i}: {}", self.file, self.kind),
-            None => write!(f, "{}: {}", self.file, self.kind),
+            Some(i) => write!(f, "{file}: feature {i}: {}", self.kind),
+            None => write!(f, "{file}: {}", self.kind),
         }
     }
 }
 
 impl std::error::Error for ReadError {}
 
+/// Most bytes of GeoJSON the reader takes. Parsing holds about twice the text (the
+/// `geojson` crate buffers each object whole before it knows its type), so this bounds the
+/// memory of a file that is JSON but not perimeters to about 100 MB; it is twice our own
+/// export of `three-zones` every 10 s (23 MB).
+pub const MAX_GEOJSON_BYTES: u64 = 48 << 20;
+
 /// Reads perimeters from a GeoJSON file.
 ///
 /// # Errors
 /// [`ReadError`] naming the file, the feature and the reason.
+///
+/// # Memory
+/// A file past [`MAX_GEOJSON_BYTES`] is refused from its size, before it is read. The JSON
+/// is then checked as a stream, holding nothing: a file that is not JSON (a binary file, a
+/// cut-off one) is refused at its first bad byte having held one buffer of it. Only JSON is
+/// parsed, as a stream again, which holds about twice its size.
 pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ReadError {
-        file: name.clone(),
-        feature: None,
-        kind: ReadErrorKind::Io(e.to_string()),
-    })?;
-    parse(&text, &name, options)
+    let err = |kind| ReadError { file: name.clone(), feature: None, kind };
+    let io_err = |e: std::io::Error| err(ReadErrorKind::Io(input::message(&e.to_string())));
+    let too_large = || {
+        err(ReadErrorKind::Refused(input::Refusal::TooLarge {
+            limit_bytes: MAX_GEOJSON_BYTES,
+            unpacked: false,
+        }))
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    if file.metadata().map_err(io_err)?.len() > MAX_GEOJSON_BYTES {
+        return Err(too_large());
+    }
+    // Syntax first, holding nothing; then the parse. Each reads through `take`: the size of a
+    // pipe or a device is not known beforehand, the count read decides.
+    let mut stream = std::io::BufReader::new(&file).take(MAX_GEOJSON_BYTES + 1);
+    let syntax = serde_json::from_reader::<_, serde::de::IgnoredAny>(&mut stream);
+    if stream.limit() == 0 {
+        return Err(too_large());
+    }
+    syntax.map_err(|e| err(json_error(&e)))?;
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let mut stream = std::io::BufReader::new(file).take(MAX_GEOJSON_BYTES + 1);
+    let gj = serde_json::from_reader::<_, GeoJson>(&mut stream);
+    if stream.limit() == 0 {
+        return Err(too_large());
+    }
+    fronts_of(gj.map_err(|e| err(json_error(&e)))?, &name, options)
+}
+
+fn json_error(e: &serde_json::Error) -> ReadErrorKind {
+    ReadErrorKind::Json { line: e.line(), column: e.column(), message: input::message(&e.to_string()) }
 }
 
 /// Reads perimeters from GeoJSON text; `file` names it in errors.
@@ -338,10 +382,17 @@ pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadE
 /// # Errors
 /// As [`read_path`].
 pub fn parse(text: &str, file: &str, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
-    let err = |feature: Option<usize>, kind| ReadError { file: file.to_owned(), feature, kind };
-    let gj: GeoJson = serde_json::from_str(text).map_err(|e| {
-        err(None, ReadErrorKind::Json { line: e.line(), column: e.column(), message: e.to_string() })
+    let gj: GeoJson = serde_json::from_str(text).map_err(|e| ReadError {
+        file: file.to_owned(),
+        feature: None,
+        kind: json_error(&e),
     })?;
+    fronts_of(gj, file, options)
+}
+
+/// The fronts of a parsed document.
+fn fronts_of(gj: GeoJson, file: &str, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
+    let err = |feature: Option<usize>, kind| ReadError { file: file.to_owned(), feature, kind };
     let features = match gj {
         GeoJson::FeatureCollection(fc) => fc.features,
         GeoJson::Feature(f) => vec![f],
@@ -376,25 +427,32 @@ fn feature_time(feature: &Feature, options: &ReadOptions) -> Result<f64, ReadErr
         Some(name) => vec![name.as_str()],
         None => DEFAULT_TIME_PROPERTIES.to_vec(),
     };
-    let value = names.iter().find_map(|n| feature.property(n).filter(|v| !v.is_null())).ok_or_else(|| {
-        ReadErrorKind::MissingTime(names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
-    })?;
+    let value = names
+        .iter()
+        .find_map(|n| feature.property(n).filter(|v| !v.is_null()))
+        .ok_or_else(|| ReadErrorKind::MissingTime(tried(&names)))?;
     match value {
         JsonValue::Number(n) => {
             n.as_f64().filter(|t| t.is_finite()).ok_or_else(|| ReadErrorKind::BadTime(n.to_string()))
         }
         JsonValue::String(s) => time_from_text(s, options.ignition_unix_s),
-        other => Err(ReadErrorKind::BadTime(other.to_string())),
+        other => Err(ReadErrorKind::BadTime(input::excerpt(other.to_string().as_bytes()))),
     }
+}
+
+/// The names tried for a time, quoted, as errors list them.
+pub(crate) fn tried(names: &[&str]) -> String {
+    names.iter().map(|n| format!("`{}`", input::excerpt(n.as_bytes()))).collect::<Vec<_>>().join(", ")
 }
 
 /// Seconds since ignition from text: a number of seconds, or a date-time less the ignition.
 pub(crate) fn time_from_text(text: &str, ignition_unix_s: Option<f64>) -> Result<f64, ReadErrorKind> {
+    let quoted = || input::excerpt(text.as_bytes());
     if let Ok(t) = text.trim().parse::<f64>() {
-        return if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(text.to_owned())) };
+        return if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(quoted())) };
     }
-    let unix_s = parse_iso8601_unix_s(text).ok_or_else(|| ReadErrorKind::BadTime(text.to_owned()))?;
-    let ignition = ignition_unix_s.ok_or_else(|| ReadErrorKind::NeedIgnitionTime(text.to_owned()))?;
+    let unix_s = parse_iso8601_unix_s(text).ok_or_else(|| ReadErrorKind::BadTime(quoted()))?;
+    let ignition = ignition_unix_s.ok_or_else(|| ReadErrorKind::NeedIgnitionTime(quoted()))?;
     Ok(unix_s - ignition)
 }
 
@@ -550,6 +608,58 @@ mod tests {
         assert!(fronts.iter().flat_map(|f| &f.rings).all(Ring::is_ccw));
         // The hole is dropped: the 10 m square's full area.
         assert_eq!(fronts[1].area_m2(), 100.0 + 8.0);
+    }
+
+    #[test]
+    fn what_a_file_quotes_is_escaped_and_bounded() {
+        let long = "9".repeat(5000);
+        let cases = [
+            // A JSON escape decodes to a control character; the parser's message quotes it.
+            (r#"{"type":"Feature\u001b[2J","properties":{},"geometry":null}"#.to_owned(), "\\x1b[2J"),
+            (format!(r#"{{"type":"Feature","properties":{{"t_s":"{long}x"}},"geometry":null}}"#), "999…"),
+            (
+                format!(
+                    r#"{{"type":"Feature","properties":{{"t_s":[{}1]}},"geometry":null}}"#,
+                    "1,".repeat(2000)
+                ),
+                "1,1…",
+            ),
+        ];
+        for (text, shown) in cases {
+            let e = parse(&text, "other.geojson", &ReadOptions::default()).expect_err(shown);
+            let line = e.to_string();
+            assert!(line.contains(shown) && !line.contains('\x1b'), "{line}");
+            assert!(line.len() < 400, "{} bytes: {line}", line.len());
+        }
+    }
+
+    #[test]
+    fn a_file_that_is_not_json_or_too_large_is_refused_before_it_is_held() {
+        let dir = std::env::temp_dir().join(format!("firetrack-geojson-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        // A good file reads as its text parses.
+        let good = dir.join("good.geojson");
+        let fronts = vec![Front { t_s: 60.0, rings: vec![square(0.1, 0.2, 30.0), square(100.0, 0.0, 7.0)] }];
+        let text = to_string(&fronts, &Crs::Local).expect("exports");
+        std::fs::write(&good, &text).expect("writes");
+        let read = read_path(&good, &ReadOptions::default()).expect("reads");
+        assert_eq!(read, parse(&text, "mem", &ReadOptions::default()).expect("parses"));
+        assert_eq!(read, fronts);
+        let path = dir.join("zeros.geojson");
+        let file = std::fs::File::create(&path).expect("creates");
+        file.set_len(MAX_GEOJSON_BYTES).expect("sparse");
+        let e = read_path(&path, &ReadOptions::default()).expect_err("not JSON");
+        assert_eq!(
+            e.to_string(),
+            format!("{}: line 1, column 1: expected value at line 1 column 1", path.display())
+        );
+        file.set_len(1 << 30).expect("sparse");
+        let e = read_path(&path, &ReadOptions::default()).expect_err("too large");
+        assert_eq!(
+            e.to_string(),
+            format!("{}: larger than 48 MiB, the most this reader takes", path.display())
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

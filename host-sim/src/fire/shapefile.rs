@@ -17,6 +17,7 @@
 
 use super::fronts::{Front, Ring};
 use super::geojson::{self, Crs, ReadErrorKind as GeoKind};
+use crate::input;
 use ::shapefile::dbase::{FieldValue, Record};
 use ::shapefile::{Point, PointM, PointZ, PolygonRing, Shape};
 use std::fmt;
@@ -66,7 +67,8 @@ pub enum ReadErrorKind {
     RingTooShort(usize),
 }
 
-/// A bad perimeter shapefile: which file, which record (0-based) and why.
+/// A bad perimeter shapefile: which file, which record (0-based) and why. Text quoted from
+/// the file is an [`input::excerpt`]: short, its control characters escaped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadError {
     /// The `.shp` path, as given.
@@ -96,9 +98,10 @@ impl fmt::Display for ReadErrorKind {
 
 impl fmt::Display for ReadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = input::escape(&self.file);
         match self.record {
-            Some(i) => write!(f, "{}: record {i}: {}", self.file, self.kind),
-            None => write!(f, "{}: {}", self.file, self.kind),
+            Some(i) => write!(f, "{file}: record {i}: {}", self.kind),
+            None => write!(f, "{file}: {}", self.kind),
         }
     }
 }
@@ -113,11 +116,11 @@ impl std::error::Error for ReadError {}
 pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
     let file = path.display().to_string();
     let err = |record: Option<usize>, kind| ReadError { file: file.clone(), record, kind };
-    let mut reader = ::shapefile::Reader::from_path(path)
-        .map_err(|e| err(None, ReadErrorKind::Shapefile(e.to_string())))?;
+    let crate_err = |e: ::shapefile::Error| ReadErrorKind::Shapefile(input::message(&e.to_string()));
+    let mut reader = ::shapefile::Reader::from_path(path).map_err(|e| err(None, crate_err(e)))?;
     let mut timed = Vec::new();
     for (i, item) in reader.iter_shapes_and_records().enumerate() {
-        let (shape, record) = item.map_err(|e| err(Some(i), ReadErrorKind::Shapefile(e.to_string())))?;
+        let (shape, record) = item.map_err(|e| err(Some(i), crate_err(e)))?;
         let t_s = record_time(&record, options).map_err(|kind| err(Some(i), kind))?;
         let rings = shape_rings(shape, &options.crs).map_err(|kind| err(Some(i), kind))?;
         timed.push((t_s, rings));
@@ -134,9 +137,7 @@ fn record_time(record: &Record, options: &ReadOptions) -> Result<f64, ReadErrorK
     let value = names
         .iter()
         .find_map(|n| fields.iter().find(|(k, _)| k.trim().eq_ignore_ascii_case(n)).map(|(_, v)| v))
-        .ok_or_else(|| {
-            ReadErrorKind::MissingTime(names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
-        })?;
+        .ok_or_else(|| ReadErrorKind::MissingTime(geojson::tried(&names)))?;
     let unit = |v: f64| {
         let t = v * options.time_unit_s;
         if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(v.to_string())) }
@@ -149,13 +150,13 @@ fn record_time(record: &Record, options: &ReadOptions) -> Result<f64, ReadErrorK
             Ok(v) => unit(v),
             Err(_) => geojson::time_from_text(text, options.ignition_unix_s).map_err(|kind| match kind {
                 GeoKind::NeedIgnitionTime(t) => ReadErrorKind::NeedIgnitionTime(t),
-                _ => ReadErrorKind::BadTime(text.clone()),
+                _ => ReadErrorKind::BadTime(input::excerpt(text.as_bytes())),
             }),
         },
         FieldValue::Numeric(None) | FieldValue::Float(None) | FieldValue::Character(None) => {
-            Err(ReadErrorKind::MissingTime(names.join(", ")))
+            Err(ReadErrorKind::MissingTime(geojson::tried(&names)))
         }
-        other => Err(ReadErrorKind::BadTime(format!("{other:?}"))),
+        other => Err(ReadErrorKind::BadTime(input::excerpt(format!("{other:?}").as_bytes()))),
     }
 }
 
