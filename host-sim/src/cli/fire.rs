@@ -1,6 +1,7 @@
 //! `firetrack fire …`: generate a fire, extract its fronts, describe fire files and plot them.
 
 use std::fmt::Write as _;
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use clap::builder::PossibleValuesParser;
@@ -544,6 +545,9 @@ impl Kind {
 
 const KINDS: &str = "expected .asc, .csv, .csv.gz or .geojson";
 
+/// Bytes of a file without a known extension read to tell its kind.
+const KIND_HEAD_BYTES: usize = 4096;
+
 /// The kind of a fire file, by its extension or, failing that, its first bytes.
 fn kind_of(path: &Path) -> Result<Kind, String> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
@@ -553,7 +557,11 @@ fn kind_of(path: &Path) -> Result<Kind, String> {
         Some("geojson" | "json") => return Ok(Kind::GeoJson),
         _ => {}
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: read failed: {e}", path.display()))?;
+    // The first bytes decide: a large file of another kind is not read whole to say so.
+    let mut bytes = Vec::with_capacity(KIND_HEAD_BYTES);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(KIND_HEAD_BYTES as u64).read_to_end(&mut bytes))
+        .map_err(|e| format!("{}: read failed: {e}", path.display()))?;
     let head = bytes.trim_ascii_start();
     let starts = |word: &str| head.get(..word.len()).is_some_and(|h| h.eq_ignore_ascii_case(word.as_bytes()));
     if head.starts_with(&[0x1f, 0x8b]) || starts(fronts::HEADER) {
