@@ -41,6 +41,27 @@ pub const MAX_EXCERPT_BYTES: usize = 64;
 /// passes on, escaped as an excerpt is.
 pub const MAX_MESSAGE_BYTES: usize = 240;
 
+/// Longest number an error prints in full: a finite `f64` of 1e300 would otherwise print as 301
+/// digits.
+pub const MAX_NUMBER_CHARS: usize = 48;
+
+/// A number from a file as an error prints it: in full (as `{}` does) when that is at most
+/// [`MAX_NUMBER_CHARS`], else in scientific notation (`1e300`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Number(pub f64);
+
+impl fmt::Display for Number {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        bounded_number(self.0.to_string(), self.0).fmt(f)
+    }
+}
+
+/// `text`, the full form of `value`, or `value` in scientific notation when `text` is longer
+/// than [`MAX_NUMBER_CHARS`].
+pub fn bounded_number(text: String, value: f64) -> String {
+    if text.len() <= MAX_NUMBER_CHARS { text } else { format!("{value:e}") }
+}
+
 /// Why a reader refused its input before understanding it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Refusal {
@@ -338,6 +359,14 @@ mod tests {
             message("line 1, column 2: EOF\nwhile parsing"),
             "line 1, column 2: EOF\\x0awhile parsing"
         );
+    }
+
+    #[test]
+    fn numbers_print_bounded() {
+        assert_eq!(Number(-1185.5).to_string(), "-1185.5");
+        assert_eq!(Number(1e39).to_string(), "1000000000000000000000000000000000000000");
+        assert_eq!(Number(-1e300).to_string(), "-1e300");
+        assert_eq!(Number(f64::MAX).to_string(), "1.7976931348623157e308");
     }
 
     #[test]

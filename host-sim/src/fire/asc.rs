@@ -27,7 +27,7 @@
 
 use super::raster::Raster;
 use super::spread;
-use crate::input;
+use crate::input::{self, Number};
 use firetrack_core::tracker::MAX_COORDINATE_M;
 use std::fmt;
 use std::io::{self, BufRead, Write};
@@ -169,9 +169,11 @@ impl fmt::Display for ReadErrorKind {
             Self::NotFinite { col, row } => {
                 write!(f, "cell (col {col}, row {row} from the south): value is not finite")
             }
-            Self::NegativeTime { col, row, value_s } => {
-                write!(f, "cell (col {col}, row {row} from the south): negative arrival time {value_s} s")
-            }
+            Self::NegativeTime { col, row, value_s } => write!(
+                f,
+                "cell (col {col}, row {row} from the south): negative arrival time {} s",
+                Number(*value_s)
+            ),
             Self::RowLength { row, expected, found } => {
                 write!(f, "row {row} from the south has {found} values, ncols says {expected}")
             }
@@ -179,7 +181,9 @@ impl fmt::Display for ReadErrorKind {
             Self::TooManyRows { expected } => write!(f, "more rows than nrows ({expected})"),
             Self::OutOfRange { corner_m: (x, y) } => write!(
                 f,
-                "the grid reaches ({x}, {y}) m, beyond ±{MAX_COORDINATE_M} m, the flight computer's range"
+                "the grid reaches ({}, {}) m, beyond ±{MAX_COORDINATE_M} m, the flight computer's range",
+                Number(*x),
+                Number(*y)
             ),
             Self::TooLarge { cols, rows } => {
                 write!(f, "{cols} × {rows} cells, more than the {MAX_CELLS} this reader takes")

@@ -25,7 +25,7 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
 )]
 
-use crate::input;
+use crate::input::{self, Number};
 use firetrack_core::tracker::MAX_COORDINATE_M;
 use flate2::read::MultiGzDecoder;
 use flate2::write::GzEncoder;
@@ -305,17 +305,26 @@ impl fmt::Display for ReadErrorKind {
             Self::NotFinite { column } => write!(f, "column `{column}`: value is not finite"),
             Self::OutOfRange { column, value_m } => write!(
                 f,
-                "column `{column}`: {value_m} m is beyond ±{MAX_COORDINATE_M} m, the flight computer's range"
+                "column `{column}`: {} m is beyond ±{MAX_COORDINATE_M} m, the flight computer's range",
+                Number(*value_m)
             ),
             Self::TimeBackwards { previous_s, t_s } => {
-                write!(f, "time goes backwards: t_s {t_s} after a frame at {previous_s}")
+                write!(
+                    f,
+                    "time goes backwards: t_s {} after a frame at {}",
+                    Number(*t_s),
+                    Number(*previous_s)
+                )
             }
-            Self::RingTooShort { t_s, ring, points } => {
-                write!(f, "ring {ring} of frame t_s {t_s} has {points} point(s), a ring needs at least 3")
-            }
+            Self::RingTooShort { t_s, ring, points } => write!(
+                f,
+                "ring {ring} of frame t_s {} has {points} point(s), a ring needs at least 3",
+                Number(*t_s)
+            ),
             Self::RingNotContiguous { t_s, expected, found } => write!(
                 f,
-                "ring ids not contiguous in frame t_s {t_s}: found ring {found}, expected {expected}"
+                "ring ids not contiguous in frame t_s {}: found ring {found}, expected {expected}",
+                Number(*t_s)
             ),
         }
     }

@@ -140,7 +140,7 @@ fn record_time(record: &Record, options: &ReadOptions) -> Result<f64, ReadErrorK
         .ok_or_else(|| ReadErrorKind::MissingTime(geojson::tried(&names)))?;
     let unit = |v: f64| {
         let t = v * options.time_unit_s;
-        if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(v.to_string())) }
+        if t.is_finite() { Ok(t) } else { Err(ReadErrorKind::BadTime(input::Number(v).to_string())) }
     };
     match value {
         FieldValue::Numeric(Some(v)) | FieldValue::Double(v) | FieldValue::Currency(v) => unit(*v),
