@@ -99,6 +99,67 @@ impl Drop for Staged {
     }
 }
 
+/// A directory made for a command's outputs, removed again (with every parent made for it)
+/// unless [`NewDir::keep`] is called: a command that fails after making it leaves no empty
+/// folder behind. Only directories this made, and only empty ones, are ever removed.
+#[derive(Debug)]
+pub struct NewDir {
+    /// The directories made, deepest first.
+    made: Vec<PathBuf>,
+    kept: bool,
+}
+
+impl NewDir {
+    /// Checks that `dir` is a directory or could be made one, without making anything.
+    ///
+    /// # Errors
+    /// A one-line message naming `flag`, `dir` and the part of it that is not a directory.
+    pub fn check(flag: &str, dir: &Path) -> Result<(), String> {
+        let Some(existing) = dir.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()) else {
+            return Ok(());
+        };
+        if existing.as_os_str().is_empty() || existing.is_dir() {
+            Ok(())
+        } else if existing == dir {
+            Err(format!("{flag} {}: is not a directory", dir.display()))
+        } else {
+            Err(format!("{flag} {}: {} is not a directory", dir.display(), existing.display()))
+        }
+    }
+
+    /// Makes `dir` (and its missing parents) unless it exists.
+    ///
+    /// # Errors
+    /// A one-line message naming `flag` and `dir`.
+    pub fn create(flag: &str, dir: &Path) -> Result<Self, String> {
+        Self::check(flag, dir)?;
+        let made = dir
+            .ancestors()
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .map(Path::to_path_buf)
+            .collect();
+        fs::create_dir_all(dir)
+            .map_err(|e| format!("{flag} {}: cannot create the directory: {e}", dir.display()))?;
+        Ok(Self { made, kept: false })
+    }
+
+    /// Keeps the directory: the command succeeded.
+    pub fn keep(mut self) {
+        self.kept = true;
+    }
+}
+
+impl Drop for NewDir {
+    fn drop(&mut self) {
+        if !self.kept {
+            // `remove_dir` refuses a directory that is not empty: nothing else is lost.
+            for dir in &self.made {
+                let _ = fs::remove_dir(dir);
+            }
+        }
+    }
+}
+
 /// Publishes every staged output, in order.
 ///
 /// # Errors
@@ -143,6 +204,29 @@ mod tests {
         commit_all(vec![staged]).unwrap();
         assert_eq!(fs::read_to_string(&dest).unwrap(), "new");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_new_directory_is_removed_unless_kept() {
+        let dir = scratch("newdir");
+        let out = dir.join("a/b/c");
+        drop(NewDir::create("--out", &out).unwrap());
+        assert!(!dir.join("a").exists(), "the directories made are removed");
+        NewDir::create("--out", &out).unwrap().keep();
+        assert!(out.is_dir());
+        // One that existed stays, and so does one that is not empty.
+        drop(NewDir::create("--out", &out).unwrap());
+        assert!(out.is_dir());
+        let other = dir.join("d/e");
+        let made = NewDir::create("--out", &other).unwrap();
+        fs::write(other.join("kept.txt"), "x").unwrap();
+        drop(made);
+        assert!(other.join("kept.txt").exists());
+        let file = dir.join("file");
+        fs::write(&file, "x").unwrap();
+        let e = NewDir::check("--out", &file.join("sub")).unwrap_err();
+        assert!(e.ends_with("file is not a directory"), "{e}");
         fs::remove_dir_all(&dir).unwrap();
     }
 

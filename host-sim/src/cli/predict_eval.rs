@@ -3,7 +3,7 @@
 //! `prediction-error.png`.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::builder::PossibleValuesParser;
 use clap::{ArgGroup, Args};
@@ -16,7 +16,7 @@ use firetrack_sim::plot::lines::{self, LineOptions, Series};
 use firetrack_sim::plot::{Format, format_time_s};
 use firetrack_sim::predict_eval::{self, Evaluation, Report, TrainRecord, Truth};
 
-use super::output::{Staged, commit_all};
+use super::output::{NewDir, Staged, commit_all};
 
 /// The JSON report's file name in `--out`.
 pub const JSON_NAME: &str = "prediction.json";
@@ -82,10 +82,9 @@ fn parse_time(text: &str) -> Result<f64, String> {
 
 /// Runs `predict-eval`.
 pub fn run(args: PredictEvalArgs) -> Result<(), String> {
-    // Outputs and configuration first, so that a typo costs nothing.
-    prepare_dir(&args.out)?;
-    let json = Staged::new("--out", &args.out.join(JSON_NAME))?;
-    let png = Staged::new("--out", &args.out.join(PLOT_NAME))?;
+    // Outputs and configuration first, so that a typo costs nothing; the directory is made
+    // only once the fire and the options are known good, and removed again if the run fails.
+    NewDir::check("--out", &args.out)?;
     let config = match &args.config {
         Some(path) => firetrack_sim::config::load(path).map_err(|e| e.to_string())?,
         None => Config::default(),
@@ -101,6 +100,10 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
         train_budget: args.train_budget,
         ..predict_eval::Options::default()
     };
+    predict_eval::check(&truth, &options)?;
+    let dir = NewDir::create("--out", &args.out)?;
+    let json = Staged::new("--out", &args.out.join(JSON_NAME))?;
+    let png = Staged::new("--out", &args.out.join(PLOT_NAME))?;
     let quiet = args.quiet;
     // Periodic retrainings (every `predictor.retrain_every_s`) are many: one line for them.
     let report = predict_eval::run(&mut truth, &options, |r| {
@@ -135,22 +138,12 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
     png.write_bytes(&chart)?;
     let written = [json.dest().display().to_string(), png.dest().display().to_string()];
     commit_all(vec![json, png])?;
+    dir.keep();
     print!("{}", summary_text(&report));
     for w in written {
         println!("wrote {w}");
     }
     Ok(())
-}
-
-fn prepare_dir(dir: &Path) -> Result<(), String> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(format!("--out {}: is not a directory", dir.display()));
-        }
-        return Ok(());
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("--out {}: cannot create the directory: {e}", dir.display()))
 }
 
 fn load_truth(args: &PredictEvalArgs) -> Result<Truth, String> {

@@ -169,19 +169,27 @@ impl Truth {
     /// # Errors
     /// For a fronts file without a frame at `t_s`: a message naming the file and the time.
     pub fn front(&mut self, t_s: f64) -> Result<(Front, Vec<Ring>), String> {
+        let at = self.frame_index(t_s)?;
         match &mut self.source {
             Source::Raster(extractor) => Ok(extractor.front_and_holes(t_s)),
-            Source::Fronts(frames) => {
-                let at = frames.partition_point(|f| f.t_s < t_s - FRAME_TOLERANCE_S);
-                match frames.get(at) {
-                    Some(f) if (f.t_s - t_s).abs() <= FRAME_TOLERANCE_S => Ok((f.clone(), Vec::new())),
-                    _ => Err(format!(
-                        "{}: no frame at {} s: predict-eval needs a frame every Δk (predictor.sample_interval_s)",
-                        self.name,
-                        crate::plot::format_time_s(t_s)
-                    )),
-                }
-            }
+            Source::Fronts(frames) => Ok((frames.get(at).cloned().unwrap_or_default(), Vec::new())),
+        }
+    }
+
+    /// For a fronts file, the index of the frame at `t_s` (0 for a raster).
+    ///
+    /// # Errors
+    /// A message naming the file and the time when it has no frame there.
+    fn frame_index(&self, t_s: f64) -> Result<usize, String> {
+        let Source::Fronts(frames) = &self.source else { return Ok(0) };
+        let at = frames.partition_point(|f| f.t_s < t_s - FRAME_TOLERANCE_S);
+        match frames.get(at) {
+            Some(f) if (f.t_s - t_s).abs() <= FRAME_TOLERANCE_S => Ok(at),
+            _ => Err(format!(
+                "{}: no frame at {} s: predict-eval needs a frame every Δk (predictor.sample_interval_s)",
+                self.name,
+                crate::plot::format_time_s(t_s)
+            )),
         }
     }
 
@@ -540,17 +548,35 @@ fn train_record(o: &Outcome, finished_s: f64, wall_ms: f64) -> TrainRecord {
     }
 }
 
-/// Replays `truth` under full observation and evaluates the predictor and the baselines: see
-/// the [module](self) docs. `progress` is told of each retraining as it ends.
+/// What a replay of a truth with given options will do, once both are known to be good.
+struct Plan {
+    /// The map's configuration, widened to the fire's area.
+    mc: MapConfig,
+    /// Δk and Δp, s.
+    dk: u64,
+    span: u64,
+    /// First and last tick, s.
+    start: u64,
+    end: u64,
+}
+
+/// The last whole second the predictor's `f32` clock holds exactly (2²⁴ s, 194 days): a
+/// replay beyond it would score fronts at times the predictor cannot tell apart.
+pub const MAX_TIME_S: f64 = 16_777_216.0;
+
+/// Checks, before anything runs, that `truth` can be replayed with `options` and scored in
+/// bounded time: the configuration, the tick, at most [`crate::sim::MAX_TICKS`] ticks (the
+/// rule `simulate` keeps), times the predictor's clock holds, and for a fronts file a frame at
+/// every Δk. [`run`] checks the same; a caller checks first to make its outputs only for a
+/// replay that will run.
 ///
 /// # Errors
-/// A one-line message: a bad configuration (naming the field), a fronts file without a frame
-/// at a Δk, an end before the first front.
-pub fn run(
-    truth: &mut Truth,
-    options: &Options,
-    mut progress: impl FnMut(&TrainRecord),
-) -> Result<Report, String> {
+/// As [`run`]: a one-line message naming the field, the fire or the time.
+pub fn check(truth: &Truth, options: &Options) -> Result<(), String> {
+    plan(truth, options).map(|_| ())
+}
+
+fn plan(truth: &Truth, options: &Options) -> Result<Plan, String> {
     let pc = &options.config.predictor;
     pc.validate().map_err(|e| e.to_string())?;
     let (extent_x, extent_y) = truth.extent_m();
@@ -572,16 +598,62 @@ pub fn run(
         ));
     }
     let end_s = options.end_s.unwrap_or(truth.end_s()).min(truth.end_s());
-    let start = (truth.first_s().max(0.0) / dk as f64 - 1e-9).ceil() as u64 * dk;
-    if end_s < start as f64 {
+    let start = ((truth.first_s().max(0.0) / dk as f64 - 1e-9).ceil() as u64).saturating_mul(dk);
+    let start_s = start as f64;
+    // A time from a file may be 1e300 s: printed short.
+    let time = |t: f64| crate::input::bounded_number(crate::plot::format_time_s(t), t);
+    if end_s < start_s {
         return Err(format!(
             "predict-eval: the end, {} s, is before the first front of {} ({} s)",
-            crate::plot::format_time_s(end_s),
+            time(end_s),
             truth.name(),
-            crate::plot::format_time_s(start as f64)
+            time(start_s)
+        ));
+    }
+    let tick_s = f64::from(options.tick_s);
+    if !crate::sim::ticks_within_limit(start_s, end_s, tick_s) {
+        return Err(format!(
+            "predict-eval: {}: a replay from {} s to {} s is more than {} million ticks of {tick_s} s \
+             (give an earlier --end-s)",
+            truth.name(),
+            time(start_s),
+            time(end_s),
+            crate::sim::MAX_TICKS / 1_000_000
+        ));
+    }
+    if end_s > MAX_TIME_S {
+        return Err(format!(
+            "predict-eval: {}: the replay reaches {} s, beyond {MAX_TIME_S} s, the last whole second \
+             the predictor's clock holds",
+            truth.name(),
+            time(end_s)
         ));
     }
     let end = end_s.floor() as u64;
+    if let Source::Fronts(_) = truth.source {
+        let mut t = start;
+        while t <= end {
+            truth.frame_index(t as f64)?;
+            t += dk;
+        }
+    }
+    Ok(Plan { mc, dk, span, start, end })
+}
+
+/// Replays `truth` under full observation and evaluates the predictor and the baselines: see
+/// the [module](self) docs. `progress` is told of each retraining as it ends.
+///
+/// # Errors
+/// A one-line message: a bad configuration (naming the field), a replay longer than
+/// [`crate::sim::MAX_TICKS`] ticks or past [`MAX_TIME_S`], a fronts file without a frame at a
+/// Δk, an end before the first front (all found by [`check`] before the replay starts).
+pub fn run(
+    truth: &mut Truth,
+    options: &Options,
+    mut progress: impl FnMut(&TrainRecord),
+) -> Result<Report, String> {
+    let Plan { mc, dk, span, start, end } = plan(truth, options)?;
+    let pc = &options.config.predictor;
 
     let mut predictor: Box<Predictor> =
         Box::new(Predictor::new(pc, &mc, options.seed).map_err(|e| e.to_string())?);

@@ -68,6 +68,16 @@ use truth::{Frame, Source, Truth};
 /// When a run starts by default, s: the dissertation assumes the first 300 s of fire are known.
 pub const DEFAULT_START_S: f64 = 300.0;
 
+/// Most ticks a run (or a `predict-eval` replay) may have: 115 days at 1 s, far beyond any
+/// fire, and a bound on how long a command runs when a file's horizon is wrong (a raster
+/// with one cell burning at 1e12 s is refused instead of running for ever).
+pub const MAX_TICKS: u64 = 10_000_000;
+
+/// Whether ticks of `dt_s` from `start_s` to `end_s` are at most [`MAX_TICKS`].
+pub fn ticks_within_limit(start_s: f64, end_s: f64, dt_s: f64) -> bool {
+    (end_s - start_s) / dt_s <= MAX_TICKS as f64
+}
+
 /// One UAV of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UavSetup {

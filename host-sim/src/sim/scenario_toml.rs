@@ -75,7 +75,7 @@ use super::faults::Faults;
 use super::obstacles::{self, Geofence, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
-use super::{DEFAULT_START_S, Setup, UavSetup, default_start};
+use super::{DEFAULT_START_S, Setup, UavSetup, default_start, ticks_within_limit};
 use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{asc, fronts};
 
@@ -642,7 +642,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
         return Err(format!("{what} {end_s} s is before the start, {start_s} s"));
     }
-    if (end_s - start_s) / dt > 1.0e7 {
+    if !ticks_within_limit(start_s, end_s, dt) {
         return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
     }
 
