@@ -2,7 +2,7 @@
 //! write the summary, the MCAP log and the plots.
 
 use std::fs::File;
-use std::io::{BufWriter, Write as _};
+use std::io::{BufWriter, Read as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -329,7 +329,15 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
 /// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.
 pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     let staged = Staged::new("--out", out)?;
-    let bytes = std::fs::read(partial).map_err(|e| format!("{}: {e}", partial.display()))?;
+    let named = |e: &dyn std::fmt::Display| format!("{}: {e}", partial.display());
+    // The magic bytes first: a large file that is not MCAP is not read whole to say so.
+    let mut file = File::open(partial).map_err(|e| named(&e))?;
+    let mut head = Vec::with_capacity(mcap::MAGIC.len());
+    (&mut file).take(mcap::MAGIC.len() as u64).read_to_end(&mut head).map_err(|e| named(&e))?;
+    mcap_out::check_magic(&head).map_err(|e| named(&e))?;
+    let mut bytes = head;
+    file.read_to_end(&mut bytes).map_err(|e| named(&e))?;
+    mcap_out::check_start(&bytes).map_err(|e| named(&e))?;
     let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
     let (mut w, found) =
         mcap_out::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;

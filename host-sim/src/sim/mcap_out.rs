@@ -417,13 +417,49 @@ pub struct Recovered {
     pub cut_off: Option<String>,
 }
 
+/// Whether `head`, the first bytes of a file, are MCAP's magic bytes: enough to refuse most
+/// files that are not MCAP without reading them.
+///
+/// # Errors
+/// One line saying so.
+pub fn check_magic(head: &[u8]) -> Result<(), String> {
+    if head.starts_with(mcap::MAGIC) {
+        Ok(())
+    } else {
+        Err("not an MCAP file: it does not start with MCAP's magic bytes".to_owned())
+    }
+}
+
+/// Whether `partial` starts as an MCAP file does: its magic bytes, then a header record that
+/// reads. [`recover`] refuses anything else, rather than write an empty log for a file that
+/// never was one.
+///
+/// # Errors
+/// What is wrong, one line (a parser's message in it cut short and escaped).
+pub fn check_start(partial: &[u8]) -> Result<(), String> {
+    check_magic(partial)?;
+    let options = mcap::read::Options::IgnoreEndMagic.into();
+    let mut records = mcap::read::LinearReader::new_with_options(partial, options).map_err(err)?;
+    match records.next() {
+        Some(Ok(mcap::records::Record::Header(_))) => Ok(()),
+        Some(Ok(_)) => Err("not an MCAP file: its first record is not a header".to_owned()),
+        Some(Err(e)) => Err(format!(
+            "not an MCAP file: its first record does not read ({})",
+            crate::input::message(&e.to_string())
+        )),
+        None => Err("not an MCAP file: nothing follows its magic bytes".to_owned()),
+    }
+}
+
 /// Copies every message that reads from `partial` — an MCAP file cut off anywhere, as a
 /// killed run leaves it — into a whole MCAP file on `w`, up to the first record that does not
 /// read.
 ///
 /// # Errors
-/// `partial` does not start as an MCAP file, or writing fails.
+/// `partial` does not start as an MCAP file ([`check_start`]), or writing fails; nothing is
+/// written to `w` for a file that does not start as MCAP.
 pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), String> {
+    check_start(partial)?;
     let stream = mcap::MessageStream::new_with_options(partial, mcap::read::Options::IgnoreEndMagic.into())
         .map_err(err)?;
     let mut writer = write_options().create(w).map_err(err)?;
@@ -436,7 +472,7 @@ pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), 
                 found.last_log_time_ns = Some(m.log_time);
             }
             Err(e) => {
-                found.cut_off = Some(e.to_string());
+                found.cut_off = Some(crate::input::message(&e.to_string()));
                 break;
             }
         }
@@ -725,6 +761,32 @@ struct SceneUpdate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn recover_refuses_what_does_not_start_as_mcap() {
+        let mut log = Vec::new();
+        let mut w = write_options().create(std::io::Cursor::new(&mut log)).unwrap();
+        w.finish().unwrap();
+        drop(w);
+        assert_eq!(check_start(&log), Ok(()));
+        let cases: [(&[u8], &str); 4] = [
+            (b"t_s,ring,x_m,y_m\n", "does not start with MCAP's magic bytes"),
+            (b"", "does not start with MCAP's magic bytes"),
+            (mcap::MAGIC, "nothing follows its magic bytes"),
+            (
+                &[mcap::MAGIC, &[0x01, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x7f]].concat(),
+                "its first record does not read",
+            ),
+        ];
+        for (bytes, why) in cases {
+            let e = recover(bytes, std::io::Cursor::new(Vec::new())).expect_err(why);
+            assert!(e.contains(why), "{e}");
+        }
+        // A cut-off log still recovers.
+        let cut = log.get(..log.len() - 20).unwrap();
+        let (_, found) = recover(cut, std::io::Cursor::new(Vec::new())).unwrap();
+        assert_eq!(found.messages, 0);
+    }
 
     #[test]
     fn times_split_into_seconds_and_nanoseconds() {
