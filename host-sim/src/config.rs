@@ -4,19 +4,16 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::input;
 use firetrack_core::config::Config;
 
 /// Why a configuration file could not be used.
 #[derive(Debug)]
 pub enum LoadError {
-    /// The file could not be read.
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for a [`Config`] (the message names line and column).
+    /// The file could not be read, is larger than [`input::MAX_TOML_BYTES`] or is not UTF-8
+    /// (the message names the file).
+    Read(String),
+    /// The file is not valid TOML for a [`Config`] (the message names the file, line and column).
     Parse {
         /// The file.
         path: PathBuf,
@@ -35,8 +32,8 @@ pub enum LoadError {
 impl fmt::Display for LoadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Io { path, source } => write!(f, "{}: cannot read: {source}", path.display()),
-            Self::Parse { path, message } => write!(f, "{}: {}", path.display(), message.trim_end()),
+            Self::Read(message) => write!(f, "{message}"),
+            Self::Parse { message, .. } => write!(f, "{message}"),
             Self::Invalid { path, source } => write!(f, "{}: {source}", path.display()),
         }
     }
@@ -50,7 +47,7 @@ impl std::error::Error for LoadError {}
 /// [`LoadError::Parse`] or [`LoadError::Invalid`].
 pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
     let config: Config = toml::from_str(text)
-        .map_err(|e| LoadError::Parse { path: path.to_owned(), message: e.to_string() })?;
+        .map_err(|e| LoadError::Parse { path: path.to_owned(), message: toml_error(path, text, &e) })?;
     config.validate().map_err(|source| LoadError::Invalid { path: path.to_owned(), source })?;
     Ok(config)
 }
@@ -60,9 +57,21 @@ pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
 /// # Errors
 /// [`LoadError`] naming the file and what is wrong.
 pub fn load(path: &Path) -> Result<Config, LoadError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| LoadError::Io { path: path.to_owned(), source })?;
+    let text = input::read_text(path, input::MAX_TOML_BYTES).map_err(LoadError::Read)?;
     parse(&text, path)
+}
+
+/// A TOML error as one line naming the file: `FILE:LINE:COLUMN: message (in `the line`)`,
+/// the message cut short and the line quoted as an [`input::excerpt`] (TOML's own form spans
+/// several lines and quotes the file in full).
+pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
+    let message = input::message(&e.message().trim().replace('\n', "; "));
+    let Some(span) = e.span() else { return format!("{}: {message}", path.display()) };
+    let before = text.get(..span.start).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let source = input::excerpt(text.lines().nth(line - 1).unwrap_or("").trim().as_bytes());
+    format!("{}:{line}:{col}: {message} (in `{source}`)", path.display())
 }
 
 /// The configuration as TOML.
@@ -99,7 +108,8 @@ mod tests {
         assert!(msg.starts_with("bad.toml: config field `cost.zone_weight_mid`"), "{msg}");
         let e = parse("[cost]\nalpah = 0.5\n", Path::new("typo.toml")).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("typo.toml") && msg.contains("alpah") && msg.contains("line 2"), "{msg}");
+        assert!(msg.starts_with("typo.toml:2:1: unknown field `alpah`, expected one of `alpha`"), "{msg}");
+        assert!(msg.ends_with("`obstacle` (in `alpah = 0.5`)") && !msg.contains('\n'), "{msg}");
         let e = load(Path::new("/nonexistent/firetrack.toml")).unwrap_err();
         assert!(e.to_string().starts_with("/nonexistent/firetrack.toml: cannot read"), "{e}");
     }

@@ -25,6 +25,10 @@ use std::io::{self, BufRead, Read};
 /// padding and is still a small buffer. A file without line breaks is refused after it.
 pub const MAX_LINE_BYTES: usize = 64 * 1024;
 
+/// Most bytes of a TOML file (a configuration, a scenario, a faults file) read: the built-in
+/// scenarios print as 7 KB; a file a hundred times that is not settings.
+pub const MAX_TOML_BYTES: u64 = 1 << 20;
+
 /// Most a reader holds of a file while it does not yet know the whole file is good, bytes.
 ///
 /// A file found bad costs no more than this (and one line) whatever its size or what its
@@ -38,8 +42,9 @@ pub const MAX_HELD_BYTES: usize = 16 << 20;
 pub const MAX_EXCERPT_BYTES: usize = 64;
 
 /// Most bytes of a library's message (a parser's error, which may quote the file) an error
-/// passes on, escaped as an excerpt is.
-pub const MAX_MESSAGE_BYTES: usize = 240;
+/// passes on, escaped as an excerpt is: enough for TOML's list of the fields a section has
+/// (the cost section's is 620 bytes), one line however much of the file the message quotes.
+pub const MAX_MESSAGE_BYTES: usize = 1024;
 
 /// Longest number an error prints in full: a finite `f64` of 1e300 would otherwise print as 301
 /// digits.
@@ -228,6 +233,28 @@ pub fn read_line<R: BufRead + ?Sized>(
     }
 }
 
+/// Reads a text file of at most `limit_bytes`.
+///
+/// # Errors
+/// One line naming the file: it cannot be read, is larger than `limit_bytes` (refused having
+/// read one byte more), or is not UTF-8.
+pub fn read_text(path: &std::path::Path, limit_bytes: u64) -> Result<String, String> {
+    let named = |why: &dyn fmt::Display| format!("{}: cannot read: {why}", path.display());
+    let bytes =
+        match std::fs::File::open(path).map_err(Fault::Io).and_then(|f| read_to_end(f, limit_bytes, false)) {
+            Ok(bytes) => bytes,
+            Err(Fault::Io(e)) => return Err(named(&e)),
+            Err(Fault::Refused(r)) => return Err(format!("{}: {r}", path.display())),
+        };
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "{}: not UTF-8 text (a byte that is not UTF-8 at byte offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
 /// Reads all of `input`, refusing it as soon as it passes `limit_bytes` (read through
 /// [`Read::take`], so at most one byte more is ever read). `unpacked` says whether the limit
 /// is on a gzip stream's unpacked bytes, for the message.
@@ -351,7 +378,7 @@ mod tests {
 
     #[test]
     fn a_library_message_is_one_bounded_line() {
-        let quoted = format!("unknown variant `\x1b[2J{}`, expected one of ...", "v".repeat(1000));
+        let quoted = format!("unknown variant `\x1b[2J{}`, expected one of ...", "v".repeat(5000));
         let m = message(&quoted);
         assert!(m.starts_with("unknown variant `\\x1b[2Jvvv") && m.ends_with("vvv…"), "{m}");
         assert!(m.len() <= MAX_MESSAGE_BYTES + 3 + 3, "{} bytes", m.len());

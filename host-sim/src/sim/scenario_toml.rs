@@ -76,6 +76,7 @@ use super::obstacles::{self, Geofence, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
 use super::{DEFAULT_START_S, Setup, UavSetup, default_start, ticks_within_limit};
+use crate::config::toml_error;
 use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{asc, fronts};
 
@@ -227,7 +228,7 @@ pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, String> {
 /// # Errors
 /// One line naming the file and what is wrong.
 pub fn load(path: &Path) -> Result<ScenarioFile, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
     parse(&text, path)
 }
 
@@ -244,19 +245,9 @@ struct FaultsFile {
 /// # Errors
 /// One line naming the file, and its line for bad TOML or unknown fields.
 pub fn load_faults(path: &Path) -> Result<Faults, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
     let file: FaultsFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     Ok(file.faults)
-}
-
-fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
-    let message = e.message().trim().replace('\n', "; ");
-    let Some(span) = e.span() else { return format!("{}: {message}", path.display()) };
-    let before = text.get(..span.start).unwrap_or("");
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    let source = text.lines().nth(line - 1).unwrap_or("").trim();
-    format!("{}:{line}:{col}: {message} (in `{source}`)", path.display())
 }
 
 /// `core`'s configuration error with its field names under `flight.`.
