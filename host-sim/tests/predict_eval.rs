@@ -267,6 +267,12 @@ fn bad_inputs_name_the_file_or_flag() {
     assert!(e.contains("nine-zones"), "{e}");
     let e = fails(&["predict-eval", "--scenario", "three-zones", "--end-s=-5", "--out", p(&out)]);
     assert!(e.contains("--end-s") && e.contains("expected a time >= 0 s"), "{e}");
-    // Nothing was written by the failures.
-    assert!(!out.join("prediction.json").exists());
+    // A replay that runs but ends before the first evaluation (600 s): the directory made for
+    // it is removed again.
+    let e = fails(&["predict-eval", "--scenario", "three-zones", "--end-s", "300", "--out", p(&out)]);
+    assert!(one_line(&e).contains("nothing evaluated"), "{e}");
+
+    // Nothing was written by the failures, not even the directory: the fronts without a frame
+    // at 10 s are refused before the replay starts.
+    assert!(!out.exists(), "a failed run left {}", out.display());
 }
