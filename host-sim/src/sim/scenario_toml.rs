@@ -75,7 +75,10 @@ use super::faults::Faults;
 use super::obstacles::{self, Geofence, TimedObstacle};
 use super::policy::{MAX_UAVS, Policy};
 use super::truth::{Source, Truth};
-use super::{DEFAULT_START_S, Extent, LocalFrame, Setup, UavSetup, default_start, replay_start};
+use super::{
+    DEFAULT_START_S, Extent, LocalFrame, Setup, UavSetup, default_start, replay_start, ticks_within_limit,
+};
+use crate::config::toml_error;
 use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{Front, Raster, asc, fronts};
 
@@ -234,7 +237,7 @@ pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, String> {
 /// # Errors
 /// One line naming the file and what is wrong.
 pub fn load(path: &Path) -> Result<ScenarioFile, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
     parse(&text, path)
 }
 
@@ -251,19 +254,9 @@ struct FaultsFile {
 /// # Errors
 /// One line naming the file, and its line for bad TOML or unknown fields.
 pub fn load_faults(path: &Path) -> Result<Faults, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
     let file: FaultsFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     Ok(file.faults)
-}
-
-fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
-    let message = e.message().trim().replace('\n', "; ");
-    let Some(span) = e.span() else { return format!("{}: {message}", path.display()) };
-    let before = text.get(..span.start).unwrap_or("");
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    let source = text.lines().nth(line - 1).unwrap_or("").trim();
-    format!("{}:{line}:{col}: {message} (in `{source}`)", path.display())
 }
 
 /// `core`'s configuration error with its field names under `flight.`.
@@ -666,7 +659,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
         return Err(format!("{what} {end_s} s is before the start, {start_s} s"));
     }
-    if (end_s - start_s) / dt > 1.0e7 {
+    if !ticks_within_limit(start_s, end_s, dt) {
         return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
     }
     if end_s > truth.horizon_s() + 1e-6 {
