@@ -739,8 +739,9 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         seen_obstacles: &[Obstacle],
         report: &mut Report,
     ) -> (Control, Plan) {
-        let (control, plan) = self.choose(state, view, n_targets, new_obstacle, seen_obstacles, report);
         let known = self.known_obstacles();
+        let (control, plan) =
+            self.choose(state, view, n_targets, new_obstacle, seen_obstacles, &known, report);
         let guard = reflex::Guard::new(&self.model, state, &known);
         let prefer = if control.bank_rad >= 0.0 { reflex::Side::Left } else { reflex::Side::Right };
         if guard.is_clear()
@@ -774,7 +775,9 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         (plan.first(), plan)
     }
 
-    /// The mode's control and plan (reflex, hold, relocate, nearest or track), unguarded.
+    /// The mode's control and plan (reflex, hold, relocate, nearest or track), unguarded;
+    /// `known` are the obstacles the cost avoids.
+    #[allow(clippy::too_many_arguments)]
     fn choose(
         &mut self,
         state: &State,
@@ -782,6 +785,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         n_targets: usize,
         new_obstacle: bool,
         seen_obstacles: &[Obstacle],
+        known: &[Obstacle],
         report: &mut Report,
     ) -> (Control, Plan) {
         let hold = |state: &State| {
@@ -859,7 +863,6 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
             let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
         }
-        let known = self.known_obstacles();
         let scene = Scene {
             view,
             position: state.position,
@@ -869,7 +872,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             targets,
             zone_weight: weights.get(..zones).unwrap_or(&[]),
             teammates: &teammates,
-            obstacles: &known,
+            obstacles: known,
             objective,
         };
         let planned = Terms::prepare(&self.cfg.cost, &scene).ok().and_then(|terms| {

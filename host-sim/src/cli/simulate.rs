@@ -382,20 +382,16 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         s.wall_time_s,
         s.real_time_factor
     );
-    let later: Vec<_> = m.prediction.iter().filter(|p| p.t_s >= 2000.0).collect();
-    if !later.is_empty() {
-        let mean = |f: fn(&&firetrack_sim::sim::prediction::Sample) -> f64| {
-            later.iter().map(f).sum::<f64>() / later.len() as f64
-        };
-        let lowest = later.iter().map(|p| p.accuracy).fold(f64::INFINITY, f64::min);
-        let better = later.iter().filter(|p| p.accuracy > p.unpredicted_accuracy).count();
+    if let Some(b) = firetrack_sim::sim::prediction::BeliefFigures::from_2000_s(&m.prediction) {
         let _ = writeln!(
             o,
-            "  belief accuracy from 2000 s: mean {:.2} % (lowest {:.2} %), without prediction {:.2} %; higher at {better} of {} scores",
-            100.0 * mean(|p| p.accuracy),
-            100.0 * lowest,
-            100.0 * mean(|p| p.unpredicted_accuracy),
-            later.len()
+            "  belief accuracy from 2000 s, each UAV's map: mean {:.2} % (worst UAV {:.2} %, lowest score {:.2} %), without prediction {:.2} %; below it at {} of {} UAV scores",
+            100.0 * b.mean,
+            100.0 * b.worst_uav_mean,
+            100.0 * b.lowest,
+            100.0 * b.unpredicted_mean,
+            b.below_unpredicted,
+            b.scores
         );
     }
     let sep = m.min_separation_m.map_or_else(|| "-".to_owned(), |d| format!("{d:.0} m"));

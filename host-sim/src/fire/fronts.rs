@@ -644,9 +644,7 @@ impl RingInProgress {
         if points.len() < 3 {
             return Err(too_short(points.len()));
         }
-        use geo::Validation;
-        let line: geo::LineString<f64> = points.iter().copied().collect();
-        if !geo::Polygon::new(line, Vec::new()).is_valid() {
+        if !super::simple::is_simple(&points) {
             return Err(ReadErrorKind::RingNotSimple { t_s, ring: self.id });
         }
         // Either orientation is read; the fire's side is the left of a counter-clockwise ring.

@@ -280,6 +280,9 @@ pub enum ReadErrorKind {
     BadCoordinate,
     /// A ring with fewer than 3 distinct points.
     RingTooShort(usize),
+    /// The feature's ring (0-based, in the order the geometry lists them) crosses or touches
+    /// itself.
+    RingNotSimple(usize),
 }
 
 /// A bad perimeter file: which file, which feature (0-based) and why. Text quoted from the
@@ -310,6 +313,7 @@ impl fmt::Display for ReadErrorKind {
             Self::UnsupportedGeometry(kind) => write!(f, "a {kind} is not a perimeter"),
             Self::BadCoordinate => write!(f, "coordinate not finite or position with fewer than 2 numbers"),
             Self::RingTooShort(n) => write!(f, "ring with {n} distinct point(s), a ring needs at least 3"),
+            Self::RingNotSimple(ring) => write!(f, "{}", not_simple(*ring)),
         }
     }
 }
@@ -460,20 +464,20 @@ fn collect_rings(value: &GeometryValue, crs: &Crs, rings: &mut Vec<Ring>) -> Res
     match value {
         GeometryValue::Polygon { coordinates } => {
             if let Some(exterior) = coordinates.first() {
-                rings.push(ring_from(exterior, crs)?);
+                rings.push(ring_from(exterior, crs, rings.len())?);
             }
         }
         GeometryValue::MultiPolygon { coordinates } => {
             for polygon in coordinates {
                 if let Some(exterior) = polygon.first() {
-                    rings.push(ring_from(exterior, crs)?);
+                    rings.push(ring_from(exterior, crs, rings.len())?);
                 }
             }
         }
-        GeometryValue::LineString { coordinates } => rings.push(ring_from(coordinates, crs)?),
+        GeometryValue::LineString { coordinates } => rings.push(ring_from(coordinates, crs, rings.len())?),
         GeometryValue::MultiLineString { coordinates } => {
             for line in coordinates {
-                rings.push(ring_from(line, crs)?);
+                rings.push(ring_from(line, crs, rings.len())?);
             }
         }
         GeometryValue::GeometryCollection { geometries } => {
@@ -487,18 +491,25 @@ fn collect_rings(value: &GeometryValue, crs: &Crs, rings: &mut Vec<Ring>) -> Res
     Ok(())
 }
 
-fn ring_from(positions: &[Position], crs: &Crs) -> Result<Ring, ReadErrorKind> {
+fn ring_from(positions: &[Position], crs: &Crs, index: usize) -> Result<Ring, ReadErrorKind> {
     let pairs = positions.iter().map(|p| match p.as_slice() {
         [a, b, ..] if a.is_finite() && b.is_finite() => Ok((*a, *b)),
         _ => Err(ReadErrorKind::BadCoordinate),
     });
-    ring_from_pairs(pairs, crs)
+    ring_from_pairs(pairs, crs, index)
 }
 
-/// A counter-clockwise ring from a file's coordinate pairs, closing point and repeats dropped.
+/// Why ring `index` of a feature or record is refused.
+pub(crate) fn not_simple(index: usize) -> String {
+    format!("ring {index} crosses or touches itself: a perimeter's ring must bound one region")
+}
+
+/// A counter-clockwise ring from a file's coordinate pairs, closing point and repeats dropped;
+/// `index` is its place among its feature's rings, for the error when it is not simple.
 pub(crate) fn ring_from_pairs(
     pairs: impl Iterator<Item = Result<(f64, f64), ReadErrorKind>>,
     crs: &Crs,
+    index: usize,
 ) -> Result<Ring, ReadErrorKind> {
     let mut points = Vec::new();
     for pair in pairs {
@@ -515,6 +526,9 @@ pub(crate) fn ring_from_pairs(
     }
     if points.len() < 3 {
         return Err(ReadErrorKind::RingTooShort(points.len()));
+    }
+    if !super::simple::is_simple(&points) {
+        return Err(ReadErrorKind::RingNotSimple(index));
     }
     Ok(Ring::new(points).into_ccw())
 }
@@ -669,6 +683,8 @@ mod tests {
         };
         let point = r#"{"type":"Point","coordinates":[0,0]}"#;
         let line = r#"{"type":"LineString","coordinates":[[0,0],[1,1],[0,0]]}"#;
+        let bowtie = r#"{"type":"MultiPolygon","coordinates":[[[[9,9],[10,9],[9,10],[9,9]]],
+            [[[0,0],[2,2],[2,0],[0,2],[0,0]]]]}"#;
         let cases = [
             (
                 format!(r#"{{"type":"FeatureCollection","features":[{}]}}"#, feature("{}", "null")),
@@ -679,6 +695,7 @@ mod tests {
             (feature(r#"{"t_s":1}"#, "null"), "feature 0: feature has no geometry"),
             (feature(r#"{"t_s":1}"#, point), "a Point is not a perimeter"),
             (feature(r#"{"t_s":1}"#, line), "ring with 2 distinct point(s)"),
+            (feature(r#"{"t_s":1}"#, bowtie), "feature 0: ring 1 crosses or touches itself"),
             (point.to_owned(), "expected features"),
             ("{\"type\":\n\"Feature\",".to_owned(), "other.geojson: line 2"),
         ];

@@ -10,6 +10,7 @@ pub mod raster;
 pub mod rothermel;
 pub mod scenario;
 pub mod shapefile;
+pub mod simple;
 pub mod spread;
 
 pub use fronts::{Front, Ring};

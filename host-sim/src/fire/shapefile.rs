@@ -65,6 +65,9 @@ pub enum ReadErrorKind {
     BadCoordinate,
     /// A ring with fewer than 3 distinct points.
     RingTooShort(usize),
+    /// The record's ring (0-based, outer rings and parts in file order) crosses or touches
+    /// itself.
+    RingNotSimple(usize),
 }
 
 /// A bad perimeter shapefile: which file, which record (0-based) and why. Text quoted from
@@ -92,6 +95,7 @@ impl fmt::Display for ReadErrorKind {
             Self::NoGeometry => write!(f, "null shape"),
             Self::BadCoordinate => write!(f, "coordinate not finite"),
             Self::RingTooShort(n) => write!(f, "ring with {n} distinct point(s), a ring needs at least 3"),
+            Self::RingNotSimple(ring) => write!(f, "{}", geojson::not_simple(*ring)),
         }
     }
 }
@@ -192,13 +196,15 @@ fn parts<P: Copy>(
 ) -> Result<Vec<Ring>, ReadErrorKind> {
     parts
         .into_iter()
-        .map(|part| {
+        .enumerate()
+        .map(|(index, part)| {
             let pairs = part.into_iter().map(|p| {
                 let (x, y) = xy(p);
                 if x.is_finite() && y.is_finite() { Ok((x, y)) } else { Err(GeoKind::BadCoordinate) }
             });
-            geojson::ring_from_pairs(pairs, crs).map_err(|kind| match kind {
+            geojson::ring_from_pairs(pairs, crs, index).map_err(|kind| match kind {
                 GeoKind::RingTooShort(n) => ReadErrorKind::RingTooShort(n),
+                GeoKind::RingNotSimple(ring) => ReadErrorKind::RingNotSimple(ring),
                 _ => ReadErrorKind::BadCoordinate,
             })
         })
@@ -328,6 +334,19 @@ mod tests {
         let e = read_path(&path, &ReadOptions::default()).expect_err("no time field");
         let shown = e.to_string();
         assert!(shown.starts_with(&format!("{}: record 0: no time attribute", path.display())), "{shown}");
+
+        // A ring that crosses itself, named by its place in the record.
+        let crossing = dir.join("crossing.shp");
+        let table = TableWriterBuilder::new().add_numeric_field(field("T_S"), 10, 0);
+        let mut writer = Writer::from_path(&crossing, table).expect("creates");
+        let mut record = Record::default();
+        record.insert("T_S".to_owned(), FieldValue::Numeric(Some(60.0)));
+        let bowtie = [(0.0, 0.0), (0.0, 2.0), (2.0, 0.0), (2.0, 2.0), (0.0, 0.0)];
+        let ring = vec![PolygonRing::Outer(bowtie.iter().map(|&(x, y)| Point::new(x, y)).collect())];
+        writer.write_shape_and_record(&Polygon::with_rings(ring), &record).expect("writes");
+        drop(writer);
+        let e = read_path(&crossing, &ReadOptions::default()).expect_err("crosses itself");
+        assert_eq!(e.to_string(), format!("{}: record 0: {}", crossing.display(), geojson::not_simple(0)));
 
         let e = read_path(&dir.join("missing.shp"), &ReadOptions::default()).expect_err("no file");
         assert!(e.to_string().contains("missing.shp: cannot read shapefile"), "{e}");

@@ -61,7 +61,7 @@ use datalink::{Datalink, LinkConfig, LinkStats};
 use faults::{FaultStats, Faults, Injector};
 use metrics::{Contact, IncursionEvent, ReceivedCounts, Team, TeamMetrics, UavStats};
 use obstacles::{Geofence, TimedObstacle};
-use policy::{Computer, MAX_UAVS, Pilot, Policy};
+use policy::{Belief, Computer, MAX_UAVS, Pilot, Policy};
 use rng::{SplitMix64, Stream};
 use truth::{Frame, Source, Truth};
 
@@ -217,6 +217,48 @@ pub fn replay_start(k: usize, n: usize, first: Option<Extent>, area: (f32, f32),
         firetrack_core::math::wrap_pi(a + std::f32::consts::PI)
     };
     State { position, speed_m_s: 0.5 * (limits.speed_min_m_s + limits.speed_max_m_s), heading_rad }
+}
+
+/// Warnings for UAVs the fire known at the start is out of reach of: one that cannot fly to
+/// its nearest point within the run at `speed_max_m_s` (it contributes nothing), or only after
+/// more than half of it. `run_s` is the run's length, `rings` the front at its start (none:
+/// the fire ignites later, and nothing is said).
+pub fn reach_notes(starts: &[Vec2], rings: &[&[Vec2]], speed_max_m_s: f32, run_s: f64) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (k, &p) in starts.iter().enumerate() {
+        let distance_m = rings
+            .iter()
+            .flat_map(|ring| ring.iter().zip(ring.iter().cycle().skip(1)))
+            .map(|(&a, &b)| f64::from(segment_distance(p, a, b)))
+            .fold(f64::INFINITY, f64::min);
+        if !distance_m.is_finite() || speed_max_m_s <= 0.0 {
+            continue;
+        }
+        let arrive_s = distance_m / f64::from(speed_max_m_s);
+        let fix = "move its start ([[uav]] position) or lengthen the run";
+        if arrive_s > run_s {
+            notes.push(format!(
+                "uav{} starts {distance_m:.0} m from the fire: at its top speed of {speed_max_m_s} m/s it \
+                 cannot reach it in the run's {run_s:.0} s ({fix})",
+                k + 1
+            ));
+        } else if arrive_s > 0.5 * run_s {
+            notes.push(format!(
+                "uav{} starts {distance_m:.0} m from the fire: at its top speed of {speed_max_m_s} m/s it \
+                 reaches it only after {arrive_s:.0} s, more than half of the run's {run_s:.0} s ({fix})",
+                k + 1
+            ));
+        }
+    }
+    notes
+}
+
+/// Distance from `p` to the segment `a`–`b`, m.
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let len_sq = ab.norm_sq();
+    let t = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + ab * t)
 }
 
 /// One flying UAV in one tick, as the observer sees it.
@@ -480,11 +522,19 @@ pub fn run(
     let mut failures: Vec<(usize, f64)> = Vec::new();
     let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
     let mut team = Team::default();
-    let twin_seed = SplitMix64::stream(setup.seed, Stream::Tracker(0)).next_u64();
-    // UAV 1's flight computer: the one scored (by a twin) and recorded.
+    // Each flight computer's twin, as the flight computer itself: its configuration and seed.
+    let twins: Vec<(Config, u64)> = setup
+        .uavs
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            (u.policy.config(&setup.flight), SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64())
+        })
+        .collect();
+    let mut scorer = prediction::Scorer::new(&twins, &key)?;
+    // UAV 1's flight computer: the one recorded.
     let first = Member { id: 0, team_size: n as u8 };
-    let mut scorer =
-        prediction::Scorer::new(&setup.uavs[0].policy.config(&setup.flight), &key, first, twin_seed)?;
+    let twin_seed = twins[0].1;
     if setup.record_inputs && !setup.geofences.is_empty() {
         return Err(
             "--record-inputs: a recording does not carry geofences, and its replay would fly without them; \
@@ -543,6 +593,10 @@ pub fn run(
         }
         let active: Vec<usize> = (0..obstacles.len()).filter(|&i| obstacles[i].active(t_s)).collect();
         let initial: Vec<&[Vec2]> = if index == 0 { frame.rings().collect() } else { Vec::new() };
+        if index == 0 {
+            let starts: Vec<Vec2> = uavs.iter().map(|u| u.state.position).collect();
+            notes.extend(reach_notes(&starts, &initial, limits.speed_max_m_s, setup.end_s - setup.start_s));
+        }
 
         let mut outputs: Vec<Stepped> = Vec::with_capacity(n);
         let mut fire_in_view = false;
@@ -634,14 +688,14 @@ pub fn run(
             timings.step_max_s = timings.step_max_s.max(elapsed);
             step_n += 1;
             let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
-            if k == 0 {
-                if let Some(r) = recorder.as_mut() {
-                    r.push(&input, &out)?;
-                }
-                let t = Instant::now();
-                scorer.observe(&input)?;
-                timings.metrics_s += t.elapsed().as_secs_f64();
+            if k == 0
+                && let Some(r) = recorder.as_mut()
+            {
+                r.push(&input, &out)?;
             }
+            let t = Instant::now();
+            scorer.observe(k, &input)?;
+            timings.metrics_s += t.elapsed().as_secs_f64();
             let mut c = out.control;
             let finite = c.accel_m_s2.is_finite() && c.bank_rad.is_finite();
             let within = finite && limits.admits(c);
@@ -668,11 +722,11 @@ pub fn run(
             link.send(k, index, &out.message, &alive);
             u.state = next;
         }
-        if uavs[0].alive {
-            let t = Instant::now();
-            scorer.score(t_s, uavs[0].pilot.computer().map(), frame);
-            timings.metrics_s += t.elapsed().as_secs_f64();
-        }
+        let t = Instant::now();
+        let beliefs: Vec<Option<&Belief>> =
+            uavs.iter().map(|u| u.alive.then(|| u.pilot.computer().map())).collect();
+        scorer.score(t_s, &beliefs, frame);
+        timings.metrics_s += t.elapsed().as_secs_f64();
         let positions: Vec<Vec2> = outputs.iter().map(|o| o.state.position).collect();
         team.tick(t_s, fire_in_view, &positions);
         let freshness = frame_changed.then(|| team.sample_freshness(t_s));
@@ -751,6 +805,24 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fire_out_of_reach_is_named() {
+        let ring = [Vec2::new(1000.0, 1000.0), Vec2::new(2000.0, 1000.0), Vec2::new(2000.0, 2000.0)];
+        let rings: [&[Vec2]; 1] = [&ring];
+        // 1000 m from the ring's first edge (its nearest vertex is 1118 m away): 50 s at 20 m/s.
+        let starts = [Vec2::new(1500.0, 0.0), Vec2::new(1500.0, 990.0)];
+        assert!(reach_notes(&starts, &rings, 20.0, 101.0).is_empty());
+        let half = reach_notes(&starts, &rings, 20.0, 99.0);
+        assert_eq!(half.len(), 1, "{half:?}");
+        assert!(half[0].starts_with("uav1 starts 1000 m from the fire"), "{}", half[0]);
+        assert!(half[0].contains("only after 50 s, more than half of the run's 99 s"), "{}", half[0]);
+        let never = reach_notes(&starts, &rings, 20.0, 49.0);
+        assert_eq!(never.len(), 1, "{never:?}");
+        assert!(never[0].contains("cannot reach it in the run's 49 s"), "{}", never[0]);
+        // No fire at the start: nothing to say.
+        assert!(reach_notes(&starts, &[], 20.0, 1.0).is_empty());
+    }
 
     #[test]
     fn on_a_replayed_fire_the_team_starts_round_its_first_front_heading_in() {

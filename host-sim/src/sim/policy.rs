@@ -28,8 +28,14 @@ use serde::{Deserialize, Serialize};
 /// The team size every flight computer is built for: teams of 1 to this many UAVs fly.
 pub const MAX_UAVS: usize = 8;
 
-/// One UAV's flight computer: 1024 map points, a team of up to [`MAX_UAVS`].
-pub type Computer = Tracker<1024, MAX_UAVS>;
+/// The fire points every flight computer holds (map, predictor history, planning targets).
+pub const POINTS: usize = 1024;
+
+/// One UAV's flight computer: [`POINTS`] map points, a team of up to [`MAX_UAVS`].
+pub type Computer = Tracker<POINTS, MAX_UAVS>;
+
+/// A flight computer's belief map.
+pub type Belief = firetrack_core::map::Map<POINTS>;
 
 /// Greedy pursuit: a point not seen for this long is stale, s.
 pub const GREEDY_STALE_S: f32 = 60.0;

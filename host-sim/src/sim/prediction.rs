@@ -1,21 +1,22 @@
-//! How close the team's belief is to the fire (eq 15), with and without prediction:
+//! How close the team's beliefs are to the fire (eq 15), with and without prediction:
 //! `summary.json`'s `prediction`.
 //!
-//! Every [`EVERY_S`] from [`FROM_S`] on, UAV 1's belief map — it folds its teammates'
-//! observations as well as its own, so it is the team's belief — is compared with the true
-//! front at that time: accuracy = 1 − area(belief Δ truth) / area(truth). Next to it, the same
-//! belief *without* prediction: a twin flight computer that gets UAV 1's inputs tick by tick
+//! Every [`EVERY_S`] from [`FROM_S`] on, each flying UAV's own belief map is compared with the
+//! true front at that time: accuracy = 1 − area(belief Δ truth) / area(truth). Each UAV folds
+//! its teammates' broadcast observations as well as its own, but a dropped message or a
+//! failed teammate leaves the maps apart, so every member is scored and a score reports their
+//! mean and the worst. Next to each, the same belief *without* prediction: a twin flight
+//! computer that gets that UAV's inputs tick by tick
 //! ([`Tracker::step_unpredicted`](firetrack_core::tracker::Tracker::step_unpredicted)), so its
-//! unobserved points stay where they were last seen. The twin plans nothing and sends
-//! nothing; the run is the same with or without it. Scoring stops if UAV 1 fails.
+//! unobserved points stay where they were last seen. The twins plan nothing and send nothing;
+//! the run is the same with or without them. A UAV that fails is no longer scored.
 
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
-use firetrack_core::map::Map;
 use firetrack_core::tracker::{Member, TickInput};
 use serde::Serialize;
 
-use super::policy::Computer;
+use super::policy::{Belief, Computer};
 use super::truth::Frame;
 use crate::predict_eval::accuracy;
 use crate::predict_eval::{belief_rings, region};
@@ -25,51 +26,129 @@ pub const FROM_S: f64 = 600.0;
 /// Time between scores, s.
 pub const EVERY_S: f64 = 100.0;
 
-/// One score.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// One score of the team.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Sample {
     /// When, s.
     pub t_s: f64,
-    /// The belief's accuracy (eq 15).
+    /// The scored UAVs' mean belief accuracy (eq 15).
+    pub accuracy: f64,
+    /// The lowest of them.
+    pub worst_accuracy: f64,
+    /// The scored UAVs' mean accuracy of the same beliefs without prediction.
+    pub unpredicted_accuracy: f64,
+    /// The lowest of those.
+    pub unpredicted_worst_accuracy: f64,
+    /// Each scored UAV's.
+    pub uavs: Vec<UavSample>,
+}
+
+/// One UAV's score.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct UavSample {
+    /// Team id.
+    pub id: usize,
+    /// Its belief's accuracy (eq 15).
     pub accuracy: f64,
     /// The accuracy of the same belief without prediction.
     pub unpredicted_accuracy: f64,
-    /// Points in the belief.
+    /// Points in its belief.
     pub points: usize,
     /// Points in the belief without prediction.
     pub unpredicted_points: usize,
 }
 
-/// The twin and the scores so far.
+/// From when the belief scores are summed up, s: the first 2000 s are the fire's first
+/// sightings, whose score says little about the tracker.
+pub const FIGURES_FROM_S: f64 = 2000.0;
+
+/// The scores from [`FIGURES_FROM_S`] in a few figures, over every scored UAV.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeliefFigures {
+    /// Mean of the scores' team means.
+    pub mean: f64,
+    /// The lowest UAV's mean over its scores.
+    pub worst_uav_mean: f64,
+    /// The lowest single UAV score.
+    pub lowest: f64,
+    /// Mean of the scores' team means without prediction.
+    pub unpredicted_mean: f64,
+    /// UAV scores (one UAV at one time).
+    pub scores: usize,
+    /// UAV scores below the same UAV's belief without prediction.
+    pub below_unpredicted: usize,
+}
+
+impl BeliefFigures {
+    /// The figures of `samples` from [`FIGURES_FROM_S`]; `None` when none is that late.
+    pub fn from_2000_s(samples: &[Sample]) -> Option<Self> {
+        let later: Vec<&Sample> = samples.iter().filter(|p| p.t_s >= FIGURES_FROM_S).collect();
+        if later.is_empty() {
+            return None;
+        }
+        let n = later.len() as f64;
+        let mut per_uav: std::collections::BTreeMap<usize, (f64, usize)> = std::collections::BTreeMap::new();
+        for u in later.iter().flat_map(|p| &p.uavs) {
+            let e = per_uav.entry(u.id).or_default();
+            e.0 += u.accuracy;
+            e.1 += 1;
+        }
+        let uav_scores = || later.iter().flat_map(|p| &p.uavs);
+        Some(Self {
+            mean: later.iter().map(|p| p.accuracy).sum::<f64>() / n,
+            worst_uav_mean: per_uav
+                .values()
+                .map(|(sum, k)| sum / *k as f64)
+                .reduce(f64::min)
+                .unwrap_or(f64::NAN),
+            lowest: uav_scores().map(|u| u.accuracy).reduce(f64::min).unwrap_or(f64::NAN),
+            unpredicted_mean: later.iter().map(|p| p.unpredicted_accuracy).sum::<f64>() / n,
+            scores: uav_scores().count(),
+            below_unpredicted: uav_scores().filter(|u| u.accuracy < u.unpredicted_accuracy).count(),
+        })
+    }
+}
+
+/// The twins and the scores so far.
 pub struct Scorer {
-    twin: Box<Computer>,
+    twins: Vec<Box<Computer>>,
     next_s: f64,
     samples: Vec<Sample>,
 }
 
 impl Scorer {
-    /// A twin of the flight computer `member` of `flight` in the mission sealed under `key`,
-    /// scoring from [`FROM_S`].
+    /// Twins of the team's flight computers: `members[k]` is UAV `k`'s configuration and
+    /// seed, in the mission sealed under `key`; scoring from [`FROM_S`].
     ///
     /// # Errors
-    /// The flight computer's refusal of the configuration.
-    pub fn new(flight: &Config, key: &Key, member: Member, seed: u64) -> Result<Self, String> {
-        let twin = Box::new(Computer::new(flight, key, member, seed).map_err(|e| e.to_string())?);
-        Ok(Self { twin, next_s: FROM_S, samples: Vec::new() })
+    /// A flight computer's refusal of its configuration, naming the UAV.
+    pub fn new(members: &[(Config, u64)], key: &Key) -> Result<Self, String> {
+        let team_size = u8::try_from(members.len()).map_err(|_| "a team of more than 255 UAVs".to_owned())?;
+        let twins = members
+            .iter()
+            .zip(0u8..)
+            .map(|((flight, seed), id)| {
+                Computer::new(flight, key, Member { id, team_size }, *seed)
+                    .map(Box::new)
+                    .map_err(|e| format!("the unpredicted twin of uav{}: {e}", id + 1))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { twins, next_s: FROM_S, samples: Vec::new() })
     }
 
-    /// Gives the twin the input its original was given (after the original accepted it).
+    /// Gives UAV `k`'s twin the input its original was given (after the original accepted it).
     ///
     /// # Errors
-    /// The twin's refusal, which its original accepted: a message naming the time.
-    pub fn observe(&mut self, input: &TickInput<'_>) -> Result<(), String> {
-        self.twin
-            .step_unpredicted(input)
-            .map_err(|e| format!("the unpredicted twin of uav1 at {} s: {e}", input.now_s))
+    /// The twin's refusal, which its original accepted: a message naming the UAV and time.
+    pub fn observe(&mut self, k: usize, input: &TickInput<'_>) -> Result<(), String> {
+        let Some(twin) = self.twins.get_mut(k) else { return Ok(()) };
+        twin.step_unpredicted(input)
+            .map_err(|e| format!("the unpredicted twin of uav{} at {} s: {e}", k + 1, input.now_s))
     }
 
-    /// Scores `belief` and the twin's against `truth` when a score is due at `t_s`.
-    pub fn score(&mut self, t_s: f64, belief: &Map<1024>, truth: &Frame) {
+    /// Scores each flying UAV's belief (`beliefs[k]`, `None` for one that failed) and its
+    /// twin's against `truth` when a score is due at `t_s`.
+    pub fn score(&mut self, t_s: f64, beliefs: &[Option<&Belief>], truth: &Frame) {
         if t_s + 1e-9 < self.next_s {
             return;
         }
@@ -79,16 +158,38 @@ impl Scorer {
         let true_region = region(&true_rings);
         // Only eq 15's area score is reported: the overlay for the symmetric difference alone,
         // not the zones, intersection and cell scores of a full `accuracy::compare`.
-        let score = |map: &Map<1024>| {
+        let score = |map: &Belief| {
             let r = region(&belief_rings(map));
             accuracy::accuracy(accuracy::symmetric_difference_m2(&r, &true_region), &true_region)
         };
+        let uavs: Vec<UavSample> = beliefs
+            .iter()
+            .zip(&self.twins)
+            .enumerate()
+            .filter_map(|(id, (belief, twin))| {
+                let belief = (*belief)?;
+                Some(UavSample {
+                    id,
+                    accuracy: score(belief),
+                    unpredicted_accuracy: score(twin.map()),
+                    points: belief.len(),
+                    unpredicted_points: twin.map().len(),
+                })
+            })
+            .collect();
+        if uavs.is_empty() {
+            return;
+        }
+        let n = uavs.len() as f64;
+        let mean = |f: fn(&UavSample) -> f64| uavs.iter().map(f).sum::<f64>() / n;
+        let worst = |f: fn(&UavSample) -> f64| uavs.iter().map(f).reduce(f64::min).unwrap_or(f64::NAN);
         self.samples.push(Sample {
             t_s,
-            accuracy: score(belief),
-            unpredicted_accuracy: score(self.twin.map()),
-            points: belief.len(),
-            unpredicted_points: self.twin.map().len(),
+            accuracy: mean(|u| u.accuracy),
+            worst_accuracy: worst(|u| u.accuracy),
+            unpredicted_accuracy: mean(|u| u.unpredicted_accuracy),
+            unpredicted_worst_accuracy: worst(|u| u.unpredicted_accuracy),
+            uavs,
         });
     }
 

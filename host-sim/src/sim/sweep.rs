@@ -26,6 +26,7 @@ use serde_json::Value;
 
 use super::faults::Faults;
 use super::policy::{MAX_UAVS, Policy};
+use super::prediction::{BeliefFigures, Sample, UavSample};
 use super::scenario_toml::{self, Overrides, ScenarioFile};
 use super::summary::{Summary, Timings};
 use super::truth::Source;
@@ -291,25 +292,37 @@ fn number(v: f64) -> String {
     if v.is_finite() { v.to_string() } else { String::new() }
 }
 
+/// A belief score from `summary.json`'s `prediction`, as the run wrote it.
+fn sample(p: &Value) -> Option<Sample> {
+    let uavs = p["uavs"]
+        .as_array()?
+        .iter()
+        .map(|u| {
+            Some(UavSample {
+                id: usize::try_from(u["id"].as_u64()?).ok()?,
+                accuracy: u["accuracy"].as_f64()?,
+                unpredicted_accuracy: u["unpredicted_accuracy"].as_f64()?,
+                points: usize::try_from(u["points"].as_u64()?).ok()?,
+                unpredicted_points: usize::try_from(u["unpredicted_points"].as_u64()?).ok()?,
+            })
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some(Sample {
+        t_s: p["t_s"].as_f64()?,
+        accuracy: p["accuracy"].as_f64()?,
+        worst_accuracy: p["worst_accuracy"].as_f64()?,
+        unpredicted_accuracy: p["unpredicted_accuracy"].as_f64()?,
+        unpredicted_worst_accuracy: p["unpredicted_worst_accuracy"].as_f64()?,
+        uavs,
+    })
+}
+
 /// Figures of the lists: belief accuracy from 2000 s, the faults' totals.
 fn derived(s: &Value) -> Vec<(String, String)> {
-    let later: Vec<(f64, f64)> = s["prediction"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter(|p| p["t_s"].as_f64().is_some_and(|t| t >= 2000.0))
-                .filter_map(|p| Some((p["accuracy"].as_f64()?, p["unpredicted_accuracy"].as_f64()?)))
-                .collect()
-        })
-        .unwrap_or_default();
-    let mean = |f: fn(&(f64, f64)) -> f64| {
-        if later.is_empty() {
-            String::new()
-        } else {
-            number(later.iter().map(f).sum::<f64>() / later.len() as f64)
-        }
-    };
-    let lowest = later.iter().map(|p| p.0).reduce(f64::min).map_or_else(String::new, number);
+    let samples: Vec<Sample> =
+        s["prediction"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(sample).collect());
+    let figures = BeliefFigures::from_2000_s(&samples);
+    let figure = |f: fn(&BeliefFigures) -> f64| figures.as_ref().map_or_else(String::new, |b| number(f(b)));
     let f = &s["faults"];
     let sum = |key: &str| f[key].as_array().map_or(0, |a| a.iter().filter_map(Value::as_u64).sum::<u64>());
     let spawned = f["obstacles_ahead"].as_array().cloned().unwrap_or_default();
@@ -317,12 +330,13 @@ fn derived(s: &Value) -> Vec<(String, String)> {
     let after =
         failures.first().and_then(|x| x["freshness_after_mean"].as_f64()).map_or_else(String::new, number);
     vec![
-        ("belief_accuracy_from_2000s_mean".into(), mean(|p| p.0)),
-        ("belief_accuracy_from_2000s_lowest".into(), lowest),
-        ("belief_accuracy_from_2000s_unpredicted_mean".into(), mean(|p| p.1)),
+        ("belief_accuracy_from_2000s_mean".into(), figure(|b| b.mean)),
+        ("belief_accuracy_from_2000s_worst_uav_mean".into(), figure(|b| b.worst_uav_mean)),
+        ("belief_accuracy_from_2000s_lowest".into(), figure(|b| b.lowest)),
+        ("belief_accuracy_from_2000s_unpredicted_mean".into(), figure(|b| b.unpredicted_mean)),
         (
             "belief_accuracy_from_2000s_scores_below_unpredicted".into(),
-            later.iter().filter(|p| p.0 < p.1).count().to_string(),
+            figures.map_or_else(String::new, |b| b.below_unpredicted.to_string()),
         ),
         ("faults.camera_dropout_ticks_total".into(), sum("camera_dropout_ticks").to_string()),
         ("faults.gnss_noised_ticks_total".into(), sum("gnss_noised_ticks").to_string()),
@@ -549,9 +563,10 @@ pub fn merge(dir: &Path) -> Result<Merged, String> {
 }
 
 /// The table's metrics: column, heading, scale (100 for shares shown as %), digits.
-const TABLE: [(&str, &str, f64, usize); 9] = [
+const TABLE: [(&str, &str, f64, usize); 10] = [
     ("front_freshness.mean", "front freshness, %", 100.0, 1),
     ("belief_accuracy_from_2000s_mean", "belief accuracy from 2000 s, %", 100.0, 1),
+    ("belief_accuracy_from_2000s_worst_uav_mean", "worst UAV's belief accuracy from 2000 s, %", 100.0, 1),
     ("min_separation_m", "min separation, m", 1.0, 0),
     ("obstacle_incursions", "avoidable obstacle incursions", 1.0, 0),
     ("obstacle_incursions_unavoidable", "unavoidable obstacle incursions", 1.0, 0),
