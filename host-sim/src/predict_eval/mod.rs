@@ -457,7 +457,7 @@ fn load(map: &mut Map, t_s: f64, front: &Front) -> bool {
 }
 
 /// A map's rings as point lists, m.
-pub(crate) fn belief_rings(map: &Map) -> Rings {
+pub(crate) fn belief_rings<const N: usize>(map: &Map<N>) -> Rings {
     map.rings()
         .map(|r| r.iter().map(|p| (f64::from(p.position.x), f64::from(p.position.y))).collect())
         .collect()
