@@ -110,6 +110,20 @@ fn flight_datalink_and_sensor_values() {
     f.refused("[datalink]\njitter_ticks = 601\n", false, None, "field `datalink.jitter_ticks`");
     f.refused("[sensor]\ndisturbance_m = -1.0\n", false, None, "field `sensor.disturbance_m`");
     f.refused("[sensor]\ndisturbance_m = inf\n", false, None, "field `sensor.disturbance_m`");
+    f.refused(
+        "[sensor]\nmissed_share = 1.0\n",
+        false,
+        None,
+        "field `sensor.missed_share` must lie in [0, 1)",
+    );
+    f.refused(
+        "[sensor]\nfalse_alarm_every_frames = 0.5\n",
+        false,
+        None,
+        "field `sensor.false_alarm_every_frames`",
+    );
+    f.refused("[sensor]\nsmoke_share = 2\n", false, None, "field `sensor.smoke_share` must lie in [0, 1]");
+    f.refused("[sensor]\nsmoke = 0.1\n", false, None, "smoke");
 }
 
 #[test]

@@ -454,6 +454,19 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         r.stale,
         r.replayed
     );
+    if !setup.sensor.is_exact() {
+        let each = |f: fn(&firetrack_sim::sim::camera::DetectorCounts) -> u64| -> Vec<u64> {
+            s.uavs.iter().map(|u| f(&u.sensor)).collect()
+        };
+        let _ = writeln!(
+            o,
+            "  sensor (per UAV): points missed {:?}, frames smoked {:?} ({:?} points hidden), false alarms {:?}",
+            each(|c| c.points_missed),
+            each(|c| c.frames_smoked),
+            each(|c| c.points_smoked),
+            each(|c| c.false_alarms)
+        );
+    }
     let f = &s.faults.counts;
     if !setup.faults.is_quiet() || !f.uav_failures.is_empty() {
         let failed: Vec<String> =

@@ -3,16 +3,144 @@
 //! The lines are the contiguous runs, in ring order, of each true ring's points inside the
 //! footprint (a run may wrap past the ring's first point); a ring wholly inside is one closed
 //! line. Runs of a single point are not a line and are left out, as are lines beyond the
-//! tracker's [`MAX_LINES`] (the shortest go first). An optional disturbance moves each seen
-//! point uniformly within a disc, drawn from the UAV's own seeded stream. A footprint that
-//! holds no front point sees the ground at its centre: burned or not.
+//! tracker's [`MAX_LINES`] (the shortest go first). A footprint that holds no front point sees
+//! the ground at its centre: burned or not.
+//!
+//! What a real detector gets wrong is the [`Detector`] (`[sensor]`, every fault off by
+//! default), applied in this order: points missed one by one, a stretch of each line hidden
+//! by smoke, a false alarm added, then every point displaced — a frame's common offset (an
+//! attitude or timing error) and each point's own disturbance. Each fault draws from its own
+//! seeded stream per UAV ([`DetectorRng`]), so turning one on moves no other draw. The
+//! metrics (freshness, fire in view) count what the footprint covered, not what was reported.
 
 use firetrack_core::Vec2;
 use firetrack_core::camera::View;
 use firetrack_core::map::{Ground, Line, MAX_LINES};
+use serde::{Deserialize, Serialize};
 
-use super::rng::SplitMix64;
+use super::rng::{SplitMix64, Stream};
 use super::truth::Frame;
+
+/// A fire detector's errors: the `[sensor]` table of a scenario file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Detector {
+    /// Every reported point moves uniformly within a disc of this radius, m (0: exact).
+    pub disturbance_m: f64,
+    /// Every frame's points move together by one offset drawn uniformly within a disc of this
+    /// radius, m: the georeferencing error of the aircraft's attitude, position and timing.
+    pub frame_bias_m: f64,
+    /// Share of the seen front points not reported, each on its own, in [0, 1).
+    pub missed_share: f64,
+    /// Share of frames in which smoke hides a stretch of every seen line, in [0, 1].
+    pub smoke_share: f64,
+    /// Length of the stretch smoke hides, m (along the line).
+    pub smoke_stretch_m: f64,
+    /// Mean frames between false alarms (0: none): a false alarm is a straight line of
+    /// `false_alarm_length_m` at a uniformly random place and heading in the footprint, on the
+    /// front or away from it.
+    pub false_alarm_every_frames: f64,
+    /// Length of a false alarm's line, m.
+    pub false_alarm_length_m: f64,
+}
+
+impl Default for Detector {
+    fn default() -> Self {
+        Self {
+            disturbance_m: 0.0,
+            frame_bias_m: 0.0,
+            missed_share: 0.0,
+            smoke_share: 0.0,
+            smoke_stretch_m: 300.0,
+            false_alarm_every_frames: 0.0,
+            false_alarm_length_m: 100.0,
+        }
+    }
+}
+
+/// Spacing of a false alarm's points, m: about a true front's as the camera reports it.
+const FALSE_ALARM_SPACING_M: f64 = 20.0;
+
+impl Detector {
+    /// The first field out of range and why.
+    ///
+    /// # Errors
+    /// `(field, reason)` for a value that is not finite or outside its range.
+    pub fn validate(&self) -> Result<(), (&'static str, &'static str)> {
+        let metres = "must be a finite number of metres, at least 0";
+        let checks: [(&'static str, bool, &'static str); 7] = [
+            ("sensor.disturbance_m", self.disturbance_m.is_finite() && self.disturbance_m >= 0.0, metres),
+            ("sensor.frame_bias_m", self.frame_bias_m.is_finite() && self.frame_bias_m >= 0.0, metres),
+            ("sensor.missed_share", (0.0..1.0).contains(&self.missed_share), "must lie in [0, 1)"),
+            ("sensor.smoke_share", (0.0..=1.0).contains(&self.smoke_share), "must lie in [0, 1]"),
+            (
+                "sensor.smoke_stretch_m",
+                self.smoke_stretch_m.is_finite() && self.smoke_stretch_m >= 0.0,
+                metres,
+            ),
+            (
+                "sensor.false_alarm_every_frames",
+                self.false_alarm_every_frames == 0.0
+                    || (self.false_alarm_every_frames.is_finite() && self.false_alarm_every_frames >= 1.0),
+                "must be 0 (none) or a finite number of frames, at least 1",
+            ),
+            (
+                "sensor.false_alarm_length_m",
+                self.false_alarm_length_m.is_finite() && self.false_alarm_length_m >= FALSE_ALARM_SPACING_M,
+                "must be a finite number of metres, at least 20 (two points)",
+            ),
+        ];
+        match checks.into_iter().find(|(_, ok, _)| !ok) {
+            Some((name, _, why)) => Err((name, why)),
+            None => Ok(()),
+        }
+    }
+
+    /// True when no fault is on: the detector reports the true lines.
+    pub fn is_exact(&self) -> bool {
+        self.disturbance_m == 0.0
+            && self.frame_bias_m == 0.0
+            && self.missed_share == 0.0
+            && self.smoke_share == 0.0
+            && self.false_alarm_every_frames == 0.0
+    }
+}
+
+/// One UAV's detector streams: one per fault.
+#[derive(Clone, Debug)]
+pub struct DetectorRng {
+    disturbance: SplitMix64,
+    bias: SplitMix64,
+    missed: SplitMix64,
+    smoke: SplitMix64,
+    false_alarm: SplitMix64,
+}
+
+impl DetectorRng {
+    /// UAV `k`'s streams in the run seeded with `seed`.
+    pub fn new(seed: u64, k: usize) -> Self {
+        Self {
+            disturbance: SplitMix64::stream(seed, Stream::Camera(k)),
+            bias: SplitMix64::stream(seed, Stream::FrameBias(k)),
+            missed: SplitMix64::stream(seed, Stream::Missed(k)),
+            smoke: SplitMix64::stream(seed, Stream::Smoke(k)),
+            false_alarm: SplitMix64::stream(seed, Stream::FalseAlarm(k)),
+        }
+    }
+}
+
+/// What one UAV's detector got wrong over a run: `summary.json`'s `sensor` per UAV.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct DetectorCounts {
+    /// Front points seen but not reported (missed one by one).
+    pub points_missed: u64,
+    /// Frames in which smoke hid a stretch.
+    pub frames_smoked: u64,
+    /// Front points smoke hid.
+    pub points_smoked: u64,
+    /// False alarms reported.
+    pub false_alarms: u64,
+}
 
 /// The lines one footprint saw, with their buffers kept from tick to tick.
 #[derive(Clone, Debug, Default)]
@@ -27,11 +155,28 @@ pub struct Sighting {
     pub seen_points: usize,
     /// With no front point inside: the ground at the footprint's centre.
     pub ground: Ground,
+    /// Per reported point: kept by the detector (scratch).
+    keep: Vec<bool>,
 }
 
 impl Sighting {
-    /// Looks at `frame` from `view`; `disturbance_m > 0` displaces each seen point.
-    pub fn look(&mut self, frame: &Frame, view: &View, disturbance_m: f64, rng: &mut SplitMix64) {
+    /// Looks at `frame` from `view` through `detector`, counting its faults into `counts`.
+    pub fn look(
+        &mut self,
+        frame: &Frame,
+        view: &View,
+        detector: &Detector,
+        rng: &mut DetectorRng,
+        counts: &mut DetectorCounts,
+    ) {
+        self.see(frame, view);
+        if !detector.is_exact() {
+            self.degrade(view, detector, rng, counts);
+        }
+    }
+
+    /// The true lines in `view`.
+    fn see(&mut self, frame: &Frame, view: &View) {
         self.points.clear();
         self.lines.clear();
         self.inside.clear();
@@ -86,12 +231,101 @@ impl Sighting {
                 keep[k - 1]
             });
         }
-        if disturbance_m > 0.0 {
-            for p in &mut self.points {
-                let (dx, dy) = rng.in_disc(disturbance_m);
-                *p = Vec2::new(p.x + dx as f32, p.y + dy as f32);
+    }
+
+    /// Applies the detector's faults to the true lines, in the module's order.
+    fn degrade(&mut self, view: &View, d: &Detector, rng: &mut DetectorRng, counts: &mut DetectorCounts) {
+        if d.missed_share > 0.0 && !self.points.is_empty() {
+            let before = self.points.len();
+            self.keep.clear();
+            for _ in 0..before {
+                self.keep.push(!rng.missed.chance(d.missed_share));
             }
+            counts.points_missed += self.keep.iter().filter(|k| !**k).count() as u64;
+            self.retain_kept();
         }
+        if d.smoke_share > 0.0 && !self.lines.is_empty() && rng.smoke.chance(d.smoke_share) {
+            counts.frames_smoked += 1;
+            self.keep.clear();
+            self.keep.resize(self.points.len(), true);
+            for &(a, b, _) in &self.lines {
+                let Some(line) = self.points.get(a..b) else { continue };
+                // From a uniformly drawn point, the stretch along the line.
+                let first = rng.smoke.below(line.len() as u64) as usize;
+                let mut along = 0.0;
+                let mut i = first;
+                while i < line.len() && along <= d.smoke_stretch_m {
+                    if let Some(k) = self.keep.get_mut(a + i) {
+                        *k = false;
+                    }
+                    if let (Some(p), Some(q)) = (line.get(i), line.get(i + 1)) {
+                        along += f64::from(p.distance(*q));
+                    }
+                    i += 1;
+                }
+            }
+            counts.points_smoked += self.keep.iter().filter(|k| !**k).count() as u64;
+            self.retain_kept();
+        }
+        if d.false_alarm_every_frames > 0.0
+            && rng.false_alarm.chance(1.0 / d.false_alarm_every_frames)
+            && self.lines.len() < MAX_LINES
+        {
+            let corners = view.corners();
+            let (u, v) = (rng.false_alarm.next_f64() as f32, rng.false_alarm.next_f64() as f32);
+            // A uniform point of the footprint's parallelogram (corners in order).
+            let [c0, c1, _, c3] = corners;
+            let centre = c0 + (c1 - c0) * u + (c3 - c0) * v;
+            let heading = std::f64::consts::TAU * rng.false_alarm.next_f64();
+            let (dx, dy) = (heading.cos(), heading.sin());
+            let points = (d.false_alarm_length_m / FALSE_ALARM_SPACING_M).round() as usize + 1;
+            let start = self.points.len();
+            for k in 0..points {
+                let s = (k as f64 / (points - 1) as f64 - 0.5) * d.false_alarm_length_m;
+                self.points.push(centre + Vec2::new((s * dx) as f32, (s * dy) as f32));
+            }
+            self.lines.push((start, self.points.len(), false));
+            counts.false_alarms += 1;
+        }
+        let (bx, by) = if d.frame_bias_m > 0.0 { rng.bias.in_disc(d.frame_bias_m) } else { (0.0, 0.0) };
+        for p in &mut self.points {
+            let (dx, dy) =
+                if d.disturbance_m > 0.0 { rng.disturbance.in_disc(d.disturbance_m) } else { (0.0, 0.0) };
+            *p = Vec2::new(p.x + (bx + dx) as f32, p.y + (by + dy) as f32);
+        }
+    }
+
+    /// Keeps the points `self.keep` marks: each line's runs of kept points are lines of their
+    /// own (open: a closed line with a point missing is no longer a ring); runs of one point
+    /// are dropped, as [`Sighting::look`] drops them.
+    fn retain_kept(&mut self) {
+        let points = std::mem::take(&mut self.points);
+        let lines = std::mem::take(&mut self.lines);
+        let keep = std::mem::take(&mut self.keep);
+        for &(a, b, closed) in &lines {
+            let (Some(line), Some(kept)) = (points.get(a..b), keep.get(a..b)) else { continue };
+            if kept.iter().all(|k| *k) {
+                let start = self.points.len();
+                self.points.extend_from_slice(line);
+                self.lines.push((start, self.points.len(), closed));
+                continue;
+            }
+            // A closed line's run may wrap past its first point: start after a dropped one.
+            let n = line.len();
+            let first = if closed { kept.iter().position(|k| !*k).map_or(0, |i| i + 1) } else { 0 };
+            let mut start = self.points.len();
+            for k in 0..n {
+                let i = (first + k) % n;
+                if kept[i] {
+                    self.points.push(line[i]);
+                } else {
+                    self.close_run(start);
+                    start = self.points.len();
+                }
+            }
+            self.close_run(start);
+        }
+        self.keep = keep;
     }
 
     /// Delivers nothing this tick (a camera dropout): no lines, no point inside, no fire seen.
@@ -160,7 +394,7 @@ mod tests {
         // that wraps past index 0, which must come out as one line in ring order.
         let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 1000.0, 360)] });
         let mut s = Sighting::default();
-        s.look(&frame, &view_at(1000.0, 0.0), 0.0, &mut SplitMix64::new(1));
+        exact(&mut s, &frame, &view_at(1000.0, 0.0));
         let lines = s.lines();
         assert_eq!(lines.len(), 1);
         let l = &lines[0];
@@ -176,11 +410,11 @@ mod tests {
         let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 1000.0, 360)] });
         let mut s = Sighting::default();
         for (x, ground) in [(0.0, Ground::Burned), (600.0, Ground::Burned), (1400.0, Ground::Unburned)] {
-            s.look(&frame, &view_at(x, 0.0), 0.0, &mut SplitMix64::new(1));
+            exact(&mut s, &frame, &view_at(x, 0.0));
             assert_eq!((s.seen_points, s.ground), (0, ground), "at x = {x}");
         }
         // Over the line the frame has lines, and the ground is not told.
-        s.look(&frame, &view_at(1000.0, 0.0), 0.0, &mut SplitMix64::new(1));
+        exact(&mut s, &frame, &view_at(1000.0, 0.0));
         assert!(s.saw_fire() && s.ground == Ground::Unburned);
         s.blind();
         assert_eq!(s.ground, Ground::Unburned);
@@ -193,29 +427,146 @@ mod tests {
             rings: vec![circle(0.0, 0.0, 50.0, 12), circle(5000.0, 0.0, 50.0, 12)],
         });
         let mut s = Sighting::default();
-        s.look(&frame, &view_at(0.0, 0.0), 0.0, &mut SplitMix64::new(1));
+        exact(&mut s, &frame, &view_at(0.0, 0.0));
         let lines = s.lines();
         assert_eq!(lines.len(), 1);
         assert!(lines[0].closed);
         assert_eq!(lines[0].points.len(), 12);
         assert_eq!(s.inside().iter().filter(|b| **b).count(), 12);
-        s.look(&frame, &view_at(2500.0, 0.0), 0.0, &mut SplitMix64::new(1));
+        exact(&mut s, &frame, &view_at(2500.0, 0.0));
         assert!(s.lines().is_empty() && !s.saw_fire());
+    }
+
+    fn exact(s: &mut Sighting, frame: &Frame, view: &View) {
+        s.look(
+            frame,
+            view,
+            &Detector::default(),
+            &mut DetectorRng::new(1, 0),
+            &mut DetectorCounts::default(),
+        );
+    }
+
+    fn through(
+        detector: &Detector,
+        seed: u64,
+        frame: &Frame,
+        view: &View,
+    ) -> (Vec<Vec<Vec2>>, DetectorCounts) {
+        let mut s = Sighting::default();
+        let mut counts = DetectorCounts::default();
+        s.look(frame, view, detector, &mut DetectorRng::new(seed, 0), &mut counts);
+        (s.lines().iter().map(|l| l.points.to_vec()).collect(), counts)
     }
 
     #[test]
     fn disturbance_is_bounded_and_seeded() {
         let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 50.0, 12)] });
-        let look = |seed| {
-            let mut s = Sighting::default();
-            s.look(&frame, &view_at(0.0, 0.0), 20.0, &mut SplitMix64::new(seed));
-            s.lines()[0].points.to_vec()
-        };
-        let (a, b, c) = (look(1), look(1), look(2));
+        let view = view_at(0.0, 0.0);
+        let d = Detector { disturbance_m: 20.0, ..Detector::default() };
+        let (a, b, c) = (
+            through(&d, 1, &frame, &view).0,
+            through(&d, 1, &frame, &view).0,
+            through(&d, 2, &frame, &view).0,
+        );
         assert_eq!(a, b);
         assert_ne!(a, c);
-        for (p, q) in a.iter().zip(&frame.points) {
+        for (p, q) in a[0].iter().zip(&frame.points) {
             assert!(p.distance(*q) <= 20.0 + 1e-3);
         }
+    }
+
+    #[test]
+    fn a_frame_bias_moves_every_point_of_a_frame_alike() {
+        let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 50.0, 12)] });
+        let d = Detector { frame_bias_m: 40.0, ..Detector::default() };
+        let (lines, _) = through(&d, 3, &frame, &view_at(0.0, 0.0));
+        let offsets: Vec<Vec2> = lines[0].iter().zip(&frame.points).map(|(p, q)| *p - *q).collect();
+        assert!(offsets[0].norm() > 0.0 && offsets[0].norm() <= 40.0 + 1e-3, "{:?}", offsets[0]);
+        assert!(offsets.iter().all(|o| o.distance(offsets[0]) < 1e-3), "{offsets:?}");
+    }
+
+    #[test]
+    fn missed_points_split_lines_and_are_counted() {
+        let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 1000.0, 360)] });
+        let view = view_at(1000.0, 0.0);
+        let (all, _) = through(&Detector::default(), 1, &frame, &view);
+        let d = Detector { missed_share: 0.3, ..Detector::default() };
+        let (lines, counts) = through(&d, 5, &frame, &view);
+        let reported: usize = lines.iter().map(Vec::len).sum();
+        let seen = all[0].len();
+        assert!(counts.points_missed > 0 && lines.len() > 1, "{counts:?}, {} lines", lines.len());
+        // Missed points and the single points left between two misses are not reported.
+        assert!(reported as u64 <= seen as u64 - counts.points_missed, "{reported} of {seen}, {counts:?}");
+        assert!(lines.iter().all(|l| l.len() >= 2));
+        // Every reported point is a true one, in ring order.
+        for l in &lines {
+            assert!(l.iter().all(|p| all[0].contains(p)));
+            assert!(l.windows(2).all(|w| w[1].y > w[0].y));
+        }
+        // Another fault's stream does not move the misses.
+        let both = Detector { false_alarm_every_frames: 1.0, ..d };
+        let (with_alarm, c2) = through(&both, 5, &frame, &view);
+        assert_eq!(c2.points_missed, counts.points_missed);
+        assert_eq!(with_alarm.get(..lines.len()), Some(&lines[..]));
+    }
+
+    #[test]
+    fn smoke_hides_one_stretch_of_each_line() {
+        // A closed ring inside the footprint: smoke opens it, hiding at most the stretch.
+        let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 60.0, 36)] });
+        let d = Detector { smoke_share: 1.0, smoke_stretch_m: 50.0, ..Detector::default() };
+        let (lines, counts) = through(&d, 2, &frame, &view_at(0.0, 0.0));
+        assert_eq!(counts.frames_smoked, 1);
+        // 36 points 10.5 m apart: a 50 m stretch hides 5 or 6 of them (fewer at the line's end).
+        assert!((1..=6).contains(&counts.points_smoked), "{counts:?}");
+        let reported: usize = lines.iter().map(Vec::len).sum();
+        assert!(reported <= 36 - counts.points_smoked as usize);
+        let mut s = Sighting::default();
+        s.look(&frame, &view_at(0.0, 0.0), &d, &mut DetectorRng::new(2, 0), &mut DetectorCounts::default());
+        assert!(s.lines().iter().all(|l| !l.closed));
+    }
+
+    #[test]
+    fn a_false_alarm_is_a_line_in_the_footprint_even_away_from_fire() {
+        let frame = Frame::from_front(&Front { t_s: 0.0, rings: vec![circle(0.0, 0.0, 50.0, 12)] });
+        let view = view_at(3000.0, 0.0);
+        let d =
+            Detector { false_alarm_every_frames: 1.0, false_alarm_length_m: 100.0, ..Detector::default() };
+        let (lines, counts) = through(&d, 4, &frame, &view);
+        assert_eq!(counts.false_alarms, 1);
+        assert_eq!(lines.len(), 1);
+        let l = &lines[0];
+        assert_eq!(l.len(), 6);
+        let length = l.first().unwrap().distance(*l.last().unwrap());
+        assert!((length - 100.0).abs() < 1e-2, "{length}");
+        assert!(view.contains(l[l.len() / 2]) || view.contains(l[l.len() / 2 - 1]));
+        // Every 10 frames on average: about 100 in 1000 frames.
+        let d = Detector { false_alarm_every_frames: 10.0, ..d };
+        let mut s = Sighting::default();
+        let (mut rng, mut counts) = (DetectorRng::new(9, 0), DetectorCounts::default());
+        for _ in 0..1000 {
+            s.look(&frame, &view, &d, &mut rng, &mut counts);
+        }
+        assert!((70..=130).contains(&counts.false_alarms), "{counts:?}");
+    }
+
+    #[test]
+    fn out_of_range_settings_are_named() {
+        let bad = [
+            (Detector { missed_share: 1.0, ..Detector::default() }, "sensor.missed_share"),
+            (Detector { smoke_share: -0.1, ..Detector::default() }, "sensor.smoke_share"),
+            (Detector { frame_bias_m: f64::NAN, ..Detector::default() }, "sensor.frame_bias_m"),
+            (
+                Detector { false_alarm_every_frames: 0.5, ..Detector::default() },
+                "sensor.false_alarm_every_frames",
+            ),
+            (Detector { false_alarm_length_m: 5.0, ..Detector::default() }, "sensor.false_alarm_length_m"),
+        ];
+        for (d, name) in bad {
+            assert_eq!(d.validate().map_err(|e| e.0), Err(name));
+        }
+        assert_eq!(Detector::default().validate(), Ok(()));
+        assert!(Detector::default().is_exact());
     }
 }

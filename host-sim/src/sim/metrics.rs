@@ -387,6 +387,8 @@ pub struct UavStats {
     pub retraining: RetrainStats,
     /// What its receiver accepted and dropped.
     pub received: ReceivedCounts,
+    /// What its detector got wrong ([`super::camera::Detector`]).
+    pub sensor: super::camera::DetectorCounts,
     /// When it failed, s (it flies no more and sends nothing), if it did.
     pub failed_at_s: Option<f64>,
     /// Its state at the end (or at its failure): x, y m, speed m/s, heading rad.

@@ -108,8 +108,8 @@ pub struct Setup {
     pub datalink: LinkConfig,
     /// The mission key the scenario gives (else the seed's, [`datalink::mission_key`]).
     pub mission_key_hex: Option<datalink::KeyHex>,
-    /// Radius of the uniform disturbance of every seen point, m (0: none).
-    pub disturbance_m: f64,
+    /// The fire detector's errors (all off: it reports the true lines).
+    pub sensor: camera::Detector,
     /// Obstacles and when they exist.
     pub obstacles: Vec<TimedObstacle>,
     /// No-fly zones, always active: every flight computer gets them at the start.
@@ -406,7 +406,7 @@ struct Uav {
     alive: bool,
     fail_at_s: Option<f64>,
     sighting: Sighting,
-    rng: SplitMix64,
+    detector: camera::DetectorRng,
     inbox: Vec<[u8; WIRE_LEN]>,
     stats: UavStats,
     track: Vec<TrackPoint>,
@@ -502,7 +502,7 @@ pub fn run(
             alive: true,
             fail_at_s: u.fail_at_s,
             sighting: Sighting::default(),
-            rng: SplitMix64::stream(setup.seed, Stream::Camera(k)),
+            detector: camera::DetectorRng::new(setup.seed, k),
             inbox: Vec::new(),
             stats: UavStats::new(k, u.policy.name()),
             track: Vec::with_capacity(setup.ticks() as usize),
@@ -610,7 +610,7 @@ pub fn run(
             if camera_out {
                 u.sighting.blind();
             } else {
-                u.sighting.look(frame, &view, setup.disturbance_m, &mut u.rng);
+                u.sighting.look(frame, &view, &setup.sensor, &mut u.detector, &mut u.stats.sensor);
             }
             team.freshness.mark(u.sighting.inside(), t_s);
             fire_in_view |= u.sighting.saw_fire();

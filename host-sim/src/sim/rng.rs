@@ -27,6 +27,14 @@ pub enum Stream {
     CameraDropout(usize),
     /// The GNSS noise on UAV `k`'s own state ([`super::faults`]).
     Gnss(usize),
+    /// UAV `k`'s detector: the offset of each frame ([`super::camera::Detector`]).
+    FrameBias(usize),
+    /// UAV `k`'s detector: points it misses.
+    Missed(usize),
+    /// UAV `k`'s detector: the frames and stretches smoke hides.
+    Smoke(usize),
+    /// UAV `k`'s detector: its false alarms.
+    FalseAlarm(usize),
 }
 
 impl Stream {
@@ -38,6 +46,10 @@ impl Stream {
             Self::MissionKey => 0x4000,
             Self::CameraDropout(k) => 0x6000 + k as u64,
             Self::Gnss(k) => 0x5000 + k as u64,
+            Self::FrameBias(k) => 0x7000 + k as u64,
+            Self::Missed(k) => 0x8000 + k as u64,
+            Self::Smoke(k) => 0x9000 + k as u64,
+            Self::FalseAlarm(k) => 0xa000 + k as u64,
         }
     }
 }

@@ -12,8 +12,14 @@
 //! builtin = "three-zones"     # or: asc = "fire.asc", or: fronts = "fronts.csv.gz"
 //! frame_interval_s = 10.0
 //!
-//! [sensor]
-//! disturbance_m = 0.0
+//! [sensor]                   # the fire detector's errors: see `super::camera::Detector`
+//! disturbance_m = 0.0         # each point, uniformly within this radius
+//! frame_bias_m = 0.0          # each frame's common offset, uniformly within this radius
+//! missed_share = 0.0          # points not reported, one by one
+//! smoke_share = 0.0           # frames with a stretch of every line hidden ...
+//! smoke_stretch_m = 300.0     # ... this long
+//! false_alarm_every_frames = 0.0  # mean frames between false alarms (0: none) ...
+//! false_alarm_length_m = 100.0    # ... each a straight line this long in the footprint
 //!
 //! [faults]                   # every injected fault: see `super::faults`
 //! camera_dropout_rate = 0.0
@@ -163,13 +169,8 @@ impl Default for FireTable {
     }
 }
 
-/// The `[sensor]` table.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SensorTable {
-    /// Every seen fire point moves uniformly within a disc of this radius, m (0: exact).
-    pub disturbance_m: f64,
-}
+/// The `[sensor]` table: the fire detector's errors.
+pub type SensorTable = super::camera::Detector;
 
 /// One `[[uav]]`: fields left out take the starting-state rule's values.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -607,9 +608,8 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         }
         (None, given) => given.unwrap_or_default(),
     };
-    let disturbance_m = file.sensor.disturbance_m;
-    if !(disturbance_m.is_finite() && disturbance_m >= 0.0) {
-        return Err(field("sensor.disturbance_m", "must be a finite number of metres, at least 0"));
+    if let Err((name, why)) = file.sensor.validate() {
+        return Err(field(name, why));
     }
 
     let started = Instant::now();
@@ -781,7 +781,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         uavs,
         datalink,
         mission_key_hex: file.mission_key_hex,
-        disturbance_m,
+        sensor: file.sensor,
         obstacles,
         geofences: file
             .geofences

@@ -77,8 +77,8 @@ pub struct ScenarioInfo {
     pub uavs: usize,
     /// Each UAV's policy.
     pub policies: Vec<String>,
-    /// Radius of the camera disturbance, m.
-    pub disturbance_m: f64,
+    /// The fire detector's errors (`[sensor]`).
+    pub sensor: super::camera::Detector,
     /// The obstacles' names and windows: `name from_s–to_s`.
     pub obstacles: Vec<String>,
     /// The geofences' names and vertex counts: `name (n vertices)`.
@@ -157,7 +157,7 @@ impl Summary {
             ticks: outcome.ticks,
             uavs: setup.uavs.len(),
             policies: setup.uavs.iter().map(|u| u.policy.name().to_owned()).collect(),
-            disturbance_m: setup.disturbance_m,
+            sensor: setup.sensor,
             obstacles: setup
                 .obstacles
                 .iter()
