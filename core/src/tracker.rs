@@ -34,11 +34,12 @@ use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teamm
 use crate::geometry::Vec2;
 use crate::link::{self, FenceMessage, Message, WIRE_LEN};
 use crate::map::{self, Ground, Line, Map, Persistence};
+use crate::math;
 use crate::plan::{self, Plan, Planner};
 use crate::predict::{self, Predictor};
 use crate::reduce;
 use crate::reflex;
-use crate::uav::{self, Control, Model, State};
+use crate::uav::{self, Control, GRAVITY_M_S2, Model, State};
 
 /// Teammates' messages older than this are stale, ms.
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
@@ -119,9 +120,33 @@ pub enum Mode {
     Relocate,
     /// An obstacle entered the footprint: the local reflex.
     Reflex,
-    /// The map is empty or planning failed: straight and level, holding speed.
+    /// The map is empty: the search pattern ([`Search`]); or planning failed: straight and
+    /// level, holding speed.
     Hold,
 }
+
+/// Where a UAV whose map is empty looks for fire: a spiral about the centre of the belief it
+/// last held (the mission area's centre if it never held one), counter-clockwise, starting at
+/// two turn radii (at the bank limit and the middle of the speed envelope) or one footprint
+/// width if wider, and widening by one footprint width a lap, so that each lap sweeps the
+/// ground next to the last; past 45 % of the mission area's shorter side it starts again. It
+/// turns away from a teammate closer than twice the collision term's start
+/// (`cost.safe_distance_m` + `cost.separation_margin_m`), more the closer. The UAV flies at the
+/// middle of its speed envelope; the obstacle guard holds over it as over every control. Without it a UAV that lost its belief (a camera too noisy for the map, a
+/// fire out of sight) flew straight and level out of the area.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Search {
+    /// The spiral's centre, m.
+    pub centre: Vec2,
+    /// Angle swept about the centre since the spiral began, rad.
+    pub swept_rad: f32,
+    /// The UAV's offset from the centre at the last tick.
+    last_offset: Vec2,
+}
+
+/// How far ahead the search steers back onto its spiral, m: the distance over which a radial
+/// error is halved.
+const SEARCH_LOOKAHEAD_M: f32 = 200.0;
 
 /// Datalink accounting, cumulative. A received message is checked in this order and counted
 /// once, under the first check it fails: decoding with the checksum (`corrupt`), the tag under
@@ -297,6 +322,10 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     obstacle_in_view: bool,
     /// The guard's manoeuvre being flown, from the next tick on.
     escape: Option<reflex::Manoeuvre>,
+    /// The search being flown while the map is empty.
+    search: Option<Search>,
+    /// Centre of the last non-empty belief's planning targets.
+    last_belief_centre: Option<Vec2>,
     targets: [Target; POINTS],
     sequence: u32,
     last_now_s: f32,
@@ -354,6 +383,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             fence_sequence: None,
             obstacle_in_view: false,
             escape: None,
+            search: None,
+            last_belief_centre: None,
             targets: [blank; POINTS],
             sequence: 0,
             last_now_s: f32::NEG_INFINITY,
@@ -813,8 +844,17 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let targets = self.targets.get(..n_targets).unwrap_or(&[]);
         if targets.is_empty() {
             report.mode = Mode::Hold;
-            return (Control::default(), hold(state));
+            let c = self.search_control(state);
+            let mut plan = hold(state);
+            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
+                *u = c;
+                *p = self.model.propagate(state, c).position;
+            }
+            return (c, plan);
         }
+        self.search = None;
+        let sum = targets.iter().fold(Vec2::ZERO, |acc, t| acc + t.position);
+        self.last_belief_centre = Some(sum * (1.0 / targets.len() as f32));
 
         // Zone weights (eq 39), Algorithm 2's test over the whole team's footprints, and per
         // zone the time since any of its points was seen (relocation), in one pass.
@@ -888,6 +928,68 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 report.mode = Mode::Hold;
                 (Control::default(), hold(state))
             }
+        }
+    }
+
+    /// The search pattern's control this tick ([`Search`]), advancing its spiral.
+    fn search_control(&mut self, state: &State) -> Control {
+        let limits = *self.model.limits();
+        let area = Vec2::new(self.cfg.map.width_m, self.cfg.map.height_m);
+        let centre = self.last_belief_centre.unwrap_or(area * 0.5);
+        // Away from teammates closer than twice the collision term's start: teammates that
+        // lost their belief together search about the same centre.
+        let keep_m = 2.0 * (self.cfg.cost.safe_distance_m + self.cfg.cost.separation_margin_m);
+        let mut away = Vec2::ZERO;
+        for m in self.mates.iter().filter_map(|m| m.last) {
+            let from_mate = state.position - m.state.position;
+            let d = from_mate.norm();
+            if d > 0.0 && d < keep_m {
+                away = away + from_mate * (3.0 * (keep_m - d) / (keep_m * d));
+            }
+        }
+        let offset = state.position - centre;
+        let search = self.search.get_or_insert(Search { centre, swept_rad: 0.0, last_offset: offset });
+        // The angle swept since the last tick: small, so its sine is the angle.
+        let (a, b) = (search.last_offset, offset);
+        let norms = a.norm() * b.norm();
+        if norms > 0.0 {
+            search.swept_rad += (a.cross(b) / norms).clamp(-1.0, 1.0);
+        }
+        search.last_offset = offset;
+        let speed_m_s = 0.5 * (limits.speed_min_m_s + limits.speed_max_m_s);
+        let turn_m = speed_m_s * speed_m_s / (GRAVITY_M_S2 * math::tan(limits.bank_max_rad).max(1e-3));
+        let width_m = self.footprint.across_track_m();
+        let start_m = (2.0 * turn_m).max(width_m);
+        let widest_m = (0.45 * area.x.min(area.y)).max(start_m);
+        let mut radius_m = start_m + width_m * search.swept_rad.max(0.0) / core::f32::consts::TAU;
+        if radius_m > widest_m {
+            search.swept_rad = 0.0;
+            radius_m = start_m;
+        }
+        // Along the counter-clockwise tangent, steering back onto the spiral's radius.
+        let r = offset.norm();
+        let desired = if r > 1.0 {
+            let out = offset * (1.0 / r);
+            let tangent = Vec2::new(-out.y, out.x);
+            tangent + out * ((radius_m - r) / SEARCH_LOOKAHEAD_M).clamp(-1.0, 1.0) + away
+        } else {
+            Vec2::new(1.0, 0.0) + away
+        };
+        let (sin_h, cos_h) = math::sin_cos(state.heading_rad);
+        let heading = Vec2::new(cos_h, sin_h);
+        let (cross, dot) = (heading.cross(desired), heading.dot(desired));
+        // Heading error: its sine when ahead, a full turn's demand when behind.
+        let error = if dot > 0.0 {
+            cross / desired.norm()
+        } else if cross >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        Control {
+            accel_m_s2: (0.5 * (speed_m_s - state.speed_m_s))
+                .clamp(limits.accel_min_m_s2, limits.accel_max_m_s2),
+            bank_rad: (2.0 * error).clamp(-limits.bank_max_rad, limits.bank_max_rad),
         }
     }
 
@@ -1196,6 +1298,58 @@ mod tests {
             *v = centre + Vec2::new(dx, dy) * half_m;
         }
         ob
+    }
+
+    /// With nothing believed, a UAV flies the search spiral about the mission area's centre:
+    /// it stays inside the area and widens lap by lap, where straight and level left it.
+    #[test]
+    fn an_empty_map_flies_a_widening_search_inside_the_area() {
+        let mut tr = tracker();
+        let cfg = Config::default();
+        let model = Model::new(cfg.uav.limits, cfg.uav.dt_s).unwrap();
+        let centre = Vec2::new(0.5 * cfg.map.width_m, 0.5 * cfg.map.height_m);
+        let mut state = State { position: Vec2::new(4000.0, 2500.0), speed_m_s: 14.0, heading_rad: 2.0 };
+        let (mut first_lap_max, mut farthest) = (0.0f32, 0.0f32);
+        for k in 0..3600 {
+            let input = TickInput {
+                now_s: 300.0 + k as f32,
+                state,
+                camera: Some(CameraFrame::CLEAR),
+                messages: &[],
+                initial_front: None,
+            };
+            let out = tr.step(&input).unwrap();
+            assert_eq!(out.report.mode, Mode::Hold, "tick {k}");
+            assert!(model.limits().admits(out.control), "{:?}", out.control);
+            state = model.propagate(&state, out.control);
+            let r = state.position.distance(centre);
+            farthest = farthest.max(r);
+            if k == 600 {
+                first_lap_max = farthest;
+            }
+            if k == 2000 {
+                let swept = tr.search.map_or(0.0, |s| s.swept_rad);
+                assert!(swept > core::f32::consts::TAU, "{swept} rad in 2000 s");
+            }
+            assert!(r < 0.5 * cfg.map.width_m.min(cfg.map.height_m), "left the area at tick {k}: {state:?}");
+        }
+        assert_eq!(tr.search.map(|s| s.centre), Some(centre));
+        assert!(
+            farthest > first_lap_max + 0.5 * tr.footprint.across_track_m(),
+            "{first_lap_max} → {farthest}"
+        );
+        // A belief ends the search; one lost again searches about where it was.
+        tr.last_belief_centre = Some(Vec2::new(1000.0, 1500.0));
+        tr.search = None;
+        let input = TickInput {
+            now_s: 3900.0,
+            state,
+            camera: Some(CameraFrame::CLEAR),
+            messages: &[],
+            initial_front: None,
+        };
+        tr.step(&input).unwrap();
+        assert_eq!(tr.search.map(|s| s.centre), Some(Vec2::new(1000.0, 1500.0)));
     }
 
     fn tracker() -> Box<Tracker<64, 3>> {
