@@ -91,6 +91,14 @@ impl core::ops::Neg for Vec2 {
     }
 }
 
+/// Distance from `p` to the closed segment `a`–`b` (to `a` when the segment is a point).
+pub fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let len_sq = ab.norm_sq();
+    let t = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + ab * t)
+}
+
 /// Whether the closed segments ab and cd share a point (collinear overlaps included).
 /// Inlined: most candidates of the crossing check fail its first, bounding-box test.
 #[inline]

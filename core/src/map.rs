@@ -47,7 +47,7 @@
 
 use crate::camera::View;
 use crate::config::{self, MapConfig};
-use crate::geometry::{Vec2, encloses, segments_touch};
+use crate::geometry::{Vec2, distance_to_segment, encloses, segments_touch};
 use crate::math;
 
 /// Most rings a map holds.
@@ -1573,13 +1573,6 @@ fn distance_to_path(p: Vec2, ring: &[Point], from: usize, count: usize) -> f32 {
         best = best.min(distance_to_segment(p, a, b));
     }
     best
-}
-
-fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let d = b - a;
-    let len_sq = d.norm_sq();
-    let t = if len_sq > 0.0 { ((p - a).dot(d) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + d * t)
 }
 
 /// Most crossings between two rings that a merge follows; rings that cross more often stay

@@ -16,7 +16,7 @@
 //! Work: `O(points)`, one pass; no allocation.
 
 use crate::cost::Target;
-use crate::geometry::Vec2;
+use crate::geometry::{Vec2, distance_to_segment};
 
 /// What one reduction did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -132,13 +132,6 @@ fn turns(chord: Vec2, prev: Vec2, here: Vec2, next: Vec2) -> bool {
     let (dx_r, dy_r) = (chord.dot(r), chord.cross(r));
     let (sl, sr) = (dy_l * dx_l, dy_r * dx_r);
     (sl < 0.0 && sr > 0.0) || (sl > 0.0 && sr < 0.0)
-}
-
-fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let len_sq = ab.norm_sq();
-    let s = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + ab * s)
 }
 
 #[cfg(test)]

@@ -139,6 +139,10 @@ static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
 /// Exit status of an interrupted run: 128 + SIGINT, what a shell reports for Ctrl-C.
 const INTERRUPTED_EXIT: u8 = 130;
 
+/// How long an interrupted run waits before its outputs replace the old ones, so that a second
+/// interrupt sent with the first (a double Ctrl-C) stops it at once even on a loaded machine.
+const SECOND_INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_millis(200);
+
 /// The log of the run in progress, named when a second interrupt leaves it cut off.
 static PARTIAL_LOG: Mutex<String> = Mutex::new(String::new());
 
@@ -307,6 +311,11 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let mut staged = vec![out.summary, out.mcap];
     written.extend(plots.iter().map(|p| p.dest().display().to_string()));
     staged.extend(plots);
+    if interrupt_requested() {
+        // A second interrupt right behind the first (a double Ctrl-C) means "stop at once":
+        // give its handler the moment it needs before the outputs replace the old ones.
+        std::thread::sleep(SECOND_INTERRUPT_GRACE);
+    }
     commit_all(staged)?;
     if let Ok(mut name) = PARTIAL_LOG.lock() {
         name.clear();

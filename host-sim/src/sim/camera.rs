@@ -202,19 +202,7 @@ impl Sighting {
                 self.lines.push((start, self.points.len(), true));
                 continue;
             }
-            // Start after an outside point, so that no run is cut at the ring's first point.
-            let first_out = inside.iter().position(|x| !*x).unwrap_or(0);
-            let mut start = self.points.len();
-            for k in 1..=n {
-                let i = (first_out + k) % n;
-                if inside[i] {
-                    self.points.push(ring[i]);
-                } else {
-                    self.close_run(start);
-                    start = self.points.len();
-                }
-            }
-            self.close_run(start);
+            self.push_runs(ring, inside, true);
         }
         self.inside = all_inside;
         if self.lines.len() > MAX_LINES {
@@ -310,22 +298,28 @@ impl Sighting {
                 self.lines.push((start, self.points.len(), closed));
                 continue;
             }
-            // A closed line's run may wrap past its first point: start after a dropped one.
-            let n = line.len();
-            let first = if closed { kept.iter().position(|k| !*k).map_or(0, |i| i + 1) } else { 0 };
-            let mut start = self.points.len();
-            for k in 0..n {
-                let i = (first + k) % n;
-                if kept[i] {
-                    self.points.push(line[i]);
-                } else {
-                    self.close_run(start);
-                    start = self.points.len();
-                }
-            }
-            self.close_run(start);
+            self.push_runs(line, kept, closed);
         }
         self.keep = keep;
+    }
+
+    /// Pushes each run of `line`'s points whose `flags` are set as a line of its own (runs of
+    /// one point left out). On a closed line (`wraps`) a run may continue past the first
+    /// point: the runs start after an unset point, so that none is cut there.
+    fn push_runs(&mut self, line: &[Vec2], flags: &[bool], wraps: bool) {
+        let n = line.len().min(flags.len());
+        let first = if wraps { flags.iter().position(|f| !*f).map_or(0, |i| i + 1) } else { 0 };
+        let mut start = self.points.len();
+        for k in 0..n {
+            let i = (first + k) % n;
+            if flags[i] {
+                self.points.push(line[i]);
+            } else {
+                self.close_run(start);
+                start = self.points.len();
+            }
+        }
+        self.close_run(start);
     }
 
     /// Delivers nothing this tick (a camera dropout): no lines, no point inside, no fire seen.

@@ -229,7 +229,7 @@ pub fn reach_notes(starts: &[Vec2], rings: &[&[Vec2]], speed_max_m_s: f32, run_s
         let distance_m = rings
             .iter()
             .flat_map(|ring| ring.iter().zip(ring.iter().cycle().skip(1)))
-            .map(|(&a, &b)| f64::from(segment_distance(p, a, b)))
+            .map(|(&a, &b)| f64::from(firetrack_core::geometry::distance_to_segment(p, a, b)))
             .fold(f64::INFINITY, f64::min);
         if !distance_m.is_finite() || speed_max_m_s <= 0.0 {
             continue;
@@ -251,14 +251,6 @@ pub fn reach_notes(starts: &[Vec2], rings: &[&[Vec2]], speed_max_m_s: f32, run_s
         }
     }
     notes
-}
-
-/// Distance from `p` to the segment `a`–`b`, m.
-fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let len_sq = ab.norm_sq();
-    let t = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + ab * t)
 }
 
 /// One flying UAV in one tick, as the observer sees it.
