@@ -196,12 +196,6 @@ impl Sighting {
             if n == 0 || !inside.iter().any(|x| *x) {
                 continue;
             }
-            if inside.iter().all(|x| *x) {
-                let start = self.points.len();
-                self.points.extend_from_slice(ring);
-                self.lines.push((start, self.points.len(), true));
-                continue;
-            }
             self.push_runs(ring, inside, true);
         }
         self.inside = all_inside;
@@ -292,22 +286,24 @@ impl Sighting {
         let keep = std::mem::take(&mut self.keep);
         for &(a, b, closed) in &lines {
             let (Some(line), Some(kept)) = (points.get(a..b), keep.get(a..b)) else { continue };
-            if kept.iter().all(|k| *k) {
-                let start = self.points.len();
-                self.points.extend_from_slice(line);
-                self.lines.push((start, self.points.len(), closed));
-                continue;
-            }
             self.push_runs(line, kept, closed);
         }
         self.keep = keep;
     }
 
     /// Pushes each run of `line`'s points whose `flags` are set as a line of its own (runs of
-    /// one point left out). On a closed line (`wraps`) a run may continue past the first
-    /// point: the runs start after an unset point, so that none is cut there.
-    fn push_runs(&mut self, line: &[Vec2], flags: &[bool], wraps: bool) {
+    /// one point left out); a line whose flags are all set stays whole, and closed if it was.
+    /// On a closed line a run may continue past the first point: the runs start after an
+    /// unset point, so that none is cut there.
+    fn push_runs(&mut self, line: &[Vec2], flags: &[bool], closed: bool) {
         let n = line.len().min(flags.len());
+        if flags.iter().take(n).all(|f| *f) {
+            let start = self.points.len();
+            self.points.extend_from_slice(line.get(..n).unwrap_or(&[]));
+            self.lines.push((start, self.points.len(), closed));
+            return;
+        }
+        let wraps = closed;
         let first = if wraps { flags.iter().position(|f| !*f).map_or(0, |i| i + 1) } else { 0 };
         let mut start = self.points.len();
         for k in 0..n {
