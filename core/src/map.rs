@@ -304,6 +304,27 @@ impl FoldReport {
         (self.disagreement_count > 0).then(|| self.disagreement_sum_m / self.disagreement_count as f32)
     }
 
+    /// Adds `other`'s counts to these (flags or'ed, the largest disagreement kept): the sum
+    /// of several folds.
+    pub fn add(&mut self, other: &Self) {
+        self.points_added += other.points_added;
+        self.points_routed += other.points_routed;
+        self.points_removed += other.points_removed;
+        self.points_outside += other.points_outside;
+        self.points_dropped += other.points_dropped;
+        self.lines_spliced += other.lines_spliced;
+        self.lines_unmatched += other.lines_unmatched;
+        self.splices_rejected += other.splices_rejected;
+        self.rings_added += other.rings_added;
+        self.rings_replaced += other.rings_replaced;
+        self.rings_removed += other.rings_removed;
+        self.reduced |= other.reduced;
+        self.abandoned |= other.abandoned;
+        self.disagreement_sum_m += other.disagreement_sum_m;
+        self.disagreement_max_m = self.disagreement_max_m.max(other.disagreement_max_m);
+        self.disagreement_count += other.disagreement_count;
+    }
+
     /// True when something was reduced, dropped, refused or abandoned.
     pub fn degraded(&self) -> bool {
         self.reduced
@@ -2469,6 +2490,32 @@ mod tests {
     fn same_cycle(got: &[(f32, f32)], want: &[(f32, f32)]) -> bool {
         got.len() == want.len()
             && (0..want.len()).any(|k| got.iter().zip(want.iter().cycle().skip(k)).all(|(g, w)| g == w))
+    }
+
+    #[test]
+    fn fold_reports_add_up() {
+        let a = FoldReport {
+            points_added: 3,
+            lines_spliced: 1,
+            disagreement_max_m: 5.0,
+            disagreement_count: 2,
+            ..FoldReport::default()
+        };
+        let b = FoldReport {
+            points_added: 4,
+            splices_rejected: 1,
+            reduced: true,
+            disagreement_max_m: 2.0,
+            disagreement_sum_m: 6.0,
+            disagreement_count: 3,
+            ..FoldReport::default()
+        };
+        let mut sum = FoldReport::default();
+        sum.add(&a);
+        sum.add(&b);
+        assert_eq!((sum.points_added, sum.lines_spliced, sum.splices_rejected), (7, 1, 1));
+        assert!(sum.reduced && !sum.abandoned && sum.degraded());
+        assert_eq!((sum.disagreement_max_m, sum.disagreement_sum_m, sum.disagreement_count), (5.0, 6.0, 5));
     }
 
     #[test]

@@ -143,6 +143,15 @@ fn same_seed_same_summary_and_sane_metrics() {
     assert_eq!(total, 2 * ticks);
     assert!(m["planner"]["iterations"].as_u64().unwrap() > 0);
     assert!(m["map_points_max"].as_u64().unwrap() > 0);
+    // Every UAV's folds are counted: it spliced the lines it and its teammate saw.
+    for u in m["uavs"].as_array().unwrap() {
+        let folds = &u["map_points"]["folds"];
+        assert!(
+            folds["lines_spliced"].as_u64().unwrap() > 0 && folds["points_added"].as_u64().unwrap() > 0,
+            "{folds}"
+        );
+        assert!(folds["points_outside"].is_u64() && folds["splices_rejected"].is_u64(), "{folds}");
+    }
     // The link dropped and corrupted messages; the receivers rejected the corrupt ones.
     let link = &a["datalink"]["link"];
     let received = &a["datalink"]["received"];
