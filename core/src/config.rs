@@ -126,6 +126,10 @@ fn non_negative(field: &'static str, value: f32) -> Result<(), Error> {
     require(field, value >= 0.0, Problem::MustNotBeNegative)
 }
 
+/// Largest `map.observation_sigma_m`, m: a belief point's uncertainty is held to 0.1 m up to
+/// 6553.5 m, and a gate of three such deviations stays inside it.
+pub const MAX_OBSERVATION_SIGMA_M: f32 = 1000.0;
+
 /// The flight computer's whole configuration.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -207,6 +211,16 @@ pub struct MapConfig {
     /// Farthest an observed fire line's ends may lie from the belief it replaces, m; a line
     /// farther from every ring starts a ring of its own.
     pub match_distance_m: f32,
+    /// The detector's georeferencing error the map allows for: one standard deviation of a
+    /// sighted point's offset across the front, m. 0: sightings are exact, and inside a
+    /// footprint the belief is replaced by what it saw. Above 0, a sighting updates the belief
+    /// points it covers, each by a gain from its own uncertainty and the sighting's (a filter
+    /// per point), so that the map averages many noisy frames instead of taking the last.
+    pub observation_sigma_m: f32,
+    /// How fast a belief point's uncertainty grows while nobody observes it, m/s: the front's
+    /// motion the predictor may miss. Smaller trusts the belief longer (less noise, more lag
+    /// behind a front that outruns its forecast). Used only with `observation_sigma_m` above 0.
+    pub uncertainty_growth_m_s: f32,
 }
 
 impl Default for MapConfig {
@@ -217,6 +231,8 @@ impl Default for MapConfig {
             width_m: 6000.0,
             height_m: 6000.0,
             match_distance_m: 500.0,
+            observation_sigma_m: 0.0,
+            uncertainty_growth_m_s: 0.3,
         }
     }
 }
@@ -238,7 +254,14 @@ impl MapConfig {
         require("map.width_m", self.width_m <= 30_000.0, Problem::OutOfRange("(0, 30000] m"))?;
         positive("map.height_m", self.height_m)?;
         require("map.height_m", self.height_m <= 30_000.0, Problem::OutOfRange("(0, 30000] m"))?;
-        positive("map.match_distance_m", self.match_distance_m)
+        positive("map.match_distance_m", self.match_distance_m)?;
+        non_negative("map.observation_sigma_m", self.observation_sigma_m)?;
+        require(
+            "map.observation_sigma_m",
+            self.observation_sigma_m <= MAX_OBSERVATION_SIGMA_M,
+            Problem::OutOfRange("[0, 1000] m"),
+        )?;
+        positive("map.uncertainty_growth_m_s", self.uncertainty_growth_m_s)
     }
 }
 

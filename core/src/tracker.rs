@@ -189,6 +189,9 @@ pub struct Report {
     pub reduced: bool,
     /// The map was thinned, coarsened, or refused part of an observation this tick.
     pub map_degraded: bool,
+    /// This tick's folds (own footprint and teammates'), summed: what was spliced, updated,
+    /// refused or dropped.
+    pub folds: map::FoldReport,
     /// The predictor's step.
     pub predictor: Option<predict::StepReport>,
     /// The map's advance by the predictor (every Δk; `None` on other ticks): points moved
@@ -288,6 +291,7 @@ impl core::error::Error for FenceError {}
 /// What [`Tracker::update_belief`] did.
 struct Belief {
     map_degraded: bool,
+    folds: map::FoldReport,
     predictor: Option<predict::StepReport>,
     advance: Option<map::AdvanceReport>,
 }
@@ -484,7 +488,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let view = self.footprint.at(&input.state);
-        let Belief { map_degraded, predictor, advance } = self.update_belief(input, &view, now_ms, true);
+        let Belief { map_degraded, folds, predictor, advance } = self.update_belief(input, &view, now_ms, true);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
@@ -520,6 +524,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             targets: targets as u32,
             reduced,
             map_degraded,
+            folds,
             predictor,
             advance,
             lines_not_broadcast: 0,
@@ -560,6 +565,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     fn update_belief(&mut self, input: &TickInput<'_>, view: &View, now_ms: u32, predict: bool) -> Belief {
         self.last_now_s = input.now_s;
         let mut map_degraded = false;
+        let mut folds = map::FoldReport::default();
 
         // 1–2: teammates' messages, then every observation into the map.
         for bytes in input.messages {
@@ -571,7 +577,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
         }
         if let Some(frame) = input.camera {
-            map_degraded |= self.fold(input.now_s, view, frame.seen, frame.ground);
+            map_degraded |= self.fold(input.now_s, view, frame.seen, frame.ground, &mut folds);
         }
         for k in 0..TEAM {
             let Some(msg) = self.mates.get(k).and_then(|m| m.last) else { continue };
@@ -584,7 +590,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 let _ = lines.push(Line { points, closed });
             }
             if msg.camera_frame {
-                map_degraded |= self.fold(input.now_s, &mate_view, &lines, msg.ground);
+                map_degraded |= self.fold(input.now_s, &mate_view, &lines, msg.ground, &mut folds);
             }
             // Fold each message's observations once.
             if let Some(slot) = self.mates.get_mut(k).and_then(|m| m.last.as_mut()) {
@@ -611,7 +617,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             self.advanced_at_s = input.now_s;
             map_degraded |= self.map.resample().coarsened;
         }
-        Belief { map_degraded, predictor, advance }
+        Belief { map_degraded, folds, predictor, advance }
     }
 
     fn validate(&self, input: &TickInput<'_>) -> Result<(), Error> {
@@ -680,10 +686,18 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         self.link.accepted += 1;
     }
 
-    fn fold(&mut self, now_s: f32, view: &View, lines: &[Line<'_>], ground: Ground) -> bool {
+    fn fold(
+        &mut self,
+        now_s: f32,
+        view: &View,
+        lines: &[Line<'_>],
+        ground: Ground,
+        folds: &mut map::FoldReport,
+    ) -> bool {
         match self.map.fold_observation(now_s, view, lines, ground) {
             Ok(report) => {
                 self.predictor.note_fold(&report);
+                folds.add(&report);
                 report.degraded()
             }
             Err(_) => true,

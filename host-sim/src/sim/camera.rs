@@ -96,6 +96,25 @@ impl Detector {
         }
     }
 
+    /// One standard deviation of a reported point's offset along one axis, m: a uniform disc
+    /// of radius r has σ = r / 2 along each axis; the frame's bias and each point's own
+    /// disturbance add in quadrature.
+    pub fn position_sigma_m(&self) -> f64 {
+        0.5 * self.disturbance_m.hypot(self.frame_bias_m)
+    }
+
+    /// A warning when the detector moves points but the flight computer's map takes them as
+    /// exact (`map.observation_sigma_m` 0).
+    pub fn map_note(&self, map: &firetrack_core::config::MapConfig) -> Option<String> {
+        let sigma = self.position_sigma_m();
+        (sigma > 0.0 && map.observation_sigma_m == 0.0).then(|| {
+            format!(
+                "the detector moves every point (sensor.disturbance_m {}, sensor.frame_bias_m {}: {sigma:.1} m                  along each axis), but flight.map.observation_sigma_m is 0, so the map takes each sighting as                  exact; set it to about {sigma:.0} m to average noisy frames",
+                self.disturbance_m, self.frame_bias_m
+            )
+        })
+    }
+
     /// True when no fault is on: the detector reports the true lines.
     pub fn is_exact(&self) -> bool {
         self.disturbance_m == 0.0
@@ -539,6 +558,21 @@ mod tests {
             s.look(&frame, &view, &d, &mut rng, &mut counts);
         }
         assert!((70..=130).contains(&counts.false_alarms), "{counts:?}");
+    }
+
+    #[test]
+    fn a_map_that_takes_noisy_sightings_as_exact_is_warned_of() {
+        let exact_map = firetrack_core::config::MapConfig::default();
+        let filtering = firetrack_core::config::MapConfig { observation_sigma_m: 100.0, ..exact_map };
+        let noisy = Detector { disturbance_m: 200.0, ..Detector::default() };
+        assert_eq!(noisy.position_sigma_m(), 100.0);
+        let note = noisy.map_note(&exact_map).unwrap();
+        assert!(note.contains("observation_sigma_m is 0") && note.contains("about 100 m"), "{note}");
+        assert_eq!(noisy.map_note(&filtering), None);
+        let missing_only = Detector { missed_share: 0.2, ..Detector::default() };
+        assert_eq!(missing_only.map_note(&exact_map), None);
+        let biased = Detector { frame_bias_m: 30.0, disturbance_m: 40.0, ..Detector::default() };
+        assert_eq!(biased.position_sigma_m(), 25.0);
     }
 
     #[test]

@@ -282,10 +282,56 @@ pub struct MapStats {
     pub rings_frozen: u64,
     /// Ticks with seen lines the broadcast could not carry (more than `link::OBS_LINES`).
     pub lines_not_broadcast_ticks: u64,
+    /// What the folds of every tick did with the sightings (own and teammates').
+    pub folds: FoldTotals,
     #[serde(skip)]
     sum: f64,
     #[serde(skip)]
     n: u64,
+}
+
+/// Sums of the tracker's fold reports (`map::FoldReport`) over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct FoldTotals {
+    /// Sighted points spliced into the belief.
+    pub points_added: u64,
+    /// Belief points moved toward a sighting by their filter (`map.observation_sigma_m` > 0).
+    pub points_updated: u64,
+    /// Belief points a sighting replaced or showed not to be there.
+    pub points_removed: u64,
+    /// Sighted points outside their footprint, dropped.
+    pub points_outside: u64,
+    /// Sighted points dropped for lack of room.
+    pub points_dropped: u64,
+    /// Lines spliced in (or updating a stretch, or starting a ring).
+    pub lines_spliced: u64,
+    /// Lines that matched no ring and could not start one.
+    pub lines_unmatched: u64,
+    /// Ring updates refused (the result would not have been a simple ring): that ring kept its
+    /// belief.
+    pub splices_rejected: u64,
+    /// Rings started by a sighting.
+    pub rings_added: u64,
+    /// Rings replaced whole by a closed line.
+    pub rings_replaced: u64,
+    /// Rings a footprint covered whole without seeing them: removed.
+    pub rings_removed: u64,
+}
+
+impl FoldTotals {
+    fn add(&mut self, f: &firetrack_core::map::FoldReport) {
+        self.points_added += u64::from(f.points_added);
+        self.points_updated += u64::from(f.points_updated);
+        self.points_removed += u64::from(f.points_removed);
+        self.points_outside += u64::from(f.points_outside);
+        self.points_dropped += u64::from(f.points_dropped);
+        self.lines_spliced += u64::from(f.lines_spliced);
+        self.lines_unmatched += u64::from(f.lines_unmatched);
+        self.splices_rejected += u64::from(f.splices_rejected);
+        self.rings_added += u64::from(f.rings_added);
+        self.rings_replaced += u64::from(f.rings_replaced);
+        self.rings_removed += u64::from(f.rings_removed);
+    }
 }
 
 /// The predictor's retrainings.
@@ -491,6 +537,7 @@ impl UavStats {
             m.rings_frozen += u64::from(a.rings_frozen);
         }
         m.lines_not_broadcast_ticks += u64::from(r.lines_not_broadcast > 0);
+        m.folds.add(&r.folds);
         if let Some(p) = &r.predictor {
             if p.started.is_some() {
                 self.retraining.started += 1;

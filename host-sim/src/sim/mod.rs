@@ -547,7 +547,7 @@ pub fn run(
         recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), first, twin_seed, &key)
     });
     let mut timings = LoopTimings::default();
-    let mut notes = Vec::new();
+    let mut notes: Vec<String> = setup.sensor.map_note(&setup.flight.map).into_iter().collect();
     let mut step_n = 0u64;
     let dt = f64::from(setup.flight.uav.dt_s);
     let started = Instant::now();
