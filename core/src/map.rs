@@ -27,10 +27,12 @@
 //! points nearest it and its neighbours', by the gain σ² / (σ² + σₒ²/k) for k points, and
 //! shrinks σ to match; so a stretch seen in many noisy frames converges on their mean, and the
 //! ring keeps its points and their order instead of taking each frame's jitter. A stretch or
-//! ring the footprint covers but the frame did not match stays while a reported point (inside
-//! the footprint or, moved by the noise, outside it) lies within 3 σₒ of it. A line the belief
-//! cannot take (far from it, or where it has no point) is spliced in as the means of runs of
-//! points, each with σ = σₒ.
+//! ring the footprint covers but the frame did not match stays whenever the frame reported a
+//! point (inside the footprint or, moved by the noise, outside it): burned ground stays
+//! burned. A fold that would take a quarter of a ring's area is refused. A young ring (fewer
+//! than four pooling windows of points), a stretch whose sightings lie further off than its σ
+//! allows, and a line the belief cannot take are replaced or spliced in as the means of runs
+//! of sighted points, each with σ = σₒ, as exact sightings are.
 //!
 //! A rejected input (non-finite value, ring too small, …) returns an [`Error`] and leaves the
 //! map untouched. A full map never panics and never drops data silently: every report carries
@@ -539,8 +541,14 @@ impl<const N: usize> Map<N> {
             let start = self.scratch.len();
             for k in 0..keep {
                 let Some(&position) = ring.get(k * n / keep) else { continue };
-                let point =
-                    Point { position, observed_s: now_s, ring: r as u16, zone: 0, observed: true, sigma_dm: 0 };
+                let point = Point {
+                    position,
+                    observed_s: now_s,
+                    ring: r as u16,
+                    zone: 0,
+                    observed: true,
+                    sigma_dm: 0,
+                };
                 if self.scratch.push(point).is_err() {
                     return Err(Error::TooManyPoints);
                 }
@@ -667,9 +675,16 @@ impl<const N: usize> Map<N> {
                         ok: true,
                     };
                     let n = ring.len();
-                    let updated = self
-                        .filter
-                        .is_some_and(|f| f.update_run(&mut sink, ring, n.saturating_sub(1), n, || kept(line, view), &mut report));
+                    let updated = self.filter.is_some_and(|f| {
+                        f.update_run(
+                            &mut sink,
+                            ring,
+                            n.saturating_sub(1),
+                            n,
+                            || kept(line, view),
+                            &mut report,
+                        )
+                    });
                     if !updated {
                         report.points_removed += n as u32;
                         for p in sighted(line, view, pool) {
@@ -1391,7 +1406,6 @@ struct Filter {
 
 /// Deviations across the front within which a sighted point updates the belief.
 const GATE_SIGMAS: f32 = 3.0;
-const STUCK_CHECK: bool = true;
 /// Rings of fewer than this many pooling windows of points are replaced by their sightings,
 /// not filtered.
 const YOUNG_RING_WINDOWS: usize = 4;
@@ -1498,7 +1512,7 @@ impl Filter {
                 points += 1;
             }
         }
-        if STUCK_CHECK && offset_count > 0 && points > 0 {
+        if offset_count > 0 && points > 0 {
             let mean = offset_sum / offset_count as f32;
             let variance = variance_sum / points as f32 + r2 / offset_count as f32;
             if mean * mean > GATE_SIGMAS * GATE_SIGMAS * variance {
@@ -1513,7 +1527,9 @@ impl Filter {
             let pooled = d.saturating_sub(self.pool).max(1)..=(d + self.pool).min(run);
             let (mut sum, mut k) = (Vec2::ZERO, 0u32);
             for e in pooled {
-                let (Some(&s), Some(&c), Some(q)) = (sums.get(e - 1), counts.get(e - 1), at(i + e)) else { continue };
+                let (Some(&s), Some(&c), Some(q)) = (sums.get(e - 1), counts.get(e - 1), at(i + e)) else {
+                    continue;
+                };
                 // Offsets from this point: the sighted line's mean position near it.
                 sum = sum + s + (q.position - b.position) * f32::from(c);
                 k += u32::from(c);
@@ -1530,7 +1546,9 @@ impl Filter {
                 // At most half way to the nearer neighbour in one frame: a larger move can
                 // fold the ring over itself, and the next frames complete it.
                 let room = match (at(i + d + n - 1), at(i + d + 1)) {
-                    (Some(p), Some(q)) => 0.5 * p.position.distance(b.position).min(q.position.distance(b.position)),
+                    (Some(p), Some(q)) => {
+                        0.5 * p.position.distance(b.position).min(q.position.distance(b.position))
+                    }
                     _ => 0.0,
                 };
                 estimate.position = b.position + normal * (gain * z).clamp(-room, room);
@@ -1555,22 +1573,22 @@ impl Filter {
         true
     }
 
-    /// Writes the `run` belief points after index `i` of `ring` to `sink` unchanged, when a
-    /// point the frame reported (inside the footprint or, moved by its noise, outside it) lies
-    /// within three σₒ of the stretch: a noisy line near it, matched to another stretch or
-    /// pushed out of the footprint, is no proof that this one has gone. False, with nothing
-    /// written, when none does: the line is not there, as for exact sightings.
+    /// Writes the `run` belief points after index `i` of `ring` to `sink` unchanged, when the
+    /// frame reported any point (inside the footprint or, moved by its noise, outside it): a
+    /// noisy frame that saw fire but none in this stretch is no proof that the stretch has
+    /// gone, and cutting it across would take burned ground out of the belief. False, with
+    /// nothing written, when the frame reported nothing: then the footprint's ground decides,
+    /// as for exact sightings.
     fn keep_run<const N: usize, I: Iterator<Item = Vec2>>(
         &self,
         sink: &mut Sink<'_, N>,
         ring: &[Point],
         i: usize,
         run: usize,
-        reported: impl Fn() -> I,
+        mut reported: impl FnMut() -> I,
     ) -> bool {
         let n = ring.len().max(1);
-        let gate = GATE_SIGMAS * self.sigma_m;
-        if !reported().any(|p| distance_to_path(p, ring, i, run + 1) <= gate) {
+        if reported().next().is_none() {
             return false;
         }
         for d in 1..=run {
@@ -2473,12 +2491,25 @@ mod tests {
     /// of `disturbance` m, advancing (without a forecast) and resampling every 10 frames as the
     /// tracker does. Returns the map, the fold reports' sum and the mean distance of its points
     /// from the true circle at the end, m.
-    fn fly_round(config: &MapConfig, spread: f32, disturbance: f32, laps: usize, seed: u64) -> (Map, FoldReport, f32) {
+    fn fly_round(
+        config: &MapConfig,
+        spread: f32,
+        disturbance: f32,
+        laps: usize,
+        seed: u64,
+    ) -> (Map, FoldReport, f32) {
         use core::f32::consts::{FRAC_PI_2, TAU};
         let c = Vec2::new(3000.0, 3000.0);
         let radius = |t: f32| 500.0 + spread * t;
         let circle = |r: f32, n: usize| -> Vec<Vec2> {
-            (0..n).map(|k| c + Vec2::new(r * libm::cosf(TAU * k as f32 / n as f32), r * libm::sinf(TAU * k as f32 / n as f32))).collect()
+            (0..n)
+                .map(|k| {
+                    c + Vec2::new(
+                        r * libm::cosf(TAU * k as f32 / n as f32),
+                        r * libm::sinf(TAU * k as f32 / n as f32),
+                    )
+                })
+                .collect()
         };
         let mut map: Map = Map::new(config).unwrap();
         map.load_front(0.0, &[&circle(radius(0.0), 100)]).unwrap();
@@ -2506,7 +2537,9 @@ mod tests {
                     seen.push(p + Vec2::new(dx, dy));
                 }
             }
-            let report = map.fold_observation(t, &v, &[Line { points: &seen, closed: false }], Ground::Unburned).unwrap();
+            let report = map
+                .fold_observation(t, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+                .unwrap();
             total.add(&report);
             if t as u32 % 10 == 0 {
                 map.advance(&Persistence { span_s: 100.0 }, t).unwrap();
@@ -2549,19 +2582,6 @@ mod tests {
         }
     }
 
-    #[test]
-    #[ignore]
-    fn probe_filter() {
-        for spread in [0.0, 0.3] {
-            for (sigma, d) in [(25.0, 50.0), (50.0, 100.0), (100.0, 200.0)] {
-                let c = MapConfig { observation_sigma_m: sigma, ..config() };
-                let (map, report, error) = fly_round(&c, spread, d, 3, 7);
-                let (_, raw_report, raw) = fly_round(&config(), spread, d, 3, 7);
-                println!("spread {spread} d {d}: filtered {error:.1} m ({} pts, rej {}, added {}), raw {raw:.1} m (rej {})", map.len(), report.splices_rejected, report.points_added, raw_report.splices_rejected);
-            }
-        }
-    }
-
     /// A straight stretch of belief along y = 0 (a large square ring's south side), seen at
     /// `now_s` by a footprint centred on (x, 0), and the frame's points.
     fn square_ring() -> Vec<Vec2> {
@@ -2590,11 +2610,11 @@ mod tests {
         let mut map: Map = Map::new(&config).unwrap();
         map.load_front(0.0, &[&square_ring()]).unwrap();
         let v = view(3600.0, 3000.0, 0.0, 172.0, 100.0);
-        let seen: Vec<Vec2> = (0..40)
-            .map(|k| Vec2::new(3000.0 + 30.0 * k as f32, 3010.0))
-            .filter(|p| v.contains(*p))
-            .collect();
-        let report = map.fold_observation(30.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned).unwrap();
+        let seen: Vec<Vec2> =
+            (0..40).map(|k| Vec2::new(3000.0 + 30.0 * k as f32, 3010.0)).filter(|p| v.contains(*p)).collect();
+        let report = map
+            .fold_observation(30.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+            .unwrap();
         assert_eq!(report.points_updated, seen.len() as u32, "{report:?}");
         assert_eq!((report.points_added, report.points_removed, report.splices_rejected), (0, 0, 0));
         let at = |map: &Map, x: f32| {
@@ -2605,12 +2625,17 @@ mod tests {
         assert_eq!(middle.sigma_dm, 150);
         assert!(middle.observed && middle.observed_s == 30.0);
         // The end points of the stretch pool one side only: k = 2, K = 900 / 1350, 6.67 m.
-        let end = at(&map, 3000.0 + 30.0 * seen.iter().map(|p| ((p.x - 3000.0) / 30.0).round() as i32).min().unwrap() as f32);
+        let end = at(
+            &map,
+            3000.0 + 30.0 * seen.iter().map(|p| ((p.x - 3000.0) / 30.0).round() as i32).min().unwrap() as f32,
+        );
         assert!((end.position.y - 3000.0 - 20.0 / 3.0).abs() < 1e-2, "{end:?}");
         // Outside the footprint nothing moved.
         assert_eq!(at(&map, 3000.0).position, Vec2::new(3000.0, 3000.0));
         // Seen again at once, with σ 15 m the same 10 m line moves it 2.5 m less far.
-        let report = map.fold_observation(30.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned).unwrap();
+        let report = map
+            .fold_observation(30.0, &v, &[Line { points: &seen, closed: false }], Ground::Unburned)
+            .unwrap();
         assert_eq!(report.points_updated, seen.len() as u32);
         let again = at(&map, 3600.0);
         // K = 225 / (225 + 300) = 0.43: 2.5 m of the 2.5 m left go 1.07 m.
@@ -2620,8 +2645,8 @@ mod tests {
     #[test]
     fn a_noisy_frame_that_saw_fire_near_a_ring_keeps_it() {
         // A young fire wholly inside the footprint; the detector's noise put every reported
-        // point just outside it. Taken as exact, the ring was not seen and goes; filtered, a
-        // report within 3 σₒ of it keeps it.
+        // point just outside it. Taken as exact, the ring was not seen and goes; filtered, the
+        // frame's report keeps it.
         let ring = ellipse((3000.0, 3000.0), 40.0, 30.0, 12);
         let v = view(3000.0, 3000.0, 0.0, 172.0, 363.0);
         let reported: Vec<Vec2> = (0..5).map(|k| Vec2::new(2900.0 + 40.0 * k as f32, 3190.0)).collect();

@@ -488,7 +488,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let view = self.footprint.at(&input.state);
-        let Belief { map_degraded, folds, predictor, advance } = self.update_belief(input, &view, now_ms, true);
+        let Belief { map_degraded, folds, predictor, advance } =
+            self.update_belief(input, &view, now_ms, true);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
