@@ -189,8 +189,8 @@ pub struct Report {
     pub reduced: bool,
     /// The map was thinned, coarsened, or refused part of an observation this tick.
     pub map_degraded: bool,
-    /// This tick's folds (own footprint and teammates'), summed: what was spliced, refused or
-    /// dropped.
+    /// This tick's folds (own footprint and teammates'), summed: what was spliced, updated,
+    /// refused or dropped.
     pub folds: map::FoldReport,
     /// The predictor's step.
     pub predictor: Option<predict::StepReport>,

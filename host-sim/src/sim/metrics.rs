@@ -298,18 +298,20 @@ pub struct FoldTotals {
     pub points_added: u64,
     /// Points of a belief line routed round a footprint that saw burned ground and no line.
     pub points_routed: u64,
+    /// Belief points moved toward a sighting by their filter (`map.observation_sigma_m` > 0).
+    pub points_updated: u64,
     /// Belief points a sighting replaced or showed not to be there.
     pub points_removed: u64,
     /// Sighted points outside their footprint, dropped.
     pub points_outside: u64,
     /// Sighted points dropped for lack of room.
     pub points_dropped: u64,
-    /// Lines spliced in (or replacing a ring, or starting one).
+    /// Lines spliced in (or updating a stretch, replacing a ring, starting one).
     pub lines_spliced: u64,
     /// Lines that matched no ring and could not start one, or conflicted with a whole ring.
     pub lines_unmatched: u64,
-    /// Ring updates refused because the result would not have been a simple ring: that ring
-    /// kept its belief.
+    /// Ring updates refused because the result would not have been a simple ring, or (with
+    /// noisy sightings) would have lost a quarter of its area: that ring kept its belief.
     pub splices_rejected: u64,
     /// Rings started by a sighting.
     pub rings_added: u64,
@@ -323,6 +325,7 @@ impl FoldTotals {
     fn add(&mut self, f: &firetrack_core::map::FoldReport) {
         self.points_added += u64::from(f.points_added);
         self.points_routed += u64::from(f.points_routed);
+        self.points_updated += u64::from(f.points_updated);
         self.points_removed += u64::from(f.points_removed);
         self.points_outside += u64::from(f.points_outside);
         self.points_dropped += u64::from(f.points_dropped);
