@@ -1432,9 +1432,11 @@ impl Filter {
 
     /// Updates the `run` belief points after index `i` of `ring` (inside the footprint) from
     /// the `sighted` points and writes the stretch to `sink`. False, with nothing written, when
-    /// the stretch is longer than [`MAX_FILTERED_RUN`] or fewer than half the sighted points lie
-    /// within the gate of the path from outside point `i` to outside point `i + run + 1`: the
-    /// caller then splices the sightings in instead.
+    /// the stretch is longer than [`MAX_FILTERED_RUN`], its ring young (fewer than
+    /// [`YOUNG_RING_WINDOWS`] pooling windows of points), fewer than half the sighted points lie
+    /// within the gate of the path from outside point `i` to outside point `i + run + 1`, or
+    /// their mean offset lies beyond three deviations of the stretch's: the caller then
+    /// splices the sightings in instead.
     fn update_run<const N: usize, I: Iterator<Item = Vec2>>(
         &self,
         sink: &mut Sink<'_, N>,
