@@ -1458,14 +1458,6 @@ impl Filter {
         let sigma = |d: usize| at(i + d).map_or(0.0, |p| self.sigma_at(p, now_s));
         let gate = |s: f32| GATE_SIGMAS * libm::sqrtf(s * s + r2);
         let widest = (1..=run).map(sigma).fold(0.0, f32::max);
-        let (mut within, mut total) = (0usize, 0usize);
-        for p in sighted() {
-            total += 1;
-            within += usize::from(distance_to_path(p, ring, i, run + 1) <= gate(widest));
-        }
-        if total == 0 || 2 * within < total {
-            return false;
-        }
         // Unit normal of stretch point d (1..=run), from its neighbours `pool` away (a noisy
         // ring's next neighbours give a jittered normal).
         let reach = self.pool.clamp(1, n.saturating_sub(1) / 2).max(1);
@@ -1478,7 +1470,10 @@ impl Filter {
         // Per stretch point: the sum of its sighted points' offsets from it, and their count.
         let mut sums = [Vec2::ZERO; MAX_FILTERED_RUN];
         let mut counts = [0u16; MAX_FILTERED_RUN];
+        let (mut within, mut total) = (0usize, 0usize);
         for p in sighted() {
+            total += 1;
+            within += usize::from(distance_to_path(p, ring, i, run + 1) <= gate(widest));
             // The nearest of the stretch and its two outside points; those take nothing.
             let mut nearest = (f32::INFINITY, 0usize);
             for d in 0..=run + 1 {
@@ -1499,6 +1494,9 @@ impl Filter {
                 *s = *s + (p - b.position);
                 *c = c.saturating_add(1);
             }
+        }
+        if total == 0 || 2 * within < total {
+            return false;
         }
         // The whole stretch's mean offset, against what its points' and the sightings'
         // deviations allow: a stretch the line has left behind (the belief stuck, or far
@@ -1576,30 +1574,18 @@ impl Filter {
         true
     }
 
-    /// Writes the `run` belief points after index `i` of `ring` to `sink` unchanged, when the
-    /// frame reported any point (inside the footprint or, moved by its noise, outside it): a
-    /// noisy frame that saw fire but none in this stretch is no proof that the stretch has
-    /// gone, and cutting it across would take burned ground out of the belief. False, with
-    /// nothing written, when the frame reported nothing: then the footprint's ground decides,
-    /// as for exact sightings.
-    fn keep_run<const N: usize, I: Iterator<Item = Vec2>>(
-        &self,
-        sink: &mut Sink<'_, N>,
-        ring: &[Point],
-        i: usize,
-        run: usize,
-        mut reported: impl FnMut() -> I,
-    ) -> bool {
+    /// Writes the `run` belief points after index `i` of `ring` to `sink` unchanged: called
+    /// when the frame reported a point (inside the footprint or, moved by its noise, outside
+    /// it) but none in this stretch. A noisy frame that saw fire elsewhere is no proof that the
+    /// stretch has gone, and cutting it across would take burned ground out of the belief; a
+    /// frame that reported nothing leaves it to the footprint's ground, as exact sightings do.
+    fn keep_run<const N: usize>(sink: &mut Sink<'_, N>, ring: &[Point], i: usize, run: usize) {
         let n = ring.len().max(1);
-        if reported().next().is_none() {
-            return false;
-        }
         for d in 1..=run {
             if let Some(p) = ring.get((i + d) % n) {
                 sink.estimate(*p);
             }
         }
-        true
     }
 }
 
@@ -1633,9 +1619,6 @@ fn splice_ring<const N: usize>(
     let inside = |k: usize| covered.get(k).copied().unwrap_or(false);
     let sigma_dm = filter.map_or(0, |f| sigma_dm(f.sigma_m));
     let pool = filter.map_or(0, |f| f.pool);
-    // Every reported point, in the footprint or not: with noisy sightings a point reported
-    // just outside still says the line is near.
-    let all_seen = || lines.iter().flat_map(|line| line.points.iter().copied());
     let mut sink = Sink { out, marks, room, ring: ring_out, now_s, sigma_dm, ok: true };
     let mut spliced = 0u32;
     let Some(first) = (0..n).find(|&k| !inside(k)) else {
@@ -1646,8 +1629,13 @@ fn splice_ring<const N: usize>(
             let seen_here = whole_lines().next().is_some();
             // A noisy frame that saw fire but nothing matched to this ring is no proof it
             // has gone: it stays.
-            if (seen_here && filter.update_run(&mut sink, ring, n.saturating_sub(1), n, sighted, report))
-                || (!seen_here && filter.keep_run(&mut sink, ring, n.saturating_sub(1), n, all_seen))
+            // (A fold's lines are never empty: any line means the frame reported a point.)
+            let kept = !seen_here && !lines.is_empty();
+            if kept {
+                Filter::keep_run(&mut sink, ring, n.saturating_sub(1), n);
+            }
+            if kept
+                || (seen_here && filter.update_run(&mut sink, ring, n.saturating_sub(1), n, sighted, report))
             {
                 return SpliceOutcome { ok: sink.ok, lines: whole_lines().count() as u32, emitted: true };
             }
@@ -1698,7 +1686,10 @@ fn splice_ring<const N: usize>(
                     && if seen_here {
                         f.update_run(&mut sink, ring, i, run, seen, report)
                     } else {
-                        f.keep_run(&mut sink, ring, i, run, all_seen)
+                        !lines.is_empty() && {
+                            Filter::keep_run(&mut sink, ring, i, run);
+                            true
+                        }
                     })
         });
         if unused {
