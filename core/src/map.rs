@@ -381,7 +381,7 @@ impl FoldReport {
 pub struct AdvanceReport {
     /// Points moved by the forecast.
     pub moved: u32,
-    /// Points that stayed because the forecast moved them toward their zone's centre.
+    /// Points that stayed because their forecast moved them inward across their ring.
     pub held: u32,
     /// Points moved back to where they were, because their move crossed the ring.
     pub reverted: u32,
@@ -807,11 +807,15 @@ impl<const N: usize> Map<N> {
     /// Advances the belief to `now_s` with `forecast` (§2.4). Each point whose position refers
     /// to an earlier time `t` (its observation, or the last advance) moves by the fraction
     /// `(now_s − t) / span` of its forecast displacement: called every Δk, a point's motion over
-    /// one span is the mean of the Δp/Δk sub-predictions made along its way. Points observed
-    /// at `now_s` keep their observed position. A point whose move would bring it closer to
-    /// its zone's centre, or so far that its distance overflows, stays where it is (a spreading
-    /// front leaves the centre), and a move that would make its ring cross itself or turn it
-    /// inside out is undone. Every point not observed at `now_s` is marked predicted.
+    /// one span is the mean of the Δp/Δk sub-predictions made along its way. A point moves
+    /// only along its ring's outward normal (from its neighbours before the advance), by its
+    /// forecast's component along it: a front advances across itself, and a displacement
+    /// along it only slides points past their neighbours, which folds the ring into the
+    /// sawtooth a repair cannot undo. A point whose component is inward, or whose move is so
+    /// far that its distance overflows, stays where it is (burned ground stays burned). Points
+    /// observed at `now_s` keep their observed position, and a move that would make its ring
+    /// cross itself or turn it inside out is undone. Every point not observed at `now_s` is
+    /// marked predicted.
     ///
     /// # Errors
     /// [`Error::NonFiniteTime`], [`Error::TimeWentBackwards`] (before the last advance),
@@ -853,7 +857,9 @@ impl<const N: usize> Map<N> {
             let zone = self.points.get_mut(a..b).unwrap_or(&mut []);
             let frame = Frame::of(zone.iter().map(|p| p.position));
             let centre = frame.centre;
-            for chunk in zone.chunks_mut(crate::nn::LANES) {
+            // The ring before the advance, for its normals.
+            let ring = self.scratch.get(a..b).unwrap_or(&[]);
+            for (c, chunk) in zone.chunks_mut(crate::nn::LANES).enumerate() {
                 let mut buf = [Vec2::ZERO; crate::nn::LANES];
                 let mut from = [0.0f32; crate::nn::LANES];
                 let mut count = 0;
@@ -869,7 +875,7 @@ impl<const N: usize> Map<N> {
                 }
                 forecast.forecast_batch(&frame, buf.get_mut(..count).unwrap_or(&mut []));
                 let mut k = 0;
-                for p in chunk.iter_mut() {
+                for (j, p) in chunk.iter_mut().enumerate() {
                     let t = p.observed_s.max(since);
                     if t >= now_s {
                         continue;
@@ -877,11 +883,12 @@ impl<const N: usize> Map<N> {
                     p.observed = false;
                     let (Some(&q), Some(&t0)) = (buf.get(k), from.get(k)) else { continue };
                     k += 1;
-                    let moved = p.position + (q - p.position) * ((now_s - t0) / span);
+                    let outward = outward_normal(ring, c * crate::nn::LANES + j);
+                    let along = (q - p.position).dot(outward);
+                    let moved = p.position + outward * (along * ((now_s - t0) / span));
                     // A move so far that its squared distance overflows is refused like a
                     // non-finite one: every distance the cost takes to it would be infinite.
-                    let reach_sq = (moved - centre).norm_sq();
-                    if reach_sq.is_finite() && reach_sq >= (p.position - centre).norm_sq() {
+                    if along >= 0.0 && (moved - centre).norm_sq().is_finite() {
                         if moved != p.position {
                             report.moved += 1;
                         }
@@ -2162,6 +2169,16 @@ fn union_outline<const N: usize>(
 
 /// Twice the signed area, positive counter-clockwise (relative to the first point, for
 /// precision).
+/// The unit outward normal of the counter-clockwise `ring` at its point `i`, across the chord
+/// of its two neighbours (zero where they coincide: the point then stays).
+fn outward_normal(ring: &[Point], i: usize) -> Vec2 {
+    let n = ring.len();
+    let at = |k: usize| ring.get(k % n.max(1)).map_or(Vec2::ZERO, |p| p.position);
+    let chord = at(i + 1) - at(i + n.saturating_sub(1));
+    let len = chord.norm();
+    if len > 0.0 { Vec2::new(chord.y, -chord.x) * (1.0 / len) } else { Vec2::ZERO }
+}
+
 fn area2(ring: &[Point]) -> f32 {
     let Some(o) = ring.first().map(|p| p.position) else { return 0.0 };
     edges(ring).map(|(a, b)| (a.position - o).cross(b.position - o)).sum()
@@ -2961,48 +2978,59 @@ mod tests {
 
     #[test]
     fn an_advance_that_crosses_its_ring_in_many_places_is_repaired_not_frozen() {
-        // Every point 5 m outward; every tenth also 2.5 spacings along the ring, past its next
-        // two neighbours: 20 places where the ring would cross itself, more than the repair
-        // rounds revert one at a time.
-        struct Spikes;
-        const N_POINTS: usize = 200;
-        const STEP: f32 = core::f32::consts::TAU / N_POINTS as f32;
-        /// The point's angle around the centre, and which of the ring's points sits there.
-        fn spoke(p: Vec2) -> (f32, usize) {
-            let d = p - Vec2::new(3000.0, 3000.0);
-            let a = libm::atan2f(d.y, d.x);
-            (a, (libm::roundf(a.rem_euclid(core::f32::consts::TAU) / STEP) as usize) % N_POINTS)
-        }
-        impl Forecast for Spikes {
+        // A comb: a circle of radius 1000 m cut by 20 slots 6 m wide and 100 m deep. Every
+        // point goes 5 m outward and 8 m around toward its nearest slot: across the front,
+        // each slot's walls close 16 m on a 6 m gap, 20 bays closing at once, more than the
+        // repair rounds revert one at a time.
+        const SLOTS: usize = 20;
+        const ARC_POINTS: usize = 10;
+        const HALF_WIDTH_RAD: f32 = 0.003;
+        const SECTOR: f32 = core::f32::consts::TAU / SLOTS as f32;
+        let centre = Vec2::new(3000.0, 3000.0);
+        let at = |a: f32, r: f32| centre + Vec2::new(libm::cosf(a), libm::sinf(a)) * r;
+        struct Comb;
+        impl Forecast for Comb {
             fn span_s(&self) -> f32 {
                 10.0
             }
             fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
-                let (a, k) = spoke(p);
-                // On the circle 5 m out, a spike 2.5 spacings on: its edges cross its neighbours'.
-                let a = if k.is_multiple_of(10) { a + 2.5 * STEP } else { a };
-                let r = p.distance(Vec2::new(3000.0, 3000.0)) + 5.0;
-                Vec2::new(3000.0, 3000.0) + Vec2::new(libm::cosf(a), libm::sinf(a)) * r
+                let d = p - Vec2::new(3000.0, 3000.0);
+                let radial = d * (1.0 / d.norm());
+                // Counter-clockwise when the nearest slot lies ahead.
+                let a = libm::atan2f(d.y, d.x).rem_euclid(SECTOR);
+                let toward = if a > SECTOR / 2.0 { 1.0 } else { -1.0 };
+                p + radial * 5.0 + Vec2::new(-radial.y, radial.x) * (8.0 * toward)
             }
         }
+        let mut ring = Vec::new();
+        for k in 0..SLOTS {
+            let (a0, a1) = (k as f32 * SECTOR + HALF_WIDTH_RAD, (k + 1) as f32 * SECTOR - HALF_WIDTH_RAD);
+            for j in 0..ARC_POINTS {
+                ring.push(at(a0 + (a1 - a0) * (j as f32 + 0.5) / ARC_POINTS as f32, 1000.0));
+            }
+            let wall = [1000.0, 975.0, 950.0, 925.0, 900.0];
+            ring.extend(wall.iter().map(|&r| at(a1, r)));
+            ring.extend(wall.iter().rev().map(|&r| at(a1 + 2.0 * HALF_WIDTH_RAD, r)));
+        }
         let mut map: Map = Map::new(&config()).unwrap();
-        let ring = ellipse((3000.0, 3000.0), 1000.0, 1000.0, N_POINTS);
         map.load_front(0.0, &[&ring]).unwrap();
-        let r = map.advance(&Spikes, 10.0).unwrap();
+        assert_eq!(map.points().len(), SLOTS * (ARC_POINTS + 10));
+        let r = map.advance(&Comb, 10.0).unwrap();
         assert_eq!(r.rings_frozen, 0, "{r:?}");
-        assert!(r.reverted >= 20, "{r:?}");
+        assert!(r.reverted >= 2 * SLOTS as u32, "{r:?}");
         let mut grid = Grid::<1024> { heads: [NIL; GRID_BUCKETS], next: [0; 1024], marks: [false; 1024] };
         assert_eq!(ring_problem(&mut grid, map.points()), None, "the ring stays simple");
-        // Away from the spikes the points made their move.
+        // The arcs between the slots went straight out.
         let mut away = 0;
-        for p in map.points() {
-            if spoke(p.position).1 % 10 == 5 {
-                let radius = p.position.distance(Vec2::new(3000.0, 3000.0));
+        for (p, old) in map.points().iter().zip(&ring) {
+            let a = libm::atan2f(old.y - 3000.0, old.x - 3000.0).rem_euclid(SECTOR);
+            if (a - SECTOR / 2.0).abs() < SECTOR / 4.0 {
+                let radius = p.position.distance(centre);
                 assert!((radius - 1005.0).abs() < 0.01, "radius {radius}");
                 away += 1;
             }
         }
-        assert_eq!(away, 20);
+        assert!(away >= SLOTS * ARC_POINTS / 2, "{away} points between the slots");
     }
 
     #[test]
@@ -3048,6 +3076,38 @@ mod tests {
         map.advance(&Radial(50.0), 30.0).unwrap();
         for p in &observed {
             assert!(map.points().contains(p), "an observed point moved");
+        }
+        check_invariants(&map, 500.0);
+    }
+
+    #[test]
+    fn advance_moves_points_across_the_front_not_along_it() {
+        // 50 m outward and 80 m counter-clockwise along the circle, per span.
+        struct Swirl;
+        impl Forecast for Swirl {
+            fn span_s(&self) -> f32 {
+                100.0
+            }
+            fn forecast(&self, _frame: &Frame, p: Vec2) -> Vec2 {
+                let d = p - Vec2::new(3000.0, 3000.0);
+                let radial = d * (1.0 / d.norm());
+                p + radial * 50.0 + Vec2::new(-radial.y, radial.x) * 80.0
+            }
+        }
+        let mut map: Map = Map::new(&config()).unwrap();
+        let ring = ellipse((3000.0, 3000.0), 1000.0, 1000.0, 200);
+        map.load_front(0.0, &[&ring]).unwrap();
+        let before = map.points().to_vec();
+        let r = map.advance(&Swirl, 100.0).unwrap();
+        assert_eq!((r.moved, r.held, r.reverted, r.rings_frozen), (200, 0, 0, 0));
+        // Each point went 50 m straight out: its bearing from the centre is unchanged.
+        for (p, old) in map.points().iter().zip(&before) {
+            let (d, d0) = (p.position - Vec2::new(3000.0, 3000.0), old.position - Vec2::new(3000.0, 3000.0));
+            assert!((d.norm() - 1050.0).abs() < 0.05, "radius {}", d.norm());
+            assert!(
+                (d.x * d0.y - d.y * d0.x).abs() / (d.norm() * d0.norm()) < 1e-5,
+                "{p:?} slid from {old:?}"
+            );
         }
         check_invariants(&map, 500.0);
     }
