@@ -44,25 +44,23 @@ pub mod summary;
 pub mod sweep;
 pub mod tlog;
 pub mod truth;
+mod world;
+
+use world::World;
 
 use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
-use firetrack_core::cost::{self, Obstacle};
-use firetrack_core::link::{FenceMessage, WIRE_LEN};
-use firetrack_core::reflex;
-use firetrack_core::tracker::{self, CameraFrame, Member, TickInput, TickOutput};
-use firetrack_core::uav::{Control, Limits, Model, State};
+use firetrack_core::tracker::TickOutput;
+use firetrack_core::uav::{Control, Limits, State};
 use serde::Serialize;
 
-use camera::Sighting;
-use datalink::{Datalink, LinkConfig, LinkStats};
-use faults::{FaultStats, Faults, Injector};
-use metrics::{Contact, IncursionEvent, ReceivedCounts, Team, TeamMetrics, UavStats};
+use datalink::{LinkConfig, LinkStats};
+use faults::{FaultStats, Faults};
+use metrics::{ReceivedCounts, TeamMetrics, UavStats};
 use obstacles::{Geofence, TimedObstacle};
-use policy::{Belief, Computer, MAX_UAVS, Pilot, Policy};
-use rng::{SplitMix64, Stream};
+use policy::{Computer, Policy};
 use truth::{Frame, Source, Truth};
 
 /// When a run starts by default, s: the dissertation assumes the first 300 s of fire are known.
@@ -380,89 +378,6 @@ pub struct Outcome {
     pub recording: Option<Vec<u8>>,
 }
 
-/// What one UAV's step produced, before the observer sees it.
-struct Stepped {
-    id: usize,
-    state: State,
-    sensed: State,
-    camera_out: bool,
-    output: TickOutput,
-    within_limits: bool,
-    footprint: [Vec2; 4],
-    seen_points: usize,
-}
-
-struct Uav {
-    pilot: Pilot,
-    state: State,
-    alive: bool,
-    fail_at_s: Option<f64>,
-    sighting: Sighting,
-    detector: camera::DetectorRng,
-    inbox: Vec<[u8; WIRE_LEN]>,
-    stats: UavStats,
-    track: Vec<TrackPoint>,
-    /// Per obstacle: it appeared on top of this UAV, which has not got out of it yet.
-    appeared_over: Vec<bool>,
-    /// Per obstacle: this UAV was inside it (not appeared over) at the last tick.
-    was_inside: Vec<bool>,
-    /// Per obstacle: when its camera first saw it.
-    first_sight: Vec<Option<FirstSight>>,
-    /// Per geofence: this UAV was inside it at the last tick.
-    in_fence: Vec<bool>,
-}
-
-/// The tick a UAV's camera first saw an obstacle: the instant its tracker learnt of it, and
-/// the state whose control was the first that could answer it.
-#[derive(Clone, Copy, Debug)]
-struct FirstSight {
-    t_s: f64,
-    /// Its distance to the polygon then, m (0 inside).
-    distance_m: f64,
-    /// Its true state then (before that tick's control).
-    state: State,
-}
-
-/// The record of `ob`'s entry at `t_s`, judged from `sight` ([`avoidability::assess`]).
-fn incursion_event(
-    model: &Model,
-    t_s: f64,
-    ob: &TimedObstacle,
-    polygon: &Obstacle,
-    sight: Option<FirstSight>,
-) -> Result<IncursionEvent, firetrack_core::uav::Error> {
-    let verdict = sight.map(|s| avoidability::assess(model, &s.state, polygon)).transpose()?;
-    Ok(IncursionEvent {
-        t_s,
-        obstacle: ob.name.clone(),
-        first_seen_s: sight.map(|s| s.t_s),
-        first_seen_distance_m: sight.map(|s| s.distance_m),
-        first_seen_speed_m_s: sight.map(|s| f64::from(s.state.speed_m_s)),
-        avoidable: verdict.is_some_and(|v| v.avoidable),
-        best_manoeuvre: verdict.map(|v| avoidability::name(&v.best, model.dt_s())),
-        best_closest_approach_m: verdict.map(|v| v.closest_approach_m),
-    })
-}
-
-/// Gives every flight computer the scenario's geofences as a ground station would: one fence
-/// message, sequence 1, sealed under the mission key.
-fn deliver_fences(setup: &Setup, key: &firetrack_core::link::Key, uavs: &mut [Uav]) -> Result<(), String> {
-    if setup.geofences.is_empty() {
-        return Ok(());
-    }
-    let mut message = FenceMessage::new(1);
-    for g in &setup.geofences {
-        message
-            .push(g.polygon())
-            .map_err(|_| format!("more than {} geofences", firetrack_core::tracker::MAX_GEOFENCES))?;
-    }
-    let bytes = message.encode(key);
-    for (k, u) in uavs.iter_mut().enumerate() {
-        u.pilot.receive_fences(&bytes).map_err(|e| format!("uav{}: geofences: {e}", k + 1))?;
-    }
-    Ok(())
-}
-
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
 ///
 /// # Errors
@@ -474,324 +389,18 @@ pub fn run(
     observer: &mut dyn Observer,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, String> {
-    let n = setup.uavs.len();
-    if n == 0 || n > MAX_UAVS {
-        return Err(format!("a team has 1 to {MAX_UAVS} UAVs, not {n}"));
-    }
-    let model = Model::new(setup.flight.uav.limits, setup.flight.uav.dt_s).map_err(|e| e.to_string())?;
-    let footprint = setup.flight.camera.footprint().map_err(|e| e.to_string())?;
-    let limits = *model.limits();
-    let key = datalink::mission_key(setup.mission_key_hex.as_ref(), setup.seed);
-    let mut uavs = Vec::with_capacity(n);
-    for (k, u) in setup.uavs.iter().enumerate() {
-        let seed = SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64();
-        let member = Member { id: k as u8, team_size: n as u8 };
-        let pilot = Pilot::new(u.policy, &setup.flight, &key, member, seed)
-            .map_err(|e| format!("uav{}: {e}", k + 1))?;
-        uavs.push(Uav {
-            pilot,
-            state: u.start,
-            alive: true,
-            fail_at_s: u.fail_at_s,
-            sighting: Sighting::default(),
-            detector: camera::DetectorRng::new(setup.seed, k),
-            inbox: Vec::new(),
-            stats: UavStats::new(k, u.policy.name()),
-            track: Vec::with_capacity(setup.ticks() as usize),
-            appeared_over: vec![false; setup.obstacles.len()],
-            was_inside: vec![false; setup.obstacles.len()],
-            first_sight: vec![None; setup.obstacles.len()],
-            in_fence: vec![false; setup.geofences.len()],
-        });
-    }
-    deliver_fences(setup, &key, &mut uavs)?;
-    // The geofences as the observer draws them: obstacles that always exist.
-    let fence_obstacles: Vec<TimedObstacle> = setup.geofences.iter().map(Geofence::as_obstacle).collect();
-    // Faults may spawn obstacles: the run's list grows from the scenario's.
-    let mut obstacles = setup.obstacles.clone();
-    let mut polygons: Vec<Obstacle> = obstacles.iter().map(TimedObstacle::polygon).collect();
-    let mut injector = Injector::new(&setup.faults, setup.seed, n);
-    let mut failures: Vec<(usize, f64)> = Vec::new();
-    let mut link = Datalink::new(setup.datalink, SplitMix64::stream(setup.seed, Stream::Datalink));
-    let mut team = Team::default();
-    // Each flight computer's twin, as the flight computer itself: its configuration and seed.
-    let twins: Vec<(Config, u64)> = setup
-        .uavs
-        .iter()
-        .enumerate()
-        .map(|(k, u)| {
-            (u.policy.config(&setup.flight), SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64())
-        })
-        .collect();
-    let mut scorer = prediction::Scorer::new(&twins, &key)?;
-    // UAV 1's flight computer: the one recorded.
-    let first = Member { id: 0, team_size: n as u8 };
-    let twin_seed = twins[0].1;
-    if setup.record_inputs && !setup.geofences.is_empty() {
-        return Err(
-            "--record-inputs: a recording does not carry geofences, and its replay would fly without them; \
-                    record a scenario without [[geofences]]"
-                .to_owned(),
-        );
-    }
-    // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
-    if setup.record_inputs
-        && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
-    {
-        return Err(format!(
-            "--record-inputs records UAV 1's flight computer, whose control the {} policy replaces; use firetrack or literal",
-            setup.uavs[0].policy.name()
-        ));
-    }
-    let mut recorder = setup.record_inputs.then(|| {
-        recording::Recorder::new(&setup.uavs[0].policy.config(&setup.flight), first, twin_seed, &key)
-    });
-    let mut timings = LoopTimings::default();
-    let mut notes: Vec<String> = setup.sensor.map_note(&setup.flight.map).into_iter().collect();
-    let mut step_n = 0u64;
-    let dt = f64::from(setup.flight.uav.dt_s);
+    let mut world = World::new(setup)?;
     let started = Instant::now();
-    let ticks = setup.ticks();
     let mut ticks_run = 0;
-
-    for index in 0..ticks {
-        let t_s = setup.start_s + index as f64 * dt;
-        for (k, u) in uavs.iter_mut().enumerate() {
-            if u.alive && u.fail_at_s.is_some_and(|f| t_s >= f) {
-                u.alive = false;
-                u.stats.failed_at_s = Some(t_s);
-                failures.push((k, t_s));
-                link.drop_receiver(k);
-            }
-        }
-        let states: Vec<Option<State>> = uavs.iter().map(|u| u.alive.then_some(u.state)).collect();
-        for ob in injector.spawn(t_s, &states, obstacles.len()) {
-            polygons.push(ob.polygon());
-            obstacles.push(ob);
-            for u in &mut uavs {
-                u.appeared_over.push(false);
-                u.was_inside.push(false);
-                u.first_sight.push(None);
-            }
-        }
-        let alive: Vec<bool> = uavs.iter().map(|u| u.alive).collect();
-        let t0 = Instant::now();
-        let (frame, frame_changed) = truth.at(t_s);
-        timings.truth_s += t0.elapsed().as_secs_f64();
-        if frame_changed {
-            let t = Instant::now();
-            team.freshness.new_frame(frame);
-            timings.metrics_s += t.elapsed().as_secs_f64();
-        }
-        let active: Vec<usize> = (0..obstacles.len()).filter(|&i| obstacles[i].active(t_s)).collect();
-        let initial: Vec<&[Vec2]> = if index == 0 { frame.rings().collect() } else { Vec::new() };
-        if index == 0 {
-            let starts: Vec<Vec2> = uavs.iter().map(|u| u.state.position).collect();
-            notes.extend(reach_notes(&starts, &initial, limits.speed_max_m_s, setup.end_s - setup.start_s));
-        }
-
-        let mut outputs: Vec<Stepped> = Vec::with_capacity(n);
-        let mut fire_in_view = false;
-        for (k, u) in uavs.iter_mut().enumerate() {
-            if !u.alive {
-                continue;
-            }
-            let t1 = Instant::now();
-            let view = footprint.at(&u.state);
-            let camera_out = injector.camera_out(k, t_s);
-            if camera_out {
-                u.sighting.blind();
-            } else {
-                u.sighting.look(frame, &view, &setup.sensor, &mut u.detector, &mut u.stats.sensor);
-            }
-            team.freshness.mark(u.sighting.inside(), t_s);
-            fire_in_view |= u.sighting.saw_fire();
-            // The camera is the only sensor that sees obstacles.
-            let seen: Vec<usize> = if camera_out {
-                Vec::new()
-            } else {
-                active.iter().copied().filter(|&i| reflex::overlaps(&view, &polygons[i])).collect()
-            };
-            let in_view: Vec<Obstacle> = seen.iter().map(|&i| polygons[i]).collect();
-            let pos = u.state.position;
-            for &i in &seen {
-                if u.first_sight[i].is_none() {
-                    let distance = cost::signed_distance(&polygons[i], pos).0.max(0.0);
-                    u.first_sight[i] =
-                        Some(FirstSight { t_s, distance_m: f64::from(distance), state: u.state });
-                }
-            }
-            let mut contact = Contact::Clear;
-            for &i in &active {
-                let ob = &obstacles[i];
-                let inside = ob.contains(f64::from(pos.x), f64::from(pos.y));
-                if inside && !ob.active(t_s - dt) {
-                    u.appeared_over[i] = true;
-                }
-                u.appeared_over[i] &= inside;
-                let entered = inside && !u.appeared_over[i];
-                injector.watch(k, i, pos, entered, entered && !u.was_inside[i]);
-                if entered && !u.was_inside[i] {
-                    let event = incursion_event(&model, t_s, ob, &polygons[i], u.first_sight[i])
-                        .map_err(|e| format!("uav{} at {t_s} s: avoidability of {}: {e}", k + 1, ob.name))?;
-                    u.stats.incursion(event);
-                }
-                u.was_inside[i] = entered;
-                if entered {
-                    contact = Contact::Entered;
-                } else if inside && contact == Contact::Clear {
-                    contact = Contact::AppearedOver;
-                }
-            }
-            for (inside, g) in u.in_fence.iter_mut().zip(&setup.geofences) {
-                let now = g.contains(f64::from(pos.x), f64::from(pos.y));
-                if now && !*inside {
-                    u.stats.geofence_entries += 1;
-                }
-                *inside = now;
-            }
-            timings.camera_s += t1.elapsed().as_secs_f64();
-            link.receive(k, index, &mut u.inbox);
-            let lines = u.sighting.lines();
-            let sensed = injector.sensed(k, &u.state, &limits);
-            let mut input = TickInput {
-                now_s: t_s as f32,
-                state: sensed,
-                camera: (!camera_out).then_some(CameraFrame {
-                    seen: &lines,
-                    obstacles: &in_view,
-                    ground: u.sighting.ground,
-                }),
-                messages: &u.inbox,
-                initial_front: (index == 0).then_some(&initial[..]),
-            };
-            let t2 = Instant::now();
-            let mut result = u.pilot.step(&input);
-            if let Err(tracker::Error::InitialFront(e)) = result {
-                notes.push(format!(
-                    "uav{} refused the initial front at {t_s} s ({e}); it starts with an empty map",
-                    k + 1
-                ));
-                input.initial_front = None;
-                result = u.pilot.step(&input);
-            }
-            let elapsed = t2.elapsed().as_secs_f64();
-            timings.trackers_s += elapsed;
-            timings.step_max_s = timings.step_max_s.max(elapsed);
-            step_n += 1;
-            let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
-            if k == 0
-                && let Some(r) = recorder.as_mut()
-            {
-                r.push(&input, &out)?;
-            }
-            let t = Instant::now();
-            scorer.observe(k, &input)?;
-            timings.metrics_s += t.elapsed().as_secs_f64();
-            let mut c = out.control;
-            let finite = c.accel_m_s2.is_finite() && c.bank_rad.is_finite();
-            let within = finite && limits.admits(c);
-            if !finite {
-                u.stats.non_finite_controls += 1;
-                c = Control { accel_m_s2: 0.0, bank_rad: 0.0 };
-            }
-            let next = model
-                .step(&u.state, c)
-                .map_err(|e| format!("uav{} at {t_s} s: control {c:?} cannot be flown: {e}", k + 1))?;
-            let step_m = f64::from(next.position.distance(u.state.position));
-            u.stats.tick(&out, within, u.sighting.saw_fire(), step_m, contact);
-            u.track.push(TrackPoint { t_s, state: u.state, control: c });
-            outputs.push(Stepped {
-                id: k,
-                state: u.state,
-                sensed,
-                camera_out,
-                output: out,
-                within_limits: within,
-                footprint: view.corners(),
-                seen_points: u.sighting.seen_points,
-            });
-            link.send(k, index, &out.message, &alive);
-            u.state = next;
-        }
-        let t = Instant::now();
-        let beliefs: Vec<Option<&Belief>> =
-            uavs.iter().map(|u| u.alive.then(|| u.pilot.computer().map())).collect();
-        scorer.score(t_s, &beliefs, frame);
-        timings.metrics_s += t.elapsed().as_secs_f64();
-        let positions: Vec<Vec2> = outputs.iter().map(|o| o.state.position).collect();
-        team.tick(t_s, fire_in_view, &positions);
-        let freshness = frame_changed.then(|| team.sample_freshness(t_s));
-
-        let t3 = Instant::now();
-        let active_obstacles: Vec<TimedObstacle> =
-            active.iter().map(|&i| obstacles[i].clone()).chain(fence_obstacles.iter().cloned()).collect();
-        let views: Vec<UavTick<'_>> = outputs
-            .iter()
-            .map(|o| UavTick {
-                id: o.id,
-                state: o.state,
-                sensed: o.sensed,
-                camera_out: o.camera_out,
-                output: o.output,
-                within_limits: o.within_limits,
-                footprint: o.footprint,
-                seen_points: o.seen_points,
-                computer: uavs[o.id].pilot.computer(),
-            })
-            .collect();
-        observer.tick(&Tick {
-            t_s,
-            index,
-            frame,
-            frame_changed,
-            obstacles: &active_obstacles,
-            uavs: &views,
-            freshness,
-            fire_in_view,
-            min_separation_m: team.min_separation_m(),
-            no_fire_in_view_s: team.no_fire_in_view_s(),
-        })?;
-        timings.observer_s += t3.elapsed().as_secs_f64();
+    for index in 0..setup.ticks() {
+        let t_s = world.tick(index, truth, observer)?;
         progress(t_s);
         ticks_run = index + 1;
         if observer.stop_requested() {
             break;
         }
     }
-    timings.loop_s = started.elapsed().as_secs_f64();
-    timings.step_mean_s = if step_n > 0 { timings.trackers_s / step_n as f64 } else { 0.0 };
-
-    let mut stats = Vec::with_capacity(n);
-    let mut tracks = Vec::with_capacity(n);
-    for u in uavs {
-        let mut s = u.stats;
-        let st = u.state;
-        s.final_state = [
-            f64::from(st.position.x),
-            f64::from(st.position.y),
-            f64::from(st.speed_m_s),
-            f64::from(st.heading_rad),
-        ];
-        s.finish();
-        stats.push(s);
-        tracks.push(u.track);
-    }
-    let received = metrics::received_total(&stats);
-    let team = team.finish(&stats, scorer.finish());
-    let faults = injector.finish(&failures, &team.freshness.series);
-    Ok(Outcome {
-        team,
-        uavs: stats,
-        link: link.stats(),
-        faults,
-        received,
-        tracks,
-        timings,
-        notes,
-        ticks: ticks_run,
-        recording: recorder.map(recording::Recorder::finish),
-    })
+    Ok(world.finish(ticks_run, started.elapsed().as_secs_f64()))
 }
 
 #[cfg(test)]
