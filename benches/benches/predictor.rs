@@ -1,7 +1,7 @@
 //! Host timing of the belief map and the predictor, and their memory. Run with
 //! `cargo bench -p firetrack-benches --bench predictor`.
 //!
-//! Budgets (DESIGN.md): one retraining on a 1000-pair window ≤ 50 ms; inference on 1000 points
+//! Budgets (docs/architecture.md, "Budgets"): one retraining on a 1000-pair window ≤ 50 ms; inference on 1000 points
 //! ≤ 200 µs; `core` RAM ≤ 256 KiB in all (map, networks, optimiser, history, planner, team).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};

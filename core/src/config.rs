@@ -452,7 +452,8 @@ impl ReduceConfig {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Form {
-    /// firetrack's corrected form (see DESIGN.md "Cost").
+    /// firetrack's corrected form (docs/architecture.md, "Where the printed equations are not
+    /// taken literally").
     #[default]
     Intended,
     /// The equation as printed.

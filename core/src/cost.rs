@@ -6,7 +6,8 @@
 //! evaluation, with work that depends only on the table sizes (constant work: padded slots are
 //! masked by a zero weight, never skipped).
 //!
-//! Terms, with what differs from the printed equations (see DESIGN.md "Cost"):
+//! Terms, with what differs from the printed equations (docs/architecture.md, "Where the
+//! printed equations are not taken literally"):
 //!
 //! - **Fire line** (eq 30–34, 37): per-edge excess `e_m = r_m + r_{m+1} − B_m` (zero exactly on
 //!   segment `m`), combined over the nearest edges by a softmax-weighted mean

@@ -261,7 +261,7 @@ mod tests {
     ];
 
     /// The bound asserted on the flat frame's distance error at 10 km, m: the mission needs
-    /// 0.5 m (issue 9); a centimetre still leaves the 4.1 mm measured a margin.
+    /// 0.5 m; a centimetre still leaves the 4.1 mm measured a margin.
     const BOUND_10_KM_M: f64 = 0.01;
 
     #[test]

@@ -134,3 +134,8 @@ impl From<geo::Error> for Error {
         Self::Geo(e)
     }
 }
+
+/// The README's firmware example, compiled and run as a doctest of [`tracker::Tracker`].
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeExample;

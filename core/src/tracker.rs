@@ -1,7 +1,7 @@
 //! The flight-computer facade: one [`Tracker`] per UAV, one [`Tracker::step`] per control tick.
 //!
 //! What a flight computer receives comes in through [`TickInput`]; what it would send goes out
-//! in [`TickOutput`]. One step, in the order of DESIGN.md's data flow:
+//! in [`TickOutput`]. One step, in the order of docs/architecture.md's data flow:
 //!
 //! 1. validate the input (non-finite or out-of-envelope values → [`Error`], state untouched);
 //!    decode teammates' datalink messages, dropping and counting corrupt, unauthenticated,

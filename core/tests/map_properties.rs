@@ -1,4 +1,4 @@
-//! Property tests of the belief map (issue 8) through its public API. `map.rs`'s own property
+//! Property tests of the belief map through its public API. `map/tests.rs`'s property
 //! tests fly a coherent fire (footprints that see the true front); these throw arbitrary finite
 //! input at it: lines anywhere, in either direction, crossing themselves or the belief;
 //! footprints of any size and heading; forecasts that jump, shrink, swirl or return

@@ -1,4 +1,4 @@
-//! Property tests of the planner (issue 8): for any finite scene — targets anywhere, stale or
+//! Property tests of the planner: for any finite scene — targets anywhere, stale or
 //! fresh, teammates close or far, obstacles around the UAV, either objective, intended or
 //! literal cost forms — the plan's controls are within the UAV's limits and everything it
 //! returns is finite. The runner is seeded, so a failure reproduces.

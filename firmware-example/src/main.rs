@@ -225,7 +225,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     let mut counts = [(0u8, 0u32); MAX_TICKS];
     let (mut n_ticks, mut mismatches) = (0usize, 0usize);
     let (mut training_ticks, mut most_gradients) = (0usize, 0u32);
-    // The setpoints this UAV's companion would stream to PX4 and ArduPlane (issue 9).
+    // The setpoints this UAV's companion would stream to PX4 and ArduPlane.
     let mut setpoints = firetrack_tests::setpoints::Setpoints::default();
     while let Some(rec) = reader.next_into(&mut buf) {
         let Ok(recorded) = rec else { return writeln!(out, "replay error record {n_ticks}") };

@@ -176,13 +176,8 @@ fn fronts_round_trip_through_csv() {
 }
 
 #[test]
-fn agrees_with_the_reference_replay_when_present() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../shared/data/fires/{NAME}_fronts.csv.gz"));
-    if !path.exists() {
-        println!("skipped: reference replay {} not present", path.display());
-        return;
-    }
+fn agrees_with_the_reference_replay() {
+    let path = data_dir().join(format!("{NAME}_fronts.csv.gz"));
     let reference_fronts = fronts::read_path(&path).expect("reference replay reads");
     assert_eq!(reference_fronts.len(), 1081);
     let r = reference();

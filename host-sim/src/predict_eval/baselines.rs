@@ -1,4 +1,4 @@
-//! What the predictor must beat (DESIGN.md, "Predictor"): forecasts of one span that use only
+//! What the predictor must beat (docs/architecture.md, "Core components"): forecasts of one span that use only
 //! the two latest true fronts, as [`Forecast`]s so that [`Map::advance`] applies them exactly as
 //! it applies the network.
 //!

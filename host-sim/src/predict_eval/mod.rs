@@ -378,7 +378,7 @@ pub struct Means {
     pub extrapolation: f64,
 }
 
-/// The figures the targets are stated in (DESIGN.md, "Budgets").
+/// The figures the targets are stated in (docs/architecture.md, "Budgets").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
     /// Means are over evaluations from this time on, s.
