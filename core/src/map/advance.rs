@@ -60,6 +60,29 @@ impl<const N: usize> Map<N> {
             // Same capacity: cannot fail.
             let _ = self.scratch.push(*p);
         }
+        self.move_points(forecast, span, now_s, &mut report);
+        // Undo moves that made a ring cross itself; the old rings were simple.
+        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
+            ring_ranges(&self.points).take(MAX_RINGS).collect();
+        for &(s, e) in &ranges {
+            self.repair_ring(s, e, &mut report);
+        }
+        self.merge_rings(&mut report);
+        self.advanced_s = now_s;
+        self.compute_zones();
+        Ok(report)
+    }
+
+    /// Moves every point not observed at `now_s` by its share of `forecast`'s displacement
+    /// across its ring (see [`Map::advance`]), zone by zone; `scratch` holds the rings as they
+    /// were.
+    fn move_points<F: Forecast + ?Sized>(
+        &mut self,
+        forecast: &F,
+        span: f32,
+        now_s: f32,
+        report: &mut AdvanceReport,
+    ) {
         let since = self.advanced_s;
         let len = self.points.len();
         let mut a = 0;
@@ -119,63 +142,58 @@ impl<const N: usize> Map<N> {
             }
             a = b.max(a + 1);
         }
-        // Undo moves that made a ring cross itself; the old rings were simple.
-        let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
-            ring_ranges(&self.points).take(MAX_RINGS).collect();
-        for &(s, e) in &ranges {
-            let n = e - s;
-            // A ring none of whose points moved is the simple, counter-clockwise ring it was.
-            let (now, old) = (self.points.get(s..e).unwrap_or(&[]), self.scratch.get(s..e).unwrap_or(&[]));
-            if now.iter().zip(old).all(|(p, q)| p.position == q.position) {
-                continue;
-            }
-            let mut fixed = false;
-            for _ in 0..MAX_REPAIR_ROUNDS {
-                let ring = self.points.get(s..e).unwrap_or(&[]);
-                match ring_problem(&mut self.grid, ring) {
-                    None => {
-                        fixed = true;
-                        break;
-                    }
-                    Some((i, j)) => {
-                        for k in [i, (i + 1) % n, j, (j + 1) % n] {
-                            if let (Some(p), Some(old)) =
-                                (self.points.get_mut(s + k), self.scratch.get(s + k))
-                                && p.position != old.position
-                            {
-                                p.position = old.position;
-                                report.reverted += 1;
-                            }
+    }
+
+    /// Undoes the moves that made ring `s..e` cross itself or turn inside out: the points
+    /// around each crossing first, then every crossing at once, then the whole ring (frozen).
+    fn repair_ring(&mut self, s: usize, e: usize, report: &mut AdvanceReport) {
+        let n = e - s;
+        // A ring none of whose points moved is the simple, counter-clockwise ring it was.
+        let (now, old) = (self.points.get(s..e).unwrap_or(&[]), self.scratch.get(s..e).unwrap_or(&[]));
+        if now.iter().zip(old).all(|(p, q)| p.position == q.position) {
+            return;
+        }
+        let mut fixed = false;
+        for _ in 0..MAX_REPAIR_ROUNDS {
+            let ring = self.points.get(s..e).unwrap_or(&[]);
+            match ring_problem(&mut self.grid, ring) {
+                None => {
+                    fixed = true;
+                    break;
+                }
+                Some((i, j)) => {
+                    for k in [i, (i + 1) % n, j, (j + 1) % n] {
+                        if let (Some(p), Some(old)) = (self.points.get_mut(s + k), self.scratch.get(s + k))
+                            && p.position != old.position
+                        {
+                            p.position = old.position;
+                            report.reverted += 1;
                         }
                     }
                 }
             }
-            // More crossings than the rounds above repair one at a time (a bay closing): every
-            // crossing of a round at once, before the ring is given up and frozen.
-            if !fixed {
-                fixed = self.revert_every_crossing(s, e, &mut report);
-            }
-            // A simple ring can still turn inside out (a sliver's vertex moved across the
-            // opposite edge): that ring keeps its old, counter-clockwise positions too.
-            let ring = self.points.get(s..e).unwrap_or(&[]);
-            let inside_out = area2(ring) <= 0.0;
-            if inside_out || !fixed {
-                for (p, old) in self
-                    .points
-                    .get_mut(s..e)
-                    .unwrap_or(&mut [])
-                    .iter_mut()
-                    .zip(self.scratch.get(s..e).unwrap_or(&[]))
-                {
-                    p.position = old.position;
-                }
-                report.rings_frozen += 1;
-            }
         }
-        self.merge_rings(&mut report);
-        self.advanced_s = now_s;
-        self.compute_zones();
-        Ok(report)
+        // More crossings than the rounds above repair one at a time (a bay closing): every
+        // crossing of a round at once, before the ring is given up and frozen.
+        if !fixed {
+            fixed = self.revert_every_crossing(s, e, report);
+        }
+        // A simple ring can still turn inside out (a sliver's vertex moved across the
+        // opposite edge): that ring keeps its old, counter-clockwise positions too.
+        let ring = self.points.get(s..e).unwrap_or(&[]);
+        let inside_out = area2(ring) <= 0.0;
+        if inside_out || !fixed {
+            for (p, old) in self
+                .points
+                .get_mut(s..e)
+                .unwrap_or(&mut [])
+                .iter_mut()
+                .zip(self.scratch.get(s..e).unwrap_or(&[]))
+            {
+                p.position = old.position;
+            }
+            report.rings_frozen += 1;
+        }
     }
 
     /// Reverts, round by round, both ends of every edge of the ring at `s..e` that crosses

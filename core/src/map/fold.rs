@@ -134,6 +134,36 @@ impl<const N: usize> Sink<'_, N> {
     }
 }
 
+/// What a line that starts a ring of its own is written with.
+struct NewRing<'v> {
+    view: &'v View,
+    now_s: f32,
+    sigma_dm: u16,
+    pool: usize,
+}
+
+/// Writes ring `ring`, seen whole in `line`, to `sink`: filtered in place when the map is a
+/// filter and the sightings allow it, else replaced by the line's points.
+fn replace_ring<const N: usize>(
+    sink: &mut Sink<'_, N>,
+    filter: Option<&Filter>,
+    ring: &[Point],
+    line: &Line<'_>,
+    view: &View,
+    pool: usize,
+    report: &mut FoldReport,
+) {
+    let n = ring.len();
+    let updated =
+        filter.is_some_and(|f| f.update_run(sink, ring, n.saturating_sub(1), n, || kept(line, view), report));
+    if !updated {
+        report.points_removed += n as u32;
+        for p in sighted(line, view, pool) {
+            sink.line_point(p, report);
+        }
+    }
+}
+
 struct SpliceOutcome {
     pub(super) ok: bool,
     pub(super) lines: u32,
@@ -415,28 +445,7 @@ impl<const N: usize> Map<N> {
         lines: &[Line<'_>],
         ground: Ground,
     ) -> Result<FoldReport, Error> {
-        if !now_s.is_finite() {
-            return Err(Error::NonFiniteTime);
-        }
-        if lines.len() > MAX_LINES {
-            return Err(Error::TooManyLines);
-        }
-        let mut incoming = 0usize;
-        for line in lines {
-            if line.points.iter().any(|p| !p.is_finite()) {
-                return Err(Error::NonFinitePoint);
-            }
-            if line.points.is_empty() {
-                return Err(Error::EmptyLine);
-            }
-            if line.closed && line.points.len() < MIN_RING_POINTS {
-                return Err(Error::RingTooSmall);
-            }
-            incoming += line.points.len();
-        }
-        if incoming > N {
-            return Err(Error::TooManyPoints);
-        }
+        let incoming = Self::check_fold_input(now_s, lines)?;
         let mut report = FoldReport::default();
         let seen: usize = lines.iter().map(|l| kept(l, view).count()).sum();
         report.points_outside = (incoming - seen) as u32;
@@ -491,23 +500,7 @@ impl<const N: usize> Map<N> {
                         sigma_dm: line_sigma_dm,
                         ok: true,
                     };
-                    let n = ring.len();
-                    let updated = self.filter.is_some_and(|f| {
-                        f.update_run(
-                            &mut sink,
-                            ring,
-                            n.saturating_sub(1),
-                            n,
-                            || kept(line, view),
-                            &mut report,
-                        )
-                    });
-                    if !updated {
-                        report.points_removed += n as u32;
-                        for p in sighted(line, view, pool) {
-                            sink.line_point(p, &mut report);
-                        }
-                    }
+                    replace_ring(&mut sink, self.filter.as_ref(), ring, line, view, pool, &mut report);
                     ok &= sink.ok;
                     spliced = 1;
                 }
@@ -581,32 +574,9 @@ impl<const N: usize> Map<N> {
                 report.lines_unmatched += 1;
                 continue;
             }
-            let start = self.scratch.len();
-            let mut sink = Sink {
-                out: &mut self.scratch,
-                marks: &mut self.grid.marks,
-                room: &mut room,
-                ring: ring_out,
-                now_s,
-                sigma_dm: line_sigma_dm,
-                ok: true,
-            };
-            let before = report;
-            for p in sighted(line, view, pool) {
-                sink.line_point(p, &mut report);
-            }
-            ok &= sink.ok;
-            let slice = self.scratch.get(start..).unwrap_or(&[]);
-            if check_new_edges(&mut self.grid, slice, start).is_ok() {
-                report.lines_spliced += 1;
-                report.rings_added += 1;
+            let new = NewRing { view, now_s, sigma_dm: line_sigma_dm, pool };
+            if self.start_ring(line, &new, ring_out, &mut room, &mut ok, &mut report) {
                 ring_out += 1;
-            } else {
-                self.scratch.truncate(start);
-                let dropped = report.points_dropped;
-                report = before;
-                report.points_dropped = dropped;
-                report.splices_rejected += 1;
             }
         }
         report.lines_unmatched += assigns.iter().filter(|a| a.target == Target::Unmatched).count() as u32;
@@ -618,6 +588,74 @@ impl<const N: usize> Map<N> {
         self.rings = ring_out;
         self.compute_zones();
         Ok(report)
+    }
+
+    /// Checks a fold's input; the count of its points.
+    fn check_fold_input(now_s: f32, lines: &[Line<'_>]) -> Result<usize, Error> {
+        if !now_s.is_finite() {
+            return Err(Error::NonFiniteTime);
+        }
+        if lines.len() > MAX_LINES {
+            return Err(Error::TooManyLines);
+        }
+        let mut incoming = 0usize;
+        for line in lines {
+            if line.points.iter().any(|p| !p.is_finite()) {
+                return Err(Error::NonFinitePoint);
+            }
+            if line.points.is_empty() {
+                return Err(Error::EmptyLine);
+            }
+            if line.closed && line.points.len() < MIN_RING_POINTS {
+                return Err(Error::RingTooSmall);
+            }
+            incoming += line.points.len();
+        }
+        if incoming > N {
+            return Err(Error::TooManyPoints);
+        }
+        Ok(incoming)
+    }
+
+    /// Writes `line`, far from every ring, into `scratch` as new ring `ring_out`; false, with
+    /// nothing written and the splice counted as refused, when it would cross the map.
+    fn start_ring(
+        &mut self,
+        line: &Line<'_>,
+        new: &NewRing<'_>,
+        ring_out: usize,
+        room: &mut usize,
+        ok: &mut bool,
+        report: &mut FoldReport,
+    ) -> bool {
+        let start = self.scratch.len();
+        let mut sink = Sink {
+            out: &mut self.scratch,
+            marks: &mut self.grid.marks,
+            room,
+            ring: ring_out,
+            now_s: new.now_s,
+            sigma_dm: new.sigma_dm,
+            ok: true,
+        };
+        let before = *report;
+        for p in sighted(line, new.view, new.pool) {
+            sink.line_point(p, report);
+        }
+        *ok &= sink.ok;
+        let slice = self.scratch.get(start..).unwrap_or(&[]);
+        if check_new_edges(&mut self.grid, slice, start).is_ok() {
+            report.lines_spliced += 1;
+            report.rings_added += 1;
+            true
+        } else {
+            self.scratch.truncate(start);
+            let dropped = report.points_dropped;
+            *report = before;
+            report.points_dropped = dropped;
+            report.splices_rejected += 1;
+            false
+        }
     }
 
     /// Where an observed line goes.

@@ -8,7 +8,7 @@
 //!    footprint ([`obstacles`]); the datalink hands it the teammates' messages due now
 //!    ([`datalink`]: last tick's, unless dropped, delayed or corrupted). Those, its own state
 //!    (as its GNSS gives it) and — on the first tick — the true front at the start (the
-//!    dissertation assumes the first 300 s are known) are its whole [`TickInput`]; its
+//!    dissertation assumes the first 300 s are known) are its whole [`TickInput`](firetrack_core::tracker::TickInput); its
 //!    [`policy::Pilot`] returns the control, which core's UAV model integrates, and the
 //!    message it broadcasts;
 //! 3. the metrics ([`metrics`]) and the observer (the MCAP log) see the tick: among them each
