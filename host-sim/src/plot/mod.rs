@@ -36,6 +36,7 @@ use std::path::Path;
 
 use ab_glyph::FontRef;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -311,21 +312,9 @@ where
     let legend_w = legend_width(&body, fronts)?;
     let (map_area, legend_area) = body.split_horizontally(body_w.saturating_sub(legend_w));
 
-    // The plotting area's size is known only once the chart is laid out: lay it out once to
-    // measure it (nothing is drawn without a caption), then again at equal aspect.
-    let layout = |area: &DrawingArea<DB, Shift>, ((x0, y0), (x1, y1)): Bounds| {
-        ChartBuilder::on(area)
-            .margin(MARGIN_PX)
-            .x_label_area_size(X_LABEL_AREA_PX)
-            .y_label_area_size(Y_LABEL_AREA_PX)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(draw_error)
-    };
-    let pixels = layout(&map_area, extent)?.plotting_area().dim_in_pixel();
-    let ((x0, y0), (x1, y1)) = equal_aspect(extent, pixels);
-    let mut chart = layout(&map_area, ((x0, y0), (x1, y1)))?;
-
-    let decimals = if (x1 - x0).max(y1 - y0) >= 100.0 { 0 } else { 1 };
+    let mut chart = equal_aspect_chart(&map_area, extent)?;
+    let (x, y) = (chart.x_range(), chart.y_range());
+    let decimals = if (x.end - x.start).max(y.end - y.start) >= 100.0 { 0 } else { 1 };
     let tick = |v: &f64| format!("{v:.decimals$}");
     chart
         .configure_mesh()
@@ -359,6 +348,28 @@ where
     }
 
     draw_legend(&legend_area, fronts)
+}
+
+/// A map chart on `area` showing `extent` widened to equal aspect.
+fn equal_aspect_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    extent: Bounds,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, Error>
+where
+    DB::ErrorType: 'static,
+{
+    // The plotting area's size is known only once the chart is laid out: lay it out once to
+    // measure it (nothing is drawn without a caption), then again at equal aspect.
+    let layout = |((x0, y0), (x1, y1)): Bounds| {
+        ChartBuilder::on(area)
+            .margin(MARGIN_PX)
+            .x_label_area_size(X_LABEL_AREA_PX)
+            .y_label_area_size(Y_LABEL_AREA_PX)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_error)
+    };
+    let pixels = layout(extent)?.plotting_area().dim_in_pixel();
+    layout(equal_aspect(extent, pixels))
 }
 
 fn legend_style(size: u32) -> TextStyle<'static> {

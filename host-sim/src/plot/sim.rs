@@ -14,7 +14,7 @@ use super::typeset::{Glyphs, Typeset};
 use super::{
     AXIS_PX, BACKGROUND, Bounds, Error, FONT_FAMILY, Format, LEGEND_GAP_PX, LEGEND_LINE_PX, LEGEND_PAD_PX,
     LEGEND_PX, MARGIN_PX, MAX_SIDE_PX, MIN_SIDE_PX, Options, TICK_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
-    colour, draw_error, encode_png, equal_aspect, format_time_s, legend_style, rgb,
+    colour, draw_error, encode_png, equal_aspect_chart, format_time_s, legend_style, rgb,
 };
 use crate::fire::Front;
 
@@ -178,17 +178,7 @@ impl Draw for TrajectoryPlot<'_> {
         let (body_w, _) = body.dim_in_pixel();
         let legend_w = legend_width(&body, legend)?;
         let (map_area, legend_area) = body.split_horizontally(body_w.saturating_sub(legend_w));
-        let layout = |area: &DrawingArea<_, Shift>, ((x0, y0), (x1, y1)): Bounds| {
-            ChartBuilder::on(area)
-                .margin(MARGIN_PX)
-                .x_label_area_size(X_LABEL_AREA_PX)
-                .y_label_area_size(Y_LABEL_AREA_PX)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(draw_error)
-        };
-        let pixels = layout(&map_area, extent)?.plotting_area().dim_in_pixel();
-        let ((x0, y0), (x1, y1)) = equal_aspect(extent, pixels);
-        let mut chart = layout(&map_area, ((x0, y0), (x1, y1)))?;
+        let mut chart = equal_aspect_chart(&map_area, extent)?;
         chart
             .configure_mesh()
             .x_desc("x east (m)")
