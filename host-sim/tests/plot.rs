@@ -4,6 +4,7 @@
 use std::f64::consts::TAU;
 
 use firetrack_sim::fire::{Front, Ring};
+use firetrack_sim::plot::sim::{self, Track};
 use firetrack_sim::plot::{self, BACKGROUND, Error, Format, Options, colour};
 
 fn circle(t_s: f64, (cx, cy): (f64, f64), r: f64) -> Front {
@@ -158,4 +159,16 @@ fn bad_requests_are_errors() {
     assert_eq!(plot::fronts(&one, &flat), Err(Error::BadExtent));
     let nan = [Front { t_s: f64::NAN, rings: one[0].rings.clone() }];
     assert_eq!(plot::fronts(&nan, &Options::new("")), Err(Error::NotFinite { front: 0 }));
+}
+
+#[test]
+fn the_trajectory_legend_names_the_start_and_end_markers() {
+    let front = circle(600.0, (0.0, 0.0), 200.0);
+    let tracks = [Track { label: "uav1 (firetrack)".into(), points_m: vec![(-300.0, 0.0), (300.0, 100.0)] }];
+    let options = Options { format: Format::Svg, ..Options::new("t") };
+    let svg = String::from_utf8(sim::trajectories(&front, &tracks, &[], &options).unwrap()).unwrap();
+    assert!(svg.contains("\nstart\n</text>") && svg.contains("\nend\n</text>"), "{svg}");
+    let none = [Track { label: "uav1 (firetrack)".into(), points_m: Vec::new() }];
+    let svg = String::from_utf8(sim::trajectories(&front, &none, &[], &options).unwrap()).unwrap();
+    assert!(!svg.contains("\nstart\n</text>"), "markers listed without a track to mark");
 }

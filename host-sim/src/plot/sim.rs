@@ -21,6 +21,13 @@ use crate::fire::Front;
 /// Colour of the true front.
 pub const FRONT_COLOUR: (u8, u8, u8) = (200, 30, 20);
 
+/// Colour of what belongs to no one UAV: the start and end markers' legend entries. A dark
+/// grey, apart from every UAV colour and the light grid.
+pub const NEUTRAL_COLOUR: (u8, u8, u8) = (90, 90, 90);
+
+/// Radius of the start and end markers, px.
+const MARKER_PX: u32 = 5;
+
 /// One UAV's path, for a trajectory plot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
@@ -92,7 +99,15 @@ struct TrajectoryPlot<'a> {
     obstacles: &'a [Vec<(f64, f64)>],
     title: &'a str,
     extent: Bounds,
-    legend: Vec<(String, (u8, u8, u8))>,
+    legend: Vec<(String, (u8, u8, u8), Mark)>,
+}
+
+/// How a legend entry shows its colour.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line,
+    OpenCircle,
+    FilledCircle,
 }
 
 struct ControlsPlot<'a> {
@@ -139,12 +154,21 @@ pub fn trajectories(
         }
         None => super::padded(fitted.ok_or(Error::NothingToDraw)?),
     };
-    let legend: Vec<(String, (u8, u8, u8))> = tracks
+    let markers = tracks.iter().any(|t| !t.points_m.is_empty()).then_some([
+        ("start".to_owned(), NEUTRAL_COLOUR, Mark::OpenCircle),
+        ("end".to_owned(), NEUTRAL_COLOUR, Mark::FilledCircle),
+    ]);
+    let legend: Vec<(String, (u8, u8, u8), Mark)> = tracks
         .iter()
         .enumerate()
-        .map(|(k, t)| (t.label.clone(), colour(k, tracks.len())))
-        .chain(std::iter::once((format!("true front at {} s", format_time_s(front.t_s)), FRONT_COLOUR)))
-        .chain((!obstacles.is_empty()).then(|| ("obstacles".to_owned(), (0, 0, 0))))
+        .map(|(k, t)| (t.label.clone(), colour(k, tracks.len()), Mark::Line))
+        .chain(std::iter::once((
+            format!("true front at {} s", format_time_s(front.t_s)),
+            FRONT_COLOUR,
+            Mark::Line,
+        )))
+        .chain((!obstacles.is_empty()).then(|| ("obstacles".to_owned(), (0, 0, 0), Mark::Line)))
+        .chain(markers.into_iter().flatten())
         .collect();
     render(options, &TrajectoryPlot { front, tracks, obstacles, title: &options.title, extent, legend })
 }
@@ -213,7 +237,10 @@ impl Draw for TrajectoryPlot<'_> {
             // The start as an open circle, the end as a filled one.
             if let (Some(&a), Some(&b)) = (t.points_m.first(), t.points_m.last()) {
                 chart
-                    .draw_series([Circle::new(a, 5, c.stroke_width(2)), Circle::new(b, 5, c.filled())])
+                    .draw_series([
+                        Circle::new(a, MARKER_PX, c.stroke_width(2)),
+                        Circle::new(b, MARKER_PX, c.filled()),
+                    ])
                     .map_err(draw_error)?;
             }
         }
@@ -278,14 +305,14 @@ impl Draw for ControlsPlot<'_> {
 
 fn legend_width<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    items: &[(String, (u8, u8, u8))],
+    items: &[(String, (u8, u8, u8), Mark)],
 ) -> Result<u32, Error>
 where
     DB::ErrorType: 'static,
 {
     let style = legend_style(LEGEND_PX);
     let mut widest = 0;
-    for (label, _) in items {
+    for (label, _, _) in items {
         let (w, _) = area.estimate_text_size(label, &style).map_err(draw_error)?;
         widest = widest.max(w + (LEGEND_LINE_PX + LEGEND_GAP_PX) as u32);
     }
@@ -294,16 +321,24 @@ where
 
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    items: &[(String, (u8, u8, u8))],
+    items: &[(String, (u8, u8, u8), Mark)],
 ) -> Result<(), Error>
 where
     DB::ErrorType: 'static,
 {
     let style = legend_style(LEGEND_PX);
     let (x, mut y) = (LEGEND_PAD_PX, MARGIN_PX as i32 + 18);
-    for (label, c) in items {
-        let line = rgb(*c).stroke_width(3);
-        area.draw(&PathElement::new(vec![(x, y), (x + LEGEND_LINE_PX, y)], line)).map_err(draw_error)?;
+    for (label, c, mark) in items {
+        let c = rgb(*c);
+        let centre = (x + LEGEND_LINE_PX / 2, y);
+        match mark {
+            Mark::Line => {
+                area.draw(&PathElement::new(vec![(x, y), (x + LEGEND_LINE_PX, y)], c.stroke_width(3)))
+            }
+            Mark::OpenCircle => area.draw(&Circle::new(centre, MARKER_PX, c.stroke_width(2))),
+            Mark::FilledCircle => area.draw(&Circle::new(centre, MARKER_PX, c.filled())),
+        }
+        .map_err(draw_error)?;
         area.draw(&Text::new(label.as_str(), (x + LEGEND_LINE_PX + LEGEND_GAP_PX, y), style.clone()))
             .map_err(draw_error)?;
         y += 24;
