@@ -1,10 +1,11 @@
 //! The fire plot, checked on the pixels: shapes drawn where they are, at equal aspect, in
-//! their colours, with text drawn from the embedded font.
+//! their colours, with text drawn from the embedded font. The simulator's control plot: a
+//! long series as its pixel columns' min–max and mean, labelled limits, no clipped tick label.
 
 use std::f64::consts::TAU;
 
 use firetrack_sim::fire::{Front, Ring};
-use firetrack_sim::plot::sim::{self, Track};
+use firetrack_sim::plot::sim::{self, Controls, NEUTRAL_COLOUR, Track, envelope};
 use firetrack_sim::plot::{self, BACKGROUND, Error, Format, Options, colour};
 
 fn circle(t_s: f64, (cx, cy): (f64, f64), r: f64) -> Front {
@@ -159,6 +160,122 @@ fn bad_requests_are_errors() {
     assert_eq!(plot::fronts(&one, &flat), Err(Error::BadExtent));
     let nan = [Front { t_s: f64::NAN, rings: one[0].rings.clone() }];
     assert_eq!(plot::fronts(&nan, &Options::new("")), Err(Error::NotFinite { front: 0 }));
+}
+
+#[test]
+fn an_envelope_holds_each_columns_extremes_and_mean() {
+    // A fast wobble on a slow wave, with non-finite samples among them, in columns of 7.3 s.
+    let mut samples: Vec<(f64, f64)> = (0..10_000)
+        .map(|k| {
+            let t = 0.1 * f64::from(k);
+            (t, (t / 50.0).sin() + 0.3 * f64::from(k % 7) - 0.9)
+        })
+        .collect();
+    samples[17].1 = f64::NAN;
+    samples[4000].0 = f64::INFINITY;
+    samples[9000].1 = f64::NEG_INFINITY;
+    let column = |t: f64| (t / 7.3).floor() as i32;
+    let columns = envelope(&samples, column);
+    let finite: Vec<(f64, f64)> =
+        samples.iter().copied().filter(|(t, v)| t.is_finite() && v.is_finite()).collect();
+    let last = column(finite.last().unwrap().0);
+    assert_eq!(columns.len(), last as usize + 1, "one run per column");
+    for (k, c) in columns.iter().enumerate() {
+        assert_eq!(c.column, k as i32);
+        let inside: Vec<(f64, f64)> =
+            finite.iter().copied().filter(|&(t, _)| column(t) == c.column).collect();
+        let min = inside.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        let max = inside.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let mean = inside.iter().map(|p| p.1).sum::<f64>() / inside.len() as f64;
+        assert_eq!((c.min, c.max), (min, max), "column {k}");
+        assert!((c.mean - mean).abs() < 1e-9, "column {k}: mean {} vs {mean}", c.mean);
+        assert_eq!(column(c.t_s), c.column, "column {k}: its time {} falls outside it", c.t_s);
+    }
+    assert!(envelope(&[(f64::NAN, 1.0)], column).is_empty());
+}
+
+/// A control series like a long run's: 17 701 ticks from 300 s to 18 000 s, the acceleration
+/// switching between its limits every tick from 6000 s to 7000 s and a slow wave elsewhere.
+fn long_controls(ticks_per_s: u32) -> Controls {
+    let n = 17_700 * ticks_per_s;
+    let samples = (0..=n)
+        .map(|k| {
+            let t = 300.0 + f64::from(k) / f64::from(ticks_per_s);
+            let accel = if (6000.0..7000.0).contains(&t) {
+                if k % 2 == 0 { 5.0 } else { -5.0 }
+            } else {
+                2.0 * (t / 500.0).sin()
+            };
+            (t, accel, 0.0)
+        })
+        .collect();
+    Controls {
+        label: "uav1".into(),
+        colour: (0, 1),
+        samples,
+        accel_limits: (-5.0, 5.0),
+        bank_max_rad: 60f64.to_radians(),
+    }
+}
+
+#[test]
+fn a_long_control_series_keeps_its_shape() {
+    let c = long_controls(1);
+    let options = Options { size_px: (1200, 700), ..Options::new("controls") };
+    let png = sim::controls(&c, &options).unwrap();
+    assert!(png.len() < 300_000, "{} bytes", png.len());
+    let image = Image::decode(&png);
+    let line = colour(0, 1);
+    let top_half = image.height / 2;
+
+    // The limit lines: the two rows of the top panel richest in the limit colour.
+    let limit_count = |y: u32| (0..image.width).filter(|&x| image.pixel(x, y) == NEUTRAL_COLOUR).count();
+    let mut rows: Vec<u32> = (0..top_half).collect();
+    rows.sort_by_key(|&y| std::cmp::Reverse(limit_count(y)));
+    let (y_hi, y_lo) = (rows[0].min(rows[1]), rows[0].max(rows[1]));
+    assert!(y_lo - y_hi > 100, "limit rows {y_hi}, {y_lo}");
+    let dashes: Vec<u32> = (0..image.width).filter(|&x| image.pixel(x, y_hi) == NEUTRAL_COLOUR).collect();
+    let (left, right) = (dashes[0], *dashes.last().unwrap());
+    // Dashed: gaps along the line.
+    assert!(dashes.len() < (right - left) as usize * 3 / 4, "{} of {} px", dashes.len(), right - left);
+
+    let x_at = |t: f64| left + ((t - 300.0) / 17_700.0 * f64::from(right - left)).round() as u32;
+    // Switching between the limits: the band fills the column from limit to limit, and the
+    // line of the column means stays near zero instead of filling it.
+    let x = x_at(6500.0);
+    let between = (y_hi + 2)..(y_lo - 1);
+    assert!(between.clone().all(|y| image.pixel(x, y) != BACKGROUND), "band at x = {x} has gaps");
+    let zero = (y_hi + y_lo) / 2;
+    let on_line: Vec<u32> = between.clone().filter(|&y| image.pixel(x, y) == line).collect();
+    assert!(!on_line.is_empty(), "no mean line at x = {x}");
+    assert!(on_line.iter().all(|&y| y.abs_diff(zero) < 12), "mean line at rows {on_line:?}, zero at {zero}");
+    // The slow wave: a thin line, background above and below it.
+    let x = x_at(12_000.0);
+    let drawn = between.filter(|&y| image.pixel(x, y) != BACKGROUND).count();
+    assert!(drawn < 20, "{drawn} px drawn at x = {x}");
+
+    // Every tick label inside the image: nothing drawn in the last columns.
+    for x in image.width - 3..image.width {
+        assert!((0..image.height).all(|y| image.pixel(x, y) == BACKGROUND), "column {x} is drawn on");
+    }
+}
+
+#[test]
+fn a_control_plot_grows_with_its_width_not_its_run() {
+    let options = Options { format: Format::Svg, size_px: (1200, 700), ..Options::new("controls") };
+    let svg = String::from_utf8(sim::controls(&long_controls(1), &options).unwrap()).unwrap();
+    for text in
+        ["limit 5 m/s²", "limit -5 m/s²", "limit 1.05 rad (60°)", "limit -1.05 rad (-60°)", "their mean"]
+    {
+        assert!(svg.contains(text), "no {text:?} in the SVG");
+    }
+    let ten_times = sim::controls(&long_controls(10), &options).unwrap();
+    assert!(
+        ten_times.len() < svg.len() * 11 / 10,
+        "{} bytes for 10× the samples, {} for 1×",
+        ten_times.len(),
+        svg.len()
+    );
 }
 
 #[test]

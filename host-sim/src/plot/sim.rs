@@ -4,11 +4,15 @@
 //!
 //! Each UAV has its own colour, the same in every plot and in the MCAP log ([`super::colour`]
 //! of its index); the true front at the window's end is drawn in red with a light fill, active
-//! obstacles in black.
+//! obstacles in black. A control plot draws each pixel column's samples as their min–max
+//! ([`envelope`]) under a line through their means, and the limits dashed in [`NEUTRAL_COLOUR`].
 
 use ab_glyph::FontRef;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::typeset::{Glyphs, Typeset};
 use super::{
@@ -21,10 +25,16 @@ use crate::fire::Front;
 /// Colour of the true front.
 pub const FRONT_COLOUR: (u8, u8, u8) = (200, 30, 20);
 
-/// Colour of what belongs to no one UAV: the start and end markers' legend entries. A dark
-/// grey, apart from every UAV colour and the light grid.
+/// Colour of what belongs to no one UAV: the control limits and their labels, the start and
+/// end markers' legend entries. A dark grey, apart from every UAV colour and the light grid.
 pub const NEUTRAL_COLOUR: (u8, u8, u8) = (90, 90, 90);
 
+/// Opacity of a control plot's min–max band over the background: light enough that the mean
+/// line reads on it.
+const BAND_ALPHA: f64 = 0.35;
+/// Dash and gap of the limit lines, px.
+const DASH_PX: u32 = 8;
+const DASH_GAP_PX: u32 = 5;
 /// Radius of the start and end markers, px.
 const MARKER_PX: u32 = 5;
 
@@ -50,6 +60,56 @@ pub struct Controls {
     pub accel_limits: (f64, f64),
     /// Bank limit (symmetric), rad.
     pub bank_max_rad: f64,
+}
+
+/// The samples of a series that fall in one pixel column.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    /// The column, as the caller's `column` function numbers it.
+    pub column: i32,
+    /// Mean time of the samples: it falls in the column too.
+    pub t_s: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Mean value.
+    pub mean: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+/// `samples` `(t, value)` grouped into runs of consecutive samples in the same `column(t)`.
+///
+/// A line through every sample is a solid block once many share a pixel; each column's
+/// extremes and mean show the signal's shape at any run length, in one pass. For samples in
+/// time order and a `column` that never decreases, each column is one run. Non-finite samples
+/// are skipped.
+pub fn envelope(samples: &[(f64, f64)], column: impl Fn(f64) -> i32) -> Vec<Column> {
+    let mut out: Vec<Column> = Vec::new();
+    let mut n = 0.0;
+    let (mut sum_t, mut sum_v) = (0.0, 0.0);
+    for &(t, v) in samples.iter().filter(|(t, v)| t.is_finite() && v.is_finite()) {
+        let k = column(t);
+        match out.last_mut() {
+            Some(c) if c.column == k => {
+                n += 1.0;
+                sum_t += t;
+                sum_v += v;
+                *c = Column { t_s: sum_t / n, min: c.min.min(v), mean: sum_v / n, max: c.max.max(v), ..*c };
+            }
+            _ => {
+                (n, sum_t, sum_v) = (1.0, t, v);
+                out.push(Column { column: k, t_s: t, min: v, mean: v, max: v });
+            }
+        }
+    }
+    out
+}
+
+/// A limit as its label reads, e.g. `5`, `-1.05`: two decimals at most, no trailing zeros.
+fn limit_value(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".to_owned() } else { s.to_owned() }
 }
 
 fn check_size(options: &Options) -> Result<(u32, u32), Error> {
@@ -173,7 +233,8 @@ pub fn trajectories(
     render(options, &TrajectoryPlot { front, tracks, obstacles, title: &options.title, extent, legend })
 }
 
-/// Acceleration and bank angle over time, in two panels, with the limits as grey lines.
+/// Acceleration and bank angle over time, in two panels, with the limits as labelled dashed
+/// lines.
 ///
 /// # Errors
 /// [`Error`] for a bad size, no samples, non-finite samples, or a drawing or encoding failure.
@@ -255,20 +316,31 @@ impl Draw for ControlsPlot<'_> {
     {
         let (c, t0, t1) = (self.c, self.t0, self.t1);
         let line = rgb(colour(c.colour.0, c.colour.1));
+        let limit = rgb(NEUTRAL_COLOUR);
         root.fill(&rgb(BACKGROUND)).map_err(draw_error)?;
         let body = root
             .titled(self.title, (FONT_FAMILY, super::TITLE_PX).into_font().color(&BLACK))
             .map_err(draw_error)?;
+        let x_tick = |v: &f64| format!("{v:.0}");
+        // The last tick label is centred on its tick, at most at t1: half of it must fit
+        // right of the plotting area.
+        let tick_font = (FONT_FAMILY, TICK_PX).into_text_style(&body);
+        let (last_w, _) = body.estimate_text_size(&x_tick(&t1), &tick_font).map_err(draw_error)?;
+        let margin_right = MARGIN_PX.max(last_w / 2 + 6);
         let (_, h) = body.dim_in_pixel();
         let (top, bottom) = body.split_vertically(h / 2);
         let (amin, amax) = c.accel_limits;
         let bmax = c.bank_max_rad;
+        let bank_label = |v: f64| format!("limit {} rad ({:.0}°)", limit_value(v), v.to_degrees());
+        let accel_label = |v: f64| format!("limit {} m/s²", limit_value(v));
         let panels: [(&DrawingArea<_, Shift>, &str, f64, f64, usize); 2] =
             [(&top, "acceleration (m/s²)", amin, amax, 1), (&bottom, "bank angle (rad)", -bmax, bmax, 2)];
         for (area, desc, lo, hi, which) in panels {
-            let pad = 0.15 * (hi - lo).max(1e-6);
+            // Room above and below the limits for their labels (and, on top, the key).
+            let pad = 0.2 * (hi - lo).max(1e-6);
             let mut chart = ChartBuilder::on(area)
                 .margin(MARGIN_PX)
+                .margin_right(margin_right)
                 .x_label_area_size(X_LABEL_AREA_PX)
                 .y_label_area_size(Y_LABEL_AREA_PX)
                 .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
@@ -277,7 +349,7 @@ impl Draw for ControlsPlot<'_> {
                 .configure_mesh()
                 .x_desc("time since ignition (s)")
                 .y_desc(desc)
-                .x_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&x_tick)
                 .y_label_formatter(&|v| {
                     let s = format!("{v:.2}");
                     if s == "-0.00" { "0.00".to_owned() } else { s }
@@ -289,18 +361,71 @@ impl Draw for ControlsPlot<'_> {
                 .bold_line_style(RGBColor(215, 215, 215))
                 .draw()
                 .map_err(draw_error)?;
-            let limit = RGBColor(150, 150, 150).stroke_width(1);
-            chart
-                .draw_series([lo, hi].map(|v| PathElement::new(vec![(t0, v), (t1, v)], limit)))
-                .map_err(draw_error)?;
             let points: Vec<(f64, f64)> =
                 c.samples.iter().map(|&(t, a, b)| (t, if which == 1 { a } else { b })).collect();
+            let columns = envelope(&points, |t| chart.backend_coord(&(t, 0.0)).0);
+            let band = line.mix(BAND_ALPHA).stroke_width(1);
             chart
-                .draw_series(std::iter::once(PathElement::new(points, line.stroke_width(1))))
+                .draw_series(
+                    columns.iter().map(|k| PathElement::new(vec![(k.t_s, k.min), (k.t_s, k.max)], band)),
+                )
                 .map_err(draw_error)?;
+            let means: Vec<(f64, f64)> = columns.iter().map(|k| (k.t_s, k.mean)).collect();
+            chart
+                .draw_series(std::iter::once(PathElement::new(means, line.stroke_width(1))))
+                .map_err(draw_error)?;
+            // Limits last, over the data, with their values just outside them.
+            chart
+                .draw_series([lo, hi].map(|v| {
+                    DashedPathElement::new(
+                        vec![(t0, v), (t1, v)],
+                        DASH_PX,
+                        DASH_GAP_PX,
+                        limit.stroke_width(1),
+                    )
+                }))
+                .map_err(draw_error)?;
+            let label = |v: f64| if which == 1 { accel_label(v) } else { bank_label(v) };
+            let text = (FONT_FAMILY, TICK_PX).into_font().color(&limit);
+            for (v, v_pos, dy) in [(hi, VPos::Bottom, -3), (lo, VPos::Top, 3)] {
+                let style = text.clone().pos(Pos::new(HPos::Right, v_pos));
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((t1, v)) + Text::new(label(v), (-6, dy), style),
+                    ))
+                    .map_err(draw_error)?;
+            }
+            if which == 1 {
+                draw_key(&chart, (t0, hi, hi + pad), line)?;
+            }
         }
         Ok(())
     }
+}
+
+/// What the band and the line of a control plot are, between the upper limit `hi` and the top
+/// of the plot `top`, where no sample within the limits is drawn.
+fn draw_key<DB: DrawingBackend>(
+    chart: &ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    (t0, hi, top): (f64, f64, f64),
+    line: RGBColor,
+) -> Result<(), Error>
+where
+    DB::ErrorType: 'static,
+{
+    let style = (FONT_FAMILY, TICK_PX).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    let area = chart.plotting_area();
+    let band_text = "min–max of the samples in each pixel column";
+    let (band_w, _) = area.estimate_text_size(band_text, &style).map_err(draw_error)?;
+    let y = -(chart.backend_coord(&(t0, hi)).1 - chart.backend_coord(&(t0, top)).1) / 2;
+    let x = LEGEND_GAP_PX;
+    let line_x = x + LEGEND_LINE_PX + LEGEND_GAP_PX + band_w as i32 + 3 * LEGEND_GAP_PX;
+    let key = EmptyElement::at((t0, hi))
+        + Rectangle::new([(x, y - 6), (x + LEGEND_LINE_PX, y + 6)], line.mix(BAND_ALPHA).filled())
+        + Text::new(band_text, (x + LEGEND_LINE_PX + LEGEND_GAP_PX, y), style.clone())
+        + PathElement::new(vec![(line_x, y), (line_x + LEGEND_LINE_PX, y)], line.stroke_width(2))
+        + Text::new("their mean", (line_x + LEGEND_LINE_PX + LEGEND_GAP_PX, y), style);
+    area.draw(&key).map_err(draw_error)
 }
 
 fn legend_width<DB: DrawingBackend>(
@@ -379,5 +504,14 @@ mod tests {
         assert!(String::from_utf8(svg).unwrap().contains("bank angle (rad)"));
         let none = Controls { samples: Vec::new(), ..c };
         assert_eq!(controls(&none, &Options::new("c")), Err(Error::NothingToDraw));
+    }
+
+    #[test]
+    fn limits_read_as_written() {
+        assert_eq!(limit_value(5.0), "5");
+        assert_eq!(limit_value(-2.5), "-2.5");
+        assert_eq!(limit_value(60f64.to_radians()), "1.05");
+        assert_eq!(limit_value(-0.001), "0");
+        assert_eq!(limit_value(10.0), "10");
     }
 }
