@@ -4,10 +4,10 @@
 //! centred on the UAV, its short side along the track. A ground point is seen when its
 //! body-frame coordinates (eq 25) fall inside the rectangle, edges included.
 
-use crate::config::{self, Problem};
 use crate::geometry::Vec2;
 use crate::math;
 use crate::uav::State;
+use crate::validate::{self, Problem};
 
 /// A camera's sensor and lens. The sensor's height lies along the track, its width across.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,8 +63,8 @@ impl FootprintSpec {
     /// Resolves the specification.
     ///
     /// # Errors
-    /// [`config::Error`] for a non-finite or non-positive dimension.
-    pub fn footprint(&self) -> Result<Footprint, config::Error> {
+    /// [`validate::Error`] for a non-finite or non-positive dimension.
+    pub fn footprint(&self) -> Result<Footprint, validate::Error> {
         match *self {
             Self::Camera { camera, altitude_m } => Footprint::from_camera(&camera, altitude_m),
             Self::Extents { along_track_m, across_track_m } => {
@@ -91,8 +91,8 @@ impl Footprint {
     /// From camera and altitude, eq 21–24: half-extents `h·tan(frame/2)`.
     ///
     /// # Errors
-    /// [`config::Error`] naming a non-finite or non-positive camera dimension or altitude.
-    pub fn from_camera(camera: &Camera, altitude_m: f32) -> Result<Self, config::Error> {
+    /// [`validate::Error`] naming a non-finite or non-positive camera dimension or altitude.
+    pub fn from_camera(camera: &Camera, altitude_m: f32) -> Result<Self, validate::Error> {
         positive("camera.camera.sensor_width_mm", camera.sensor_width_mm)?;
         positive("camera.camera.sensor_height_mm", camera.sensor_height_mm)?;
         positive("camera.camera.focal_length_mm", camera.focal_length_mm)?;
@@ -107,14 +107,14 @@ impl Footprint {
     /// From full extents.
     ///
     /// # Errors
-    /// [`config::Error`] naming a non-finite or non-positive extent.
-    pub fn from_extents(along_track_m: f32, across_track_m: f32) -> Result<Self, config::Error> {
+    /// [`validate::Error`] naming a non-finite or non-positive extent.
+    pub fn from_extents(along_track_m: f32, across_track_m: f32) -> Result<Self, validate::Error> {
         positive("camera.along_track_m", along_track_m)?;
         positive("camera.across_track_m", across_track_m)?;
         Self::from_half_extents(0.5 * along_track_m, 0.5 * across_track_m)
     }
 
-    fn from_half_extents(half_along_m: f32, half_across_m: f32) -> Result<Self, config::Error> {
+    fn from_half_extents(half_along_m: f32, half_across_m: f32) -> Result<Self, validate::Error> {
         positive("camera (half along track)", half_along_m)?;
         positive("camera (half across track)", half_across_m)?;
         Ok(Self { half_along_m, half_across_m })
@@ -246,9 +246,9 @@ impl View {
     }
 }
 
-fn positive(field: &'static str, value: f32) -> Result<(), config::Error> {
-    config::finite(field, value)?;
-    config::require(field, value > 0.0, Problem::MustBePositive)
+fn positive(field: &'static str, value: f32) -> Result<(), validate::Error> {
+    validate::finite(field, value)?;
+    validate::require(field, value > 0.0, Problem::MustBePositive)
 }
 
 #[cfg(test)]

@@ -55,6 +55,7 @@ pub mod reduce;
 pub mod reflex;
 pub mod tracker;
 pub mod uav;
+pub mod validate;
 
 pub use geometry::Vec2;
 

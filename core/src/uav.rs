@@ -11,9 +11,9 @@
 //! Controls are clamped to their limits before use. Heading is measured from +x (east),
 //! counter-clockwise; wrapping keeps its `f32` resolution over a five-hour flight.
 
-use crate::config;
 use crate::geometry::Vec2;
 use crate::math;
+use crate::validate;
 
 /// Standard gravity used by eq 18, m/s².
 pub const GRAVITY_M_S2: f32 = 9.81;
@@ -89,8 +89,8 @@ impl Limits {
     /// # Errors
     /// The first offending field: a non-finite value, `speed_min ≤ 0`, `speed_min > speed_max`,
     /// `accel_min > 0`, `accel_max < 0`, or `bank_max` outside (0, π/2).
-    pub fn validate(&self) -> Result<(), config::Error> {
-        use config::{Problem::*, finite, require};
+    pub fn validate(&self) -> Result<(), validate::Error> {
+        use validate::{Problem::*, finite, require};
         finite("uav.limits.speed_min_m_s", self.speed_min_m_s)?;
         finite("uav.limits.speed_max_m_s", self.speed_max_m_s)?;
         finite("uav.limits.accel_min_m_s2", self.accel_min_m_s2)?;
@@ -149,11 +149,11 @@ impl Model {
     /// A model with validated limits and step.
     ///
     /// # Errors
-    /// [`config::Error`] naming the bad limit, or the step when it is not finite and positive.
-    pub fn new(limits: Limits, dt_s: f32) -> Result<Self, config::Error> {
+    /// [`validate::Error`] naming the bad limit, or the step when it is not finite and positive.
+    pub fn new(limits: Limits, dt_s: f32) -> Result<Self, validate::Error> {
         limits.validate()?;
-        config::finite("uav.dt_s", dt_s)?;
-        config::require("uav.dt_s", dt_s > 0.0, config::Problem::MustBePositive)?;
+        validate::finite("uav.dt_s", dt_s)?;
+        validate::require("uav.dt_s", dt_s > 0.0, validate::Problem::MustBePositive)?;
         Ok(Self { limits, dt_s })
     }
 

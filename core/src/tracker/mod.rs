@@ -158,6 +158,7 @@ const SEARCH_LOOKAHEAD_M: f32 = 200.0;
 /// classes: `corrupt` (decoding, or a fence the tracker refuses), `bad_mac`, `replayed` (a
 /// sequence not above the last accepted fence message's), `accepted`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct LinkCounts {
     /// Messages accepted.
     pub accepted: u32,
@@ -174,6 +175,18 @@ pub struct LinkCounts {
     pub replayed: u32,
     /// Dropped: sender id is this UAV's or beyond the team.
     pub unknown_sender: u32,
+}
+
+impl LinkCounts {
+    /// Adds `other`'s counts to these (a team's total).
+    pub fn add(&mut self, other: &Self) {
+        self.accepted += other.accepted;
+        self.corrupt += other.corrupt;
+        self.bad_mac += other.bad_mac;
+        self.stale += other.stale;
+        self.replayed += other.replayed;
+        self.unknown_sender += other.unknown_sender;
+    }
 }
 
 /// What one step did.

@@ -33,7 +33,7 @@ const TRAIL_STEP_S: f64 = 10.0;
 /// A `foxglove.LocationFix` message.
 #[derive(Serialize)]
 pub struct LocationFix {
-    timestamp: super::mcap_out::Time,
+    timestamp: Time,
     frame_id: String,
     latitude: f64,
     longitude: f64,
@@ -89,7 +89,7 @@ impl Map {
         }
         let (sin, cos) = s.heading_rad.sin_cos();
         LocationFix {
-            timestamp: super::mcap_out::Time::at(t_s),
+            timestamp: Time::at(t_s),
             frame_id: format!("uav{}", u.id + 1),
             latitude: round7(g.lat_deg),
             longitude: round7(g.lon_deg),
@@ -175,4 +175,25 @@ fn collection(features: Vec<Value>) -> GeoJson {
 
 fn round7(deg: f64) -> f64 {
     (deg * 1e7).round() / 1e7
+}
+
+/// A Foxglove `time`: seconds and nanoseconds.
+#[derive(Clone, Copy, Serialize)]
+pub(crate) struct Time {
+    pub(super) sec: u64,
+    pub(super) nsec: u32,
+}
+
+impl Time {
+    pub(crate) fn at(t_s: f64) -> Self {
+        let ns = nanos(t_s);
+        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
+    }
+
+    pub(super) const ZERO: Self = Self { sec: 0, nsec: 0 };
+}
+
+/// `t_s` in whole nanoseconds (0 before 0).
+pub(super) fn nanos(t_s: f64) -> u64 {
+    (t_s.max(0.0) * 1e9).round() as u64
 }

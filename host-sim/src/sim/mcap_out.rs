@@ -32,7 +32,7 @@ use firetrack_core::Vec2;
 use firetrack_core::tracker::Mode;
 use serde::Serialize;
 
-use super::map_out::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map};
+use super::map_out::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map, Time, nanos};
 use super::{Observer, Tick, UavTick};
 use crate::plot;
 
@@ -505,10 +505,6 @@ fn err(e: mcap::McapError) -> String {
     format!("MCAP: {e}")
 }
 
-fn nanos(t_s: f64) -> u64 {
-    (t_s.max(0.0) * 1e9).round() as u64
-}
-
 fn dm(v: f32) -> f64 {
     (f64::from(v) * 10.0).round() / 10.0
 }
@@ -584,22 +580,6 @@ struct MetricsMsg {
     no_fire_in_view_s: f64,
     min_separation_m: Option<f64>,
     uavs_flying: usize,
-}
-
-/// A Foxglove `time`: seconds and nanoseconds.
-#[derive(Clone, Copy, Serialize)]
-pub(crate) struct Time {
-    sec: u64,
-    nsec: u32,
-}
-
-impl Time {
-    pub(crate) fn at(t_s: f64) -> Self {
-        let ns = nanos(t_s);
-        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
-    }
-
-    const ZERO: Self = Self { sec: 0, nsec: 0 };
 }
 
 #[derive(Clone, Copy, Serialize)]

@@ -349,47 +349,6 @@ pub struct RetrainStats {
     pub swapped: u64,
 }
 
-/// The datalink as one tracker's receiver counted it, at the end of the run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct ReceivedCounts {
-    /// Messages accepted.
-    pub accepted: u32,
-    /// Dropped as corrupt (checksum or format).
-    pub corrupt: u32,
-    /// Dropped: intact, but not sealed under the mission key (forged).
-    pub bad_mac: u32,
-    /// Dropped as stale or from the future.
-    pub stale: u32,
-    /// Dropped as replays (not newer than the last accepted from that sender).
-    pub replayed: u32,
-    /// Dropped: unknown sender.
-    pub unknown_sender: u32,
-}
-
-impl From<LinkCounts> for ReceivedCounts {
-    fn from(c: LinkCounts) -> Self {
-        Self {
-            accepted: c.accepted,
-            corrupt: c.corrupt,
-            bad_mac: c.bad_mac,
-            stale: c.stale,
-            replayed: c.replayed,
-            unknown_sender: c.unknown_sender,
-        }
-    }
-}
-
-impl ReceivedCounts {
-    fn merge(&mut self, o: &Self) {
-        self.accepted += o.accepted;
-        self.corrupt += o.corrupt;
-        self.bad_mac += o.bad_mac;
-        self.stale += o.stale;
-        self.replayed += o.replayed;
-        self.unknown_sender += o.unknown_sender;
-    }
-}
-
 /// One UAV's record over the run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct UavStats {
@@ -436,7 +395,7 @@ pub struct UavStats {
     /// The predictor's retrainings.
     pub retraining: RetrainStats,
     /// What its receiver accepted and dropped.
-    pub received: ReceivedCounts,
+    pub received: LinkCounts,
     /// What its detector got wrong ([`super::camera::Detector`]).
     pub sensor: super::camera::DetectorCounts,
     /// When it failed, s (it flies no more and sends nothing), if it did.
@@ -551,7 +510,7 @@ impl UavStats {
                 self.retraining.swapped += u64::from(o.swapped);
             }
         }
-        self.received = r.link.into();
+        self.received = r.link;
     }
 
     /// Completes the means.
@@ -699,10 +658,10 @@ impl Team {
 }
 
 /// The receivers' counts summed over the team.
-pub fn received_total(uavs: &[UavStats]) -> ReceivedCounts {
-    let mut total = ReceivedCounts::default();
+pub fn received_total(uavs: &[UavStats]) -> LinkCounts {
+    let mut total = LinkCounts::default();
     for u in uavs {
-        total.merge(&u.received);
+        total.add(&u.received);
     }
     total
 }

@@ -52,13 +52,13 @@ use std::time::Instant;
 
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
-use firetrack_core::tracker::TickOutput;
+use firetrack_core::tracker::{LinkCounts, TickOutput};
 use firetrack_core::uav::{Control, Limits, State};
 use serde::Serialize;
 
 use datalink::{LinkConfig, LinkStats};
 use faults::{FaultStats, Faults};
-use metrics::{ReceivedCounts, TeamMetrics, UavStats};
+use metrics::{TeamMetrics, UavStats};
 use obstacles::{Geofence, TimedObstacle};
 use policy::{Computer, Policy};
 use truth::{Frame, Source, Truth};
@@ -365,7 +365,7 @@ pub struct Outcome {
     /// What the injected faults did.
     pub faults: FaultStats,
     /// What the receivers accepted and dropped, summed.
-    pub received: ReceivedCounts,
+    pub received: LinkCounts,
     /// Each UAV's track.
     pub tracks: Vec<Vec<TrackPoint>>,
     /// Where the time went.

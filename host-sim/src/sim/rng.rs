@@ -3,14 +3,15 @@
 //! Every random draw of a run (camera disturbance per UAV, the datalink's drops, delays and
 //! corruptions, each tracker's network initialisation, the injected faults) comes from a
 //! stream derived from the run's `--seed` and a fixed label, so that a run is reproducible bit
-//! for bit, and adding a draw to one stream does not shift the others. SplitMix64 (Steele, Lea & Flood 2014) is small,
-//! fast and passes BigCrush; it is not for cryptography, and nothing here needs that.
+//! for bit, and adding a draw to one stream does not shift the others. The generator is
+//! core's SplitMix64 (Steele, Lea & Flood 2014): small, fast, it passes BigCrush; it is not for
+//! cryptography, and nothing here needs that.
 
-/// A SplitMix64 generator.
+use firetrack_core::nn::{self, GOLDEN_GAMMA, mix};
+
+/// core's SplitMix64 generator, with the draws a simulation needs.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
+pub struct SplitMix64(nn::SplitMix64);
 
 /// What a stream is for; its value keeps the streams of one seed apart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,19 +55,10 @@ impl Stream {
     }
 }
 
-/// The SplitMix64 output function: a bijective mix of 64 bits.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-const GOLDEN_GAMMA: u64 = 0x9e37_79b9_7f4a_7c15;
-
 impl SplitMix64 {
     /// A generator starting at `seed`.
     pub fn new(seed: u64) -> Self {
-        Self { state: seed }
+        Self(nn::SplitMix64::new(seed))
     }
 
     /// The generator of `stream` for the run seeded with `seed`.
@@ -76,8 +68,7 @@ impl SplitMix64 {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(GOLDEN_GAMMA);
-        mix(self.state)
+        self.0.next_u64()
     }
 
     /// A uniform draw from [0, 1), with 53 random bits.

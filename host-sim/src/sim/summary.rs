@@ -13,8 +13,9 @@ use serde::Serialize;
 
 use super::datalink::{LinkConfig, LinkStats};
 use super::faults::{FaultStats, Faults};
-use super::metrics::{ReceivedCounts, TeamMetrics, UavStats};
+use super::metrics::{TeamMetrics, UavStats};
 use super::{LoopTimings, Outcome, Setup};
+use firetrack_core::tracker::LinkCounts;
 
 /// The file's top level.
 #[derive(Clone, Debug, Serialize)]
@@ -101,7 +102,7 @@ pub struct DatalinkInfo {
     /// What the link did.
     pub link: LinkStats,
     /// What the receivers accepted and dropped, summed over the team.
-    pub received: ReceivedCounts,
+    pub received: LinkCounts,
 }
 
 /// The injected faults: configured, and counted.
