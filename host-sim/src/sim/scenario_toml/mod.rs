@@ -73,7 +73,7 @@ use std::time::Instant;
 use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_GEOFENCES, MAX_HEADING_RAD};
-use firetrack_core::uav::State;
+use firetrack_core::uav::{Limits, State};
 use serde::{Deserialize, Serialize};
 
 use super::datalink::{KeyHex, LinkConfig};
@@ -540,6 +540,62 @@ pub fn to_toml(file: &ScenarioFile) -> Result<String, String> {
     ))
 }
 
+/// UAV `k`'s start and failure time: the `[[uav]]` table `t` over the default start `d`, in the
+/// local frame whose origin is `origin_m` (the policy is left at its default for the caller).
+fn resolve_uav(
+    k: usize,
+    t: &UavTable,
+    d: State,
+    origin_m: [f64; 2],
+    limits: &Limits,
+    failure: Option<f64>,
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<UavSetup, String> {
+    let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
+        match v {
+            None => Ok(dflt),
+            Some(x) if x.abs() <= f64::from(limit) => Ok(x as f32),
+            Some(_) => Err(field(
+                &format!("uav[{}].{what}", k + 1),
+                &format!("must be a finite number within ±{limit}"),
+            )),
+        }
+    };
+    // Within what the flight computer takes (positions, headings) or holds (`f32`).
+    let far = MAX_COORDINATE_M;
+    // A start the file gives is in the fire source's coordinates.
+    let local = |v: Option<f64>, axis: usize| v.map(|x| x - origin_m[axis]);
+    let start = State {
+        position: Vec2::new(
+            num(local(t.x_m, 0), d.position.x, "x_m", far)?,
+            num(local(t.y_m, 1), d.position.y, "y_m", far)?,
+        ),
+        speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", f32::MAX)?,
+        heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
+    };
+    if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
+        return Err(field(
+            &format!("uav[{}].speed_m_s", k + 1),
+            &format!(
+                "{} m/s is outside the flight limits [{}, {}] m/s",
+                start.speed_m_s, limits.speed_min_m_s, limits.speed_max_m_s
+            ),
+        ));
+    }
+    if let Some(f) = t.fail_at_s
+        && !f.is_finite()
+    {
+        return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
+    }
+    if failure.is_some() && t.fail_at_s.is_some() {
+        return Err(field(
+            &format!("uav[{}].fail_at_s", k + 1),
+            "is given twice, as [[faults.uav_failure]] and in [[uav]]; keep one",
+        ));
+    }
+    Ok(UavSetup { start, policy: Policy::default(), fail_at_s: failure.or(t.fail_at_s) })
+}
+
 /// Resolves a scenario file (read from `dir`, for relative paths) and the command line's
 /// overrides into a run: loads the fire, fills in defaults, checks every value.
 ///
@@ -689,51 +745,10 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     for k in 0..n {
         let d = start_of(mission.as_ref(), k, n, &flight, first);
         let t = file.uav.get(k).copied().unwrap_or_default();
-        let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
-            match v {
-                None => Ok(dflt),
-                Some(x) if x.abs() <= f64::from(limit) => Ok(x as f32),
-                Some(_) => Err(field(
-                    &format!("uav[{}].{what}", k + 1),
-                    &format!("must be a finite number within ±{limit}"),
-                )),
-            }
-        };
-        // Within what the flight computer takes (positions, headings) or holds (`f32`).
-        let far = MAX_COORDINATE_M;
-        // A start the file gives is in the fire source's coordinates.
-        let local = |v: Option<f64>, axis: usize| v.map(|x| x - frame.origin_m[axis]);
-        let start = State {
-            position: Vec2::new(
-                num(local(t.x_m, 0), d.position.x, "x_m", far)?,
-                num(local(t.y_m, 1), d.position.y, "y_m", far)?,
-            ),
-            speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", f32::MAX)?,
-            heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
-        };
-        if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
-            return Err(field(
-                &format!("uav[{}].speed_m_s", k + 1),
-                &format!(
-                    "{} m/s is outside the flight limits [{}, {}] m/s",
-                    start.speed_m_s, limits.speed_min_m_s, limits.speed_max_m_s
-                ),
-            ));
-        }
-        if let Some(f) = t.fail_at_s
-            && !f.is_finite()
-        {
-            return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
-        }
         let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
-        if failure.is_some() && t.fail_at_s.is_some() {
-            return Err(field(
-                &format!("uav[{}].fail_at_s", k + 1),
-                "is given twice, as [[faults.uav_failure]] and in [[uav]]; keep one",
-            ));
-        }
-        let policy = over.policy.or(t.policy).unwrap_or_default();
-        uavs.push(UavSetup { start, policy, fail_at_s: failure.or(t.fail_at_s) });
+        let mut uav = resolve_uav(k, &t, d, frame.origin_m, &limits, failure, &field)?;
+        uav.policy = over.policy.or(t.policy).unwrap_or_default();
+        uavs.push(uav);
     }
 
     let obstacles = match &file.obstacles {
