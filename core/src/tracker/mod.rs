@@ -858,27 +858,26 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
             plan
         };
+        // A one-stage plan: `c` for one tick from `state`.
+        let one_stage = |model: &Model, c: Control| {
+            let mut plan = hold(state);
+            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
+                *u = c;
+                *p = model.propagate(state, c).position;
+            }
+            plan
+        };
         if new_obstacle
             && let Some(c) = reflex::react(&self.cfg.reflex, self.model.limits(), view, seen_obstacles)
         {
             report.mode = Mode::Reflex;
-            let mut plan = hold(state);
-            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
-                *u = c;
-                *p = self.model.propagate(state, c).position;
-            }
-            return (c, plan);
+            return (c, one_stage(&self.model, c));
         }
         let targets = self.targets.get(..n_targets).unwrap_or(&[]);
         if targets.is_empty() {
             report.mode = Mode::Hold;
             let c = self.search_control(state);
-            let mut plan = hold(state);
-            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
-                *u = c;
-                *p = self.model.propagate(state, c).position;
-            }
-            return (c, plan);
+            return (c, one_stage(&self.model, c));
         }
         self.search = None;
         let sum = targets.iter().fold(Vec2::ZERO, |acc, t| acc + t.position);
@@ -919,18 +918,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         };
         report.mode = mode;
 
-        let mut teammates: heapless::Vec<Teammate, TEAM> = heapless::Vec::new();
-        for m in self.mates.iter().filter_map(|m| m.last) {
-            let mut plan = [m.state.position; MAX_HORIZON];
-            let own = m.plan();
-            // The broadcast plan is up to a tick old: shift it one stage.
-            for (j, slot) in plan.iter_mut().enumerate() {
-                if let Some(p) = own.get((j + 1).min(own.len().saturating_sub(1))) {
-                    *slot = *p;
-                }
-            }
-            let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
-        }
+        let teammates = self.teammate_plans();
         let scene = Scene {
             view,
             position: state.position,
@@ -957,6 +945,22 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 (Control::default(), hold(state))
             }
         }
+    }
+
+    /// Each heard teammate's broadcast plan, shifted one stage (it is up to a tick old).
+    fn teammate_plans(&self) -> heapless::Vec<Teammate, TEAM> {
+        let mut teammates: heapless::Vec<Teammate, TEAM> = heapless::Vec::new();
+        for m in self.mates.iter().filter_map(|m| m.last) {
+            let mut plan = [m.state.position; MAX_HORIZON];
+            let own = m.plan();
+            for (j, slot) in plan.iter_mut().enumerate() {
+                if let Some(p) = own.get((j + 1).min(own.len().saturating_sub(1))) {
+                    *slot = *p;
+                }
+            }
+            let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
+        }
+        teammates
     }
 
     /// The search pattern's control this tick ([`Search`]), advancing its spiral.

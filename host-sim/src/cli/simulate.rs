@@ -200,34 +200,7 @@ impl Observer for Interruptible<'_> {
 /// written all the same: the run to where it stopped, the plots drawn until then).
 pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     let wall = Instant::now();
-    let source = if let Some(name) = &args.scenario {
-        Some(Source::Builtin(name.clone()))
-    } else if let Some(p) = &args.fire {
-        Some(Source::Asc(p.clone()))
-    } else if let Some(p) = &args.fronts {
-        Some(Source::Fronts(p.clone()))
-    } else if args.config.is_none() {
-        // `firetrack simulate` alone: the dissertation's chapter 3 fire.
-        Some(Source::Builtin(DEFAULT_SCENARIO.to_owned()))
-    } else {
-        None
-    };
-    // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
-    // footprint and retraining times, as `scenario show` prints them).
-    let file = match (&args.config, &source) {
-        (Some(p), _) => scenario_toml::load(p)?,
-        (None, Some(Source::Builtin(name))) => scenario_toml::builtin_defaults(name)?,
-        (None, _) => ScenarioFile::default(),
-    };
-    let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
-    let over = Overrides {
-        source,
-        uavs: args.uavs,
-        end_s: args.end_s,
-        seed: args.seed,
-        policy: args.policy,
-        faults,
-    };
+    let (file, over) = scenario_and_overrides(&args)?;
     if args.out.exists() && !args.out.is_dir() {
         return Err(format!("--out {}: is not a directory", args.out.display()));
     }
@@ -337,6 +310,39 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     Ok(if interrupt_requested() { ExitCode::from(INTERRUPTED_EXIT) } else { ExitCode::SUCCESS })
 }
 
+/// The scenario file the flags name (or a built-in's defaults) and the flags that override it.
+fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Overrides), String> {
+    let source = if let Some(name) = &args.scenario {
+        Some(Source::Builtin(name.clone()))
+    } else if let Some(p) = &args.fire {
+        Some(Source::Asc(p.clone()))
+    } else if let Some(p) = &args.fronts {
+        Some(Source::Fronts(p.clone()))
+    } else if args.config.is_none() {
+        // `firetrack simulate` alone: the dissertation's chapter 3 fire.
+        Some(Source::Builtin(DEFAULT_SCENARIO.to_owned()))
+    } else {
+        None
+    };
+    // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
+    // footprint and retraining times, as `scenario show` prints them).
+    let file = match (&args.config, &source) {
+        (Some(p), _) => scenario_toml::load(p)?,
+        (None, Some(Source::Builtin(name))) => scenario_toml::builtin_defaults(name)?,
+        (None, _) => ScenarioFile::default(),
+    };
+    let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
+    let over = Overrides {
+        source,
+        uavs: args.uavs,
+        end_s: args.end_s,
+        seed: args.seed,
+        policy: args.policy,
+        faults,
+    };
+    Ok((file, over))
+}
+
 /// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.
 pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     let staged = Staged::new("--out", out)?;
@@ -425,6 +431,21 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         m.modes.reflex,
         m.modes.hold
     );
+    write_incursions(&mut o, s);
+    write_link_sensor_faults(&mut o, setup, s);
+    for note in &s.notes {
+        let _ = writeln!(o, "  note: {note}");
+    }
+    for w in written {
+        let _ = writeln!(o, "wrote {w}");
+    }
+    super::scenario::print_out(&o)
+}
+
+/// Each UAV's obstacle entries: when its camera first saw the obstacle, and whether it could
+/// have kept out.
+fn write_incursions(o: &mut String, s: &Summary) {
+    use std::fmt::Write as _;
     for u in &s.uavs {
         for e in &u.incursion_events {
             let seen = match (e.first_seen_s, e.first_seen_distance_m, e.first_seen_speed_m_s) {
@@ -447,6 +468,12 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
             );
         }
     }
+}
+
+/// The datalink's counts, and the detector's and the faults' when the run has any.
+fn write_link_sensor_faults(o: &mut String, setup: &Setup, s: &Summary) {
+    use std::fmt::Write as _;
+    let m = &s.metrics;
     let l = &s.datalink.link;
     let r = &s.datalink.received;
     let _ = writeln!(
@@ -492,13 +519,6 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
             m.non_finite_controls
         );
     }
-    for note in &s.notes {
-        let _ = writeln!(o, "  note: {note}");
-    }
-    for w in written {
-        let _ = writeln!(o, "wrote {w}");
-    }
-    super::scenario::print_out(&o)
 }
 
 /// The trajectory windows of a run from `start` to `end`: `[start, 2400, 6000, 10800, end]`
