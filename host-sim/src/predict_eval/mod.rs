@@ -682,24 +682,7 @@ pub fn run(
                     evaluations.push(evaluate(truth, &front, &holes, p));
                 }
             }
-            // The adaptive trigger's disagreement: this front against the span-ahead prediction.
-            while ahead.front().is_some_and(|(at, _)| *at < t) {
-                ahead.pop_front();
-            }
-            if let Some((at, rings)) = ahead.front()
-                && *at == t
-            {
-                let predicted: Vec<Ring> = rings.iter().map(|r| Ring::new(r.clone())).collect();
-                let (sum, max, count) = baselines::distances(&front.rings, &predicted);
-                let report = FoldReport {
-                    disagreement_sum_m: sum as f32,
-                    disagreement_max_m: max as f32,
-                    disagreement_count: count,
-                    ..FoldReport::default()
-                };
-                predictor.note_fold(&report);
-                ahead.pop_front();
-            }
+            note_disagreement(&mut predictor, &mut ahead, &front, t);
             if load(&mut belief, t as f64, &front) {
                 fronts_degraded += 1;
             }
@@ -771,6 +754,28 @@ pub fn run(
         train,
         summary,
     })
+}
+
+/// The adaptive trigger's disagreement: the front at `t` against the span-ahead prediction
+/// made for `t`, given to the predictor as a fold would give it; older predictions dropped.
+fn note_disagreement(predictor: &mut Predictor, ahead: &mut VecDeque<(u64, Rings)>, front: &Front, t: u64) {
+    while ahead.front().is_some_and(|(at, _)| *at < t) {
+        ahead.pop_front();
+    }
+    if let Some((at, rings)) = ahead.front()
+        && *at == t
+    {
+        let predicted: Vec<Ring> = rings.iter().map(|r| Ring::new(r.clone())).collect();
+        let (sum, max, count) = baselines::distances(&front.rings, &predicted);
+        let report = FoldReport {
+            disagreement_sum_m: sum as f32,
+            disagreement_max_m: max as f32,
+            disagreement_count: count,
+            ..FoldReport::default()
+        };
+        predictor.note_fold(&report);
+        ahead.pop_front();
+    }
 }
 
 fn evaluate(truth: &Truth, front: &Front, holes: &[Ring], p: Pending) -> Evaluation {

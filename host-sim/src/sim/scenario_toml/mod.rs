@@ -540,6 +540,51 @@ pub fn to_toml(file: &ScenarioFile) -> Result<String, String> {
     ))
 }
 
+/// The run's obstacles (the file's, in the local frame, or the built-in ones of the fire's
+/// mission window) after checking them and the file's geofences.
+fn resolve_obstacles(
+    file: &ScenarioFile,
+    mission: Option<&Mission>,
+    truth: &mut Truth,
+    to_local: &dyn Fn([f64; 2]) -> [f64; 2],
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<Vec<TimedObstacle>, String> {
+    let obstacles = match &file.obstacles {
+        Some(list) => {
+            for (i, o) in list.iter().enumerate() {
+                o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
+            }
+            list.iter()
+                .map(|o| TimedObstacle {
+                    vertices: o.vertices.iter().copied().map(to_local).collect(),
+                    ..o.clone()
+                })
+                .collect()
+        }
+        None => {
+            let window =
+                mission.map_or((obstacles::BUILTIN_FROM_S, obstacles::BUILTIN_TO_S), |m| m.obstacles_s);
+            if truth.horizon_s() >= window.0 {
+                obstacles::builtin_between(&truth.front_at(window.0), window)
+            } else {
+                Vec::new()
+            }
+        }
+    };
+
+    if file.geofences.len() > MAX_GEOFENCES {
+        return Err(field(
+            "geofences",
+            &format!("has {} entries; a flight computer holds at most {MAX_GEOFENCES}", file.geofences.len()),
+        ));
+    }
+    for (i, g) in file.geofences.iter().enumerate() {
+        let name = if g.name.is_empty() { String::new() } else { format!("(`{}`) ", g.name) };
+        g.validate().map_err(|why| field(&format!("geofences[{}]", i + 1), &format!("{name}{why}")))?;
+    }
+    Ok(obstacles)
+}
+
 /// UAV `k`'s start and failure time: the `[[uav]]` table `t` over the default start `d`, in the
 /// local frame whose origin is `origin_m` (the policy is left at its default for the caller).
 fn resolve_uav(
@@ -751,40 +796,7 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         uavs.push(uav);
     }
 
-    let obstacles = match &file.obstacles {
-        Some(list) => {
-            for (i, o) in list.iter().enumerate() {
-                o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
-            }
-            list.iter()
-                .map(|o| TimedObstacle {
-                    vertices: o.vertices.iter().copied().map(to_local).collect(),
-                    ..o.clone()
-                })
-                .collect()
-        }
-        None => {
-            let window = mission
-                .as_ref()
-                .map_or((obstacles::BUILTIN_FROM_S, obstacles::BUILTIN_TO_S), |m| m.obstacles_s);
-            if truth.horizon_s() >= window.0 {
-                obstacles::builtin_between(&truth.front_at(window.0), window)
-            } else {
-                Vec::new()
-            }
-        }
-    };
-
-    if file.geofences.len() > MAX_GEOFENCES {
-        return Err(field(
-            "geofences",
-            &format!("has {} entries; a flight computer holds at most {MAX_GEOFENCES}", file.geofences.len()),
-        ));
-    }
-    for (i, g) in file.geofences.iter().enumerate() {
-        let name = if g.name.is_empty() { String::new() } else { format!("(`{}`) ", g.name) };
-        g.validate().map_err(|why| field(&format!("geofences[{}]", i + 1), &format!("{name}{why}")))?;
-    }
+    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, &field)?;
 
     let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
     let setup = Setup {
