@@ -373,15 +373,15 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         const { assert!(TEAM >= 1 && TEAM <= 8, "a team has 1 to 8 UAVs") };
         cfg.validate()?;
         let Member { id, team_size } = member;
-        crate::config::require(
+        crate::validate::require(
             "team size",
             (1..=TEAM).contains(&usize::from(team_size)),
-            crate::config::Problem::OutOfRange("[1, TEAM]"),
+            crate::validate::Problem::OutOfRange("[1, TEAM]"),
         )?;
-        crate::config::require(
+        crate::validate::require(
             "team id",
             id < team_size,
-            crate::config::Problem::OutOfRange("[0, team size)"),
+            crate::validate::Problem::OutOfRange("[0, team size)"),
         )?;
         let blank = Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
         Ok(Self {
@@ -847,16 +847,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         known: &[Obstacle],
         report: &mut Report,
     ) -> (Control, Plan) {
-        let hold = |state: &State| {
-            let mut plan = Plan {
-                controls: [Control::default(); MAX_HORIZON],
-                positions: [state.position; MAX_HORIZON],
-                len: 1,
-            };
-            if let Some(p) = plan.positions.first_mut() {
-                *p = state.position;
-            }
-            plan
+        let hold = |state: &State| Plan {
+            controls: [Control::default(); MAX_HORIZON],
+            positions: [state.position; MAX_HORIZON],
+            len: 1,
         };
         // A one-stage plan: `c` for one tick from `state`.
         let one_stage = |model: &Model, c: Control| {

@@ -263,8 +263,8 @@ impl<'a> World<'a> {
         }
         let mut outputs: Vec<Stepped> = Vec::with_capacity(self.uavs.len());
         let mut fire_in_view = false;
+        let at = Now { index, t_s, frame, active: &active, initial: &initial, alive: &alive };
         for k in 0..self.uavs.len() {
-            let at = Now { index, t_s, frame, active: &active, initial: &initial, alive: &alive };
             if let Some(stepped) = self.step_uav(k, &at, &mut fire_in_view)? {
                 outputs.push(stepped);
             }
