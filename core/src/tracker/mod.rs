@@ -41,6 +41,9 @@ use crate::reduce;
 use crate::reflex;
 use crate::uav::{self, Control, GRAVITY_M_S2, Model, State};
 
+mod obstacles;
+use obstacles::ObstacleMemory;
+
 /// Teammates' messages older than this are stale, ms.
 pub const MESSAGE_MAX_AGE_MS: u32 = 5_000;
 /// A teammate silent this long is forgotten (it failed, or is out of range), ms: else its last
@@ -213,7 +216,9 @@ pub struct Report {
     /// Lines seen this tick that the broadcast had no slot or room for (more than
     /// [`link::OBS_LINES`]): teammates do not get them.
     pub lines_not_broadcast: u8,
-    /// The planner's status (`None` in reflex and hold).
+    /// The planner's status (`None` when the planner did not run: the reflex's reaction, the
+    /// search, no finite cost). When the obstacle guard overrides a plan, the planner ran and
+    /// this is its status.
     pub plan: Option<plan::Status>,
     /// What the cost preparation approximated.
     pub coverage: cost::Coverage,
@@ -221,6 +226,9 @@ pub struct Report {
     pub link: LinkCounts,
     /// Obstacles remembered (the camera's).
     pub obstacles: u8,
+    /// Obstacles forgotten since the start because a newer sighting needed the slot (more
+    /// than [`MAX_REMEMBERED`] at once).
+    pub obstacles_forgotten: u32,
     /// Geofences held.
     pub geofences: u8,
 }
@@ -309,6 +317,44 @@ struct Belief {
     advance: Option<map::AdvanceReport>,
 }
 
+/// What a tick flies and broadcasts, and how it was chosen: [`Report`]'s planning fields.
+struct Decision {
+    control: Control,
+    plan: Plan,
+    mode: Mode,
+    /// The planner's status, when the planner ran.
+    status: Option<plan::Status>,
+    coverage: cost::Coverage,
+}
+
+impl Decision {
+    /// Holding: no control, the plan a single stage at the UAV's position.
+    fn hold(state: &State) -> Self {
+        let plan = Plan {
+            controls: [Control::default(); MAX_HORIZON],
+            positions: [state.position; MAX_HORIZON],
+            len: 1,
+        };
+        Self {
+            control: Control::default(),
+            plan,
+            mode: Mode::Hold,
+            status: None,
+            coverage: cost::Coverage::default(),
+        }
+    }
+
+    /// `mode`'s one-stage plan: `control` for one tick from `state`.
+    fn one_stage(mode: Mode, model: &Model, state: &State, control: Control) -> Self {
+        let mut plan = Self::hold(state).plan;
+        if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
+            *u = control;
+            *p = model.propagate(state, control).position;
+        }
+        Self { control, plan, mode, status: None, coverage: cost::Coverage::default() }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Mate {
     last: Option<Message>,
@@ -332,11 +378,10 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     predictor: Predictor<POINTS>,
     planner: Planner,
     mates: [Mate; TEAM],
-    obstacles: heapless::Vec<Obstacle, MAX_REMEMBERED>,
+    obstacles: ObstacleMemory,
     geofences: heapless::Vec<Obstacle, MAX_GEOFENCES>,
     /// The last accepted fence message's sequence.
     fence_sequence: Option<u32>,
-    obstacle_in_view: bool,
     /// The guard's manoeuvre being flown, from the next tick on.
     escape: Option<reflex::Manoeuvre>,
     /// The search being flown while the map is empty.
@@ -395,10 +440,9 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             predictor: Predictor::new(&cfg.predictor, &cfg.map, seed)?,
             planner: Planner::new(cfg.planner),
             mates: [Mate { last: None }; TEAM],
-            obstacles: heapless::Vec::new(),
+            obstacles: ObstacleMemory::new(),
             geofences: heapless::Vec::new(),
             fence_sequence: None,
-            obstacle_in_view: false,
             escape: None,
             search: None,
             last_belief_centre: None,
@@ -508,32 +552,17 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let (targets, reduced) = self.targets(input.now_s);
 
         // Obstacles: remember what the camera sees.
-        let mut new_obstacle = false;
-        let frame = input.camera.unwrap_or_default();
-        for ob in frame.obstacles {
-            // A geofence the camera sees is known already, and stays known.
-            if reflex::overlaps(&view, ob) && !self.obstacles.contains(ob) && !self.geofences.contains(ob) {
-                if self.obstacles.is_full() {
-                    self.obstacles.remove(0);
-                }
-                let _ = self.obstacles.push(*ob);
-            }
-        }
-        // Forget an obstacle the footprint now covers whole while the camera no longer reports
-        // it: it is gone (smoke clears), and its penalty would otherwise stay for the mission.
-        // A dropout reports nothing and says nothing.
-        if input.camera.is_some() {
-            self.obstacles.retain(|ob| {
-                frame.obstacles.contains(ob) || !ob.vertices().iter().all(|v| view.contains(*v))
-            });
-            let in_view = frame.obstacles.iter().any(|ob| reflex::overlaps(&view, ob));
-            new_obstacle = in_view && !self.obstacle_in_view;
-            self.obstacle_in_view = in_view;
-        }
+        let new_obstacle = self.obstacles.observe(&view, input.camera, &self.geofences);
+        let seen_obstacles = input.camera.unwrap_or_default().obstacles;
 
         // 5–6: mode and plan.
-        let mut report = Report {
-            mode: Mode::Track,
+        let decision = self.decide(&input.state, &view, targets, new_obstacle, seen_obstacles);
+        let Decision { control, plan, mode, status, coverage } = decision;
+
+        // 7: the broadcast.
+        let (message, lines_not_broadcast) = self.message(now_ms, &input.state, &plan, input.camera);
+        let report = Report {
+            mode,
             map_points: self.map.len() as u32,
             targets: targets as u32,
             reduced,
@@ -541,19 +570,14 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             folds,
             predictor,
             advance,
-            lines_not_broadcast: 0,
-            plan: None,
-            coverage: cost::Coverage::default(),
+            lines_not_broadcast,
+            plan: status,
+            coverage,
             link: self.link,
-            obstacles: self.obstacles.len() as u8,
+            obstacles: self.obstacles.remembered().len() as u8,
+            obstacles_forgotten: self.obstacles.forgotten(),
             geofences: self.geofences.len() as u8,
         };
-        let (control, plan) =
-            self.decide(&input.state, &view, targets, new_obstacle, frame.obstacles, &mut report);
-
-        // 7: the broadcast.
-        let (message, lines_not_broadcast) = self.message(now_ms, &input.state, &plan, input.camera);
-        report.lines_not_broadcast = lines_not_broadcast;
         Ok(TickOutput { control, plan, report, message })
     }
 
@@ -601,7 +625,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             let mate_view = self.footprint.at(&msg.state);
             let mut lines: heapless::Vec<Line<'_>, { link::OBS_LINES }> = heapless::Vec::new();
             for (points, closed) in msg.lines() {
-                let _ = lines.push(Line { points, closed });
+                let pushed = lines.push(Line { points, closed });
+                debug_assert!(pushed.is_ok(), "a decoded message holds at most OBS_LINES lines");
             }
             if msg.camera_frame {
                 map_degraded |= self.fold(input.now_s, &mate_view, &lines, msg.ground, &mut folds);
@@ -736,7 +761,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             return (n, false);
         }
         let mut reduced = [Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 }; POINTS];
-        let all = self.targets.get(..n).unwrap_or(&[]);
+        let all = first(&self.targets, n);
         let rep = reduce::reduce(
             all,
             self.cfg.reduce.short_lines,
@@ -778,17 +803,22 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         (!closer_mate).then_some(goal)
     }
 
-    fn team_views(&self, own: &View) -> heapless::Vec<View, 8> {
+    /// This UAV's footprint and each heard teammate's.
+    fn team_views(&self, own: &View) -> heapless::Vec<View, TEAM> {
         let mut views = heapless::Vec::new();
-        let _ = views.push(*own);
-        for m in self.mates.iter().filter_map(|m| m.last) {
-            let _ = views.push(self.footprint.at(&m.state));
+        // Never full: a teammate's slot is never this UAV's own (`receive`).
+        for view in core::iter::once(*own)
+            .chain(self.mates.iter().filter_map(|m| Some(self.footprint.at(&m.last?.state))))
+        {
+            let pushed = views.push(view);
+            debug_assert!(pushed.is_ok(), "more footprints than team members");
         }
         views
     }
 
-    /// The control to fly and the plan to broadcast: the mode's choice, through the obstacle
-    /// guard ([`reflex`]'s module docs).
+    /// The control to fly and the plan to broadcast. The reflex decides here, once: an
+    /// obstacle newly in view is reacted to before any planning, and whatever was chosen then
+    /// passes the obstacle guard ([`reflex`]'s module docs).
     fn decide(
         &mut self,
         state: &State,
@@ -796,19 +826,31 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         n_targets: usize,
         new_obstacle: bool,
         seen_obstacles: &[Obstacle],
-        report: &mut Report,
-    ) -> (Control, Plan) {
+    ) -> Decision {
         let known = self.known_obstacles();
-        let (control, plan) =
-            self.choose(state, view, n_targets, new_obstacle, seen_obstacles, &known, report);
-        let guard = reflex::Guard::new(&self.model, state, &known);
-        let prefer = if control.bank_rad >= 0.0 { reflex::Side::Left } else { reflex::Side::Right };
+        let reaction = if new_obstacle {
+            reflex::react(&self.cfg.reflex, self.model.limits(), view, seen_obstacles)
+        } else {
+            None
+        };
+        let chosen = match reaction {
+            Some(c) => Decision::one_stage(Mode::Reflex, &self.model, state, c),
+            None => self.choose(state, view, n_targets, &known),
+        };
+        self.guarded(state, &known, chosen)
+    }
+
+    /// `chosen` if it leaves a way past every known obstacle, else the guard's escape
+    /// manoeuvre (the planner's status and coverage stay: the planner did run).
+    fn guarded(&mut self, state: &State, known: &[Obstacle], chosen: Decision) -> Decision {
+        let guard = reflex::Guard::new(&self.model, state, known);
+        let prefer = if chosen.control.bank_rad >= 0.0 { reflex::Side::Left } else { reflex::Side::Right };
         if guard.is_clear()
             || guard.is_inside(state)
-            || guard.has_way_out(&self.model.propagate(state, control), prefer)
+            || guard.has_way_out(&self.model.propagate(state, chosen.control), prefer)
         {
             self.escape = None;
-            return (control, plan);
+            return chosen;
         }
         // Keep flying the escape chosen before while it keeps out: a fresh search could pick
         // one that only the last tick's reversal made possible.
@@ -817,7 +859,6 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             _ => guard.best(state).0,
         };
         self.escape = Some(escape.after_one_tick());
-        report.mode = Mode::Reflex;
         let limits = self.model.limits();
         let len = (self.cfg.planner.horizon_steps as usize).clamp(1, MAX_HORIZON);
         let mut plan = Plan {
@@ -831,47 +872,16 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             s = self.model.propagate(&s, *u);
             *p = s.position;
         }
-        (plan.first(), plan)
+        Decision { control: plan.first(), plan, mode: Mode::Reflex, ..chosen }
     }
 
-    /// The mode's control and plan (reflex, hold, relocate, nearest or track), unguarded;
-    /// `known` are the obstacles the cost avoids.
-    #[allow(clippy::too_many_arguments)]
-    fn choose(
-        &mut self,
-        state: &State,
-        view: &View,
-        n_targets: usize,
-        new_obstacle: bool,
-        seen_obstacles: &[Obstacle],
-        known: &[Obstacle],
-        report: &mut Report,
-    ) -> (Control, Plan) {
-        let hold = |state: &State| Plan {
-            controls: [Control::default(); MAX_HORIZON],
-            positions: [state.position; MAX_HORIZON],
-            len: 1,
-        };
-        // A one-stage plan: `c` for one tick from `state`.
-        let one_stage = |model: &Model, c: Control| {
-            let mut plan = hold(state);
-            if let (Some(u), Some(p)) = (plan.controls.first_mut(), plan.positions.first_mut()) {
-                *u = c;
-                *p = model.propagate(state, c).position;
-            }
-            plan
-        };
-        if new_obstacle
-            && let Some(c) = reflex::react(&self.cfg.reflex, self.model.limits(), view, seen_obstacles)
-        {
-            report.mode = Mode::Reflex;
-            return (c, one_stage(&self.model, c));
-        }
-        let targets = self.targets.get(..n_targets).unwrap_or(&[]);
+    /// The mode's control and plan (hold, relocate, nearest or track), before the obstacle
+    /// guard; `known` are the obstacles the cost avoids.
+    fn choose(&mut self, state: &State, view: &View, n_targets: usize, known: &[Obstacle]) -> Decision {
+        let targets = first(&self.targets, n_targets);
         if targets.is_empty() {
-            report.mode = Mode::Hold;
             let c = self.search_control(state);
-            return (c, one_stage(&self.model, c));
+            return Decision::one_stage(Mode::Hold, &self.model, state, c);
         }
         self.search = None;
         let sum = targets.iter().fold(Vec2::ZERO, |acc, t| acc + t.position);
@@ -899,10 +909,10 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
         }
         let mut weights = [self.cfg.cost.zone_weight_mid; MAX_ZONES];
-        cost::zone_weights(&self.cfg.cost, unobserved.get(..zones).unwrap_or(&[]), &mut weights);
+        cost::zone_weights(&self.cfg.cost, first(&unobserved, zones), &mut weights);
         // Relocation first: on its way the UAV sees no fire, and Algorithm 2 alone would send
         // it back to the nearest one, the fire it left.
-        let relocate = self.relocation(state, targets, unseen_s.get(..zones).unwrap_or(&[]));
+        let relocate = self.relocation(state, targets, first(&unseen_s, zones));
         let (objective, mode) = if let Some(goal) = relocate {
             (Objective::Nearest(goal), Mode::Relocate)
         } else if !team_sees_fire {
@@ -910,7 +920,6 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         } else {
             (Objective::Track, Mode::Track)
         };
-        report.mode = mode;
 
         let teammates = self.teammate_plans();
         let scene = Scene {
@@ -920,24 +929,21 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 * self.model.dt_s()
                 * self.cfg.planner.horizon_steps as f32,
             targets,
-            zone_weight: weights.get(..zones).unwrap_or(&[]),
+            zone_weight: first(&weights, zones),
             teammates: &teammates,
             obstacles: known,
             objective,
         };
+        let mut coverage = cost::Coverage::default();
         let planned = Terms::prepare(&self.cfg.cost, &scene).ok().and_then(|terms| {
-            report.coverage = terms.coverage();
+            coverage = terms.coverage();
             self.planner.plan(&self.model, state, &terms).ok()
         });
         match planned {
             Some((plan, status)) => {
-                report.plan = Some(status);
-                (plan.first(), plan)
+                Decision { control: plan.first(), plan, mode, status: Some(status), coverage }
             }
-            None => {
-                report.mode = Mode::Hold;
-                (Control::default(), hold(state))
-            }
+            None => Decision { coverage, ..Decision::hold(state) },
         }
     }
 
@@ -952,7 +958,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                     *slot = *p;
                 }
             }
-            let _ = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
+            let pushed = teammates.push(Teammate { plan, len: own.len().clamp(1, MAX_HORIZON) as u8 });
+            debug_assert!(pushed.is_ok(), "more teammates than team members");
         }
         teammates
     }
@@ -1022,9 +1029,9 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// The geofences and the remembered obstacles, together: what the cost and the guard avoid.
     fn known_obstacles(&self) -> heapless::Vec<Obstacle, MAX_OBSTACLES> {
         let mut known = heapless::Vec::new();
-        for ob in self.geofences.iter().chain(&self.obstacles) {
-            // Never full: MAX_REMEMBERED + MAX_GEOFENCES ≤ MAX_OBSTACLES, asserted above.
-            let _ = known.push(*ob);
+        for ob in self.geofences.iter().chain(self.obstacles.remembered()) {
+            let pushed = known.push(*ob);
+            debug_assert!(pushed.is_ok(), "MAX_REMEMBERED + MAX_GEOFENCES ≤ MAX_OBSTACLES, asserted above");
         }
         known
     }
@@ -1070,6 +1077,12 @@ impl From<FenceError> for crate::Error {
 /// Keeps `uav` in the module graph for the docs' links.
 #[allow(unused_imports)]
 use uav as _;
+
+/// The first `n` of `items`, where `n` is a count kept within them.
+fn first<T>(items: &[T], n: usize) -> &[T] {
+    debug_assert!(n <= items.len(), "a count beyond its buffer");
+    items.get(..n).unwrap_or(items)
+}
 
 /// Whether an obstacle or fence polygon has 3 to the supported vertices, each within range.
 fn well_formed(ob: &Obstacle) -> bool {

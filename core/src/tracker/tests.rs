@@ -391,7 +391,8 @@ fn the_camera_never_forgets_nor_evicts_a_geofence() {
         let r = step(&mut tr, 302.0 + k as f32, &many[..=k]);
         assert_eq!(r.geofences, 1);
         assert_eq!(usize::from(r.obstacles), (k + 1).min(MAX_REMEMBERED));
+        assert_eq!(r.obstacles_forgotten, u32::from(k == MAX_REMEMBERED), "the eviction is counted");
     }
     assert_eq!(tr.geofences(), &[fence]);
-    assert_eq!(tr.obstacles.as_slice(), &many[1..]);
+    assert_eq!(tr.obstacles.remembered(), &many[1..]);
 }
