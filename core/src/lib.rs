@@ -43,6 +43,7 @@ pub mod cost;
 pub mod frame;
 pub mod geo;
 pub mod geometry;
+mod in_place;
 pub mod link;
 pub mod map;
 pub mod math;

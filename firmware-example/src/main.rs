@@ -13,7 +13,10 @@
 use core::fmt::Write;
 use core::hint::black_box;
 
+use core::mem::MaybeUninit;
+
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
+use firetrack_core::tracker::Tracker;
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::{debug, hio};
 
@@ -63,14 +66,17 @@ impl Write for LineWriter {
 
 #[entry]
 fn main() -> ! {
-    let ok = paint_stack().is_some() && run().is_ok();
+    // The tracker lives in static RAM (`.bss`: no flash), built there in place by
+    // `Tracker::new_in`; `cortex-m-rt` hands this function the only reference to it.
+    static mut TRACKER: MaybeUninit<Tracker> = MaybeUninit::uninit();
+    let ok = paint_stack().is_some() && run(TRACKER).is_ok();
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
     loop {
         cortex_m::asm::nop();
     }
 }
 
-fn run() -> Result<(), core::fmt::Error> {
+fn run(tracker: &mut MaybeUninit<Tracker>) -> Result<(), core::fmt::Error> {
     let host = hio::hstdout().map_err(|()| core::fmt::Error)?;
     let mut out = LineWriter { host, buf: [0; 160], len: 0 };
     writeln!(out, "firetrack firmware-example")?;
@@ -106,16 +112,17 @@ fn run() -> Result<(), core::fmt::Error> {
     )?;
     time_planning(&mut out, overhead)?;
     time_link(&mut out, overhead)?;
-    replay(&mut out, overhead)?;
+    let before_replay = stack_used();
+    let tick_stack = replay(&mut out, overhead, tracker)?;
     syst.disable_counter();
 
     let m = memory();
     writeln!(
         out,
-        "memory flash_bytes {} static_ram_bytes {} stack_bytes {}",
+        "memory flash_bytes {} static_ram_bytes {} stack_bytes {} tick_stack_bytes {tick_stack}",
         m.flash,
         m.static_ram,
-        stack_used()
+        before_replay.max(stack_used()),
     )?;
     writeln!(out, "done")
 }
@@ -199,27 +206,31 @@ static RECORDING: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/recording.bi
 /// Most ticks whose instruction counts are kept for the median.
 const MAX_TICKS: usize = 1024;
 
-/// Replays [`RECORDING`] through a fresh `Tracker` with the default configuration, comparing
-/// every output with the host's bit for bit, and prints the mismatches and per-mode counts.
-fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+/// Replays [`RECORDING`] through a `Tracker` built in `slot` with the default configuration,
+/// comparing every output with the host's bit for bit, and prints the mismatches and
+/// per-mode counts. Returns the deepest stack below the replay loop's frame: a tick's own.
+fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) -> Result<usize, core::fmt::Error> {
     use firetrack_core::config::Config;
     use firetrack_core::record::{self, Buffers, Reader};
-    use firetrack_core::tracker::{Mode, Tracker};
+    use firetrack_core::tracker::Mode;
 
     if RECORDING.is_empty() {
-        return writeln!(out, "replay none");
+        writeln!(out, "replay none")?;
+        return Ok(0);
     }
     let cfg = Config::default();
     let key = firetrack_core::link::Key::new(&firetrack_tests::link::REPLAY_KEY);
     let mut reader = Reader::new(RECORDING).map_err(|_| core::fmt::Error)?;
     if reader.header.config != record::fingerprint(&cfg) {
-        return writeln!(out, "replay error config fingerprint {:08x}", reader.header.config);
+        writeln!(out, "replay error config fingerprint {:08x}", reader.header.config)?;
+        return Ok(0);
     }
     if !reader.header.sealed_under(&key) {
-        return writeln!(out, "replay error key id {:016x}", reader.header.key_id);
+        writeln!(out, "replay error key id {:016x}", reader.header.key_id)?;
+        return Ok(0);
     }
-    let mut tracker: Tracker =
-        Tracker::new(&cfg, &key, reader.header.member, reader.header.seed).map_err(|_| core::fmt::Error)?;
+    let tracker = Tracker::new_in(slot, &cfg, &key, reader.header.member, reader.header.seed)
+        .map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
     // Per tick: (mode, and whether it ran a training slice; instructions).
     let mut counts = [(0u8, 0u32); MAX_TICKS];
@@ -227,11 +238,20 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     let (mut training_ticks, mut most_gradients) = (0usize, 0u32);
     // The setpoints this UAV's companion would stream to PX4 and ArduPlane.
     let mut setpoints = firetrack_tests::setpoints::Setpoints::default();
+    // From here the painted window measures the ticks alone.
+    let loop_frame = stack_depth();
+    paint_stack().ok_or(core::fmt::Error)?;
     while let Some(rec) = reader.next_into(&mut buf) {
-        let Ok(recorded) = rec else { return writeln!(out, "replay error record {n_ticks}") };
+        let Ok(recorded) = rec else {
+            writeln!(out, "replay error record {n_ticks}")?;
+            return Ok(0);
+        };
         let mut result = None;
         let t = ticks(|| result = Some(buf.with_input(|input| tracker.step(input))));
-        let Some(Ok(output)) = result else { return writeln!(out, "replay error step {n_ticks}") };
+        let Some(Ok(output)) = result else {
+            writeln!(out, "replay error step {n_ticks}")?;
+            return Ok(0);
+        };
         if record::encode_output(&output)[..] != *recorded {
             mismatches += 1;
             if mismatches <= 3 {
@@ -257,6 +277,7 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         }
         n_ticks += 1;
     }
+    let tick_stack = stack_used().saturating_sub(loop_frame);
     writeln!(out, "replay ticks {n_ticks} mismatches {mismatches}")?;
     writeln!(out, "replay_training ticks {training_ticks} most_gradients {most_gradients}")?;
     setpoints.report(out)?;
@@ -293,7 +314,8 @@ fn replay(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
             writeln!(out, "replay_instructions {name} ticks {n} min {min} median {med} max {max}")?;
         }
     }
-    writeln!(out, "memory tracker_bytes {}", core::mem::size_of::<Tracker>())
+    writeln!(out, "memory tracker_bytes {}", core::mem::size_of::<Tracker>())?;
+    Ok(tick_stack)
 }
 
 /// SysTick ticks spent in `f` (the counter counts down from its 24-bit reload).
@@ -343,6 +365,15 @@ fn paint_stack() -> Option<()> {
         p += 4;
     }
     Some(())
+}
+
+/// Stack in use now, bytes below the top.
+#[allow(unsafe_code)]
+fn stack_depth() -> usize {
+    unsafe extern "C" {
+        static _stack_start: u32;
+    }
+    (&raw const _stack_start as usize).saturating_sub(cortex_m::register::msp::read() as usize)
 }
 
 /// Deepest stack use since [`paint_stack`], bytes (from the top of the painted window).

@@ -309,6 +309,18 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     // The full tracker, replayed from the host's recording: every output bit-identical.
     let replayed = first.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{first}"));
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{first}");
+    // The tracker lives in static RAM, built in place: a tick's own stack and the whole
+    // example's memory stay within the M4F budget (64 KiB, and 256 KiB with the statics).
+    let memory =
+        first.lines().find(|l| l.starts_with("memory flash_bytes")).unwrap_or_else(|| panic!("{first}"));
+    let field = |what: &str| -> usize {
+        value_after(memory, what)
+            .first()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no {what}: {memory}"))
+    };
+    assert!(field("tick_stack_bytes") <= 64 * 1024, "{memory}");
+    assert!(field("static_ram_bytes") + field("stack_bytes") <= 256 * 1024, "{memory}");
     // Retraining runs in flight, and no slice exceeds its budget.
     let training =
         first.lines().find(|l| l.starts_with("replay_training")).unwrap_or_else(|| panic!("{first}"));

@@ -76,6 +76,11 @@ pub struct Target {
     pub unobserved_s: f32,
 }
 
+impl Target {
+    /// At the origin, of ring and zone 0, just observed: a filler for unused slots.
+    pub const BLANK: Self = Self { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
+}
+
 /// A teammate's broadcast plan: its predicted positions at stages 1..=len.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Teammate {

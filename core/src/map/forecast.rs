@@ -47,6 +47,9 @@ pub struct FrameSum {
 }
 
 impl FrameSum {
+    /// No points.
+    pub const ZERO: Self = Self { origin: Vec2::ZERO, sum: Vec2::ZERO, sum_sq: 0.0, count: 0 };
+
     /// Adds a point.
     pub fn add(&mut self, p: Vec2) {
         if self.count == 0 {

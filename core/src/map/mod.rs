@@ -72,6 +72,8 @@ mod ring;
 #[cfg(test)]
 mod tests;
 
+use core::mem::MaybeUninit;
+
 use crate::config;
 use crate::config::MapConfig;
 use crate::geometry::Vec2;
@@ -215,20 +217,57 @@ impl<const N: usize> Map<N> {
     /// # Errors
     /// [`config::Error`] for an impossible map configuration.
     pub fn new(config: &MapConfig) -> Result<Self, config::Error> {
+        crate::in_place::by_value(|slot| Self::new_in(slot, config))
+    }
+
+    /// [`Map::new`] built in place in `slot`: no map-sized value passes through the stack.
+    ///
+    /// # Errors
+    /// As [`Map::new`]; `slot` is then untouched.
+    #[allow(unsafe_code)]
+    pub fn new_in<'s>(
+        slot: &'s mut MaybeUninit<Self>,
+        config: &MapConfig,
+    ) -> Result<&'s mut Self, config::Error> {
         const { assert!(N >= 2 * MIN_RING_POINTS && N < NIL as usize, "map capacity must lie in [6, 65534]") };
         config.validate()?;
-        Ok(Self {
-            zone_distance_m: config.zone_distance_m,
-            spacing_m: config.point_spacing_m,
-            match_distance_m: config.match_distance_m,
-            filter: Filter::new(config),
-            points: heapless::Vec::new(),
-            scratch: heapless::Vec::new(),
-            grid: Grid { heads: [NIL; GRID_BUCKETS], next: [NIL; N], marks: [false; N] },
-            advanced_s: f32::NEG_INFINITY,
-            rings: 0,
-            zones: 0,
-        })
+        let p = slot.as_mut_ptr();
+        // SAFETY: `p` is valid for writes and aligned (it comes from a `&mut MaybeUninit`).
+        // Each field is written once through a raw place, which makes no reference to the
+        // uninitialised struct; the exhaustive pattern below names every field, so a new
+        // one cannot be left out unnoticed.
+        unsafe {
+            (&raw mut (*p).zone_distance_m).write(config.zone_distance_m);
+            (&raw mut (*p).spacing_m).write(config.point_spacing_m);
+            (&raw mut (*p).match_distance_m).write(config.match_distance_m);
+            (&raw mut (*p).filter).write(Filter::new(config));
+            (&raw mut (*p).points).write(heapless::Vec::new());
+            (&raw mut (*p).scratch).write(heapless::Vec::new());
+            (&raw mut (*p).grid).write(Grid {
+                heads: [NIL; GRID_BUCKETS],
+                next: [NIL; N],
+                marks: [false; N],
+            });
+            (&raw mut (*p).advanced_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).rings).write(0);
+            (&raw mut (*p).zones).write(0);
+        }
+        let _every_field_written = |m: &Self| {
+            let Self {
+                zone_distance_m: _,
+                spacing_m: _,
+                match_distance_m: _,
+                filter: _,
+                points: _,
+                scratch: _,
+                grid: _,
+                advanced_s: _,
+                rings: _,
+                zones: _,
+            } = m;
+        };
+        // SAFETY: every field was written above.
+        Ok(unsafe { slot.assume_init_mut() })
     }
 
     /// Capacity in points.

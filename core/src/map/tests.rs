@@ -1091,3 +1091,17 @@ fn the_spatial_hash_and_the_direct_pass_agree_with_brute_force() {
         })
         .unwrap();
 }
+
+#[test]
+fn a_map_built_in_place_over_a_used_one_is_a_new_one() {
+    let mut used: Box<Map> = Box::new(Map::new(&config()).unwrap());
+    used.load_front(0.0, &[&ellipse((3000.0, 3000.0), 400.0, 300.0, 80)]).unwrap();
+    let _ = used.resample();
+    let mut slot = Box::new(core::mem::MaybeUninit::new(*used));
+    assert!(Map::new_in(&mut slot, &MapConfig { width_m: -1.0, ..config() }).is_err());
+    let other = MapConfig { observation_sigma_m: 25.0, ..config() };
+    let built = Map::new_in(&mut slot, &other).unwrap();
+    let fresh: Box<Map> = Box::new(Map::new(&other).unwrap());
+    // Debug prints every field, arrays whole: equal text is an equal map.
+    assert_eq!(format!("{built:?}"), format!("{fresh:?}"));
+}

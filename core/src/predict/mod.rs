@@ -68,6 +68,7 @@ use crate::nn::Adam;
 use crate::nn::Net;
 use crate::nn::SplitMix64;
 use crate::nn::TraceLanes;
+use core::mem::MaybeUninit;
 pub use model::{FixedFrame, FixedModel, Model};
 use train::Phase;
 
@@ -263,6 +264,19 @@ struct Snapshot<const N: usize> {
     rings: heapless::Vec<(u16, u16), { map::MAX_RINGS }>,
 }
 
+impl<const N: usize> Snapshot<N> {
+    /// Never taken.
+    const EMPTY: Self = Self {
+        t_s: f32::NEG_INFINITY,
+        seq: 0,
+        len: 0,
+        x: [0; N],
+        y: [0; N],
+        flags: [0; N],
+        rings: heapless::Vec::new(),
+    };
+}
+
 /// The fire-spread predictor: see the [module](self) docs. `N` is the map's capacity, `S` the
 /// history snapshots (ΔK/Δk + 1 are needed), `P` the training pairs kept.
 ///
@@ -323,6 +337,21 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     /// [`crate::Error::Config`] for a bad configuration, [`Error::HistoryCapacity`] when the
     /// window needs more than `S` snapshots.
     pub fn new(config: &PredictorConfig, map: &MapConfig, seed: u64) -> Result<Self, crate::Error> {
+        crate::in_place::by_value(|slot| Self::new_in(slot, config, map, seed))
+    }
+
+    /// [`Predictor::new`] built in place in `slot`: no predictor-sized value passes through
+    /// the stack.
+    ///
+    /// # Errors
+    /// As [`Predictor::new`]; `slot` is then untouched.
+    #[allow(unsafe_code)]
+    pub fn new_in<'s>(
+        slot: &'s mut MaybeUninit<Self>,
+        config: &PredictorConfig,
+        map: &MapConfig,
+        seed: u64,
+    ) -> Result<&'s mut Self, crate::Error> {
         const {
             assert!(N < NIL as usize && P >= 1 && P <= NIL as usize && S >= 2, "capacities out of range");
         }
@@ -338,47 +367,83 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             span_s: config.span_s as f32,
             reach_m: f32::INFINITY,
         };
-        let empty = Snapshot {
-            t_s: f32::NEG_INFINITY,
-            seq: 0,
-            len: 0,
-            x: [0; N],
-            y: [0; N],
-            flags: [0; N],
-            rings: heapless::Vec::new(),
+        let p = slot.as_mut_ptr();
+        // SAFETY: `p` is valid for writes and aligned (it comes from a `&mut MaybeUninit`).
+        // Each field is written once through a raw place, which makes no reference to the
+        // uninitialised struct (the history one snapshot at a time, within the array); the
+        // exhaustive pattern below names every field, so a new one cannot be left out
+        // unnoticed.
+        unsafe {
+            (&raw mut (*p).config).write(config.clone());
+            (&raw mut (*p).quant).write(Vec2::new(map.width_m / 65_535.0, map.height_m / 65_535.0));
+            (&raw mut (*p).flying).write(flying);
+            (&raw mut (*p).shadow).write(flying);
+            (&raw mut (*p).best).write(flying);
+            (&raw mut (*p).grad).write(Net::ZERO);
+            (&raw mut (*p).adam).write(Adam::NEW);
+            (&raw mut (*p).trace).write(TraceLanes::ZERO);
+            (&raw mut (*p).rng).write(rng);
+            let history = (&raw mut (*p).history).cast::<Snapshot<N>>();
+            for k in 0..S {
+                history.add(k).write(Snapshot::EMPTY);
+            }
+            (&raw mut (*p).history_next).write(0);
+            (&raw mut (*p).history_count).write(0);
+            (&raw mut (*p).history_seq).write(0);
+            (&raw mut (*p).pairs).write(heapless::Vec::new());
+            (&raw mut (*p).order).write([0; P]);
+            (&raw mut (*p).train_count).write(0);
+            (&raw mut (*p).pair_serial).write(0);
+            (&raw mut (*p).heads).write([NIL; BUCKETS]);
+            (&raw mut (*p).next).write([NIL; N]);
+            (&raw mut (*p).frames).write([FrameSum::ZERO; MAX_RINGS]);
+            (&raw mut (*p).cell_m).write((0.25 * config.pair_search_m).max(1.0));
+            (&raw mut (*p).phase).write(Phase::Idle);
+            (&raw mut (*p).job).write(None);
+            (&raw mut (*p).schedule_next).write(0);
+            (&raw mut (*p).disagreement_m).write(None);
+            (&raw mut (*p).last_adaptive_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).last_start_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).last_now_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).last_outcome).write(None);
+            (&raw mut (*p).reach_m).write(None);
+        }
+        let _every_field_written = |predictor: &Self| {
+            let Self {
+                config: _,
+                quant: _,
+                flying: _,
+                shadow: _,
+                best: _,
+                grad: _,
+                adam: _,
+                trace: _,
+                rng: _,
+                history: _,
+                history_next: _,
+                history_count: _,
+                history_seq: _,
+                pairs: _,
+                order: _,
+                train_count: _,
+                pair_serial: _,
+                heads: _,
+                next: _,
+                frames: _,
+                cell_m: _,
+                phase: _,
+                job: _,
+                schedule_next: _,
+                disagreement_m: _,
+                last_adaptive_s: _,
+                last_start_s: _,
+                last_now_s: _,
+                last_outcome: _,
+                reach_m: _,
+            } = predictor;
         };
-        Ok(Self {
-            config: config.clone(),
-            quant: Vec2::new(map.width_m / 65_535.0, map.height_m / 65_535.0),
-            flying,
-            shadow: flying,
-            best: flying,
-            grad: Net::ZERO,
-            adam: Adam::NEW,
-            trace: TraceLanes::ZERO,
-            rng,
-            history: core::array::from_fn(|_| empty.clone()),
-            history_next: 0,
-            history_count: 0,
-            history_seq: 0,
-            pairs: heapless::Vec::new(),
-            order: [0; P],
-            train_count: 0,
-            pair_serial: 0,
-            heads: [NIL; BUCKETS],
-            next: [NIL; N],
-            frames: [FrameSum::default(); MAX_RINGS],
-            cell_m: (0.25 * config.pair_search_m).max(1.0),
-            phase: Phase::Idle,
-            job: None,
-            schedule_next: 0,
-            disagreement_m: None,
-            last_adaptive_s: f32::NEG_INFINITY,
-            last_start_s: f32::NEG_INFINITY,
-            last_now_s: f32::NEG_INFINITY,
-            last_outcome: None,
-            reach_m: None,
-        })
+        // SAFETY: every field was written above.
+        Ok(unsafe { slot.assume_init_mut() })
     }
 
     /// The network that advances the map.

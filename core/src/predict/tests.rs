@@ -347,3 +347,18 @@ fn construction_checks_capacity_and_config() {
     let q = Vec2::new(1234.0, 4321.0);
     assert_eq!(p.flying().forecast(&Frame::of(core::iter::once(q)), q), q);
 }
+
+#[test]
+fn a_predictor_built_in_place_over_a_used_one_is_a_new_one() {
+    let mut used = predictor(&PredictorConfig::default(), 3);
+    trained_history(&mut used, 1000.0, 200);
+    let _ = run_to_end(&mut used, 64);
+    let mut slot = Box::new(core::mem::MaybeUninit::new(*used));
+    let too_long = PredictorConfig { history_s: 1000, ..PredictorConfig::default() };
+    let refused = Big::new_in(&mut slot, &too_long, &MapConfig::default(), 9).map(|_| ());
+    assert_eq!(refused, Err(Error::HistoryCapacity.into()));
+    let other = PredictorConfig { pair_search_m: 200.0, ..PredictorConfig::default() };
+    let built = Big::new_in(&mut slot, &other, &MapConfig::default(), 9).unwrap();
+    // Debug prints every field, arrays whole: equal text is an equal predictor.
+    assert_eq!(format!("{built:?}"), format!("{:?}", predictor(&other, 9)));
+}

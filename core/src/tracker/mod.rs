@@ -28,6 +28,8 @@
 //! Teammates fly the same airframe and camera: a teammate's footprint is this UAV's footprint
 //! placed at the teammate's broadcast state.
 
+use core::mem::MaybeUninit;
+
 use crate::camera::{Footprint, View};
 use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{self, MAX_OBSTACLES, Objective, Obstacle, Scene, Target, Teammate, Terms};
@@ -364,9 +366,10 @@ struct Mate {
 ///
 /// # Memory
 /// `POINTS` fire points (map, predictor history and the planning targets) and `TEAM` teammate
-/// slots, all inline: about 182 KiB for the defaults (`size_of` is printed by the benches),
-/// of which [`MAX_REMEMBERED`] remembered obstacles and [`MAX_GEOFENCES`] geofences take
-/// 68 bytes each.
+/// slots, all inline: 186 280 bytes for the defaults on a 32-bit board (at most 184 KiB,
+/// asserted at compile time), of which [`MAX_REMEMBERED`] remembered obstacles and
+/// [`MAX_GEOFENCES`] geofences take 68 bytes each. On a board, build it in a `static` with
+/// [`Tracker::new_in`]: a tick then needs about 37 KiB of stack.
 pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     cfg: Config,
     key: link::Key,
@@ -395,6 +398,11 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     link: LinkCounts,
 }
 
+// The default tracker on the 32-bit flight boards: growing it past this is a change of the
+// README's memory figures, to be made there too.
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(core::mem::size_of::<Tracker>() <= 184 * 1024, "the default tracker outgrew 184 KiB");
+
 /// Who a flight computer is in its mission's team: named fields, so that the two numbers
 /// cannot be swapped unnoticed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -411,10 +419,31 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// with a predictor seeded by `seed`. The team is ids `0..member.team_size`; `TEAM` is
     /// only the capacity.
     ///
+    /// The tracker is returned by value, so it passes through the stack: on a flight board
+    /// build it in static storage with [`Tracker::new_in`].
+    ///
     /// # Errors
     /// [`crate::Error::Config`] for an invalid configuration, a team size beyond `1..=TEAM`
     /// or an id beyond the team.
     pub fn new(cfg: &Config, key: &link::Key, member: Member, seed: u64) -> Result<Self, crate::Error> {
+        crate::in_place::by_value(|slot| Self::new_in(slot, cfg, key, member, seed))
+    }
+
+    /// [`Tracker::new`] built in place in `slot` (a `static`, say): no tracker-sized value
+    /// passes through the stack. The map and the predictor are built in place too; the
+    /// other parts are a few kilobytes each.
+    ///
+    /// # Errors
+    /// As [`Tracker::new`]; `slot` then holds no tracker to use (the configuration is
+    /// checked whole first, so a refusal has written nothing).
+    #[allow(unsafe_code)]
+    pub fn new_in<'s>(
+        slot: &'s mut MaybeUninit<Self>,
+        cfg: &Config,
+        key: &link::Key,
+        member: Member,
+        seed: u64,
+    ) -> Result<&'s mut Self, crate::Error> {
         const { assert!(TEAM >= 1 && TEAM <= 8, "a team has 1 to 8 UAVs") };
         cfg.validate()?;
         let Member { id, team_size } = member;
@@ -428,30 +457,69 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             id < team_size,
             crate::validate::Problem::OutOfRange("[0, team size)"),
         )?;
-        let blank = Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 };
-        Ok(Self {
-            cfg: cfg.clone(),
-            key: key.clone(),
-            id,
-            team_size,
-            model: Model::new(cfg.uav.limits, cfg.uav.dt_s)?,
-            footprint: cfg.camera.footprint()?,
-            map: Map::new(&cfg.map)?,
-            predictor: Predictor::new(&cfg.predictor, &cfg.map, seed)?,
-            planner: Planner::new(cfg.planner),
-            mates: [Mate { last: None }; TEAM],
-            obstacles: ObstacleMemory::new(),
-            geofences: heapless::Vec::new(),
-            fence_sequence: None,
-            escape: None,
-            search: None,
-            last_belief_centre: None,
-            targets: [blank; POINTS],
-            sequence: 0,
-            last_now_s: f32::NEG_INFINITY,
-            advanced_at_s: f32::NEG_INFINITY,
-            link: LinkCounts::default(),
-        })
+        let model = Model::new(cfg.uav.limits, cfg.uav.dt_s)?;
+        let footprint = cfg.camera.footprint()?;
+        let p = slot.as_mut_ptr();
+        // SAFETY: `p` is valid for writes and aligned (it comes from a `&mut MaybeUninit`).
+        // Each field is written once through a raw place, which makes no reference to the
+        // uninitialised struct, the map and the predictor by their own `new_in` on their
+        // field's storage (nothing else uses it meanwhile); the exhaustive pattern below
+        // names every field, so a new one cannot be left out unnoticed.
+        unsafe {
+            Map::new_in(crate::in_place::slot_of(&raw mut (*p).map), &cfg.map)?;
+            Predictor::new_in(
+                crate::in_place::slot_of(&raw mut (*p).predictor),
+                &cfg.predictor,
+                &cfg.map,
+                seed,
+            )?;
+            (&raw mut (*p).cfg).write(cfg.clone());
+            (&raw mut (*p).key).write(key.clone());
+            (&raw mut (*p).id).write(id);
+            (&raw mut (*p).team_size).write(team_size);
+            (&raw mut (*p).model).write(model);
+            (&raw mut (*p).footprint).write(footprint);
+            (&raw mut (*p).planner).write(Planner::new(cfg.planner));
+            (&raw mut (*p).mates).write([Mate { last: None }; TEAM]);
+            (&raw mut (*p).obstacles).write(ObstacleMemory::new());
+            (&raw mut (*p).geofences).write(heapless::Vec::new());
+            (&raw mut (*p).fence_sequence).write(None);
+            (&raw mut (*p).escape).write(None);
+            (&raw mut (*p).search).write(None);
+            (&raw mut (*p).last_belief_centre).write(None);
+            (&raw mut (*p).targets).write([Target::BLANK; POINTS]);
+            (&raw mut (*p).sequence).write(0);
+            (&raw mut (*p).last_now_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).advanced_at_s).write(f32::NEG_INFINITY);
+            (&raw mut (*p).link).write(LinkCounts::default());
+        }
+        let _every_field_written = |t: &Self| {
+            let Self {
+                cfg: _,
+                key: _,
+                id: _,
+                team_size: _,
+                model: _,
+                footprint: _,
+                map: _,
+                predictor: _,
+                planner: _,
+                mates: _,
+                obstacles: _,
+                geofences: _,
+                fence_sequence: _,
+                escape: _,
+                search: _,
+                last_belief_centre: _,
+                targets: _,
+                sequence: _,
+                last_now_s: _,
+                advanced_at_s: _,
+                link: _,
+            } = t;
+        };
+        // SAFETY: every field was written above.
+        Ok(unsafe { slot.assume_init_mut() })
     }
 
     /// The belief map.
@@ -760,7 +828,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         if n <= self.cfg.reduce.trigger_points as usize {
             return (n, false);
         }
-        let mut reduced = [Target { position: Vec2::ZERO, ring: 0, zone: 0, unobserved_s: 0.0 }; POINTS];
+        let mut reduced = [Target::BLANK; POINTS];
         let all = first(&self.targets, n);
         let rep = reduce::reduce(
             all,
