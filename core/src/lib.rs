@@ -1,7 +1,8 @@
 //! The flight computer of a fixed-wing UAV that tracks a spreading wildfire front.
 //!
 //! `#![no_std]`, no allocator, no panics: every buffer has a capacity fixed at compile time,
-//! every failure is a typed [`Error`], and a rejected input leaves state untouched. There is no
+//! every failure is a typed error of the module that refused (each converts into the crate's
+//! [`Error`] with `From`), and a rejected input leaves state untouched. There is no
 //! clock inside: callers pass the time, so a replay is deterministic and the firmware honest.
 //!
 //! The modules follow the data flow of one control tick:
@@ -40,6 +41,7 @@ pub mod autopilot;
 pub mod camera;
 pub mod config;
 pub mod cost;
+mod error;
 pub mod frame;
 pub mod geo;
 pub mod geometry;
@@ -57,84 +59,8 @@ pub mod tracker;
 pub mod uav;
 pub mod validate;
 
+pub use error::Error;
 pub use geometry::Vec2;
-
-/// Every failure of the flight computer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Error {
-    /// A configuration value is impossible.
-    Config(config::Error),
-    /// The UAV model refused its input.
-    Uav(uav::Error),
-    /// The belief map refused an input.
-    Map(map::Error),
-    /// The predictor refused a call.
-    Predict(predict::Error),
-    /// The tracker refused a tick's input.
-    Tracker(tracker::Error),
-    /// The tracker refused a set of geofences.
-    Fence(tracker::FenceError),
-    /// A geographic origin was refused.
-    Geo(geo::Error),
-}
-
-impl core::fmt::Display for Error {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::Config(e) => e.fmt(f),
-            Self::Uav(e) => e.fmt(f),
-            Self::Map(e) => e.fmt(f),
-            Self::Predict(e) => e.fmt(f),
-            Self::Tracker(e) => e.fmt(f),
-            Self::Fence(e) => e.fmt(f),
-            Self::Geo(e) => e.fmt(f),
-        }
-    }
-}
-
-impl core::error::Error for Error {
-    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
-        match self {
-            Self::Config(e) => Some(e),
-            Self::Uav(e) => Some(e),
-            Self::Map(e) => Some(e),
-            Self::Predict(e) => Some(e),
-            Self::Tracker(e) => Some(e),
-            Self::Fence(e) => Some(e),
-            Self::Geo(e) => Some(e),
-        }
-    }
-}
-
-impl From<config::Error> for Error {
-    fn from(e: config::Error) -> Self {
-        Self::Config(e)
-    }
-}
-
-impl From<uav::Error> for Error {
-    fn from(e: uav::Error) -> Self {
-        Self::Uav(e)
-    }
-}
-
-impl From<map::Error> for Error {
-    fn from(e: map::Error) -> Self {
-        Self::Map(e)
-    }
-}
-
-impl From<predict::Error> for Error {
-    fn from(e: predict::Error) -> Self {
-        Self::Predict(e)
-    }
-}
-
-impl From<geo::Error> for Error {
-    fn from(e: geo::Error) -> Self {
-        Self::Geo(e)
-    }
-}
 
 /// The README's firmware example, compiled and run as a doctest of [`tracker::Tracker`].
 #[cfg(doctest)]
