@@ -277,11 +277,8 @@ pub struct PredictorConfig {
 
 impl Default for PredictorConfig {
     fn default() -> Self {
-        let mut retrain_at_s = heapless::Vec::new();
-        for t in [300, 1000, 2000, 6000, 10_000, 12_000, 16_000] {
-            // Seven entries always fit in MAX_RETRAIN_TIMES; a failed push cannot happen.
-            let _ = retrain_at_s.push(t);
-        }
+        // An array longer than MAX_RETRAIN_TIMES would not compile.
+        let retrain_at_s = heapless::Vec::from_array([300, 1000, 2000, 6000, 10_000, 12_000, 16_000]);
         Self {
             span_s: 100,
             sample_interval_s: 10,

@@ -45,6 +45,7 @@ mod error;
 pub mod frame;
 pub mod geo;
 pub mod geometry;
+mod invariant;
 pub mod link;
 pub mod map;
 pub mod math;

@@ -62,6 +62,7 @@ use zeroize::Zeroize;
 
 use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
+use crate::invariant;
 use crate::map::Ground;
 use crate::uav::State;
 
@@ -220,12 +221,15 @@ impl Message {
         }
     }
 
-    /// The valid planned positions.
+    /// The valid planned positions: none when `plan_len` exceeds [`PLAN_LEN`] (a message
+    /// [`Message::decode`] refuses, [`DecodeError::Count`]).
     pub fn plan(&self) -> &[Vec2] {
         self.plan.get(..usize::from(self.plan_len)).unwrap_or(&[])
     }
 
-    /// The observed lines: `(points, closed)`.
+    /// The observed lines: `(points, closed)`. Counts beyond their capacity, or line ends out
+    /// of order, read as no line or an empty one: a message [`Message::decode`] refuses
+    /// ([`DecodeError::Count`], [`DecodeError::Lines`]).
     pub fn lines(&self) -> impl Iterator<Item = (&[Vec2], bool)> + '_ {
         let ends = self.line_ends.get(..usize::from(self.lines_len)).unwrap_or(&[]);
         ends.iter().enumerate().map(move |(k, &end)| {
@@ -319,9 +323,9 @@ impl Message {
             w.f32(p.y);
         }
         w.bytes(&self.line_ends);
-        let tag = key.tag(w.buf.get(..SEALED_LEN).unwrap_or(&[]));
+        let tag = key.tag(invariant::slice(w.buf.get(..SEALED_LEN), "SEALED_LEN < WIRE_LEN"));
         w.bytes(&tag);
-        let crc = CRC.checksum(w.buf.get(..WIRE_LEN - 4).unwrap_or(&[]));
+        let crc = CRC.checksum(invariant::slice(w.buf.get(..WIRE_LEN - 4), "a constant inside WIRE_LEN"));
         w.bytes(&crc.to_le_bytes());
         w.buf
     }
@@ -399,7 +403,9 @@ impl Message {
         if !finite || !self.plan().iter().all(|p| p.is_finite()) {
             return Err(DecodeError::NonFinite);
         }
-        let ends = self.line_ends.get(..usize::from(self.lines_len)).unwrap_or(&[]);
+        // The counts were checked against their capacities above.
+        let ends =
+            invariant::slice(self.line_ends.get(..usize::from(self.lines_len)), "lines_len <= OBS_LINES");
         let ordered = ends.windows(2).all(|w| matches!(w, [a, b] if a < b));
         if !ordered
             || ends.last().is_some_and(|e| *e != self.observed_len)
@@ -408,7 +414,8 @@ impl Message {
         {
             return Err(DecodeError::Lines);
         }
-        let observed = self.observed.get(..usize::from(self.observed_len)).unwrap_or(&[]);
+        let observed =
+            invariant::slice(self.observed.get(..usize::from(self.observed_len)), "observed_len <= OBS_LEN");
         if !observed.iter().all(|p| p.is_finite()) {
             return Err(DecodeError::NonFinite);
         }
@@ -435,7 +442,8 @@ impl FenceMessage {
         Self { sequence, fences: [Self::EMPTY; MAX_GEOFENCES], fences_len: 0 }
     }
 
-    /// The valid fences.
+    /// The valid fences: none when `fences_len` exceeds [`MAX_GEOFENCES`] (a message
+    /// [`FenceMessage::decode`] refuses, [`DecodeError::Count`]).
     pub fn fences(&self) -> &[Obstacle] {
         self.fences.get(..usize::from(self.fences_len)).unwrap_or(&[])
     }
@@ -468,9 +476,11 @@ impl FenceMessage {
                 w.f32(v.y);
             }
         }
-        let tag = key.tag(w.buf.get(..FENCE_SEALED_LEN).unwrap_or(&[]));
+        let tag =
+            key.tag(invariant::slice(w.buf.get(..FENCE_SEALED_LEN), "FENCE_SEALED_LEN < FENCE_WIRE_LEN"));
         w.bytes(&tag);
-        let crc = CRC.checksum(w.buf.get(..FENCE_WIRE_LEN - 4).unwrap_or(&[]));
+        let crc = CRC
+            .checksum(invariant::slice(w.buf.get(..FENCE_WIRE_LEN - 4), "a constant inside FENCE_WIRE_LEN"));
         w.bytes(&crc.to_le_bytes());
         w.buf
     }

@@ -25,6 +25,7 @@
 //! `common.xml`.
 
 use crate::frame::{NedAcceleration, NedVelocity};
+use crate::invariant;
 
 /// First byte of a MAVLink 2 frame.
 pub const STX: u8 = 0xFD;
@@ -64,7 +65,7 @@ pub struct Frame {
 impl Frame {
     /// The frame's bytes.
     pub fn as_bytes(&self) -> &[u8] {
-        self.buf.get(..self.len).unwrap_or(&[])
+        invariant::slice(self.buf.get(..self.len), "a frame's length is at most MAX_FRAME_LEN")
     }
 }
 
@@ -98,16 +99,18 @@ impl Sender {
         let mut payload = [0u8; MAX_PAYLOAD_LEN];
         msg.write(&mut payload);
         // MAVLink 2 drops trailing zero bytes of the payload, keeping at least one.
-        let full = payload.get(..M::LEN).unwrap_or(&[]);
+        let full =
+            invariant::slice(payload.get(..M::LEN), "M::LEN <= MAX_PAYLOAD_LEN is asserted at compile time");
         let len = full.iter().rposition(|&b| b != 0).map_or(1, |i| i + 1);
         let id = M::ID.to_le_bytes();
         let mut buf = [0u8; MAX_FRAME_LEN];
         let header =
             [STX, len as u8, 0, 0, self.sequence, self.system_id, self.component_id, id[0], id[1], id[2]];
         put(&mut buf, 0, &header);
-        put(&mut buf, HEADER_LEN, payload.get(..len).unwrap_or(&[]));
+        // `len` is at most M::LEN, and so at most MAX_PAYLOAD_LEN.
+        put(&mut buf, HEADER_LEN, invariant::slice(payload.get(..len), "len <= M::LEN"));
         let mut digest = CRC.digest();
-        digest.update(buf.get(1..HEADER_LEN + len).unwrap_or(&[]));
+        digest.update(invariant::slice(buf.get(1..HEADER_LEN + len), "len <= MAX_PAYLOAD_LEN"));
         digest.update(&[M::CRC_EXTRA]);
         put(&mut buf, HEADER_LEN + len, &digest.finalize().to_le_bytes());
         self.sequence = self.sequence.wrapping_add(1);
@@ -115,8 +118,11 @@ impl Sender {
     }
 }
 
+/// Writes `bytes` at `at`.
 fn put(buf: &mut [u8], at: usize, bytes: &[u8]) {
-    if let Some(dst) = buf.get_mut(at..at + bytes.len()) {
+    let dst = buf.get_mut(at..at + bytes.len());
+    debug_assert!(dst.is_some(), "a frame's fields lie within MAX_FRAME_LEN");
+    if let Some(dst) = dst {
         dst.copy_from_slice(bytes);
     }
 }

@@ -28,6 +28,7 @@
 //! # Panics
 //! Never.
 
+use crate::invariant;
 use crate::math;
 use rand_core::Rng;
 
@@ -153,7 +154,7 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
                 }
             }
         }
-        let xt = xt.get(..count).unwrap_or(&[]);
+        let xt = invariant::slice(xt.get(..count), "count is clamped to LANES, the rows of xt");
         let mut dx = [[0.0f32; LANES]; IN];
         for (((row, grow), gb), d) in self.w.iter().zip(&mut grad.w).zip(&mut grad.b).zip(dz) {
             for (v, xl) in d.iter().zip(xt) {

@@ -73,7 +73,8 @@ impl Plan {
         self.controls.first().copied().unwrap_or_default()
     }
 
-    /// Planned positions, stages 1..=len.
+    /// Planned positions, stages 1..=len: none when `len` exceeds [`MAX_HORIZON`], which
+    /// the planner never makes.
     pub fn positions(&self) -> &[Vec2] {
         self.positions.get(..usize::from(self.len)).unwrap_or(&[])
     }

@@ -30,6 +30,7 @@
 use crate::config::{Config, MAX_HORIZON};
 use crate::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use crate::geometry::Vec2;
+use crate::invariant;
 use crate::link::{Key, WIRE_LEN};
 use crate::map::{Ground, Line};
 use crate::tracker::{CameraFrame, Member, Mode, TickInput, TickOutput};
@@ -57,7 +58,8 @@ pub fn fingerprint(cfg: &Config) -> u32 {
         }
     }
     let mut d = Digest(CRC.digest());
-    let _ = core::fmt::write(&mut d, format_args!("{cfg:?}"));
+    let written = core::fmt::write(&mut d, format_args!("{cfg:?}"));
+    debug_assert!(written.is_ok(), "the digest takes every string, and derived Debug never fails");
     d.0.finalize()
 }
 
@@ -229,6 +231,8 @@ fn encode_input(w: &mut Cursor<'_>, input: &TickInput<'_>) {
     for m in input.messages {
         w.put(m);
     }
+    // An absent front and an empty one both record as 0 rings (the format's "none"), and
+    // replay as absent.
     let rings = input.initial_front.unwrap_or(&[]);
     w.put(&(rings.len() as u16).to_le_bytes());
     for ring in rings {
@@ -261,6 +265,13 @@ impl Cursor<'_> {
         }
     }
 }
+
+/// Why a span of [`Buffers`]' points is in range: each was stored after its points were
+/// read into them.
+const A_SPAN: &str = "a span is stored only after its points fitted";
+
+/// Why a count of [`Buffers`] is in range: each is stored only once it fits its buffer.
+const A_COUNT: &str = "a count is stored only once it fits";
 
 /// Fixed buffers a record is decoded into; sized by the caller.
 pub struct Buffers<const POINTS: usize, const LINES: usize, const MSGS: usize, const RINGS: usize> {
@@ -365,10 +376,13 @@ impl<'a> Reader<'a> {
             2 => (true, Ground::Burned),
             _ => return Err(Error::Truncated),
         };
-        buf.lines = usize::from(r.u16()?);
-        if buf.lines > L {
+        // Each count is stored only once it fits its buffer, so that even after a refused
+        // record every count and span the buffers hold lies within them.
+        let lines = usize::from(r.u16()?);
+        if lines > L {
             return Err(Error::Capacity);
         }
+        buf.lines = lines;
         for k in 0..buf.lines {
             let closed = r.u8()? != 0;
             let n = r.points_into(&mut buf.points, used)?;
@@ -377,10 +391,11 @@ impl<'a> Reader<'a> {
             }
             used += n;
         }
-        buf.n_obstacles = usize::from(r.u8()?);
-        if buf.n_obstacles > buf.obstacles.len() {
+        let n_obstacles = usize::from(r.u8()?);
+        if n_obstacles > buf.obstacles.len() {
             return Err(Error::Capacity);
         }
+        buf.n_obstacles = n_obstacles;
         if !buf.camera && (buf.lines > 0 || buf.n_obstacles > 0) {
             return Err(Error::Truncated);
         }
@@ -390,17 +405,19 @@ impl<'a> Reader<'a> {
                 *v = Vec2::new(r.f32()?, r.f32()?);
             }
         }
-        buf.n_messages = usize::from(r.u8()?);
-        if buf.n_messages > M {
+        let n_messages = usize::from(r.u8()?);
+        if n_messages > M {
             return Err(Error::Capacity);
         }
+        buf.n_messages = n_messages;
         for m in buf.messages.iter_mut().take(buf.n_messages) {
             m.copy_from_slice(r.bytes(WIRE_LEN)?);
         }
-        buf.rings = usize::from(r.u16()?);
-        if buf.rings > R {
+        let rings = usize::from(r.u16()?);
+        if rings > R {
             return Err(Error::Capacity);
         }
+        buf.rings = rings;
         for k in 0..buf.rings {
             let n = r.points_into(&mut buf.points, used)?;
             if let Some(span) = buf.ring_spans.get_mut(k) {
@@ -422,21 +439,21 @@ impl<const P: usize, const L: usize, const M: usize, const R: usize> Buffers<P, 
     pub fn with_input<T>(&self, f: impl FnOnce(&TickInput<'_>) -> T) -> T {
         let mut lines = [Line { points: &[], closed: false }; L];
         for (line, &(a, b, closed)) in lines.iter_mut().zip(self.line_spans.iter().take(self.lines)) {
-            *line = Line { points: self.points.get(a..b).unwrap_or(&[]), closed };
+            *line = Line { points: invariant::slice(self.points.get(a..b), A_SPAN), closed };
         }
         let mut rings: [&[Vec2]; R] = [&[]; R];
         for (ring, &(a, b)) in rings.iter_mut().zip(self.ring_spans.iter().take(self.rings)) {
-            *ring = self.points.get(a..b).unwrap_or(&[]);
+            *ring = invariant::slice(self.points.get(a..b), A_SPAN);
         }
         let input = TickInput {
             now_s: self.now_s,
             state: self.state,
             camera: self.camera.then(|| CameraFrame {
-                seen: lines.get(..self.lines).unwrap_or(&[]),
-                obstacles: self.obstacles.get(..self.n_obstacles).unwrap_or(&[]),
+                seen: invariant::slice(lines.get(..self.lines), A_COUNT),
+                obstacles: invariant::slice(self.obstacles.get(..self.n_obstacles), A_COUNT),
                 ground: self.ground,
             }),
-            messages: self.messages.get(..self.n_messages).unwrap_or(&[]),
+            messages: invariant::slice(self.messages.get(..self.n_messages), A_COUNT),
             initial_front: if self.rings > 0 { rings.get(..self.rings) } else { None },
         };
         f(&input)

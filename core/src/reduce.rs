@@ -42,14 +42,10 @@ pub fn reduce(input: &[Target], short_lines: u32, half_short_m: f32, out: &mut [
     let mut report = Report { input: input.len() as u32, ..Report::default() };
     let mut written = 0usize;
     let total = input.len().max(1);
-    let mut start = 0usize;
-    while start < input.len() {
-        let ring = input.get(start).map_or(0, |t| t.ring);
-        let len = input.get(start..).map_or(0, |rest| rest.iter().take_while(|t| t.ring == ring).count());
-        let points = input.get(start..start + len).unwrap_or(&[]);
-        let lines = ((short_lines as usize * len + total / 2) / total).max(1);
+    // A ring is a run of equal ring ids.
+    for points in input.chunk_by(|a, b| a.ring == b.ring) {
+        let lines = ((short_lines as usize * points.len() + total / 2) / total).max(1);
         reduce_ring(points, lines, half_short_m, out, &mut written, &mut report);
-        start += len.max(1);
     }
     report.output = written as u32;
     report

@@ -48,6 +48,7 @@
 use crate::camera::View;
 use crate::config::{CostConfig, Form, MAX_HORIZON};
 use crate::geometry::Vec2;
+use crate::invariant;
 use crate::math;
 
 /// Fire-line edges evaluated exactly per stage: those nearest to the UAV.
@@ -95,7 +96,9 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// The valid vertices.
+    /// The valid vertices: none when `len` exceeds [`MAX_OBSTACLE_VERTICES`], a malformed
+    /// obstacle that [`Terms::prepare`], the tracker and the fence decoder refuse before
+    /// reading its vertices.
     pub fn vertices(&self) -> &[Vec2] {
         self.vertices.get(..usize::from(self.len)).unwrap_or(&[])
     }
@@ -424,7 +427,7 @@ impl Terms {
                 }
             }
         }
-        let selected = sel.get_mut(..kept).unwrap_or(&mut []);
+        let selected = invariant::slice_mut(sel.get_mut(..kept), "kept stops at MAX_NEAR, the slots of sel");
         selected.sort_unstable_by_key(|&(i, _)| i);
 
         // One pass with raw weights; everything is normalised by their total at the end (the
@@ -606,7 +609,8 @@ impl Terms {
             }
         }
         let e_all = e;
-        let (e, ge) = (e.get(..n).unwrap_or(&[]), ge.get(..n).unwrap_or(&[]));
+        let e = invariant::slice(e.get(..n), "n is clamped to MAX_EDGES, the table's length");
+        let ge = invariant::slice(ge.get(..n), "n is clamped to MAX_EDGES, the table's length");
         let e_min = e.iter().fold(f32::INFINITY, |m, &ek| m.min(ek));
         let inv_tau = 1.0 / self.softness_m;
         // Every slot (padding too, then ignored): a fixed-length loop that vectorises.
@@ -878,7 +882,8 @@ impl Clearance {
     /// least so far is skipped: it cannot be nearer.
     pub fn distance(&self, p: Vec2) -> f32 {
         let mut least = f32::INFINITY;
-        for poly in self.polygons.get(..self.len).unwrap_or(&[]) {
+        // `len` counts the slots filled, so it never exceeds them.
+        for poly in self.polygons.iter().take(self.len) {
             if !poly.beyond(p, least) {
                 least = least.min(poly.signed_distance(p).0);
             }

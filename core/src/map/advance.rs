@@ -6,12 +6,19 @@ use super::report::AdvanceReport;
 use super::ring::{area2, ring_problem, ring_problems, ring_ranges};
 use super::{Error, MAX_RINGS, Map, Point};
 use crate::geometry::Vec2;
+use crate::invariant;
+
+/// Why `points[s..e]` is in range: `s..e` came from `ring_ranges` over these points, whose
+/// count an advance does not change.
+const A_RING_RANGE: &str = "s..e is a ring range of these points";
+
+/// Why `scratch[s..e]` is in range: an advance copies the points into `scratch` before it
+/// moves any, and neither changes length after.
+const SCRATCH_IS_THE_COPY: &str = "scratch is the points' copy from before the advance";
 
 /// Crossing repairs tried per ring after an advance before the ring keeps its old positions.
 const MAX_REPAIR_ROUNDS: usize = 8;
 
-/// Twice the signed area, positive counter-clockwise (relative to the first point, for
-/// precision).
 /// The unit outward normal of the counter-clockwise `ring` at its point `i`, across the chord
 /// of its two neighbours (zero where they coincide: the point then stays).
 fn outward_normal(ring: &[Point], i: usize) -> Vec2 {
@@ -56,10 +63,8 @@ impl<const N: usize> Map<N> {
         }
         let mut report = AdvanceReport::default();
         self.scratch.clear();
-        for p in &self.points {
-            // Same capacity: cannot fail.
-            let _ = self.scratch.push(*p);
-        }
+        let copied = self.scratch.extend_from_slice(&self.points);
+        debug_assert!(copied.is_ok(), "the scratch buffer has the points' capacity");
         self.move_points(forecast, span, now_s, &mut report);
         // Undo moves that made a ring cross itself; the old rings were simple.
         let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
@@ -84,23 +89,14 @@ impl<const N: usize> Map<N> {
         report: &mut AdvanceReport,
     ) {
         let since = self.advanced_s;
-        let len = self.points.len();
+        // Where the zone starts in the points (and in `scratch`, their copy).
         let mut a = 0;
-        while a < len {
-            let Some(first) = self.points.get(a) else { break };
-            let key = (first.ring, first.zone);
-            let b = a + self
-                .points
-                .get(a..)
-                .unwrap_or(&[])
-                .iter()
-                .take_while(|p| (p.ring, p.zone) == key)
-                .count();
-            let zone = self.points.get_mut(a..b).unwrap_or(&mut []);
+        for zone in self.points.chunk_by_mut(|p, q| (p.ring, p.zone) == (q.ring, q.zone)) {
+            let b = a + zone.len();
             let frame = Frame::of(zone.iter().map(|p| p.position));
             let centre = frame.centre;
             // The ring before the advance, for its normals.
-            let ring = self.scratch.get(a..b).unwrap_or(&[]);
+            let ring = invariant::slice(self.scratch.get(a..b), SCRATCH_IS_THE_COPY);
             for (c, chunk) in zone.chunks_mut(crate::nn::LANES).enumerate() {
                 let mut buf = [Vec2::ZERO; crate::nn::LANES];
                 let mut from = [0.0f32; crate::nn::LANES];
@@ -115,7 +111,9 @@ impl<const N: usize> Map<N> {
                         count += 1;
                     }
                 }
-                forecast.forecast_batch(&frame, buf.get_mut(..count).unwrap_or(&mut []));
+                let batch =
+                    invariant::slice_mut(buf.get_mut(..count), "count grew only while a slot was there");
+                forecast.forecast_batch(&frame, batch);
                 let mut k = 0;
                 for (j, p) in chunk.iter_mut().enumerate() {
                     let t = p.observed_s.max(since);
@@ -140,7 +138,7 @@ impl<const N: usize> Map<N> {
                     }
                 }
             }
-            a = b.max(a + 1);
+            a = b;
         }
     }
 
@@ -149,13 +147,14 @@ impl<const N: usize> Map<N> {
     fn repair_ring(&mut self, s: usize, e: usize, report: &mut AdvanceReport) {
         let n = e - s;
         // A ring none of whose points moved is the simple, counter-clockwise ring it was.
-        let (now, old) = (self.points.get(s..e).unwrap_or(&[]), self.scratch.get(s..e).unwrap_or(&[]));
+        let now = invariant::slice(self.points.get(s..e), A_RING_RANGE);
+        let old = invariant::slice(self.scratch.get(s..e), SCRATCH_IS_THE_COPY);
         if now.iter().zip(old).all(|(p, q)| p.position == q.position) {
             return;
         }
         let mut fixed = false;
         for _ in 0..MAX_REPAIR_ROUNDS {
-            let ring = self.points.get(s..e).unwrap_or(&[]);
+            let ring = invariant::slice(self.points.get(s..e), A_RING_RANGE);
             match ring_problem(&mut self.grid, ring) {
                 None => {
                     fixed = true;
@@ -180,16 +179,12 @@ impl<const N: usize> Map<N> {
         }
         // A simple ring can still turn inside out (a sliver's vertex moved across the
         // opposite edge): that ring keeps its old, counter-clockwise positions too.
-        let ring = self.points.get(s..e).unwrap_or(&[]);
+        let ring = invariant::slice(self.points.get(s..e), A_RING_RANGE);
         let inside_out = area2(ring) <= 0.0;
         if inside_out || !fixed {
-            for (p, old) in self
-                .points
-                .get_mut(s..e)
-                .unwrap_or(&mut [])
-                .iter_mut()
-                .zip(self.scratch.get(s..e).unwrap_or(&[]))
-            {
+            let now = invariant::slice_mut(self.points.get_mut(s..e), A_RING_RANGE);
+            let old = invariant::slice(self.scratch.get(s..e), SCRATCH_IS_THE_COPY);
+            for (p, old) in now.iter_mut().zip(old) {
                 p.position = old.position;
             }
             report.rings_frozen += 1;
@@ -202,14 +197,14 @@ impl<const N: usize> Map<N> {
     pub(super) fn revert_every_crossing(&mut self, s: usize, e: usize, report: &mut AdvanceReport) -> bool {
         let mut flags = [false; N];
         for _ in 0..MAX_REPAIR_ROUNDS {
-            let ring = self.points.get(s..e).unwrap_or(&[]);
-            let flags = flags.get_mut(..ring.len()).unwrap_or(&mut []);
+            let ring = invariant::slice(self.points.get(s..e), A_RING_RANGE);
+            let flags = invariant::slice_mut(flags.get_mut(..ring.len()), "a ring has at most N points");
             flags.fill(false);
             if !ring_problems(&mut self.grid, ring, flags) {
                 return true;
             }
-            let (now, old) =
-                (self.points.get_mut(s..e).unwrap_or(&mut []), self.scratch.get(s..e).unwrap_or(&[]));
+            let now = invariant::slice_mut(self.points.get_mut(s..e), A_RING_RANGE);
+            let old = invariant::slice(self.scratch.get(s..e), SCRATCH_IS_THE_COPY);
             for ((p, old), _) in now.iter_mut().zip(old).zip(flags.iter()).filter(|(_, f)| **f) {
                 if p.position != old.position {
                     p.position = old.position;
@@ -217,6 +212,6 @@ impl<const N: usize> Map<N> {
                 }
             }
         }
-        ring_problem(&mut self.grid, self.points.get(s..e).unwrap_or(&[])).is_none()
+        ring_problem(&mut self.grid, invariant::slice(self.points.get(s..e), A_RING_RANGE)).is_none()
     }
 }

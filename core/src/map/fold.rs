@@ -9,10 +9,15 @@ use super::ring::{
 use super::{Error, Line, MAX_LINES, MAX_RINGS, MIN_RING_POINTS, Map, Point, SAME_POINT_M, sigma_dm};
 use crate::camera::View;
 use crate::geometry::Vec2;
+use crate::invariant;
 
 /// With noisy sightings, a fold keeps a ring as it was when the result would enclose less
 /// than this share of its area.
 const KEPT_FOLD_AREA_SHARE: f32 = 0.75;
+
+/// Why `scratch[start..]` is in range: `start` was its length before the ring was written,
+/// and it is only truncated back to `start`.
+const START_WAS_THE_LENGTH: &str = "start was the scratch length before this ring";
 
 /// How far outside a footprint over burned ground the belief's line is routed, per ring, m.
 const DETOUR_MARGIN_M: f32 = 0.5;
@@ -464,8 +469,8 @@ impl<const N: usize> Map<N> {
         let mut assigns: heapless::Vec<Assign, MAX_LINES> = heapless::Vec::new();
         for (index, line) in lines.iter().enumerate() {
             let target = self.match_line(view, line, &covered);
-            // At most MAX_LINES lines were accepted above: the push cannot fail.
-            let _ = assigns.push(Assign { line: index, target });
+            let pushed = assigns.push(Assign { line: index, target });
+            debug_assert!(pushed.is_ok(), "check_fold_input refuses more than MAX_LINES lines");
         }
 
         self.scratch.clear();
@@ -476,7 +481,7 @@ impl<const N: usize> Map<N> {
         for (r, &(s, e)) in ranges.iter().enumerate() {
             let start = self.scratch.len();
             let Some(ring) = self.points.get(s..e) else { continue };
-            let ring_covered = covered.get(s..e).unwrap_or(&[]);
+            let ring_covered = invariant::slice(covered.get(s..e), "covered has a flag for every point");
             let replace = assigns.iter().find(|a| a.target == Target::Replace { ring: r });
             let touched = replace.is_some()
                 || ring_covered.iter().any(|&c| c)
@@ -536,7 +541,7 @@ impl<const N: usize> Map<N> {
                     if !route || !outcome.ok {
                         break;
                     }
-                    let slice = self.scratch.get(start..).unwrap_or(&[]);
+                    let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
                     if check_new_edges(&mut self.grid, slice, start).is_ok() {
                         simple = true;
                         break;
@@ -550,7 +555,7 @@ impl<const N: usize> Map<N> {
                 report.rings_removed += 1;
                 continue;
             }
-            let slice = self.scratch.get(start..).unwrap_or(&[]);
+            let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
             // Burned ground stays burned: one noisy frame that would take a large share of a
             // ring's area (a stretch cut across, a side pulled onto the other) is refused.
             let shrunk = self.filter.is_some() && area2(slice) < KEPT_FOLD_AREA_SHARE * area2(ring);
@@ -643,7 +648,7 @@ impl<const N: usize> Map<N> {
             sink.line_point(p, report);
         }
         *ok &= sink.ok;
-        let slice = self.scratch.get(start..).unwrap_or(&[]);
+        let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
         if check_new_edges(&mut self.grid, slice, start).is_ok() {
             report.lines_spliced += 1;
             report.rings_added += 1;
@@ -684,8 +689,8 @@ impl<const N: usize> Map<N> {
         // 1e-4 so that only gaps the exact test below would refuse are skipped.
         let gate_sq = gate * gate * 1.0001;
         for (r, (s, e)) in ring_ranges(&self.points).enumerate() {
-            let ring = self.points.get(s..e).unwrap_or(&[]);
-            let ring_covered = covered.get(s..e).unwrap_or(&[]);
+            let ring = invariant::slice(self.points.get(s..e), "a ring range of these points");
+            let ring_covered = invariant::slice(covered.get(s..e), "covered has a flag for every point");
             let consider = |i: usize, j: usize, best: &mut Option<(f32, Target)>| {
                 let (Some(pi), Some(pj)) = (ring.get(i), ring.get(j)) else { return };
                 if (pi.position - a0).norm_sq() > gate_sq || (a1 - pj.position).norm_sq() > gate_sq {

@@ -6,6 +6,7 @@ use super::{MAX_RINGS, Map, Point};
 use crate::geometry::Vec2;
 use crate::geometry::encloses;
 use crate::geometry::segments_touch;
+use crate::invariant;
 
 /// Most crossings between two rings that a merge follows; rings that cross more often stay
 /// apart (counted in [`AdvanceReport::merges_refused`]).
@@ -63,7 +64,7 @@ fn overlap(
             count += 1;
         }
     }
-    let near = near.get(..count).unwrap_or(&[]);
+    let near = invariant::slice(near.get(..count), "count grew only while a slot of near was there");
     let at = |ring: &[Point], k: usize| ring.get(k).map_or(Vec2::ZERO, |p| p.position);
     for (i, (p, q)) in edges(a).enumerate() {
         let (p, q) = (p.position, q.position);
@@ -239,8 +240,10 @@ impl<const N: usize> Map<N> {
         drop: usize,
         union: Option<(usize, &[Crossing])>,
     ) -> bool {
+        // `with` and `drop` are starts of `ranges`, the ring ranges of these points.
         let ring_at = |start: usize| {
-            ranges.iter().find(|r| r.0 == start).and_then(|&(s, e)| self.points.get(s..e)).unwrap_or(&[])
+            let ring = ranges.iter().find(|r| r.0 == start).and_then(|&(s, e)| self.points.get(s..e));
+            invariant::slice(ring, "a ring is asked for by the start of one of its ranges")
         };
         self.scratch.clear();
         for (out, &(s, e)) in ranges.iter().filter(|r| r.0 != drop).enumerate() {
@@ -248,9 +251,17 @@ impl<const N: usize> Map<N> {
             let ok = match union {
                 Some((with, crossings)) if s == with => {
                     union_outline(&mut self.scratch, [ring_at(with), ring_at(drop)], crossings, out)
-                        && check_ring(&mut self.grid, self.scratch.get(start..).unwrap_or(&[])).is_ok()
+                        && check_ring(
+                            &mut self.grid,
+                            invariant::slice(self.scratch.get(start..), "start was the scratch length"),
+                        )
+                        .is_ok()
                 }
-                _ => push_ring(&mut self.scratch, self.points.get(s..e).unwrap_or(&[]), out),
+                _ => push_ring(
+                    &mut self.scratch,
+                    invariant::slice(self.points.get(s..e), "s..e is a ring range of these points"),
+                    out,
+                ),
             };
             if !ok {
                 self.scratch.clear();

@@ -75,6 +75,7 @@ mod tests;
 use crate::config;
 use crate::config::MapConfig;
 use crate::geometry::Vec2;
+use crate::invariant;
 use filter::Filter;
 pub use fold::Ground;
 pub use forecast::{Forecast, Frame, FrameSum, Persistence};
@@ -271,7 +272,8 @@ impl<const N: usize> Map<N> {
 
     /// The rings, each a counter-clockwise slice of points.
     pub fn rings(&self) -> impl Iterator<Item = &[Point]> + '_ {
-        ring_ranges(&self.points).map(|(a, b)| self.points.get(a..b).unwrap_or(&[]))
+        // A ring is a run of equal ring ids (as `ring_ranges` finds them).
+        self.points.chunk_by(|a, b| a.ring == b.ring)
     }
 
     /// Time of the last [`Map::advance`] (or load), s: the time predicted points refer to.
@@ -325,7 +327,7 @@ impl<const N: usize> Map<N> {
                     return Err(Error::TooManyPoints);
                 }
             }
-            let slice = self.scratch.get(start..).unwrap_or(&[]);
+            let slice = invariant::slice(self.scratch.get(start..), "start was the length before this ring");
             if let Err(e) = check_ring(&mut self.grid, slice) {
                 return Err(if reduced { Error::TooManyPoints } else { e });
             }

@@ -4,6 +4,7 @@
 use super::report::ResampleReport;
 use super::ring::{area2, check_new_edges, check_ring, push_ring, ring_ranges};
 use super::{MAX_RINGS, MIN_RING_POINTS, Map, Point};
+use crate::invariant;
 
 /// Spacing increases (×1.25 each) tried when resampling would overfill the map.
 const MAX_SPACING_ROUNDS: usize = 24;
@@ -138,7 +139,7 @@ impl<const N: usize> Map<N> {
                     fits = false;
                     break;
                 };
-                let slice = self.scratch.get(start..).unwrap_or(&[]);
+                let slice = invariant::slice(self.scratch.get(start..), "start was the scratch length");
                 // A ring of a few points (a young fire seen at 30 m) would lose its shape to a
                 // merge: a triangle whose two close corners merge is a sliver that no forecast
                 // can grow again. Such a ring is kept as it is.
@@ -187,17 +188,19 @@ impl<const N: usize> Map<N> {
             if keep < n {
                 for k in 0..keep {
                     if let Some(p) = ring.get(k * n / keep) {
-                        let _ = self.scratch.push(Point { ring: r as u16, ..*p });
+                        let pushed = self.scratch.push(Point { ring: r as u16, ..*p });
+                        debug_assert!(pushed.is_ok(), "thinning writes fewer points than the map held");
                     }
                 }
-                let slice = self.scratch.get(start..).unwrap_or(&[]);
+                let slice = invariant::slice(self.scratch.get(start..), "start was the scratch length");
                 if check_ring(&mut self.grid, slice).is_ok() {
                     thinned = true;
                     continue;
                 }
                 self.scratch.truncate(start);
             }
-            let _ = push_ring(&mut self.scratch, ring, r);
+            let pushed = push_ring(&mut self.scratch, ring, r);
+            debug_assert!(pushed, "thinning writes no more points than the map held");
         }
         core::mem::swap(&mut self.points, &mut self.scratch);
         self.compute_zones();

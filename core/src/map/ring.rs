@@ -6,6 +6,7 @@ use super::{Error, MIN_RING_POINTS, Point, SAME_POINT_M};
 use crate::geometry::Vec2;
 use crate::geometry::distance_to_segment;
 use crate::geometry::segments_touch;
+use crate::invariant;
 
 /// Copies `ring` into `out` as ring `r`. False when `out` overflowed.
 pub(super) fn push_ring<const N: usize>(out: &mut heapless::Vec<Point, N>, ring: &[Point], r: usize) -> bool {
@@ -82,7 +83,8 @@ pub(super) fn check_new_edges<const N: usize>(
     from: usize,
 ) -> Result<(), Error> {
     let marks = grid.marks;
-    check_ring_marked(grid, ring, Some(marks.get(from..).unwrap_or(&[])))
+    let marks = invariant::slice(marks.get(from..), "a ring starts within the buffer the marks cover");
+    check_ring_marked(grid, ring, Some(marks))
 }
 
 fn check_ring_marked<const N: usize>(

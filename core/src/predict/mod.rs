@@ -483,8 +483,8 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         let mut start = 0;
         for ring in map.rings() {
             let end = start + ring.len();
-            // A map holds at most MAX_RINGS rings: the push cannot fail.
-            let _ = snap.rings.push((start as u16, end as u16));
+            let pushed = snap.rings.push((start as u16, end as u16));
+            debug_assert!(pushed.is_ok(), "a map holds at most MAX_RINGS rings, the snapshot's capacity");
             start = end;
         }
         for (k, p) in map.points().iter().enumerate() {
@@ -576,9 +576,8 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         }
         // Thin evenly when there are more candidate targets than pairs kept.
         let candidates: usize = window
-            .get(..windows)
-            .unwrap_or(&[])
             .iter()
+            .take(windows)
             .map(|&(l, ..)| {
                 self.history.get(l).map_or(0, |s| (0..s.len).filter(|&k| self.is_target(s, k)).count())
             })

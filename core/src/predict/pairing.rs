@@ -96,7 +96,8 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         }
         let t_s = snap.t_s;
         let pair = Pair { input: frame.input(source), target: self.flying.target(source, p), t_s, held };
-        let _ = self.pairs.push(pair);
+        let pushed = self.pairs.push(pair);
+        debug_assert!(pushed.is_ok(), "a full set of pairs returned before the source was sought");
     }
 
     /// Earlier-front points within `pair_search_m` of `p`, by index.

@@ -3,6 +3,7 @@
 
 use super::model::Model;
 use super::{BUCKETS, End, NIL, Outcome, Pair, Predictor, Slice, Status, UNIT};
+use crate::invariant;
 use crate::map::FrameSum;
 use crate::map::MAX_RINGS;
 use crate::math;
@@ -240,7 +241,8 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
             return Step::OutOfBudget;
         }
         let (mut x, mut t) = ([[0.0f32; LANES]; 2], [[0.0f32; LANES]; 2]);
-        let picked = self.order.get(cursor..cursor + count).unwrap_or(&[]);
+        let picked =
+            invariant::slice(self.order.get(cursor..cursor + count), "cursor + count <= train_count <= P");
         for (l, &index) in picked.iter().enumerate() {
             let pair = self.pairs.get(usize::from(index)).copied().unwrap_or_default();
             let lanes = x.iter_mut().zip(t.iter_mut());
