@@ -2,11 +2,12 @@
 //! to a ring's gap or a whole ring, and the rings are rebuilt through the footprint.
 
 use super::filter::Filter;
+use super::grid::Grid;
 use super::report::FoldReport;
 use super::ring::{
     area2, centroid, check_new_edges, distance_to_path, mean, pseudo_angle, push_ring, ring_ranges,
 };
-use super::{Error, Line, MAX_LINES, MAX_RINGS, MIN_RING_POINTS, Map, Point, SAME_POINT_M, sigma_dm};
+use super::{Error, Line, MAX_LINES, MAX_RINGS, MIN_RING_POINTS, Map, Point, SAME_POINT_M};
 use crate::camera::View;
 use crate::geometry::Vec2;
 use crate::invariant;
@@ -139,108 +140,247 @@ impl<const N: usize> Sink<'_, N> {
     }
 }
 
-/// What a line that starts a ring of its own is written with.
-struct NewRing<'v> {
-    view: &'v View,
+/// What every ring's rebuild in one fold reads: the footprint, what it saw, and where each
+/// line goes.
+struct FoldInput<'a, 'l> {
     now_s: f32,
+    view: &'a View,
+    lines: &'a [Line<'l>],
+    assigns: &'a [Assign],
+    ground: Ground,
+    /// The map's filter over noisy sightings, if it is one.
+    filter: Option<&'a Filter>,
+    /// Uncertainty of a sighted point that no belief point averages, 0.1 m.
     sigma_dm: u16,
+    /// Neighbours on either side a spliced sighting is smoothed over (0: exact sightings).
     pool: usize,
+}
+
+/// What rebuilding one ring through the footprint gave.
+struct Spliced {
+    /// Lines spliced into it.
+    lines: u32,
+    /// Its new edges were already checked to keep it simple.
+    simple: bool,
+    /// Anything was written: a ring wholly inside the footprint and not seen writes nothing.
+    emitted: bool,
+}
+
+/// A fold's rebuild of the map into the scratch buffer, ring by ring: where it writes, and
+/// what it has counted so far. Committed by the caller only when `ok`.
+struct Rebuild<'m, const N: usize> {
+    out: &'m mut heapless::Vec<Point, N>,
+    grid: &'m mut Grid<N>,
+    /// Points the map may still gain.
+    room: usize,
+    /// Rings written so far: the next ring's index.
+    ring_out: usize,
+    /// False once a buffer overflowed although room had been made.
+    ok: bool,
+    report: FoldReport,
+}
+
+impl<const N: usize> Rebuild<'_, N> {
+    /// A sink writing the next ring, and the report beside it.
+    fn sink(&mut self, fold: &FoldInput<'_, '_>) -> (Sink<'_, N>, &mut FoldReport) {
+        let sink = Sink {
+            out: &mut *self.out,
+            marks: &mut self.grid.marks,
+            room: &mut self.room,
+            ring: self.ring_out,
+            now_s: fold.now_s,
+            sigma_dm: fold.sigma_dm,
+            ok: true,
+        };
+        (sink, &mut self.report)
+    }
+
+    /// Copies `ring` as it was, as the next ring.
+    fn keep(&mut self, ring: &[Point]) {
+        self.ok &= push_ring(self.out, ring, self.ring_out);
+        self.ring_out += 1;
+    }
+
+    /// Rebuilds ring `r` (`ring`; `covered` says which of its points the footprint holds)
+    /// through the footprint. A ring the fold does not touch is copied as it was, and so is
+    /// one whose rebuild would not be simple and counter-clockwise or, with noisy sightings,
+    /// would lose a large share of its area.
+    fn fold_ring(&mut self, fold: &FoldInput<'_, '_>, r: usize, ring: &[Point], covered: &[bool]) {
+        let start = self.out.len();
+        let replace = fold.assigns.iter().find(|a| a.target == Target::Replace { ring: r });
+        let touched = replace.is_some()
+            || covered.iter().any(|&c| c)
+            || fold.assigns.iter().any(|a| a.target.ring() == Some(r));
+        if !touched {
+            self.keep(ring);
+            return;
+        }
+        let spliced = match replace {
+            Some(a) => Spliced { lines: self.replace_whole(fold, r, ring, a), simple: false, emitted: true },
+            None => self.splice(fold, r, ring, covered),
+        };
+        if !spliced.emitted {
+            self.report.rings_removed += 1;
+            return;
+        }
+        let slice = invariant::slice(self.out.get(start..), START_WAS_THE_LENGTH);
+        // Burned ground stays burned: one noisy frame that would take a large share of a
+        // ring's area (a stretch cut across, a side pulled onto the other) is refused.
+        let shrunk = fold.filter.is_some() && area2(slice) < KEPT_FOLD_AREA_SHARE * area2(ring);
+        if !shrunk && (spliced.simple || check_new_edges(self.grid, slice, start).is_ok()) {
+            self.report.lines_spliced += spliced.lines;
+            if replace.is_some() {
+                self.report.rings_replaced += 1;
+            }
+            self.ring_out += 1;
+        } else {
+            self.out.truncate(start);
+            self.report.splices_rejected += 1;
+            self.keep(ring);
+        }
+    }
+
+    /// Writes ring `r` in place of which the closed line of `replace` was seen; the lines
+    /// spliced (none when that line is missing). Open lines that matched this ring conflict
+    /// with the whole-ring view and are counted unmatched.
+    fn replace_whole(&mut self, fold: &FoldInput<'_, '_>, r: usize, ring: &[Point], replace: &Assign) -> u32 {
+        let mut spliced = 0;
+        if let Some(line) = fold.lines.get(replace.line) {
+            let (mut sink, report) = self.sink(fold);
+            replace_ring(&mut sink, fold, ring, line, report);
+            let ok = sink.ok;
+            self.ok &= ok;
+            spliced = 1;
+        }
+        self.report.lines_unmatched +=
+            fold.assigns.iter().filter(|b| b.target.ring() == Some(r) && b.line != replace.line).count()
+                as u32;
+        spliced
+    }
+
+    /// Splices the open lines into ring `r`'s stretches through the footprint
+    /// ([`splice_ring`]). A frame with no line over burned ground routes each stretch round
+    /// the footprint instead, checked here; if that ring is not simple, the stretch goes
+    /// straight across.
+    fn splice(&mut self, fold: &FoldInput<'_, '_>, r: usize, ring: &[Point], covered: &[bool]) -> Spliced {
+        let start = self.out.len();
+        let burned = fold.lines.is_empty() && fold.ground == Ground::Burned;
+        let (room_before, report_before) = (self.room, self.report);
+        let mut outcome = SpliceOutcome { ok: true, lines: 0, emitted: true };
+        let mut simple = false;
+        // A routed ring already checked simple is not checked again by the caller.
+        for route in [burned, false].into_iter().take(1 + usize::from(burned)) {
+            self.out.truncate(start);
+            (self.room, self.report) = (room_before, report_before);
+            let (mut sink, report) = self.sink(fold);
+            outcome = splice_ring(&mut sink, fold, ring, covered, r, route, report);
+            if !route || !outcome.ok {
+                break;
+            }
+            let slice = invariant::slice(self.out.get(start..), START_WAS_THE_LENGTH);
+            if check_new_edges(self.grid, slice, start).is_ok() {
+                simple = true;
+                break;
+            }
+        }
+        self.ok &= outcome.ok;
+        Spliced { lines: outcome.lines, simple, emitted: outcome.emitted }
+    }
+
+    /// Lines far from every ring start rings of their own, while the map has room for rings.
+    fn start_rings(&mut self, fold: &FoldInput<'_, '_>) {
+        for a in fold.assigns.iter().filter(|a| a.target == Target::NewRing) {
+            let Some(line) = fold.lines.get(a.line) else { continue };
+            if self.ring_out >= MAX_RINGS {
+                self.report.lines_unmatched += 1;
+                continue;
+            }
+            if self.start_ring(fold, line) {
+                self.ring_out += 1;
+            }
+        }
+    }
+
+    /// Writes `line`, far from every ring, as the next ring; false, with nothing written and
+    /// the splice counted as refused, when it would cross the map.
+    fn start_ring(&mut self, fold: &FoldInput<'_, '_>, line: &Line<'_>) -> bool {
+        let start = self.out.len();
+        let before = self.report;
+        let (mut sink, report) = self.sink(fold);
+        for p in sighted(line, fold.view, fold.pool) {
+            sink.line_point(p, report);
+        }
+        let ok = sink.ok;
+        self.ok &= ok;
+        let slice = invariant::slice(self.out.get(start..), START_WAS_THE_LENGTH);
+        if check_new_edges(self.grid, slice, start).is_ok() {
+            self.report.lines_spliced += 1;
+            self.report.rings_added += 1;
+            true
+        } else {
+            self.out.truncate(start);
+            let dropped = self.report.points_dropped;
+            self.report = before;
+            self.report.points_dropped = dropped;
+            self.report.splices_rejected += 1;
+            false
+        }
+    }
 }
 
 /// Writes ring `ring`, seen whole in `line`, to `sink`: filtered in place when the map is a
 /// filter and the sightings allow it, else replaced by the line's points.
 fn replace_ring<const N: usize>(
     sink: &mut Sink<'_, N>,
-    filter: Option<&Filter>,
+    fold: &FoldInput<'_, '_>,
     ring: &[Point],
     line: &Line<'_>,
-    view: &View,
-    pool: usize,
     report: &mut FoldReport,
 ) {
     let n = ring.len();
-    let updated =
-        filter.is_some_and(|f| f.update_run(sink, ring, n.saturating_sub(1), n, || kept(line, view), report));
+    let seen = || kept(line, fold.view);
+    let updated = fold.filter.is_some_and(|f| f.update_run(sink, ring, n.saturating_sub(1), n, seen, report));
     if !updated {
         report.points_removed += n as u32;
-        for p in sighted(line, view, pool) {
+        for p in sighted(line, fold.view, fold.pool) {
             sink.line_point(p, report);
         }
     }
 }
 
+/// What [`splice_ring`] wrote.
 struct SpliceOutcome {
-    pub(super) ok: bool,
-    pub(super) lines: u32,
-    pub(super) emitted: bool,
+    /// No buffer overflowed.
+    ok: bool,
+    /// Lines spliced into the ring.
+    lines: u32,
+    /// Anything was written: a ring wholly inside the footprint and not seen writes nothing.
+    emitted: bool,
 }
 
-/// Rebuilds one ring through the footprint into `out`: its outside points in order, and in
+/// Rebuilds ring `r` through the footprint into `sink`: its outside points in order, and in
 /// each gap between two outside points the lines assigned to that gap, in order of how close
-/// their start is to the gap's first point.
-#[allow(clippy::too_many_arguments)]
+/// their start is to the gap's first point ([`fill_gap`]). With `burned`, a stretch that
+/// gained no point goes round the footprint ([`route_around`]). A ring with no point
+/// outside is [`splice_whole`]'s.
 fn splice_ring<const N: usize>(
-    out: &mut heapless::Vec<Point, N>,
-    marks: &mut [bool; N],
-    room: &mut usize,
+    sink: &mut Sink<'_, N>,
+    fold: &FoldInput<'_, '_>,
     ring: &[Point],
     covered: &[bool],
-    ring_out: usize,
-    view: &View,
-    lines: &[Line<'_>],
-    assigns: &[Assign],
     r: usize,
-    now_s: f32,
     burned: bool,
-    filter: Option<&Filter>,
     report: &mut FoldReport,
 ) -> SpliceOutcome {
     let n = ring.len();
     let inside = |k: usize| covered.get(k).copied().unwrap_or(false);
-    let sigma_dm = filter.map_or(0, |f| sigma_dm(f.sigma_m));
-    let pool = filter.map_or(0, |f| f.pool);
-    let mut sink = Sink { out, marks, room, ring: ring_out, now_s, sigma_dm, ok: true };
-    let mut spliced = 0u32;
     let Some(first) = (0..n).find(|&k| !inside(k)) else {
-        let in_whole = |t: &Target| matches!(t, Target::Whole { ring, .. } if *ring == r);
-        let whole_lines = || assigns.iter().filter(|a| in_whole(&a.target)).filter_map(|a| lines.get(a.line));
-        if let Some(filter) = filter {
-            let sighted = || whole_lines().flat_map(|line| kept(line, view));
-            let seen_here = whole_lines().next().is_some();
-            // A noisy frame that saw fire but nothing matched to this ring is no proof it
-            // has gone: it stays.
-            // (A fold's lines are never empty: any line means the frame reported a point.)
-            let kept = !seen_here && !lines.is_empty();
-            if kept {
-                Filter::keep_run(&mut sink, ring, n.saturating_sub(1), n);
-            }
-            if kept
-                || (seen_here && filter.update_run(&mut sink, ring, n.saturating_sub(1), n, sighted, report))
-            {
-                return SpliceOutcome { ok: sink.ok, lines: whole_lines().count() as u32, emitted: true };
-            }
-        }
-        // Wholly inside: the lines that matched it, by angle around its centre.
-        report.points_removed += n as u32;
-        let start = sink.out.len();
-        for_each_sorted(
-            assigns,
-            |t| matches!(t, Target::Whole { ring, .. } if *ring == r),
-            |line| {
-                if let Some(line) = lines.get(line) {
-                    for p in sighted(line, view, pool) {
-                        sink.line_point(p, report);
-                    }
-                    spliced += 1;
-                }
-            },
-        );
-        let emitted = sink.out.len() > start;
-        return SpliceOutcome { ok: sink.ok, lines: spliced, emitted };
+        return splice_whole(sink, fold, ring, r, report);
     };
+    let mut spliced = 0u32;
     let mut i = first;
     if let Some(p) = ring.get(i) {
-        push_point(&mut sink, *p);
+        push_point(sink, *p);
     }
     // Where the gap's first outside point went: its outgoing edge is new when the gap changed.
     let mut at = sink.out.len().saturating_sub(1);
@@ -250,55 +390,14 @@ fn splice_ring<const N: usize>(
         // Belief points between i and j lie inside the footprint: the observation replaces them.
         let run = (j + n - i - 1) % n;
         let run = if j == i { n - 1 } else { run };
-        let predicted_run = (1..=run).any(|d| ring.get((i + d) % n).is_some_and(|p| !p.observed));
-        let in_gap = |t: &Target| matches!(t, Target::Gap { ring, after, .. } if *ring == r && *after == i);
-        let gap_lines = || assigns.iter().filter(|a| in_gap(&a.target)).filter_map(|a| lines.get(a.line));
-        let seen = || gap_lines().flat_map(|line| kept(line, view));
-        let seen_here = gap_lines().next().is_some();
-        // A noisy frame that saw fire, but none in this stretch, is no proof the stretch has
-        // gone: it stays.
-        // With noisy sightings, a line through a footprint that holds none of this ring's
-        // points (it crosses an edge's middle) has no belief to update: it is not used.
-        let unused = filter.is_some() && run == 0 && seen_here;
-        let filtered = filter.is_some_and(|f| {
-            unused
-                || (run > 0
-                    && if seen_here {
-                        f.update_run(&mut sink, ring, i, run, seen, report)
-                    } else {
-                        !lines.is_empty() && {
-                            Filter::keep_run(&mut sink, ring, i, run);
-                            true
-                        }
-                    })
-        });
-        if unused {
-            report.lines_unmatched += gap_lines().count() as u32;
-        } else if filtered {
-            spliced += gap_lines().count() as u32;
-        } else {
-            report.points_removed += run as u32;
-            for_each_sorted(assigns, in_gap, |line| {
-                let Some(line) = lines.get(line) else { return };
-                for p in sighted(line, view, pool) {
-                    if predicted_run {
-                        let d = distance_to_path(p, ring, i, run + 1);
-                        report.disagreement_sum_m += d;
-                        report.disagreement_max_m = report.disagreement_max_m.max(d);
-                        report.disagreement_count += 1;
-                    }
-                    sink.line_point(p, report);
-                }
-                spliced += 1;
-            });
-        }
+        spliced += fill_gap(sink, fold, ring, Gap { ring: r, after: i, run }, report);
         if run > 0
             && sink.out.len() == before
             && burned
             && let (Some(a), Some(p), Some(q), Some(b)) =
                 (ring.get(i), ring.get((i + 1) % n), ring.get((j + n - 1) % n), ring.get(j))
         {
-            route_around(&mut sink, view, [a.position, p.position, q.position, b.position], report);
+            route_around(sink, fold.view, [a.position, p.position, q.position, b.position], report);
         }
         if (run > 0 || sink.out.len() > before)
             && let Some(m) = sink.marks.get_mut(at)
@@ -309,12 +408,124 @@ fn splice_ring<const N: usize>(
             break;
         }
         if let Some(p) = ring.get(j) {
-            push_point(&mut sink, *p);
+            push_point(sink, *p);
         }
         at = sink.out.len().saturating_sub(1);
         i = j;
     }
     SpliceOutcome { ok: sink.ok, lines: spliced, emitted: true }
+}
+
+/// A stretch of ring `ring` through the footprint: the `run` points after its outside point
+/// `after`.
+#[derive(Clone, Copy)]
+struct Gap {
+    ring: usize,
+    after: usize,
+    run: usize,
+}
+
+/// Writes what replaces `gap`'s stretch to `sink`: with noisy sightings the stretch updated
+/// or kept in place where it can be, else the lines assigned to the gap, by their key. The
+/// lines spliced.
+fn fill_gap<const N: usize>(
+    sink: &mut Sink<'_, N>,
+    fold: &FoldInput<'_, '_>,
+    ring: &[Point],
+    gap: Gap,
+    report: &mut FoldReport,
+) -> u32 {
+    let Gap { ring: r, after: i, run } = gap;
+    let n = ring.len();
+    let predicted_run = (1..=run).any(|d| ring.get((i + d) % n).is_some_and(|p| !p.observed));
+    let in_gap = |t: &Target| matches!(t, Target::Gap { ring, after, .. } if *ring == r && *after == i);
+    let gap_lines =
+        || fold.assigns.iter().filter(|a| in_gap(&a.target)).filter_map(|a| fold.lines.get(a.line));
+    let seen = || gap_lines().flat_map(|line| kept(line, fold.view));
+    let seen_here = gap_lines().next().is_some();
+    // A noisy frame that saw fire, but none in this stretch, is no proof the stretch has
+    // gone: it stays.
+    // With noisy sightings, a line through a footprint that holds none of this ring's
+    // points (it crosses an edge's middle) has no belief to update: it is not used.
+    let unused = fold.filter.is_some() && run == 0 && seen_here;
+    let filtered = fold.filter.is_some_and(|f| {
+        unused
+            || (run > 0
+                && if seen_here {
+                    f.update_run(sink, ring, i, run, seen, report)
+                } else {
+                    !fold.lines.is_empty() && {
+                        Filter::keep_run(sink, ring, i, run);
+                        true
+                    }
+                })
+    });
+    if unused {
+        report.lines_unmatched += gap_lines().count() as u32;
+        return 0;
+    }
+    if filtered {
+        return gap_lines().count() as u32;
+    }
+    report.points_removed += run as u32;
+    let mut spliced = 0;
+    for_each_sorted(fold.assigns, in_gap, |line| {
+        let Some(line) = fold.lines.get(line) else { return };
+        for p in sighted(line, fold.view, fold.pool) {
+            if predicted_run {
+                let d = distance_to_path(p, ring, i, run + 1);
+                report.disagreement_sum_m += d;
+                report.disagreement_max_m = report.disagreement_max_m.max(d);
+                report.disagreement_count += 1;
+            }
+            sink.line_point(p, report);
+        }
+        spliced += 1;
+    });
+    spliced
+}
+
+/// Writes ring `r`, wholly inside the footprint, to `sink`: with noisy sightings kept or
+/// updated in place where it can be, else replaced by the lines that matched it, by angle
+/// round its centre (`emitted` false when none did: the ring has gone).
+fn splice_whole<const N: usize>(
+    sink: &mut Sink<'_, N>,
+    fold: &FoldInput<'_, '_>,
+    ring: &[Point],
+    r: usize,
+    report: &mut FoldReport,
+) -> SpliceOutcome {
+    let n = ring.len();
+    let in_whole = |t: &Target| matches!(t, Target::Whole { ring, .. } if *ring == r);
+    let whole_lines =
+        || fold.assigns.iter().filter(|a| in_whole(&a.target)).filter_map(|a| fold.lines.get(a.line));
+    if let Some(filter) = fold.filter {
+        let seen = || whole_lines().flat_map(|line| kept(line, fold.view));
+        let seen_here = whole_lines().next().is_some();
+        // A noisy frame that saw fire but nothing matched to this ring is no proof it
+        // has gone: it stays.
+        // (A fold's lines are never empty: any line means the frame reported a point.)
+        let stays = !seen_here && !fold.lines.is_empty();
+        if stays {
+            Filter::keep_run(sink, ring, n.saturating_sub(1), n);
+        }
+        if stays || (seen_here && filter.update_run(sink, ring, n.saturating_sub(1), n, seen, report)) {
+            return SpliceOutcome { ok: sink.ok, lines: whole_lines().count() as u32, emitted: true };
+        }
+    }
+    report.points_removed += n as u32;
+    let start = sink.out.len();
+    let mut spliced = 0u32;
+    for_each_sorted(fold.assigns, in_whole, |line| {
+        if let Some(line) = fold.lines.get(line) {
+            for p in sighted(line, fold.view, fold.pool) {
+                sink.line_point(p, report);
+            }
+            spliced += 1;
+        }
+    });
+    let emitted = sink.out.len() > start;
+    SpliceOutcome { ok: sink.ok, lines: spliced, emitted }
 }
 
 /// Routes a ring's stretch through a footprint that saw no fire line over burned ground round
@@ -457,133 +668,37 @@ impl<const N: usize> Map<N> {
         if self.points.len() + seen > N {
             report.reduced = self.thin_to(N.saturating_sub(seen));
         }
-        let mut room = N.saturating_sub(self.points.len());
-        let line_sigma_dm = self.sigma_dm();
-        let pool = self.pool();
+        let room = N.saturating_sub(self.points.len());
         // Which belief points the footprint covers, once for every use below.
         let mut covered = [false; N];
         for (c, p) in covered.iter_mut().zip(self.points.iter()) {
             *c = view.contains(p.position);
         }
-
-        let mut assigns: heapless::Vec<Assign, MAX_LINES> = heapless::Vec::new();
-        for (index, line) in lines.iter().enumerate() {
-            let target = self.match_line(view, line, &covered);
-            let pushed = assigns.push(Assign { line: index, target });
-            debug_assert!(pushed.is_ok(), "check_fold_input refuses more than MAX_LINES lines");
-        }
+        let assigns = self.assign_lines(view, lines, &covered);
+        let fold = FoldInput {
+            now_s,
+            view,
+            lines,
+            assigns: &assigns,
+            ground,
+            filter: self.filter.as_ref(),
+            sigma_dm: self.sigma_dm(),
+            pool: self.pool(),
+        };
 
         self.scratch.clear();
-        let mut ring_out = 0usize;
-        let mut ok = true;
+        let mut rebuild =
+            Rebuild { out: &mut self.scratch, grid: &mut self.grid, room, ring_out: 0, ok: true, report };
         let ranges: heapless::Vec<(usize, usize), MAX_RINGS> =
             ring_ranges(&self.points).take(MAX_RINGS).collect();
         for (r, &(s, e)) in ranges.iter().enumerate() {
-            let start = self.scratch.len();
             let Some(ring) = self.points.get(s..e) else { continue };
             let ring_covered = invariant::slice(covered.get(s..e), "covered has a flag for every point");
-            let replace = assigns.iter().find(|a| a.target == Target::Replace { ring: r });
-            let touched = replace.is_some()
-                || ring_covered.iter().any(|&c| c)
-                || assigns.iter().any(|a| a.target.ring() == Some(r));
-            if !touched {
-                ok &= push_ring(&mut self.scratch, ring, ring_out);
-                ring_out += 1;
-                continue;
-            }
-            let mut spliced = 0u32;
-            let mut simple = false;
-            let mut emitted_any = true;
-            if let Some(a) = replace {
-                if let Some(line) = lines.get(a.line) {
-                    let mut sink = Sink {
-                        out: &mut self.scratch,
-                        marks: &mut self.grid.marks,
-                        room: &mut room,
-                        ring: ring_out,
-                        now_s,
-                        sigma_dm: line_sigma_dm,
-                        ok: true,
-                    };
-                    replace_ring(&mut sink, self.filter.as_ref(), ring, line, view, pool, &mut report);
-                    ok &= sink.ok;
-                    spliced = 1;
-                }
-                // Open lines that matched this ring conflict with the whole-ring view.
-                report.lines_unmatched +=
-                    assigns.iter().filter(|b| b.target.ring() == Some(r) && b.line != a.line).count() as u32;
-            } else {
-                // A frame with no line over burned ground: the ring's stretches through the
-                // footprint go round it; if that ring is not simple, straight across.
-                let burned = lines.is_empty() && ground == Ground::Burned;
-                let (room_before, report_before) = (room, report);
-                let mut outcome = SpliceOutcome { ok: true, lines: 0, emitted: true };
-                // A routed ring already checked simple is not checked again below.
-                for route in [burned, false].into_iter().take(1 + usize::from(burned)) {
-                    self.scratch.truncate(start);
-                    (room, report) = (room_before, report_before);
-                    outcome = splice_ring(
-                        &mut self.scratch,
-                        &mut self.grid.marks,
-                        &mut room,
-                        ring,
-                        ring_covered,
-                        ring_out,
-                        view,
-                        lines,
-                        &assigns,
-                        r,
-                        now_s,
-                        route,
-                        self.filter.as_ref(),
-                        &mut report,
-                    );
-                    if !route || !outcome.ok {
-                        break;
-                    }
-                    let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
-                    if check_new_edges(&mut self.grid, slice, start).is_ok() {
-                        simple = true;
-                        break;
-                    }
-                }
-                ok &= outcome.ok;
-                spliced = outcome.lines;
-                emitted_any = outcome.emitted;
-            }
-            if !emitted_any {
-                report.rings_removed += 1;
-                continue;
-            }
-            let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
-            // Burned ground stays burned: one noisy frame that would take a large share of a
-            // ring's area (a stretch cut across, a side pulled onto the other) is refused.
-            let shrunk = self.filter.is_some() && area2(slice) < KEPT_FOLD_AREA_SHARE * area2(ring);
-            if !shrunk && (simple || check_new_edges(&mut self.grid, slice, start).is_ok()) {
-                report.lines_spliced += spliced;
-                if replace.is_some() {
-                    report.rings_replaced += 1;
-                }
-                ring_out += 1;
-            } else {
-                self.scratch.truncate(start);
-                report.splices_rejected += 1;
-                ok &= push_ring(&mut self.scratch, ring, ring_out);
-                ring_out += 1;
-            }
+            rebuild.fold_ring(&fold, r, ring, ring_covered);
         }
         // Lines far from every ring start rings of their own.
-        for a in assigns.iter().filter(|a| a.target == Target::NewRing) {
-            let Some(line) = lines.get(a.line) else { continue };
-            if ring_out >= MAX_RINGS {
-                report.lines_unmatched += 1;
-                continue;
-            }
-            let new = NewRing { view, now_s, sigma_dm: line_sigma_dm, pool };
-            if self.start_ring(line, &new, ring_out, &mut room, &mut ok, &mut report) {
-                ring_out += 1;
-            }
-        }
+        rebuild.start_rings(&fold);
+        let Rebuild { ring_out, ok, mut report, .. } = rebuild;
         report.lines_unmatched += assigns.iter().filter(|a| a.target == Target::Unmatched).count() as u32;
         if !ok {
             self.scratch.clear();
@@ -593,6 +708,22 @@ impl<const N: usize> Map<N> {
         self.rings = ring_out;
         self.compute_zones();
         Ok(report)
+    }
+
+    /// Where each of `lines` goes ([`Map::match_line`]), in line order.
+    fn assign_lines(
+        &self,
+        view: &View,
+        lines: &[Line<'_>],
+        covered: &[bool],
+    ) -> heapless::Vec<Assign, MAX_LINES> {
+        let mut assigns = heapless::Vec::new();
+        for (index, line) in lines.iter().enumerate() {
+            let target = self.match_line(view, line, covered);
+            let pushed = assigns.push(Assign { line: index, target });
+            debug_assert!(pushed.is_ok(), "check_fold_input refuses more than MAX_LINES lines");
+        }
+        assigns
     }
 
     /// Checks a fold's input; the count of its points.
@@ -620,47 +751,6 @@ impl<const N: usize> Map<N> {
             return Err(Error::TooManyPoints);
         }
         Ok(incoming)
-    }
-
-    /// Writes `line`, far from every ring, into `scratch` as new ring `ring_out`; false, with
-    /// nothing written and the splice counted as refused, when it would cross the map.
-    fn start_ring(
-        &mut self,
-        line: &Line<'_>,
-        new: &NewRing<'_>,
-        ring_out: usize,
-        room: &mut usize,
-        ok: &mut bool,
-        report: &mut FoldReport,
-    ) -> bool {
-        let start = self.scratch.len();
-        let mut sink = Sink {
-            out: &mut self.scratch,
-            marks: &mut self.grid.marks,
-            room,
-            ring: ring_out,
-            now_s: new.now_s,
-            sigma_dm: new.sigma_dm,
-            ok: true,
-        };
-        let before = *report;
-        for p in sighted(line, new.view, new.pool) {
-            sink.line_point(p, report);
-        }
-        *ok &= sink.ok;
-        let slice = invariant::slice(self.scratch.get(start..), START_WAS_THE_LENGTH);
-        if check_new_edges(&mut self.grid, slice, start).is_ok() {
-            report.lines_spliced += 1;
-            report.rings_added += 1;
-            true
-        } else {
-            self.scratch.truncate(start);
-            let dropped = report.points_dropped;
-            *report = before;
-            report.points_dropped = dropped;
-            report.splices_rejected += 1;
-            false
-        }
     }
 
     /// Where an observed line goes.
