@@ -33,6 +33,10 @@
 //! is at 5000 s, and the retraining costs one 64-gradient slice per tick either way
 //! (`firetrack predict-eval`: on `three-zones` the mean error from 2000 s falls from 0.18× to
 //! 0.10× persistence's).
+//!
+//! Times (`…_s`) are seconds since ignition, and the time the flight computer is given each
+//! tick is an `f32`: missions are supported up to [`crate::time::MAX_MISSION_S`] (12 h), where
+//! its step is 3.9 ms; [`crate::time`] says what that bound rests on.
 
 use crate::camera::FootprintSpec;
 use crate::uav::Limits;
@@ -112,7 +116,10 @@ impl Config {
 pub struct UavConfig {
     /// Speed and control limits.
     pub limits: Limits,
-    /// Control and integration step, s (the dissertation replans every second).
+    /// Control and integration step, s (the dissertation replans every second). Tick times
+    /// are `f32` seconds: a step that is a multiple of 2⁻⁸ s (1 s, 0.5 s, …) keeps them and
+    /// their differences exact up to [`crate::time::MAX_MISSION_S`] (12 h), any other step
+    /// to within one `f32` step of the time (3.9 ms at 12 h); see [`crate::time`].
     pub dt_s: f32,
 }
 

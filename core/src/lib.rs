@@ -2,11 +2,14 @@
 //!
 //! `#![no_std]`, no allocator, no panics: every buffer has a capacity fixed at compile time,
 //! every failure is a typed error of the module that refused (each converts into the crate's
-//! [`Error`] with `From`), and a rejected input leaves state untouched. There is no
-//! clock inside: callers pass the time, so a replay is deterministic and the firmware honest.
+//! [`Error`] with `From`), and a rejected input leaves state untouched. There is no clock
+//! inside: callers pass the time ([`time`]), so a replay is deterministic and the firmware
+//! honest.
 //!
 //! The modules follow the data flow of one control tick:
 //!
+//! - [`time`]: time is `f32` seconds since ignition, given at every step; the longest mission
+//!   it resolves (12 h) and which tick periods keep it exact;
 //! - [`math`]: single-precision kernels (`sqrt`, `sin_cos`, `tan`) that give the same bits on
 //!   the host and on a Cortex-M4F;
 //! - [`geometry`]: points and vectors in the local ENU ground frame;
@@ -56,6 +59,7 @@ pub mod predict;
 pub mod record;
 pub mod reduce;
 pub mod reflex;
+pub mod time;
 pub mod tracker;
 pub mod uav;
 pub mod validate;
