@@ -79,7 +79,8 @@ pub const TRAIN_BUDGET: u32 = 64;
 /// What the UAV's sensors and radio give the flight computer this tick.
 #[derive(Clone, Copy, Debug)]
 pub struct TickInput<'a> {
-    /// Time since ignition, s (non-decreasing).
+    /// Time since ignition, s (non-decreasing); resolved well enough up to
+    /// [`crate::time::MAX_MISSION_S`].
     pub now_s: f32,
     /// The UAV's own state (navigation solution).
     pub state: State,
@@ -829,7 +830,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             return (n, false);
         }
         let mut reduced = [Target::BLANK; POINTS];
-        let all = first(&self.targets, n);
+        let all = crate::invariant::slice(self.targets.get(..n), "n counts the targets just written");
         let rep = reduce::reduce(
             all,
             self.cfg.reduce.short_lines,
@@ -946,7 +947,8 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// The mode's control and plan (hold, relocate, nearest or track), before the obstacle
     /// guard; `known` are the obstacles the cost avoids.
     fn choose(&mut self, state: &State, view: &View, n_targets: usize, known: &[Obstacle]) -> Decision {
-        let targets = first(&self.targets, n_targets);
+        let targets =
+            crate::invariant::slice(self.targets.get(..n_targets), "`targets` filled n_targets of them");
         if targets.is_empty() {
             let c = self.search_control(state);
             return Decision::one_stage(Mode::Hold, &self.model, state, c);
@@ -977,10 +979,15 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             }
         }
         let mut weights = [self.cfg.cost.zone_weight_mid; MAX_ZONES];
-        cost::zone_weights(&self.cfg.cost, first(&unobserved, zones), &mut weights);
+        cost::zone_weights(
+            &self.cfg.cost,
+            crate::invariant::slice(unobserved.get(..zones), ZONES_WITHIN),
+            &mut weights,
+        );
         // Relocation first: on its way the UAV sees no fire, and Algorithm 2 alone would send
         // it back to the nearest one, the fire it left.
-        let relocate = self.relocation(state, targets, first(&unseen_s, zones));
+        let relocate =
+            self.relocation(state, targets, crate::invariant::slice(unseen_s.get(..zones), ZONES_WITHIN));
         let (objective, mode) = if let Some(goal) = relocate {
             (Objective::Nearest(goal), Mode::Relocate)
         } else if !team_sees_fire {
@@ -997,7 +1004,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
                 * self.model.dt_s()
                 * self.cfg.planner.horizon_steps as f32,
             targets,
-            zone_weight: first(&weights, zones),
+            zone_weight: crate::invariant::slice(weights.get(..zones), ZONES_WITHIN),
             teammates: &teammates,
             obstacles: known,
             objective,
@@ -1146,11 +1153,8 @@ impl From<FenceError> for crate::Error {
 #[allow(unused_imports)]
 use uav as _;
 
-/// The first `n` of `items`, where `n` is a count kept within them.
-fn first<T>(items: &[T], n: usize) -> &[T] {
-    debug_assert!(n <= items.len(), "a count beyond its buffer");
-    items.get(..n).unwrap_or(items)
-}
+/// Why a zone count slices the per-zone tables.
+const ZONES_WITHIN: &str = "zones counts only zones below MAX_ZONES";
 
 /// Whether an obstacle or fence polygon has 3 to the supported vertices, each within range.
 fn well_formed(ob: &Obstacle) -> bool {
