@@ -1,16 +1,22 @@
-//! Puts `memory.x` where `cortex-m-rt`'s `link.x` finds it, and the tracker recording to
-//! replay (`FIRETRACK_RECORDING`, a file written by the host; empty when unset) where
+//! Puts the board's memory layout (`boards/<board>.x`: the board feature's, else QEMU's MPS2)
+//! where `cortex-m-rt`'s `link.x` finds it as `memory.x`, and the tracker recording to replay
+//! (`FIRETRACK_RECORDING`, a file written by the host; empty when unset) where
 //! `include_bytes!` finds it.
 
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").unwrap_or_default());
-    if let Err(e) = fs::copy("memory.x", out.join("memory.x")) {
-        println!("cargo::error=cannot copy memory.x to {}: {e}", out.display());
+    let board = ["stm32h743", "stm32f765", "stm32f405"]
+        .into_iter()
+        .find(|b| env::var_os(format!("CARGO_FEATURE_{}", b.to_uppercase())).is_some())
+        .unwrap_or("mps2");
+    let layout = PathBuf::from("boards").join(format!("{board}.x"));
+    if let Err(e) = fs::copy(&layout, out.join("memory.x")) {
+        println!("cargo::error=cannot copy {} to {}: {e}", layout.display(), out.display());
     }
     println!("cargo::rustc-link-search={}", out.display());
-    println!("cargo::rerun-if-changed=memory.x");
+    println!("cargo::rerun-if-changed=boards");
 
     println!("cargo::rerun-if-env-changed=FIRETRACK_RECORDING");
     let dst = out.join("recording.bin");

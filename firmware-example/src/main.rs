@@ -1,102 +1,84 @@
-//! firetrack's core on a Cortex-M4F (MPS2-AN386) under QEMU.
+//! firetrack's core on a Cortex-M board: by default MPS2-AN386 (Cortex-M4F) under QEMU, or
+//! with a board feature (`stm32h743`, `stm32f765`, `stm32f405`) a real flight board, whose
+//! memory layout the link proves (`boards/`).
 //!
 //! Runs the fixed sequence of `firetrack_tests::parity` (UAV model, footprint, planning) through
-//! `firetrack-core` and prints its results over semihosting, in the same text form the host
-//! produces, so the integration test can compare them bit for bit. Then prints instruction
-//! counts (SysTick under `-icount shift=0`: repeatable run after run) of one UAV-model step,
-//! of each planning tick and of sealing and checking one datalink message, the flash and
-//! static RAM it occupies (from the linker's symbols) and the stack it used (painted window),
-//! and exits with status 0, or 1 when anything failed.
+//! `firetrack-core` and prints its results in the same text form the host produces, so the
+//! integration test can compare them bit for bit. Then prints counts of one UAV-model step, of
+//! each planning tick, of sealing and checking one datalink message and of each replayed
+//! tracker tick (instructions under QEMU, repeatable run after run; cycles on a board), the
+//! flash and static RAM it occupies (from the linker's symbols) and the stack it used (painted
+//! window). Under QEMU it prints over semihosting and exits with status 0, or 1 when anything
+//! failed; on a board it prints over RTT and idles.
 #![no_std]
 #![no_main]
 
+#[cfg(any(
+    all(feature = "stm32h743", feature = "stm32f765"),
+    all(feature = "stm32h743", feature = "stm32f405"),
+    all(feature = "stm32f765", feature = "stm32f405"),
+))]
+compile_error!("choose at most one board feature");
+
+#[cfg(feature = "hardware")]
+mod hardware;
+#[cfg(not(feature = "hardware"))]
+mod qemu;
+
+#[cfg(feature = "hardware")]
+use hardware as board;
+#[cfg(not(feature = "hardware"))]
+use qemu as board;
+
 use core::fmt::Write;
 use core::hint::black_box;
-
 use core::mem::MaybeUninit;
 
-use cortex_m::peripheral::{SYST, syst::SystClkSource};
-use firetrack_core::tracker::Tracker;
-use cortex_m_rt::{ExceptionFrame, entry, exception};
-use cortex_m_semihosting::{debug, hio};
+use board::{Meter, UNIT};
+use cortex_m_rt::entry;
 
-/// With `-icount shift=0` a guest instruction takes 1 ns; SysTick runs at the 25 MHz SYSCLK.
-const INSTRUCTIONS_PER_TICK: u32 = 40;
+/// The tracker this board flies: the default capacities, or the compact ones (512 fire
+/// points, for the STM32F405's 128 KiB of SRAM).
+#[cfg(not(feature = "compact"))]
+type Preset = firetrack_core::tracker::Tracker;
+#[cfg(feature = "compact")]
+type Preset = firetrack_core::tracker::CompactTracker;
 
 /// Timed repetitions of the single step: all must agree.
 const REPEATS: u32 = 5;
 
-/// Bytes below the stack pointer painted before the run and scanned after it.
-const STACK_WINDOW: usize = 1024 * 1024;
 const PAINT: u32 = 0xdead_beef;
 
-/// Collects one line and hands it to the host in a single semihosting call.
-struct LineWriter {
-    host: hio::HostStream,
-    buf: [u8; 160],
-    len: usize,
-}
-
-impl LineWriter {
-    fn flush(&mut self) -> core::fmt::Result {
-        let line = self.buf.get(..self.len).ok_or(core::fmt::Error)?;
-        self.host.write_all(line).map_err(|()| core::fmt::Error)?;
-        self.len = 0;
-        Ok(())
-    }
-}
-
-impl Write for LineWriter {
-    fn write_str(&mut self, s: &str) -> core::fmt::Result {
-        for &b in s.as_bytes() {
-            if self.len == self.buf.len() {
-                self.flush()?;
-            }
-            if let Some(slot) = self.buf.get_mut(self.len) {
-                *slot = b;
-                self.len += 1;
-            }
-            if b == b'\n' {
-                self.flush()?;
-            }
-        }
-        Ok(())
-    }
-}
+/// The tracker's storage: static RAM (`.bss`, no flash; on the STM32H743 the AXI SRAM), built
+/// in place by `Tracker::new_in`.
+#[cfg_attr(feature = "stm32h743", unsafe(link_section = ".axisram"))]
+static mut TRACKER: MaybeUninit<Preset> = MaybeUninit::uninit();
 
 #[entry]
+#[allow(unsafe_code)]
 fn main() -> ! {
-    // The tracker lives in static RAM (`.bss`: no flash), built there in place by
-    // `Tracker::new_in`; `cortex-m-rt` hands this function the only reference to it.
-    static mut TRACKER: MaybeUninit<Tracker> = MaybeUninit::uninit();
-    let ok = paint_stack().is_some() && run(TRACKER).is_ok();
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::nop();
-    }
+    let storage = &raw mut TRACKER;
+    // SAFETY: `main` runs once and never returns, and nothing else names `TRACKER`: this is
+    // the only reference to it.
+    let tracker = unsafe { &mut *storage };
+    let ok = paint_stack().is_some() && run(tracker).is_ok();
+    board::exit(ok)
 }
 
-fn run(tracker: &mut MaybeUninit<Tracker>) -> Result<(), core::fmt::Error> {
-    let host = hio::hstdout().map_err(|()| core::fmt::Error)?;
-    let mut out = LineWriter { host, buf: [0; 160], len: 0 };
+fn run(tracker: &mut MaybeUninit<Preset>) -> Result<(), core::fmt::Error> {
+    let mut out = board::open().ok_or(core::fmt::Error)?;
     writeln!(out, "firetrack firmware-example")?;
     firetrack_tests::parity::run(&mut out)?;
 
-    let mut syst = cortex_m::Peripherals::take().ok_or(core::fmt::Error)?.SYST;
-    syst.set_clock_source(SystClkSource::Core);
-    syst.set_reload(0x00ff_ffff);
-    syst.clear_current();
-    syst.enable_counter();
-
+    let meter = Meter::start(cortex_m::Peripherals::take().ok_or(core::fmt::Error)?);
     let (model, state, control) = firetrack_tests::parity::timed_step().map_err(|_| core::fmt::Error)?;
-    let overhead = ticks(|| ());
     for _ in 0..REPEATS {
-        let t = ticks(|| {
+        let n = meter.count(|| {
             let _ = black_box(model.step(black_box(&state), black_box(control)));
         });
-        writeln!(out, "timing uav_step_instructions {}", t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK)?;
+        writeln!(out, "timing uav_step_{UNIT} {n}")?;
     }
-    let t = ticks(|| {
+    let n = meter.count(|| {
         let mut s = state;
         for _ in 0..1000 {
             if let Ok(next) = model.step(black_box(&s), black_box(control)) {
@@ -105,16 +87,12 @@ fn run(tracker: &mut MaybeUninit<Tracker>) -> Result<(), core::fmt::Error> {
         }
         black_box(s);
     });
-    writeln!(
-        out,
-        "timing uav_1000_steps_instructions {}",
-        t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
-    )?;
-    time_planning(&mut out, overhead)?;
-    time_link(&mut out, overhead)?;
+    writeln!(out, "timing uav_1000_steps_{UNIT} {n}")?;
+    time_planning(&mut out, &meter)?;
+    time_link(&mut out, &meter)?;
     let before_replay = stack_used();
-    let tick_stack = replay(&mut out, overhead, tracker)?;
-    syst.disable_counter();
+    let tick_stack = replay(&mut out, &meter, tracker)?;
+    meter.stop();
 
     let m = memory();
     writeln!(
@@ -129,7 +107,7 @@ fn run(tracker: &mut MaybeUninit<Tracker>) -> Result<(), core::fmt::Error> {
 
 /// Instruction counts of the parity sequence's planning ticks: one cost preparation and one
 /// constant-work plan over 300 targets, a teammate and an obstacle, H = 10.
-fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+fn time_planning(out: &mut impl Write, meter: &Meter) -> core::fmt::Result {
     use firetrack_core::camera::FootprintSpec;
     use firetrack_core::config::PlannerConfig;
     use firetrack_core::cost::Target;
@@ -145,7 +123,7 @@ fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
     let mut planner = Planner::new(PlannerConfig::default());
     for k in 0..parity::PLAN_TICKS {
         let mut result = None;
-        let t = ticks(|| {
+        let n = meter.count(|| {
             result = Some(parity::plan_tick(
                 &mut planner,
                 &model,
@@ -157,11 +135,7 @@ fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
             ));
         });
         let Some(Ok((plan, _))) = result else { return Err(core::fmt::Error) };
-        writeln!(
-            out,
-            "timing plan_step_instructions {k} {}",
-            t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
-        )?;
+        writeln!(out, "timing plan_step_{UNIT} {k} {n}")?;
         state = model.step(&state, plan.first()).map_err(|_| core::fmt::Error)?;
     }
     Ok(())
@@ -170,14 +144,14 @@ fn time_planning(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
 /// Instruction counts of sealing one full datalink message and of checking it: genuine,
 /// forged (sealed under another key: the whole tag is computed, then refused) and corrupted
 /// (refused by the CRC before the tag).
-fn time_link(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
+fn time_link(out: &mut impl Write, meter: &Meter) -> core::fmt::Result {
     use firetrack_core::link::{KEY_LEN, Key, Message, WIRE_LEN};
 
     let key = Key::new(&firetrack_tests::link::REPLAY_KEY);
     let msg = firetrack_tests::link::timed_message();
     let mut wire = [0u8; WIRE_LEN];
-    let t = ticks(|| wire = black_box(&msg).encode(black_box(&key)));
-    writeln!(out, "timing link_seal_instructions {}", t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK)?;
+    let n = meter.count(|| wire = black_box(&msg).encode(black_box(&key)));
+    writeln!(out, "timing link_seal_{UNIT} {n}")?;
     let forged = msg.encode(&Key::new(&[0; KEY_LEN]));
     let mut corrupt = wire;
     if let Some(b) = corrupt.get_mut(100) {
@@ -187,15 +161,11 @@ fn time_link(out: &mut LineWriter, overhead: u32) -> core::fmt::Result {
         [("check", &wire, true), ("check_forged", &forged, false), ("check_corrupt", &corrupt, false)]
     {
         let mut accepted = false;
-        let t = ticks(|| accepted = Message::decode(black_box(bytes), black_box(&key)).is_ok());
+        let n = meter.count(|| accepted = Message::decode(black_box(bytes), black_box(&key)).is_ok());
         if accepted != accept {
             return writeln!(out, "link error {name}");
         }
-        writeln!(
-            out,
-            "timing link_{name}_instructions {}",
-            t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK
-        )?;
+        writeln!(out, "timing link_{name}_{UNIT} {n}")?;
     }
     Ok(())
 }
@@ -209,7 +179,11 @@ const MAX_TICKS: usize = 1024;
 /// Replays [`RECORDING`] through a `Tracker` built in `slot` with the default configuration,
 /// comparing every output with the host's bit for bit, and prints the mismatches and
 /// per-mode counts. Returns the deepest stack below the replay loop's frame: a tick's own.
-fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) -> Result<usize, core::fmt::Error> {
+fn replay(
+    out: &mut impl Write,
+    meter: &Meter,
+    slot: &mut MaybeUninit<Preset>,
+) -> Result<usize, core::fmt::Error> {
     use firetrack_core::config::Config;
     use firetrack_core::record::{self, Buffers, Reader};
     use firetrack_core::tracker::Mode;
@@ -229,7 +203,7 @@ fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) 
         writeln!(out, "replay error key id {:016x}", reader.header.key_id)?;
         return Ok(0);
     }
-    let tracker = Tracker::new_in(slot, &cfg, &key, reader.header.member, reader.header.seed)
+    let tracker = Preset::new_in(slot, &cfg, &key, reader.header.member, reader.header.seed)
         .map_err(|_| core::fmt::Error)?;
     let mut buf: Buffers<2048, 16, 8, 8> = Buffers::default();
     // Per tick: (mode, and whether it ran a training slice; instructions).
@@ -247,7 +221,7 @@ fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) 
             return Ok(0);
         };
         let mut result = None;
-        let t = ticks(|| result = Some(buf.with_input(|input| tracker.step(input))));
+        let n = meter.count(|| result = Some(buf.with_input(|input| tracker.step(input))));
         let Some(Ok(output)) = result else {
             writeln!(out, "replay error step {n_ticks}")?;
             return Ok(0);
@@ -273,7 +247,7 @@ fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) 
             Mode::Relocate => 8,
         } + u8::from(gradients > 0);
         if let Some(slot) = counts.get_mut(n_ticks) {
-            *slot = (mode, t.saturating_sub(overhead) * INSTRUCTIONS_PER_TICK);
+            *slot = (mode, n);
         }
         n_ticks += 1;
     }
@@ -311,20 +285,11 @@ fn replay(out: &mut LineWriter, overhead: u32, slot: &mut MaybeUninit<Tracker>) 
         these.sort_unstable();
         let (min, med, max) = (these.first(), these.get(n / 2), these.last());
         if let (Some(min), Some(med), Some(max)) = (min, med, max) {
-            writeln!(out, "replay_instructions {name} ticks {n} min {min} median {med} max {max}")?;
+            writeln!(out, "replay_{UNIT} {name} ticks {n} min {min} median {med} max {max}")?;
         }
     }
-    writeln!(out, "memory tracker_bytes {}", core::mem::size_of::<Tracker>())?;
+    writeln!(out, "memory tracker_bytes {}", core::mem::size_of::<Preset>())?;
     Ok(tick_stack)
-}
-
-/// SysTick ticks spent in `f` (the counter counts down from its 24-bit reload).
-#[inline(never)]
-fn ticks(f: impl FnOnce()) -> u32 {
-    let start = SYST::get_current();
-    f();
-    let end = SYST::get_current();
-    start.wrapping_sub(end) & 0x00ff_ffff
 }
 
 struct Memory {
@@ -335,32 +300,48 @@ struct Memory {
 #[allow(unsafe_code)]
 fn memory() -> Memory {
     unsafe extern "C" {
+        static __vector_table: u8;
         static __sidata: u8;
         static __sdata: u8;
         static __edata: u8;
         static __sheap: u8;
     }
     // Only the addresses of the linker's symbols are taken; nothing is read.
-    let (sidata, sdata, edata, sheap) = (
+    let (flash_start, sidata, sdata, edata, sheap) = (
+        &raw const __vector_table as u32,
         &raw const __sidata as u32,
         &raw const __sdata as u32,
         &raw const __edata as u32,
         &raw const __sheap as u32,
     );
-    // Flash starts at 0: vector table, text, rodata, then the .data image.
-    Memory { flash: sidata + (edata - sdata), static_ram: sheap - sdata }
+    // Flash from its start: vector table, text, rodata, then the .data image. Static RAM:
+    // `.data`, `.bss` and `.uninit` in the RAM region (not the H743's AXI SRAM).
+    Memory { flash: sidata + (edata - sdata) - flash_start, static_ram: sheap - sdata }
 }
 
-/// Fills the window below the current stack pointer with a pattern.
+/// The stack's region: from its lowest address (`_stack_end`: the statics' end, or another
+/// region's start where the board's memory file says so) to its top (`_stack_start`).
+#[allow(unsafe_code)]
+fn stack_region() -> (usize, usize) {
+    unsafe extern "C" {
+        static _stack_end: u32;
+        static _stack_start: u32;
+    }
+    // Only the addresses of the linker's symbols are taken; nothing is read.
+    (&raw const _stack_end as usize, &raw const _stack_start as usize)
+}
+
+/// Fills the stack's unused region below the current stack pointer with a pattern.
 #[allow(unsafe_code)]
 fn paint_stack() -> Option<()> {
     let sp = cortex_m::register::msp::read() as usize;
-    let bottom = sp.checked_sub(STACK_WINDOW)?;
+    let (bottom, _) = stack_region();
     // Leave 256 bytes below this frame alone: paint_stack's own frame and its callee.
+    let end = sp.checked_sub(256)?;
     let mut p = bottom;
-    while p < sp - 256 {
-        // SAFETY: [bottom, sp) is unused stack inside RAM (4 MiB, the stack at its top);
-        // writing it before anything lives there cannot corrupt state.
+    while p < end {
+        // SAFETY: [bottom, sp) is the stack's region below its pointer, which nothing uses
+        // (there is no heap); writing it before anything lives there cannot corrupt state.
         unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
         p += 4;
     }
@@ -368,43 +349,18 @@ fn paint_stack() -> Option<()> {
 }
 
 /// Stack in use now, bytes below the top.
-#[allow(unsafe_code)]
 fn stack_depth() -> usize {
-    unsafe extern "C" {
-        static _stack_start: u32;
-    }
-    (&raw const _stack_start as usize).saturating_sub(cortex_m::register::msp::read() as usize)
+    stack_region().1.saturating_sub(cortex_m::register::msp::read() as usize)
 }
 
-/// Deepest stack use since [`paint_stack`], bytes (from the top of the painted window).
+/// Deepest stack use since [`paint_stack`], bytes (from the top of the stack's region).
 #[allow(unsafe_code)]
 fn stack_used() -> usize {
-    unsafe extern "C" {
-        static _stack_start: u32;
-    }
-    let top = &raw const _stack_start as usize;
-    let bottom = top - STACK_WINDOW;
+    let (bottom, top) = stack_region();
     let mut p = bottom;
-    // SAFETY: reads of words inside RAM, in the painted window below the stack's top.
+    // SAFETY: reads of words inside the stack's region, below its top.
     while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
         p += 4;
     }
     top - p
-}
-
-#[exception]
-#[allow(unsafe_code)]
-unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::nop();
-    }
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::nop();
-    }
 }

@@ -120,21 +120,29 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     (buf, modes, reduced, gradients, expected_setpoints)
 }
 
-/// The boards the firmware runs on under QEMU.
+/// The firmware builds: QEMU's boards, and the real boards' layouts, which are only linked.
 #[derive(Clone, Copy, Debug)]
 enum Board {
     /// MPS2-AN386, Cortex-M4F (the default build of `.cargo/config.toml`).
     M4,
     /// MPS2-AN500, Cortex-M7 (same target, `-C target-cpu=cortex-m7`).
     M7,
+    /// MPS2-AN386 with the compact capacities (feature `compact`).
+    Compact,
+    /// A real board (its `firmware-example` feature), a Cortex-M7 or the M4F STM32F405.
+    Real(&'static str),
 }
 
 impl Board {
     fn qemu(self) -> [&'static str; 4] {
         match self {
-            Board::M4 => ["-cpu", "cortex-m4", "-machine", "mps2-an386"],
+            Board::M4 | Board::Compact | Board::Real(_) => ["-cpu", "cortex-m4", "-machine", "mps2-an386"],
             Board::M7 => ["-cpu", "cortex-m7", "-machine", "mps2-an500"],
         }
+    }
+
+    fn is_m7(self) -> bool {
+        matches!(self, Board::M7 | Board::Real("stm32h743" | "stm32f765"))
     }
 }
 
@@ -144,6 +152,9 @@ fn build_firmware(recording: &Path, board: Board) -> PathBuf {
     let target_dir = dir.join(match board {
         Board::M4 => "target",
         Board::M7 => "target-m7",
+        Board::Compact => "target-compact",
+        Board::Real(_) if board.is_m7() => "target-boards-m7",
+        Board::Real(_) => "target-boards",
     });
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     // Cargo finds `.cargo/config.toml` (target, rustflags) from the working directory.
@@ -155,7 +166,16 @@ fn build_firmware(recording: &Path, board: Board) -> PathBuf {
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET");
-    if let Board::M7 = board {
+    match board {
+        Board::Compact => {
+            cmd.args(["--features", "compact"]);
+        }
+        Board::Real(feature) => {
+            cmd.args(["--features", feature]);
+        }
+        Board::M4 | Board::M7 => {}
+    }
+    if board.is_m7() {
         // RUSTFLAGS replaces the config's rustflags: repeat the linker script.
         cmd.env("RUSTFLAGS", "-C link-arg=-Tlink.x -C target-cpu=cortex-m7");
     }
@@ -356,5 +376,40 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     assert!(m7.lines().any(|l| l == streamed), "M7 setpoints differ: {m7}");
     for line in reported(&m7) {
         println!("m7 {line}");
+    }
+}
+
+/// The real boards' memory layouts link with the replaying tracker in them (a section that
+/// does not fit fails the link), and the compact preset, replayed under QEMU, needs at most
+/// 160 KiB for the tracker and a tick's stack together.
+#[test]
+fn board_layouts_link_and_the_compact_tracker_fits_160_kib() {
+    if std::env::var_os("FIRETRACK_SKIP_FIRMWARE").is_some_and(|v| v == "1") {
+        eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
+        return;
+    }
+    let (recording, ..) = golden_recording();
+    let rec_path = firmware_dir().join("target-boards-recording.bin");
+    std::fs::write(&rec_path, &recording).unwrap();
+    for feature in ["stm32h743", "stm32f765", "stm32f405"] {
+        let elf = build_firmware(&rec_path, Board::Real(feature));
+        assert!(elf.is_file(), "{feature}: no ELF at {}", elf.display());
+    }
+    let elf = build_firmware(&rec_path, Board::Compact);
+    let (code, out) = run_qemu(&elf, Board::Compact);
+    assert_eq!(code, 0, "compact firmware exited with {code}; output:\n{out}");
+    let memory = out.lines().find(|l| l.starts_with("memory flash_bytes")).unwrap_or_else(|| panic!("{out}"));
+    let field = |what: &str| -> usize {
+        value_after(memory, what)
+            .first()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no {what}: {memory}"))
+    };
+    assert!(field("static_ram_bytes") + field("tick_stack_bytes") <= 160 * 1024, "{memory}");
+    // The recording never fills 512 points or pairs, so the compact tracker flies it alike.
+    let replayed = out.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{out}"));
+    assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{out}");
+    for line in out.lines().filter(|l| l.starts_with("memory ") || l.starts_with("replay_instructions")) {
+        println!("compact {line}");
     }
 }

@@ -379,7 +379,9 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     model: Model,
     footprint: Footprint,
     map: Map<POINTS>,
-    predictor: Predictor<POINTS>,
+    /// As many training pairs as map points; 11 history snapshots, the ΔK/Δk + 1 the
+    /// defaults need.
+    predictor: Predictor<POINTS, 11, POINTS>,
     planner: Planner,
     mates: [Mate; TEAM],
     obstacles: ObstacleMemory,
@@ -399,10 +401,17 @@ pub struct Tracker<const POINTS: usize = 1024, const TEAM: usize = 3> {
     link: LinkCounts,
 }
 
-// The default tracker on the 32-bit flight boards: growing it past this is a change of the
+/// The capacities for a board with 128 KiB of SRAM (an STM32F405's, the stack in its CCM):
+/// 512 fire points and training pairs, a team of 3. 113 576 bytes on a 32-bit board.
+pub type CompactTracker = Tracker<512, 3>;
+
+// Each preset on the 32-bit flight boards: growing one past its bound is a change of the
 // README's memory figures, to be made there too.
 #[cfg(target_pointer_width = "32")]
-const _: () = assert!(core::mem::size_of::<Tracker>() <= 184 * 1024, "the default tracker outgrew 184 KiB");
+const _: () = {
+    assert!(core::mem::size_of::<Tracker>() <= 184 * 1024, "the default tracker outgrew 184 KiB");
+    assert!(core::mem::size_of::<CompactTracker>() <= 112 * 1024, "the compact tracker outgrew 112 KiB");
+};
 
 /// Who a flight computer is in its mission's team: named fields, so that the two numbers
 /// cannot be swapped unnoticed.
@@ -529,7 +538,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     }
 
     /// The predictor.
-    pub fn predictor(&self) -> &Predictor<POINTS> {
+    pub fn predictor(&self) -> &Predictor<POINTS, 11, POINTS> {
         &self.predictor
     }
 
