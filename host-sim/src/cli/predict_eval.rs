@@ -5,8 +5,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use clap::builder::PossibleValuesParser;
-use clap::{ArgGroup, Args};
+use clap::Args;
 use firetrack_core::config::Config;
 use firetrack_core::tracker::TRAIN_BUDGET;
 
@@ -16,6 +15,7 @@ use firetrack_sim::plot::lines::{self, LineOptions, Series};
 use firetrack_sim::plot::{Format, format_time_s};
 use firetrack_sim::predict_eval::{self, Evaluation, Report, TrainRecord, Truth};
 
+use super::fire::{SourceArgs, in_place};
 use super::output::{NewDir, Staged, commit_all};
 
 /// The JSON report's file name in `--out`.
@@ -32,20 +32,26 @@ Examples:
   firetrack predict-eval --fronts fronts.csv.gz --out eval/replay --config tuned.toml --seed 7
   firetrack predict-eval --scenario three-zones --end-s 2500 --out eval/short";
 
+/// `--scenario`'s help in `predict-eval`.
+const SCENARIO_HELP: &str = "Built-in scenario to generate and replay (see `firetrack fire scenarios`)";
+/// `--fire`'s help in `predict-eval`: its contours are taken every Δk, not every 10 s.
+const FIRE_HELP: &str =
+    "Arrival-time raster to replay (ESRI ASCII grid, .asc); fronts are contoured every Δk";
+/// `--fronts`'s help in `predict-eval`.
+const FRONTS_HELP: &str =
+    "Fronts CSV to replay (.csv or .csv.gz); it needs a frame at every Δk (10 s by default)";
+
 /// Options of `predict-eval`.
 #[derive(Args, Debug)]
-#[command(group(ArgGroup::new("source").required(true).args(["scenario", "fire", "fronts"])))]
+#[command(mut_group("source", |g| g.required(true)))]
 #[command(after_help = EXAMPLES)]
+#[command(mut_args(in_place("scenario", |a| a.help(SCENARIO_HELP))))]
+#[command(mut_args(in_place("fire", |a| a.help(FIRE_HELP))))]
+#[command(mut_args(in_place("fronts", |a| a.help(FRONTS_HELP))))]
 pub struct PredictEvalArgs {
-    /// Built-in scenario to generate and replay (see `firetrack fire scenarios`).
-    #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
-    scenario: Option<String>,
-    /// Arrival-time raster to replay (ESRI ASCII grid, .asc); fronts are contoured every Δk.
-    #[arg(long, value_name = "FILE.asc")]
-    fire: Option<PathBuf>,
-    /// Fronts CSV to replay (.csv or .csv.gz); it needs a frame at every Δk (10 s by default).
-    #[arg(long, value_name = "FILE.csv")]
-    fronts: Option<PathBuf>,
+    /// The fire to replay: a built-in scenario, a raster or fronts, exactly one.
+    #[command(flatten)]
+    source: SourceArgs,
     /// Directory to write prediction.json and prediction-error.png into (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -147,16 +153,17 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
 }
 
 fn load_truth(args: &PredictEvalArgs) -> Result<Truth, String> {
-    if let Some(name) = &args.scenario {
+    let source = &args.source;
+    if let Some(name) = &source.scenario.name {
         let s = Scenario::builtin(name).ok_or_else(|| format!("--scenario {name}: no such scenario"))?;
         let raster = s.generate().map_err(|e| format!("--scenario {name}: {e}"))?;
         return Truth::from_raster(&raster, Some(s.horizon_s), &format!("scenario {name}"));
     }
-    if let Some(path) = &args.fire {
+    if let Some(path) = &source.fire {
         let raster = asc::read_path(path).map_err(|e| e.to_string())?;
         return Truth::from_raster(&raster, None, &path.display().to_string());
     }
-    if let Some(path) = &args.fronts {
+    if let Some(path) = &source.fronts {
         let frames = fronts::read_path(path).map_err(|e| e.to_string())?;
         return Truth::from_fronts(frames, &path.display().to_string());
     }

@@ -9,10 +9,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
-use clap::builder::PossibleValuesParser;
-use clap::{ArgGroup, Args};
+use clap::Args;
 
-use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
 use firetrack_sim::sim::mcap_out::{self, McapLog};
@@ -23,6 +21,7 @@ use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
 use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
 
+use super::fire::{SourceArgs, in_place};
 use super::interfaces::{InterfaceArgs, Interfaces};
 use super::output::{Staged, commit_all};
 
@@ -41,23 +40,19 @@ Examples:
   firetrack scenario show three-zones > mission.toml      # edit, then:
   firetrack simulate --config mission.toml --out mission/";
 
+/// `--scenario`'s help in `simulate`.
+const SCENARIO_HELP: &str = "Built-in scenario whose fire to generate (see `firetrack fire scenarios`); \
+    without --config it flies as `firetrack scenario show NAME` prints it (the experiment's team, \
+    obstacles and flight configuration) [default, with no --fire, --fronts or --config: three-zones]";
+
 /// Options of `simulate`.
 #[derive(Args, Debug)]
 #[command(after_help = EXAMPLES)]
-#[command(group(ArgGroup::new("source").args(["scenario", "fire", "fronts"]).multiple(false)))]
+#[command(mut_args(in_place("scenario", |a| a.help(SCENARIO_HELP))))]
 pub struct SimulateArgs {
-    /// Built-in scenario whose fire to generate (see `firetrack fire scenarios`); without
-    /// --config it flies as `firetrack scenario show NAME` prints it (the experiment's team,
-    /// obstacles and flight configuration) [default, with no --fire, --fronts or --config:
-    /// three-zones].
-    #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
-    scenario: Option<String>,
-    /// Arrival-time raster (ESRI ASCII grid) to replay; contoured every 10 s.
-    #[arg(long, value_name = "FILE.asc")]
-    fire: Option<PathBuf>,
-    /// Fire fronts CSV (t_s,ring,x_m,y_m; plain or gzipped) to replay.
-    #[arg(long, value_name = "FILE.csv")]
-    fronts: Option<PathBuf>,
+    /// The fire: a built-in scenario, a raster or fronts, at most one.
+    #[command(flatten)]
+    source: SourceArgs,
     /// Scenario file (TOML, as `firetrack scenario show` prints): fire, UAVs, datalink,
     /// obstacles, flight configuration. The flags here override it.
     #[arg(long, value_name = "FILE.toml")]
@@ -312,11 +307,12 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
 
 /// The scenario file the flags name (or a built-in's defaults) and the flags that override it.
 fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Overrides), String> {
-    let source = if let Some(name) = &args.scenario {
+    let given = &args.source;
+    let source = if let Some(name) = &given.scenario.name {
         Some(Source::Builtin(name.clone()))
-    } else if let Some(p) = &args.fire {
+    } else if let Some(p) = &given.fire {
         Some(Source::Asc(p.clone()))
-    } else if let Some(p) = &args.fronts {
+    } else if let Some(p) = &given.fronts {
         Some(Source::Fronts(p.clone()))
     } else if args.config.is_none() {
         // `firetrack simulate` alone: the dissertation's chapter 3 fire.

@@ -3,12 +3,12 @@
 
 use std::path::PathBuf;
 
-use clap::builder::PossibleValuesParser;
 use clap::{Args, Subcommand};
 
-use firetrack_sim::fire::scenario::Scenario;
 use firetrack_sim::sim::scenario_toml;
 use firetrack_sim::sim::sweep::{self, Plan, Row, Shard};
+
+use super::fire::{ScenarioArg, in_place};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -27,6 +27,10 @@ pub struct SweepArgs {
     run: RunArgs,
 }
 
+/// `--scenario`'s help in `sweep`.
+const SCENARIO_HELP: &str = "Built-in scenario, flown without --config as `firetrack scenario show NAME` \
+    prints it [default, without --config: three-zones]";
+
 /// `sweep merge`.
 #[derive(Subcommand, Debug)]
 enum SweepCommand {
@@ -39,11 +43,11 @@ enum SweepCommand {
 }
 
 #[derive(Args, Debug)]
+#[command(mut_args(in_place("scenario", |a| a.help(SCENARIO_HELP))))]
 struct RunArgs {
-    /// Built-in scenario, flown without --config as `firetrack scenario show NAME` prints it
-    /// [default, without --config: three-zones].
-    #[arg(long, value_name = "NAME", value_parser = PossibleValuesParser::new(Scenario::names().iter().copied()))]
-    scenario: Option<String>,
+    /// The built-in scenario.
+    #[command(flatten)]
+    scenario: ScenarioArg,
     /// Scenario file (TOML, as `firetrack scenario show` prints); --scenario replaces its fire.
     #[arg(long, value_name = "FILE.toml")]
     config: Option<PathBuf>,
@@ -105,7 +109,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
         return Err(format!("--out {}: is not a directory", a.out.display()));
     }
     let faults = a.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
-    let (file, origin, source) = sweep::scenario(a.scenario.as_deref(), a.config.as_deref())?;
+    let (file, origin, source) = sweep::scenario(a.scenario.name.as_deref(), a.config.as_deref())?;
     let plan = Plan { file, origin, source, policies, seeds, uavs, end_s, faults };
 
     let total = shard.pick(&plan.runs()).len() as u64;
