@@ -10,6 +10,9 @@
 //! What an error echoes of a file goes through [`excerpt`]: at most [`MAX_EXCERPT_BYTES`] of
 //! it, every control character and every byte that is not UTF-8 written as an escape, so an
 //! error is one short line that cannot move a terminal's cursor or change its colours.
+//!
+//! The fire files' readers report a [`ReadError`]: the file (escaped when shown), where in it,
+//! and the reader's own reason; one type, so that they all name the place alike.
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
@@ -129,6 +132,62 @@ impl fmt::Display for Size {
         }
     }
 }
+
+/// A bad file: which file, where in it and why.
+///
+/// It reads `FILE: WHY`, `FILE:LINE: WHY` for a line of a text format, or `FILE: ITEM N: WHY`
+/// for an item of a format made of them (a GeoJSON feature, a shapefile record). `FILE` is
+/// [`escape`]d; text a reason quotes from the file is an [`excerpt`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadError<K> {
+    /// The file, as given to the reader.
+    pub file: String,
+    /// 1-based line number (0 for failures not tied to a line, such as opening the file).
+    pub line: usize,
+    /// 0-based index of the item the error concerns, in a format made of items.
+    pub item: Option<usize>,
+    /// The reason.
+    pub kind: K,
+}
+
+/// The reasons one reader gives for a [`ReadError`].
+pub trait Reason: fmt::Display {
+    /// What an error calls the format's items (`feature`, `record`); formats read by lines
+    /// have none.
+    const ITEM: &'static str = "item";
+}
+
+impl<K> ReadError<K> {
+    /// An error about the whole file.
+    pub fn of_file(file: &str, kind: K) -> Self {
+        Self::at_line(file, 0, kind)
+    }
+
+    /// An error at a 1-based `line` (0: none).
+    pub fn at_line(file: &str, line: usize, kind: K) -> Self {
+        Self { file: file.to_owned(), line, item: None, kind }
+    }
+
+    /// An error about the 0-based `item`, or the whole file for `None`.
+    pub fn in_item(file: &str, item: Option<usize>, kind: K) -> Self {
+        Self { file: file.to_owned(), line: 0, item, kind }
+    }
+}
+
+impl<K: Reason> fmt::Display for ReadError<K> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", escape(&self.file))?;
+        if self.line != 0 {
+            write!(f, ":{}", self.line)?;
+        }
+        if let Some(i) = self.item {
+            write!(f, ": {} {i}", K::ITEM)?;
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl<K: Reason + fmt::Debug> std::error::Error for ReadError<K> {}
 
 /// How much of a file a reader holds before it knows the file is good: all of it
 /// ([`HoldAll`], for input that cannot be read twice), or up to a budget ([`HoldUpTo`]).
@@ -386,6 +445,28 @@ mod tests {
             message("line 1, column 2: EOF\nwhile parsing"),
             "line 1, column 2: EOF\\x0awhile parsing"
         );
+    }
+
+    /// The three places an error names: the whole file, a line, an item.
+    #[test]
+    fn a_read_error_names_the_file_and_the_place() {
+        #[derive(Debug)]
+        struct Bad;
+        impl fmt::Display for Bad {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("bad value")
+            }
+        }
+        impl Reason for Bad {
+            const ITEM: &'static str = "feature";
+        }
+        assert_eq!(ReadError::of_file("a\x1b[2J.csv", Bad).to_string(), "a\\x1b[2J.csv: bad value");
+        assert_eq!(ReadError::at_line("fire.asc", 7, Bad).to_string(), "fire.asc:7: bad value");
+        assert_eq!(
+            ReadError::in_item("p.geojson", Some(2), Bad).to_string(),
+            "p.geojson: feature 2: bad value"
+        );
+        assert_eq!(ReadError::in_item("p.geojson", None, Bad).to_string(), "p.geojson: bad value");
     }
 
     #[test]

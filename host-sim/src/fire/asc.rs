@@ -137,17 +137,8 @@ pub enum ReadErrorKind {
     },
 }
 
-/// A bad `.asc` file: which file, which line (1-based) and why. Text quoted from the file is
-/// an [`input::excerpt`]: short, its control characters escaped.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReadError {
-    /// The file, as given to the reader.
-    pub file: String,
-    /// 1-based line number (0 for failures not tied to a line, such as opening the file).
-    pub line: usize,
-    /// The reason.
-    pub kind: ReadErrorKind,
-}
+/// A bad `.asc` file: which file, which line and why.
+pub type ReadError = input::ReadError<ReadErrorKind>;
 
 impl fmt::Display for ReadErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -195,18 +186,7 @@ impl fmt::Display for ReadErrorKind {
     }
 }
 
-impl fmt::Display for ReadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let file = input::escape(&self.file);
-        if self.line == 0 {
-            write!(f, "{file}: {}", self.kind)
-        } else {
-            write!(f, "{file}:{}: {}", self.line, self.kind)
-        }
-    }
-}
-
-impl std::error::Error for ReadError {}
+impl input::Reason for ReadErrorKind {}
 
 /// Most cells a raster may declare: the generator's own limit ([`spread::MAX_CELLS`]), so every
 /// grid `fire generate` writes reads back, and a header claiming more is refused before any
@@ -237,11 +217,7 @@ fn max_row_bytes(cols: usize) -> usize {
 /// the rest is only checked, and a good file is read a second time to keep it.
 pub fn read_path(path: &Path) -> Result<Raster, ReadError> {
     let name = path.display().to_string();
-    let io_err = |e: io::Error| ReadError {
-        file: name.clone(),
-        line: 0,
-        kind: ReadErrorKind::Io(e.kind(), e.to_string()),
-    };
+    let io_err = |e: io::Error| ReadError::of_file(&name, ReadErrorKind::Io(e.kind(), e.to_string()));
     let open = || -> Result<_, ReadError> {
         let file = std::fs::File::open(path).map_err(io_err)?;
         let size = file.metadata().map_err(io_err)?.len();
@@ -311,7 +287,7 @@ fn read_held<R: BufRead, H: input::Hold>(
     size: Option<u64>,
     hold: H,
 ) -> Result<Result<Raster, H::Spent>, ReadError> {
-    let err = |line: usize, kind: ReadErrorKind| ReadError { file: file.to_owned(), line, kind };
+    let err = |line: usize, kind: ReadErrorKind| ReadError::at_line(file, line, kind);
     let mut lex = Lexer::new(input);
     let mut header = Header::default();
 

@@ -285,17 +285,8 @@ pub enum ReadErrorKind {
     RingNotSimple(usize),
 }
 
-/// A bad perimeter file: which file, which feature (0-based) and why. Text quoted from the
-/// file is an [`input::excerpt`]: short, its control characters escaped.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReadError {
-    /// The file, as given to the reader.
-    pub file: String,
-    /// Index of the feature in the collection, when the error concerns one.
-    pub feature: Option<usize>,
-    /// The reason.
-    pub kind: ReadErrorKind,
-}
+/// A bad perimeter file: which file, which feature and why.
+pub type ReadError = input::ReadError<ReadErrorKind>;
 
 impl fmt::Display for ReadErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -318,17 +309,9 @@ impl fmt::Display for ReadErrorKind {
     }
 }
 
-impl fmt::Display for ReadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let file = input::escape(&self.file);
-        match self.feature {
-            Some(i) => write!(f, "{file}: feature {i}: {}", self.kind),
-            None => write!(f, "{file}: {}", self.kind),
-        }
-    }
+impl input::Reason for ReadErrorKind {
+    const ITEM: &'static str = "feature";
 }
-
-impl std::error::Error for ReadError {}
 
 /// Most bytes of GeoJSON the reader takes. Parsing holds about twice the text (the
 /// `geojson` crate buffers each object whole before it knows its type), so this bounds the
@@ -348,7 +331,7 @@ pub const MAX_GEOJSON_BYTES: u64 = 48 << 20;
 /// parsed, as a stream again, which holds about twice its size.
 pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
     let name = path.display().to_string();
-    let err = |kind| ReadError { file: name.clone(), feature: None, kind };
+    let err = |kind| ReadError::of_file(&name, kind);
     let io_err = |e: std::io::Error| err(ReadErrorKind::Io(input::message(&e.to_string())));
     let too_large = || {
         err(ReadErrorKind::Refused(input::Refusal::TooLarge {
@@ -386,17 +369,13 @@ fn json_error(e: &serde_json::Error) -> ReadErrorKind {
 /// # Errors
 /// As [`read_path`].
 pub fn parse(text: &str, file: &str, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
-    let gj: GeoJson = serde_json::from_str(text).map_err(|e| ReadError {
-        file: file.to_owned(),
-        feature: None,
-        kind: json_error(&e),
-    })?;
+    let gj: GeoJson = serde_json::from_str(text).map_err(|e| ReadError::of_file(file, json_error(&e)))?;
     fronts_of(gj, file, options)
 }
 
 /// The fronts of a parsed document.
 fn fronts_of(gj: GeoJson, file: &str, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
-    let err = |feature: Option<usize>, kind| ReadError { file: file.to_owned(), feature, kind };
+    let err = |feature: Option<usize>, kind| ReadError::in_item(file, feature, kind);
     let features = match gj {
         GeoJson::FeatureCollection(fc) => fc.features,
         GeoJson::Feature(f) => vec![f],

@@ -70,17 +70,8 @@ pub enum ReadErrorKind {
     RingNotSimple(usize),
 }
 
-/// A bad perimeter shapefile: which file, which record (0-based) and why. Text quoted from
-/// the file is an [`input::excerpt`]: short, its control characters escaped.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReadError {
-    /// The `.shp` path, as given.
-    pub file: String,
-    /// Index of the record, when the error concerns one.
-    pub record: Option<usize>,
-    /// The reason.
-    pub kind: ReadErrorKind,
-}
+/// A bad perimeter shapefile: which file (the `.shp`), which record and why.
+pub type ReadError = input::ReadError<ReadErrorKind>;
 
 impl fmt::Display for ReadErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -100,17 +91,9 @@ impl fmt::Display for ReadErrorKind {
     }
 }
 
-impl fmt::Display for ReadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let file = input::escape(&self.file);
-        match self.record {
-            Some(i) => write!(f, "{file}: record {i}: {}", self.kind),
-            None => write!(f, "{file}: {}", self.kind),
-        }
-    }
+impl input::Reason for ReadErrorKind {
+    const ITEM: &'static str = "record";
 }
-
-impl std::error::Error for ReadError {}
 
 /// Reads perimeters from `path` (the `.shp`; the `.shx` and `.dbf` beside it), grouped into
 /// fronts by time, sorted by time.
@@ -119,7 +102,7 @@ impl std::error::Error for ReadError {}
 /// [`ReadError`] naming the file, the record and the reason.
 pub fn read_path(path: &Path, options: &ReadOptions) -> Result<Vec<Front>, ReadError> {
     let file = path.display().to_string();
-    let err = |record: Option<usize>, kind| ReadError { file: file.clone(), record, kind };
+    let err = |record: Option<usize>, kind| ReadError::in_item(&file, record, kind);
     let crate_err = |e: ::shapefile::Error| ReadErrorKind::Shapefile(input::message(&e.to_string()));
     let mut reader = ::shapefile::Reader::from_path(path).map_err(|e| err(None, crate_err(e)))?;
     let mut timed = Vec::new();
