@@ -287,15 +287,44 @@ fn read_held<R: BufRead, H: input::Hold>(
     size: Option<u64>,
     hold: H,
 ) -> Result<Result<Raster, H::Spent>, ReadError> {
-    let err = |line: usize, kind: ReadErrorKind| ReadError::at_line(file, line, kind);
+    let named = |(line, kind): AtLine| ReadError::at_line(file, line, kind);
     let mut lex = Lexer::new(input);
-    let mut header = Header::default();
+    let (header, end) = read_header(&mut lex).map_err(named)?;
+    let shape = header.shape(size).map_err(|kind| named((end.line, kind)))?;
+    let mut values = match read_rows(&mut lex, &shape, end, hold).map_err(named)? {
+        Ok(values) => values,
+        Err(spent) => return Ok(Err(spent)),
+    };
+    // Reversing the whole grid puts the rows south first and each row east first; reversing
+    // each row back leaves the columns west first.
+    values.reverse();
+    for row in values.chunks_mut(shape.cols) {
+        row.reverse();
+    }
+    let Shape { cols, rows, cell_m, origin_m, .. } = shape;
+    Ok(Ok(Raster { cols, rows, cell_m, origin_m, arrival_s: values }))
+}
 
-    // Header: `key value` lines until the first token that looks like a number.
+/// A reason and the 1-based line it is on, before the file is named.
+type AtLine = (usize, ReadErrorKind);
+
+/// Where the header ended.
+#[derive(Clone, Copy)]
+struct HeaderEnd {
+    /// Whether a data value ended it (it is then the lexer's token), rather than the end of
+    /// the input.
+    first_value: bool,
+    /// The line the data starts on, or the one after the header when there is none.
+    line: usize,
+}
+
+/// The header: `key value` lines until the first token that looks like a number.
+fn read_header<R: BufRead>(lex: &mut Lexer<R>) -> Result<(Header, HeaderEnd), AtLine> {
+    let mut header = Header::default();
     let mut any_token = false;
     let mut last_header_line = 0;
     let first_value = loop {
-        match lex.next().map_err(|(line, f)| err(line, f.into_kind(None)))? {
+        match lex.next().map_err(|(line, f)| (line, f.into_kind(None)))? {
             Lexeme::EndOfFile => break false,
             Lexeme::EndOfLine => continue,
             Lexeme::Token => {}
@@ -308,61 +337,91 @@ fn read_held<R: BufRead, H: input::Hold>(
         last_header_line = line;
         let key = std::mem::take(&mut lex.token);
         let mut value = Vec::new();
-        if lex.next().map_err(|(line, f)| err(line, f.into_kind(None)))? == Lexeme::Token {
+        if lex.next().map_err(|(line, f)| (line, f.into_kind(None)))? == Lexeme::Token {
             value = std::mem::take(&mut lex.token);
-            if lex.next().map_err(|(line, f)| err(line, f.into_kind(None)))? == Lexeme::Token {
+            if lex.next().map_err(|(line, f)| (line, f.into_kind(None)))? == Lexeme::Token {
                 let whole = [key.as_slice(), b" ", &value, b" ", &lex.token].concat();
                 let key = input::excerpt(&key);
-                return Err(err(line, ReadErrorKind::BadHeaderValue { key, text: input::excerpt(&whole) }));
+                return Err((line, ReadErrorKind::BadHeaderValue { key, text: input::excerpt(&whole) }));
             }
         }
-        set_key(&mut header, &key, &value).map_err(|kind| err(line, kind))?;
+        set_key(&mut header, &key, &value).map_err(|kind| (line, kind))?;
     };
     if !any_token {
-        return Err(err(1, ReadErrorKind::Empty));
+        return Err((1, ReadErrorKind::Empty));
     }
-    // The line the data starts on, or the one after the header when there is none.
-    let header_line = if first_value { lex.token_line } else { lex.line.max(last_header_line + 1) };
-    let missing = |key| err(header_line, ReadErrorKind::MissingKey(key));
-    let cols = header.ncols.ok_or_else(|| missing("ncols"))?;
-    let rows = header.nrows.ok_or_else(|| missing("nrows"))?;
-    let (x, x_centre) = header.x.ok_or_else(|| missing("xllcorner"))?;
-    let (y, y_centre) = header.y.ok_or_else(|| missing("yllcorner"))?;
-    let cell_m = header.cell_m.ok_or_else(|| missing("cellsize"))?;
-    let nodata = header.nodata.unwrap_or(DEFAULT_NODATA);
-    let origin_m = (if x_centre { x - 0.5 * cell_m } else { x }, if y_centre { y - 0.5 * cell_m } else { y });
+    let line = if first_value { lex.token_line } else { lex.line.max(last_header_line + 1) };
+    Ok((header, HeaderEnd { first_value, line }))
+}
 
-    let Some(cells) = cols.checked_mul(rows).filter(|&n| n <= MAX_CELLS) else {
-        return Err(err(header_line, ReadErrorKind::TooLarge { cols, rows }));
-    };
-    if let Some(file_bytes) = size
-        && cells as u64 > file_bytes / 2 + 1
-    {
-        return Err(err(header_line, ReadErrorKind::TooLargeForFile { cols, rows, file_bytes }));
-    }
-    // Both corners within the flight computer's range: a `cellsize` of 1e300 is a finite
-    // `f64`, and the contours traced on such a grid would reach the tracker as infinities.
-    let far_m = (origin_m.0 + cols as f64 * cell_m, origin_m.1 + rows as f64 * cell_m);
-    for corner_m in [origin_m, far_m] {
-        let within = |v: f64| v.abs() <= f64::from(MAX_COORDINATE_M);
-        if !(within(corner_m.0) && within(corner_m.1)) {
-            return Err(err(header_line, ReadErrorKind::OutOfRange { corner_m }));
+/// The grid a header declares, once checked.
+struct Shape {
+    cols: usize,
+    rows: usize,
+    /// `cols × rows`, at most [`MAX_CELLS`].
+    cells: usize,
+    cell_m: f64,
+    /// The south-west corner, m.
+    origin_m: (f64, f64),
+    nodata: f64,
+}
+
+impl Header {
+    /// The grid: every key given, at most [`MAX_CELLS`] cells and, when the input's `size` is
+    /// known, no more than it has bytes for, both corners within the flight computer's range.
+    fn shape(&self, size: Option<u64>) -> Result<Shape, ReadErrorKind> {
+        let missing = ReadErrorKind::MissingKey;
+        let cols = self.ncols.ok_or_else(|| missing("ncols"))?;
+        let rows = self.nrows.ok_or_else(|| missing("nrows"))?;
+        let (x, x_centre) = self.x.ok_or_else(|| missing("xllcorner"))?;
+        let (y, y_centre) = self.y.ok_or_else(|| missing("yllcorner"))?;
+        let cell_m = self.cell_m.ok_or_else(|| missing("cellsize"))?;
+        let nodata = self.nodata.unwrap_or(DEFAULT_NODATA);
+        let origin_m =
+            (if x_centre { x - 0.5 * cell_m } else { x }, if y_centre { y - 0.5 * cell_m } else { y });
+
+        let Some(cells) = cols.checked_mul(rows).filter(|&n| n <= MAX_CELLS) else {
+            return Err(ReadErrorKind::TooLarge { cols, rows });
+        };
+        if let Some(file_bytes) = size
+            && cells as u64 > file_bytes / 2 + 1
+        {
+            return Err(ReadErrorKind::TooLargeForFile { cols, rows, file_bytes });
         }
+        // Both corners within the flight computer's range: a `cellsize` of 1e300 is a finite
+        // `f64`, and the contours traced on such a grid would reach the tracker as infinities.
+        let far_m = (origin_m.0 + cols as f64 * cell_m, origin_m.1 + rows as f64 * cell_m);
+        for corner_m in [origin_m, far_m] {
+            let within = |v: f64| v.abs() <= f64::from(MAX_COORDINATE_M);
+            if !(within(corner_m.0) && within(corner_m.1)) {
+                return Err(ReadErrorKind::OutOfRange { corner_m });
+            }
+        }
+        Ok(Shape { cols, rows, cells, cell_m, origin_m, nodata })
     }
+}
 
-    // Data: rows in file order (the northern edge first), grown as they come, so a file that
-    // goes wrong early never gets to allocate what its header claims.
+/// The data rows in file order (the northern edge first), their cells held as `hold` allows:
+/// `Ok(Err(spent))` past the budget. The cells grow as the rows come, so a file that goes
+/// wrong early never gets to allocate what its header claims.
+fn read_rows<R: BufRead, H: input::Hold>(
+    lex: &mut Lexer<R>,
+    shape: &Shape,
+    end: HeaderEnd,
+    hold: H,
+) -> Result<Result<Vec<Option<f64>>, H::Spent>, AtLine> {
+    let Shape { cols, rows, cells, .. } = *shape;
     lex.line_limit = max_row_bytes(cols);
     lex.token_limit = MAX_VALUE_BYTES;
     let mut values: Vec<Option<f64>> = Vec::new();
     let mut spent = None;
     let mut rows_read = 0usize;
-    let mut last_data_line = header_line - 1;
-    let mut have_token = first_value;
+    let mut last_data_line = end.line - 1;
+    let mut have_token = end.first_value;
     loop {
         if !have_token {
             let row_hint = rows.saturating_sub(rows_read + 1);
-            match lex.next().map_err(|(line, f)| err(line, f.into_kind(Some((0, row_hint)))))? {
+            match lex.next().map_err(|(line, f)| (line, f.into_kind(Some((0, row_hint)))))? {
                 Lexeme::EndOfFile => break,
                 Lexeme::EndOfLine => continue,
                 Lexeme::Token => {}
@@ -372,7 +431,7 @@ fn read_held<R: BufRead, H: input::Hold>(
         let line = lex.token_line;
         last_data_line = line;
         if rows_read == rows {
-            return Err(err(line, ReadErrorKind::TooManyRows { expected: rows }));
+            return Err((line, ReadErrorKind::TooManyRows { expected: rows }));
         }
         // Rows are stored south to north; the file starts at the northern edge.
         let row = rows - 1 - rows_read;
@@ -386,44 +445,52 @@ fn read_held<R: BufRead, H: input::Hold>(
                 }
             }
         }
-        let mut found = 0usize;
-        loop {
-            let col = found;
-            found += 1;
-            if col < cols {
-                if lex.token.len() > MAX_VALUE_BYTES {
-                    let text = input::excerpt(&lex.token);
-                    return Err(err(line, ReadErrorKind::ValueTooLong { col, row, text }));
-                }
-                let value = cell(&lex.token, nodata).map_err(|kind| err(line, kind.at(col, row)))?;
-                if spent.is_none() {
-                    values.push(value);
-                }
-            }
-            // Values past `ncols` are counted, not parsed, for the row's full length below.
-            match lex.next().map_err(|(line, f)| err(line, f.into_kind(Some((found, row)))))? {
-                Lexeme::Token => {}
-                Lexeme::EndOfLine | Lexeme::EndOfFile => break,
-            }
-        }
-        if found != cols {
-            return Err(err(line, ReadErrorKind::RowLength { row, expected: cols, found }));
-        }
+        let kept = if spent.is_none() { Some(&mut values) } else { None };
+        read_row(lex, shape, line, row, kept)?;
         rows_read += 1;
     }
     if rows_read < rows {
-        return Err(err(last_data_line + 1, ReadErrorKind::TooFewRows { expected: rows, found: rows_read }));
+        return Err((last_data_line + 1, ReadErrorKind::TooFewRows { expected: rows, found: rows_read }));
     }
-    if let Some(spent) = spent {
-        return Ok(Err(spent));
+    Ok(match spent {
+        Some(spent) => Err(spent),
+        None => Ok(values),
+    })
+}
+
+/// One data row, on `line` and `row` from the south, its first value the lexer's token, pushed
+/// onto `values` when they are kept. A fault of the lexer carries its own line.
+fn read_row<R: BufRead>(
+    lex: &mut Lexer<R>,
+    shape: &Shape,
+    line: usize,
+    row: usize,
+    mut values: Option<&mut Vec<Option<f64>>>,
+) -> Result<(), AtLine> {
+    let mut found = 0usize;
+    loop {
+        let col = found;
+        found += 1;
+        if col < shape.cols {
+            if lex.token.len() > MAX_VALUE_BYTES {
+                let text = input::excerpt(&lex.token);
+                return Err((line, ReadErrorKind::ValueTooLong { col, row, text }));
+            }
+            let value = cell(&lex.token, shape.nodata).map_err(|kind| (line, kind.at(col, row)))?;
+            if let Some(values) = values.as_deref_mut() {
+                values.push(value);
+            }
+        }
+        // Values past `ncols` are counted, not parsed, for the row's full length below.
+        match lex.next().map_err(|(line, f)| (line, f.into_kind(Some((found, row)))))? {
+            Lexeme::Token => {}
+            Lexeme::EndOfLine | Lexeme::EndOfFile => break,
+        }
     }
-    // Reversing the whole grid puts the rows south first and each row east first; reversing
-    // each row back leaves the columns west first.
-    values.reverse();
-    for row in values.chunks_mut(cols) {
-        row.reverse();
+    if found != shape.cols {
+        return Err((line, ReadErrorKind::RowLength { row, expected: shape.cols, found }));
     }
-    Ok(Ok(Raster { cols, rows, cell_m, origin_m, arrival_s: values }))
+    Ok(())
 }
 
 /// Takes one header line's key and value into `header`.

@@ -252,10 +252,127 @@ const ORIGINAL_STARTS: &str = "§4.1.2 (Figure 39): \"Original position of UAV1 
                                heading angels of UAV1 and UAV2 are pi/12, pi/6 respectively. The initial \
                                speeds of UAV 1 and UAV2 are 18 m/s and 16 m/s respectively.\"";
 
+const SLOW_STARTS: &str = "§4.2.2 (Figure 47): \"With all the parameters keep same, the only changed \
+                           initial parameter is the starting position of the two UAVs. This time, \
+                           UAV1 starts at [3500, 2000] meter, UAV2 starts at [5500,3500] meter.\" \
+                           (§5.5.2 repeats them); speeds and headings as §4.1.2's: 18 and 16 m/s, \
+                           pi/12 and pi/6";
+const FAST_STARTS: &str = "§4.3.2 (Figure 56): \"with all the physical limitations keep same, only the \
+                           initial position of both UAVs is changed. This time, the UAV1 starts at \
+                           [3500, 2000] meter, while UAV2 starts at [5000, 3000] meter.\" (§5.5.3's \
+                           reduced-map rerun starts UAV1 at [3000, 2500] m instead; these are \
+                           chapter 4's, whose Figures 60 and 61 this run is); speeds and headings \
+                           as §4.1.2's: 18 and 16 m/s, pi/12 and pi/6";
+const FAST_RETRAIN: &str = "§4.3: \"NN started to train at 300s, then 600s, then 1000s. The next will \
+                            be 1900s in this situation. Then NN needed to be re-trained at 2700s. \
+                            Then at 3500s and 4700s NN were re-trained to achieve a better result. \
+                            Then re-trained at 6000s, 7100s ...until 12000s, a NN can be applied \
+                            until the end.\" (the times the ellipsis stands for are not given)";
+
 impl Mission {
     /// The mission of the built-in scenario `name`, or `None`.
     pub fn builtin(name: &str) -> Option<Self> {
-        let two_zones = |experiment, team, retrain_at_s, retrain_source| Self {
+        Some(match name {
+            "three-zones" => Self::three_zones(),
+            "three-zones-3uav" => Self::three_zones_3uav(),
+            "two-zones-original" => Self::two_zones_original(),
+            "two-zones-slow" => Self::two_zones_slow(),
+            "two-zones-fast" => Self::two_zones_fast(),
+            "two-zones-fast-high" => Self::two_zones_fast_high(),
+            _ => return None,
+        })
+    }
+
+    /// §3.4's two UAVs over three zones.
+    fn three_zones() -> Self {
+        Self {
+            experiment: "§3.4, Figures 25–33: two UAVs over three zones, bank limit [-pi/3, pi/3]",
+            fire_source: CH3_FIRE,
+            horizon_source: "§3.4: \"The whole-time scenario is 5 hours (18000s).\"",
+            team: vec![
+                uav(
+                    4000.0,
+                    5000.0,
+                    18.0,
+                    PI / 10.0,
+                    "§3.4 (Figure 25): \"The UAVs start at [4000,5000] meter and [5500,2000] meter \
+                     separately. [...] UAV1 has an initial speed 18 m/s, a starting heading angle \
+                     pi/10, and an initial acceleration 3 m/s^2.\" (a start has no acceleration: the \
+                     first tick's is the planner's)",
+                ),
+                uav(
+                    5500.0,
+                    2000.0,
+                    16.0,
+                    PI / 12.0,
+                    "§3.4 (Figure 25): \"The UAVs start at [4000,5000] meter and [5500,2000] meter \
+                     separately. [...] UAV2 is designed to have an initial speed 16 m/s, a starting \
+                     heading angle pi/12, and an initial acceleration 2 m/s^2.\"",
+                ),
+            ],
+            team_note: "--uavs 3 flies this run (§3.4's two UAVs, bank [-pi/3, pi/3]) with the \
+                        dissertation's only third UAV, §5.6's, added; it is not §5.6's run \
+                        (three-zones-3uav: other starts for UAV1, another heading for UAV2, bank \
+                        [-pi/12, pi/12]). Larger teams start on a 2500 m circle about the map's \
+                        centre (firetrack's rule)",
+            bank_max_rad: FRAC_PI_3,
+            bank_source: "§3.4: \"the bank angle of is set to be [-pi/3, pi/3]\"",
+            limits_source: CH3_LIMITS,
+            footprint_m: DISSERTATION_FOOTPRINT_M,
+            footprint_source: "§3.4: \"DJI Phantom 4 cameras [...] With the specified flying altitude of \
+                               200 meter\"; the footprint's numbers are §4.1.2's (\"The Field of View \
+                               (FOV) stays the same, which has a width of 172.5273 meter and length \
+                               363.3973 meter\")",
+            obstacles_s: (6000.0, 7000.0),
+            obstacles_source: CH3_OBSTACLES,
+            retrain_at_s: &[300, 1000, 2000, 6000, 10_000, 12_000, 16_000],
+            retrain_source: CH3_RETRAIN,
+        }
+    }
+
+    /// §5.6's three UAVs over the same fire.
+    fn three_zones_3uav() -> Self {
+        Self {
+            experiment: "§5.6, Figures 94–97: three UAVs over three zones, bank limit [-pi/12, pi/12]",
+            fire_source: "§5.6 (\"Three UAVs for Three Fire Zones\"): §3.4's fire, \"three fire points \
+                          are ignited at [3600, 4500] meter, [4500, 2100] meter and [3150, 3000] meter\"",
+            horizon_source: "§5.6 (Figure 97, \"Trajectories from 10800s to 18000s\"): §3.4's 18000 s",
+            team: vec![
+                uav(2000.0, 5000.0, 18.0, PI / 10.0, THIRD_UAV.source),
+                uav(5500.0, 2000.0, 16.0, PI / 6.0, THIRD_UAV.source),
+                THIRD_UAV,
+            ],
+            team_note: "--uavs 2 flies §5.6's first two UAVs (§5.3's and §5.4's team: \"The initial \
+                        positions for two UAVs are [2000, 5000] meter, and [5500, 2000] meter [...] \
+                        Initial heading angles are pi/10, and pi/6\"); larger teams start on a 2500 m \
+                        circle about the map's centre (firetrack's rule)",
+            bank_max_rad: PI / 12.0,
+            bank_source: "§5.6: \"The bank angle limitation keeps strict as [-pi/12, pi/12].\"",
+            limits_source: "§5.6: \"The acceleration limitation is [-5,5] m/s^2.\"; the speed limits \
+                            are §4.1.2's, \"[11,26] m/s\"",
+            footprint_m: DISSERTATION_FOOTPRINT_M,
+            footprint_source: "§5.5.1: \"The Field of View (FOV) stays the same, which has a width of \
+                               172.5273 meters and length 363.3973 meters.\"",
+            obstacles_s: (6000.0, 7000.0),
+            obstacles_source: "§5.6 names no obstacles; these are §3.4's on the same fire (Figures 32, \
+                               33): \"assume from 6000s to 7000s, obstacles [...] appear inside each \
+                               fire zone. [...] a triangle, a rectangle, and a pentagon.\"",
+            retrain_at_s: &[300, 1000, 2000, 6000, 10_000, 12_000, 16_000],
+            retrain_source: "§5.6 names none; §3.4's on the same fire: \"the first 300 seconds [...] \
+                             Then, the NN would be re-trained at 1000s, 2000s, 6000s, 10000s, 12000s \
+                             and 16000s.\"",
+        }
+    }
+
+    /// Chapter 4's two-zone missions, which differ in their experiment, team and retraining
+    /// times.
+    fn two_zones(
+        experiment: &'static str,
+        team: Vec<UavStart>,
+        retrain_at_s: &'static [u32],
+        retrain_source: &'static str,
+    ) -> Self {
+        Self {
             experiment,
             fire_source: CH4_FIRE,
             horizon_source: CH4_HORIZON,
@@ -270,138 +387,62 @@ impl Mission {
             obstacles_source: CH4_OBSTACLES,
             retrain_at_s,
             retrain_source,
-        };
-        const SLOW_STARTS: &str = "§4.2.2 (Figure 47): \"With all the parameters keep same, the only changed \
-                                   initial parameter is the starting position of the two UAVs. This time, \
-                                   UAV1 starts at [3500, 2000] meter, UAV2 starts at [5500,3500] meter.\" \
-                                   (§5.5.2 repeats them); speeds and headings as §4.1.2's: 18 and 16 m/s, \
-                                   pi/12 and pi/6";
-        const FAST_STARTS: &str = "§4.3.2 (Figure 56): \"with all the physical limitations keep same, only the \
-                                   initial position of both UAVs is changed. This time, the UAV1 starts at \
-                                   [3500, 2000] meter, while UAV2 starts at [5000, 3000] meter.\" (§5.5.3's \
-                                   reduced-map rerun starts UAV1 at [3000, 2500] m instead; these are \
-                                   chapter 4's, whose Figures 60 and 61 this run is); speeds and headings \
-                                   as §4.1.2's: 18 and 16 m/s, pi/12 and pi/6";
-        const FAST_RETRAIN: &str = "§4.3: \"NN started to train at 300s, then 600s, then 1000s. The next will \
-                                    be 1900s in this situation. Then NN needed to be re-trained at 2700s. \
-                                    Then at 3500s and 4700s NN were re-trained to achieve a better result. \
-                                    Then re-trained at 6000s, 7100s ...until 12000s, a NN can be applied \
-                                    until the end.\" (the times the ellipsis stands for are not given)";
-        Some(match name {
-            "three-zones" => Self {
-                experiment: "§3.4, Figures 25–33: two UAVs over three zones, bank limit [-pi/3, pi/3]",
-                fire_source: CH3_FIRE,
-                horizon_source: "§3.4: \"The whole-time scenario is 5 hours (18000s).\"",
-                team: vec![
-                    uav(
-                        4000.0,
-                        5000.0,
-                        18.0,
-                        PI / 10.0,
-                        "§3.4 (Figure 25): \"The UAVs start at [4000,5000] meter and [5500,2000] meter \
-                         separately. [...] UAV1 has an initial speed 18 m/s, a starting heading angle \
-                         pi/10, and an initial acceleration 3 m/s^2.\" (a start has no acceleration: the \
-                         first tick's is the planner's)",
-                    ),
-                    uav(
-                        5500.0,
-                        2000.0,
-                        16.0,
-                        PI / 12.0,
-                        "§3.4 (Figure 25): \"The UAVs start at [4000,5000] meter and [5500,2000] meter \
-                         separately. [...] UAV2 is designed to have an initial speed 16 m/s, a starting \
-                         heading angle pi/12, and an initial acceleration 2 m/s^2.\"",
-                    ),
-                ],
-                team_note: "--uavs 3 flies this run (§3.4's two UAVs, bank [-pi/3, pi/3]) with the \
-                            dissertation's only third UAV, §5.6's, added; it is not §5.6's run \
-                            (three-zones-3uav: other starts for UAV1, another heading for UAV2, bank \
-                            [-pi/12, pi/12]). Larger teams start on a 2500 m circle about the map's \
-                            centre (firetrack's rule)",
-                bank_max_rad: FRAC_PI_3,
-                bank_source: "§3.4: \"the bank angle of is set to be [-pi/3, pi/3]\"",
-                limits_source: CH3_LIMITS,
-                footprint_m: DISSERTATION_FOOTPRINT_M,
-                footprint_source: "§3.4: \"DJI Phantom 4 cameras [...] With the specified flying altitude of \
-                                   200 meter\"; the footprint's numbers are §4.1.2's (\"The Field of View \
-                                   (FOV) stays the same, which has a width of 172.5273 meter and length \
-                                   363.3973 meter\")",
-                obstacles_s: (6000.0, 7000.0),
-                obstacles_source: CH3_OBSTACLES,
-                retrain_at_s: &[300, 1000, 2000, 6000, 10_000, 12_000, 16_000],
-                retrain_source: CH3_RETRAIN,
-            },
-            "three-zones-3uav" => Self {
-                experiment: "§5.6, Figures 94–97: three UAVs over three zones, bank limit [-pi/12, pi/12]",
-                fire_source: "§5.6 (\"Three UAVs for Three Fire Zones\"): §3.4's fire, \"three fire points \
-                              are ignited at [3600, 4500] meter, [4500, 2100] meter and [3150, 3000] meter\"",
-                horizon_source: "§5.6 (Figure 97, \"Trajectories from 10800s to 18000s\"): §3.4's 18000 s",
-                team: vec![
-                    uav(2000.0, 5000.0, 18.0, PI / 10.0, THIRD_UAV.source),
-                    uav(5500.0, 2000.0, 16.0, PI / 6.0, THIRD_UAV.source),
-                    THIRD_UAV,
-                ],
-                team_note: "--uavs 2 flies §5.6's first two UAVs (§5.3's and §5.4's team: \"The initial \
-                            positions for two UAVs are [2000, 5000] meter, and [5500, 2000] meter [...] \
-                            Initial heading angles are pi/10, and pi/6\"); larger teams start on a 2500 m \
-                            circle about the map's centre (firetrack's rule)",
-                bank_max_rad: PI / 12.0,
-                bank_source: "§5.6: \"The bank angle limitation keeps strict as [-pi/12, pi/12].\"",
-                limits_source: "§5.6: \"The acceleration limitation is [-5,5] m/s^2.\"; the speed limits \
-                                are §4.1.2's, \"[11,26] m/s\"",
-                footprint_m: DISSERTATION_FOOTPRINT_M,
-                footprint_source: "§5.5.1: \"The Field of View (FOV) stays the same, which has a width of \
-                                   172.5273 meters and length 363.3973 meters.\"",
-                obstacles_s: (6000.0, 7000.0),
-                obstacles_source: "§5.6 names no obstacles; these are §3.4's on the same fire (Figures 32, \
-                                   33): \"assume from 6000s to 7000s, obstacles [...] appear inside each \
-                                   fire zone. [...] a triangle, a rectangle, and a pentagon.\"",
-                retrain_at_s: &[300, 1000, 2000, 6000, 10_000, 12_000, 16_000],
-                retrain_source: "§5.6 names none; §3.4's on the same fire: \"the first 300 seconds [...] \
-                                 Then, the NN would be re-trained at 1000s, 2000s, 6000s, 10000s, 12000s \
-                                 and 16000s.\"",
-            },
-            "two-zones-original" => two_zones(
-                "§4.1.2, Figures 39–44: two UAVs over two zones, the original wind, bank limit [-pi/12, pi/12]",
-                ch4_team((2000.0, 5000.0), (5500.0, 2000.0), ORIGINAL_STARTS),
-                &[300, 1000, 2000, 3500],
-                "§4.1.1: \"the first training starts with 300s, and then reached to 1000s. The next time \
-                 step is 2000s. [...] 3500s is an appropriate time to re-train the NN. [...] this NN can be \
-                 used until the end of this dataset at 14400s.\"",
-            ),
-            "two-zones-slow" => two_zones(
-                "§4.2.2, Figures 47–53: two UAVs over two zones, the slower wind, bank limit [-pi/12, pi/12]",
-                ch4_team((3500.0, 2000.0), (5500.0, 3500.0), SLOW_STARTS),
-                &[300, 1000, 2000, 12_000],
-                "§4.2.1: the network trained at 2000 s predicts 3500 s (Figure 45); \"Although this NN can \
-                 be applied until the end like in the original wind environment, NN is re-trained at \
-                 12000s\" (300 s and 1000 s as §4.1.1: \"the process and key time spot is quite similar \
-                 with original wind dataset\")",
-            ),
-            "two-zones-fast" => two_zones(
-                "§4.3.2, Figures 56–60: two UAVs over two zones, the faster wind, bank limit [-pi/12, pi/12]",
+        }
+    }
+
+    /// §4.1.2: chapter 4's original wind.
+    fn two_zones_original() -> Self {
+        Self::two_zones(
+            "§4.1.2, Figures 39–44: two UAVs over two zones, the original wind, bank limit [-pi/12, pi/12]",
+            ch4_team((2000.0, 5000.0), (5500.0, 2000.0), ORIGINAL_STARTS),
+            &[300, 1000, 2000, 3500],
+            "§4.1.1: \"the first training starts with 300s, and then reached to 1000s. The next time \
+             step is 2000s. [...] 3500s is an appropriate time to re-train the NN. [...] this NN can be \
+             used until the end of this dataset at 14400s.\"",
+        )
+    }
+
+    /// §4.2.2: the slower wind.
+    fn two_zones_slow() -> Self {
+        Self::two_zones(
+            "§4.2.2, Figures 47–53: two UAVs over two zones, the slower wind, bank limit [-pi/12, pi/12]",
+            ch4_team((3500.0, 2000.0), (5500.0, 3500.0), SLOW_STARTS),
+            &[300, 1000, 2000, 12_000],
+            "§4.2.1: the network trained at 2000 s predicts 3500 s (Figure 45); \"Although this NN can \
+             be applied until the end like in the original wind environment, NN is re-trained at \
+             12000s\" (300 s and 1000 s as §4.1.1: \"the process and key time spot is quite similar \
+             with original wind dataset\")",
+        )
+    }
+
+    /// §4.3.2: the faster wind.
+    fn two_zones_fast() -> Self {
+        Self::two_zones(
+            "§4.3.2, Figures 56–60: two UAVs over two zones, the faster wind, bank limit [-pi/12, pi/12]",
+            ch4_team((3500.0, 2000.0), (5000.0, 3000.0), FAST_STARTS),
+            &[300, 600, 1000, 1900, 2700, 3500, 4700, 6000, 7100, 12_000],
+            FAST_RETRAIN,
+        )
+    }
+
+    /// §4.3.2's faster wind flown with its larger footprint.
+    fn two_zones_fast_high() -> Self {
+        Self {
+            footprint_m: HIGH_FOOTPRINT_M,
+            footprint_source: "§4.3.2 (Figure 61): \"The shortest side of FOV of UAVs is around 170 \
+                               meters. While divided this by half [...] it is only 85 meters. [...] A \
+                               solution of change the FOV to 170 meters is provided below. In practice, \
+                               this is quite accessible, fly to a higher altitude can achieve this\": \
+                               170 m ahead, a short side of 340 m; flying higher scales the long side \
+                               alike, 363.3973 x 340 / 172.5273 = 716.148 m (about 394 m up)",
+            ..Self::two_zones(
+                "§4.3.2, Figure 61: two-zones-fast flown with the larger footprint the section gives \
+                 for its near-miss, bank limit [-pi/12, pi/12]",
                 ch4_team((3500.0, 2000.0), (5000.0, 3000.0), FAST_STARTS),
                 &[300, 600, 1000, 1900, 2700, 3500, 4700, 6000, 7100, 12_000],
                 FAST_RETRAIN,
-            ),
-            "two-zones-fast-high" => Self {
-                footprint_m: HIGH_FOOTPRINT_M,
-                footprint_source: "§4.3.2 (Figure 61): \"The shortest side of FOV of UAVs is around 170 \
-                                   meters. While divided this by half [...] it is only 85 meters. [...] A \
-                                   solution of change the FOV to 170 meters is provided below. In practice, \
-                                   this is quite accessible, fly to a higher altitude can achieve this\": \
-                                   170 m ahead, a short side of 340 m; flying higher scales the long side \
-                                   alike, 363.3973 x 340 / 172.5273 = 716.148 m (about 394 m up)",
-                ..two_zones(
-                    "§4.3.2, Figure 61: two-zones-fast flown with the larger footprint the section gives \
-                     for its near-miss, bank limit [-pi/12, pi/12]",
-                    ch4_team((3500.0, 2000.0), (5000.0, 3000.0), FAST_STARTS),
-                    &[300, 600, 1000, 1900, 2700, 3500, 4700, 6000, 7100, 12_000],
-                    FAST_RETRAIN,
-                )
-            },
-            _ => return None,
-        })
+            )
+        }
     }
 
     /// The flight computers' configuration: `firetrack config defaults` with this experiment's
