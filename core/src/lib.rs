@@ -40,6 +40,13 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)
 )]
 
+// The configuration's serde form holds internally tagged enums (`kind = "extents"`), which serde
+// deserializes only with an allocator: the feature is for the host's files.
+#[cfg(all(feature = "serde", target_os = "none"))]
+compile_error!(
+    "firetrack-core's `serde` feature is for the host: its internally tagged enums need serde's `alloc`; build bare-metal targets without it"
+);
+
 pub mod autopilot;
 pub mod camera;
 pub mod config;
