@@ -9,7 +9,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use firetrack_sim::sim::scenario_toml::{self, Overrides};
+use firetrack_sim::scenario::{self, Overrides};
 use firetrack_sim::sim::truth::Source;
 use firetrack_sim::sim::{self, Nothing};
 
@@ -21,8 +21,8 @@ fn simulate(c: &mut Criterion) {
         ..Overrides::default()
     };
     // As `firetrack simulate --scenario three-zones` flies it: its own flight configuration.
-    let Ok(file) = scenario_toml::builtin_defaults("three-zones") else { return };
-    let Ok(mut resolved) = scenario_toml::resolve(&file, None, &over) else { return };
+    let Ok(file) = scenario::builtin_defaults("three-zones") else { return };
+    let Ok(mut resolved) = scenario::resolve(&file, None, &over) else { return };
     let mut group = c.benchmark_group("simulate");
     group.sample_size(10);
     group.bench_function("three-zones 300-900 s, 2 UAVs", |b| {

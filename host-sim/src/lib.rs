@@ -1,18 +1,28 @@
 //! The host side of firetrack: everything around the flight computer that needs `std`.
 //!
+//! The modules follow a run from the files it reads to the files it writes:
+//!
 //! - [`input`]: the bounds every reader of a user's file keeps, and how its errors quote the
 //!   file;
 //! - [`config`]: reading and writing the flight-computer configuration as TOML;
 //! - [`fire`]: fire ground truth (arrival-time rasters, fronts, generator, replay);
-//! - [`plot`]: PNG and SVG plots, text drawn with an embedded font;
+//! - [`scenario`]: scenario files, and a file with the command line's overrides resolved into
+//!   a run ([`sim::Setup`]) and its fire;
+//! - [`sim`]: the simulation: several UAVs, each with its own flight computer, the datalink,
+//!   faults and metrics, stepped tick by tick and shown to an [`sim::Observer`];
+//! - [`output`]: what a run writes: the MCAP log and its map channels, the autopilots'
+//!   telemetry log, `summary.json`;
+//! - [`sweep`]: many runs of one scenario in parallel, merged into one table;
 //! - [`predict_eval`]: prediction accuracy (eq 15) under full observation, the predictor
 //!   against its baselines;
-//! - [`sim`]: the simulation: several UAVs, each with its own flight computer, the datalink,
-//!   metrics and the MCAP log.
+//! - [`plot`]: PNG and SVG plots, text drawn with an embedded font.
 
 pub mod config;
 pub mod fire;
 pub mod input;
+pub mod output;
 pub mod plot;
 pub mod predict_eval;
+pub mod scenario;
 pub mod sim;
+pub mod sweep;

@@ -9,8 +9,8 @@ use std::path::Path;
 use common::{Scratch, firetrack, p};
 use firetrack_core::Vec2;
 use firetrack_core::uav::{Model, State};
-use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::summary::{Summary, Timings};
+use firetrack_sim::output::summary::{Summary, Timings};
+use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
 use firetrack_sim::sim::truth::Source;
 use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
 use serde_json::Value;
@@ -52,14 +52,14 @@ impl Observer for Recorder {
 
 /// Flies three-zones with `uavs` UAVs to `end_s` under the scenario text `toml`.
 fn fly(toml: &str, uavs: usize, end_s: f64) -> (Setup, Outcome, Recorder, Value) {
-    let file: ScenarioFile = scenario_toml::parse(toml, Path::new("faults.toml")).unwrap();
+    let file: ScenarioFile = scenario::parse(toml, Path::new("faults.toml")).unwrap();
     let over = Overrides {
         source: Some(Source::Builtin("three-zones".into())),
         uavs: Some(uavs),
         end_s: Some(end_s),
         ..Overrides::default()
     };
-    let resolved = scenario_toml::resolve(&file, Some(Path::new("faults.toml")), &over).unwrap();
+    let resolved = scenario::resolve(&file, Some(Path::new("faults.toml")), &over).unwrap();
     let (setup, mut truth) = (resolved.setup, resolved.truth);
     let mut rec = Recorder::default();
     let outcome = sim::run(&setup, &mut truth, &mut rec, &mut |_| {}).unwrap();
@@ -290,8 +290,8 @@ fn the_older_spellings_still_read_and_doubles_are_refused() {
         ..Overrides::default()
     };
     let resolve = |text: &str| {
-        let file = scenario_toml::parse(text, Path::new("s.toml")).unwrap();
-        scenario_toml::resolve(&file, Some(Path::new("s.toml")), &over).map(|r| r.setup)
+        let file = scenario::parse(text, Path::new("s.toml")).unwrap();
+        scenario::resolve(&file, Some(Path::new("s.toml")), &over).map(|r| r.setup)
     };
     let old = resolve("[datalink]\ndrop_rate = 0.3\n\n[[uav]]\nfail_at_s = 350.0\n").unwrap();
     let new =

@@ -8,8 +8,8 @@ use std::fs;
 use std::path::Path;
 
 use common::{Scratch, firetrack, p};
+use firetrack_sim::scenario::{self, Overrides};
 use firetrack_sim::sim::obstacles::Geofence;
-use firetrack_sim::sim::scenario_toml::{self, Overrides};
 use firetrack_sim::sim::truth::Source;
 use firetrack_sim::sim::{self, Outcome, TrackPoint};
 
@@ -19,7 +19,7 @@ const START: &str = "[[uav]]\nx_m = 6500.0\ny_m = 5800.0\nspeed_m_s = 18.0\nhead
 const END_S: f64 = 600.0;
 
 fn fly(fences: &[Geofence]) -> Outcome {
-    let mut file = scenario_toml::parse(START, Path::new("fence.toml")).unwrap();
+    let mut file = scenario::parse(START, Path::new("fence.toml")).unwrap();
     file.obstacles = Some(Vec::new());
     file.geofences = fences.to_vec();
     let over = Overrides {
@@ -27,7 +27,7 @@ fn fly(fences: &[Geofence]) -> Outcome {
         end_s: Some(END_S),
         ..Overrides::default()
     };
-    let mut r = scenario_toml::resolve(&file, Some(Path::new("fence.toml")), &over).unwrap();
+    let mut r = scenario::resolve(&file, Some(Path::new("fence.toml")), &over).unwrap();
     sim::run(&r.setup, &mut r.truth, &mut sim::Nothing, &mut |_| {}).unwrap()
 }
 

@@ -8,7 +8,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use common::Scratch;
-use firetrack_sim::sim::scenario_toml::{Overrides, parse, resolve};
+use firetrack_sim::scenario::{Overrides, parse, resolve};
 use firetrack_sim::sim::truth::Source;
 
 /// A square fire growing for 8000 s.

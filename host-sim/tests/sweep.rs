@@ -7,7 +7,7 @@ use std::fs;
 use std::path::Path;
 
 use common::{Scratch, firetrack, p};
-use firetrack_sim::sim::sweep::{self, Shard};
+use firetrack_sim::sweep::{self, Shard};
 
 fn ok(out: &std::process::Output) -> String {
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));

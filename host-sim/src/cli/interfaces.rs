@@ -8,8 +8,8 @@ use clap::Args;
 
 use firetrack_core::autopilot::Kind;
 use firetrack_sim::fire::geojson::GeoOrigin;
-use firetrack_sim::sim::map_out::Map;
-use firetrack_sim::sim::tlog::{self, TlogLog};
+use firetrack_sim::output::map::Map;
+use firetrack_sim::output::tlog::{self, TlogLog};
 use firetrack_sim::sim::{Nothing, Observer, Setup};
 
 use super::output::Staged;

@@ -4,8 +4,8 @@ use clap::Subcommand;
 use clap::builder::PossibleValuesParser;
 
 use firetrack_sim::fire::scenario::{Mission, Scenario};
+use firetrack_sim::scenario::{self, DEFAULT_UAVS};
 use firetrack_sim::sim::policy::MAX_UAVS;
-use firetrack_sim::sim::scenario_toml::{self, DEFAULT_UAVS};
 
 const SHOW_EXAMPLES: &str = "\
 Examples:
@@ -53,7 +53,7 @@ pub fn run(command: Command) -> Result<(), String> {
         }
         Command::Show { name, uavs } => {
             let uavs = uavs.or_else(|| Mission::builtin(&name).map(|m| m.team.len())).unwrap_or(DEFAULT_UAVS);
-            print_out(&scenario_toml::builtin_toml(&name, uavs)?)
+            print_out(&scenario::builtin_toml(&name, uavs)?)
         }
     }
 }

@@ -13,13 +13,13 @@ use clap::builder::PossibleValuesParser;
 use clap::{ArgGroup, Args};
 
 use firetrack_sim::fire::scenario::Scenario;
+use firetrack_sim::output::mcap::{self as mcap_log, McapLog};
+use firetrack_sim::output::summary::{self, Summary, Timings};
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
-use firetrack_sim::sim::mcap_out::{self, McapLog};
+use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
+use firetrack_sim::sim::Both;
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
-use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::summary::{self, Summary, Timings};
-use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
 use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
 
@@ -204,7 +204,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     if args.out.exists() && !args.out.is_dir() {
         return Err(format!("--out {}: is not a directory", args.out.display()));
     }
-    let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
+    let resolved = scenario::resolve(&file, args.config.as_deref(), &over)?;
     // The directory is made only once the run is known to be possible.
     let out = Outputs::new(&args.out)?;
     let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
@@ -327,11 +327,11 @@ fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Override
     // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
     // footprint and retraining times, as `scenario show` prints them).
     let file = match (&args.config, &source) {
-        (Some(p), _) => scenario_toml::load(p)?,
-        (None, Some(Source::Builtin(name))) => scenario_toml::builtin_defaults(name)?,
+        (Some(p), _) => scenario::load(p)?,
+        (None, Some(Source::Builtin(name))) => scenario::builtin_defaults(name)?,
         (None, _) => ScenarioFile::default(),
     };
-    let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
+    let faults = args.faults.as_deref().map(scenario::load_faults).transpose()?;
     let over = Overrides {
         source,
         uavs: args.uavs,
@@ -351,13 +351,13 @@ pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     let mut file = File::open(partial).map_err(|e| named(&e))?;
     let mut head = Vec::with_capacity(mcap::MAGIC.len());
     (&mut file).take(mcap::MAGIC.len() as u64).read_to_end(&mut head).map_err(|e| named(&e))?;
-    mcap_out::check_magic(&head).map_err(|e| named(&e))?;
+    mcap_log::check_magic(&head).map_err(|e| named(&e))?;
     let mut bytes = head;
     file.read_to_end(&mut bytes).map_err(|e| named(&e))?;
-    mcap_out::check_start(&bytes).map_err(|e| named(&e))?;
+    mcap_log::check_start(&bytes).map_err(|e| named(&e))?;
     let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
     let (mut w, found) =
-        mcap_out::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
+        mcap_log::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
     w.flush().map_err(|e| staged.failed(&e))?;
     staged.commit()?;
     let until = found

@@ -7,8 +7,8 @@ use clap::builder::PossibleValuesParser;
 use clap::{Args, Subcommand};
 
 use firetrack_sim::fire::scenario::Scenario;
-use firetrack_sim::sim::scenario_toml;
-use firetrack_sim::sim::sweep::{self, Plan, Row, Shard};
+use firetrack_sim::scenario;
+use firetrack_sim::sweep::{self, Plan, Row, Shard};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -104,7 +104,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
     if a.out.exists() && !a.out.is_dir() {
         return Err(format!("--out {}: is not a directory", a.out.display()));
     }
-    let faults = a.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
+    let faults = a.faults.as_deref().map(scenario::load_faults).transpose()?;
     let (file, origin, source) = sweep::scenario(a.scenario.as_deref(), a.config.as_deref())?;
     let plan = Plan { file, origin, source, policies, seeds, uavs, end_s, faults };
 

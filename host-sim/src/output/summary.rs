@@ -11,11 +11,12 @@
 
 use serde::Serialize;
 
-use super::datalink::{LinkConfig, LinkStats};
-use super::faults::{FaultStats, Faults};
-use super::metrics::{TeamMetrics, UavStats};
-use super::{LoopTimings, Outcome, Setup};
 use firetrack_core::tracker::LinkCounts;
+
+use crate::sim::datalink::{self, LinkConfig, LinkStats};
+use crate::sim::faults::{FaultStats, Faults};
+use crate::sim::metrics::{TeamMetrics, UavStats};
+use crate::sim::{LocalFrame, LoopTimings, Outcome, Setup, camera};
 
 /// The file's top level.
 #[derive(Clone, Debug, Serialize)]
@@ -79,7 +80,7 @@ pub struct ScenarioInfo {
     /// Each UAV's policy.
     pub policies: Vec<String>,
     /// The fire detector's errors (`[sensor]`).
-    pub sensor: super::camera::Detector,
+    pub sensor: camera::Detector,
     /// The obstacles' names and windows: `name from_s–to_s`.
     pub obstacles: Vec<String>,
     /// The geofences' names and vertex counts: `name (n vertices)`.
@@ -88,7 +89,7 @@ pub struct ScenarioInfo {
     pub footprint_m: [f64; 2],
     /// The run's local frame: every position in the outputs is relative to its origin, given
     /// in the fire source's coordinates.
-    pub frame: super::LocalFrame,
+    pub frame: LocalFrame,
 }
 
 /// The datalink: its faults, what it did, what the receivers made of it.
@@ -194,7 +195,7 @@ impl Summary {
                 config: setup.datalink,
                 key_id: format!(
                     "{:016x}",
-                    super::datalink::mission_key(setup.mission_key_hex.as_ref(), setup.seed).id()
+                    datalink::mission_key(setup.mission_key_hex.as_ref(), setup.seed).id()
                 ),
                 link: outcome.link,
                 received: outcome.received,

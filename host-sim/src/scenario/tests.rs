@@ -1,6 +1,9 @@
+use firetrack_core::Vec2;
 use firetrack_core::camera::FootprintSpec;
 
 use super::*;
+use crate::fire::scenario::{Mission, Scenario};
+use crate::sim::LocalFrame;
 
 #[test]
 fn a_fire_is_flown_where_it_is_when_it_fits_the_area_else_in_a_frame_about_it() {

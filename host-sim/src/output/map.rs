@@ -19,7 +19,7 @@ use firetrack_core::geo::Origin;
 use serde::Serialize;
 use serde_json::{Value, json};
 
-use super::UavTick;
+use crate::sim::UavTick;
 
 /// Foxglove's `foxglove.LocationFix` schema (JSON Schema).
 pub const LOCATION_FIX_SCHEMA: &str = include_str!("../../schemas/foxglove/LocationFix.json");

@@ -13,7 +13,7 @@
 //! | `/metrics` | `firetrack.Metrics` | every [`SCENE_INTERVAL_S`] |
 //!
 //! With a geographic origin ([`McapLog::add_map`]) the log also carries the map channels of
-//! [`super::map_out`] (`foxglove.LocationFix`, `foxglove.GeoJSON`) for Foxglove's Map panel.
+//! [`super::map`] (`foxglove.LocationFix`, `foxglove.GeoJSON`) for Foxglove's Map panel.
 //!
 //! `K` is the UAV's number, 1-based. The scene goes out every 10 s rather than every tick to
 //! keep the file small: an 18000 s run with 2 UAVs logs about 110 000 messages (16 MB).
@@ -32,9 +32,9 @@ use firetrack_core::Vec2;
 use firetrack_core::tracker::Mode;
 use serde::Serialize;
 
-use super::map_out::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map, Time, nanos};
-use super::{Observer, Tick, UavTick};
+use super::map::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map, Time, nanos};
 use crate::plot;
+use crate::sim::{LocalFrame, Observer, Tick, UavTick};
 
 /// Time between two scene updates, s.
 pub const SCENE_INTERVAL_S: f64 = 10.0;
@@ -138,7 +138,7 @@ impl<W: Write + Seek> McapLog<W> {
     ///
     /// # Errors
     /// The MCAP writer's message.
-    pub fn write_frame(&mut self, frame: &super::LocalFrame) -> Result<(), String> {
+    pub fn write_frame(&mut self, frame: &LocalFrame) -> Result<(), String> {
         let metadata = [
             ("origin_x_m", frame.origin_m[0]),
             ("origin_y_m", frame.origin_m[1]),

@@ -17,7 +17,7 @@ use firetrack_core::autopilot::{Config, Kind, Sink, Stream};
 use firetrack_core::config::Config as FlightConfig;
 use firetrack_core::mavlink::Frame;
 
-use super::{Observer, Tick};
+use crate::sim::{Observer, Tick};
 
 /// Flight altitude of a configuration: the camera's, else the dissertation's 200 m.
 pub fn flight_altitude_m(flight: &FlightConfig) -> f32 {
@@ -103,20 +103,6 @@ impl<W: Write> Observer for TlogLog<W> {
                 .map_err(|e| format!("telemetry log: {e}"))?;
         }
         Ok(())
-    }
-}
-
-/// Two observers in turn.
-pub struct Both<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
-
-impl Observer for Both<'_> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
-        self.0.tick(tick)?;
-        self.1.tick(tick)
-    }
-
-    fn stop_requested(&self) -> bool {
-        self.0.stop_requested() || self.1.stop_requested()
     }
 }
 

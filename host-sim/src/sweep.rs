@@ -24,13 +24,13 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde_json::Value;
 
-use super::faults::Faults;
-use super::policy::{MAX_UAVS, Policy};
-use super::prediction::{BeliefFigures, Sample, UavSample};
-use super::scenario_toml::{self, Overrides, ScenarioFile};
-use super::summary::{Summary, Timings};
-use super::truth::Source;
-use super::{Nothing, run};
+use crate::output::summary::{Summary, Timings};
+use crate::scenario::{self, Overrides, ScenarioFile};
+use crate::sim::faults::Faults;
+use crate::sim::policy::{MAX_UAVS, Policy};
+use crate::sim::prediction::{BeliefFigures, Sample, UavSample};
+use crate::sim::truth::Source;
+use crate::sim::{Nothing, run};
 
 /// The most seeds a sweep takes (a guard against `1..1000000000`).
 pub const MAX_SEEDS: usize = 100_000;
@@ -246,8 +246,8 @@ pub fn run_one(plan: &Plan, key: RunKey) -> Result<Row, String> {
         faults: plan.faults.clone(),
     };
     let what = format!("{} with {} UAV(s), seed {}", key.policy.name(), key.uavs, key.seed);
-    let resolved = scenario_toml::resolve(&plan.file, plan.origin.as_deref(), &over)
-        .map_err(|e| format!("{what}: {e}"))?;
+    let resolved =
+        scenario::resolve(&plan.file, plan.origin.as_deref(), &over).map_err(|e| format!("{what}: {e}"))?;
     let (setup, mut truth) = (resolved.setup, resolved.truth);
     let outcome = run(&setup, &mut truth, &mut Nothing, &mut |_| {}).map_err(|e| format!("{what}: {e}"))?;
     let timings = Timings { fire_s: resolved.fire_s, run: outcome.timings, ..Timings::default() };
@@ -657,7 +657,7 @@ fn freshness_plot(
 }
 
 /// The plan's scenario from `--scenario NAME` (flown as the built-in is,
-/// [`scenario_toml::builtin_defaults`]) or `--config FILE`.
+/// [`scenario::builtin_defaults`]) or `--config FILE`.
 ///
 /// # Errors
 /// The scenario file's message, or an unknown name's.
@@ -667,12 +667,12 @@ pub fn scenario(
 ) -> Result<(ScenarioFile, Option<PathBuf>, Option<Source>), String> {
     match (name, config) {
         (_, Some(path)) => {
-            let file = scenario_toml::load(path)?;
+            let file = scenario::load(path)?;
             Ok((file, Some(path.to_path_buf()), name.map(|n| Source::Builtin(n.to_owned()))))
         }
         (_, None) => {
             let n = name.unwrap_or("three-zones");
-            Ok((scenario_toml::builtin_defaults(n)?, None, Some(Source::Builtin(n.to_owned()))))
+            Ok((scenario::builtin_defaults(n)?, None, Some(Source::Builtin(n.to_owned()))))
         }
     }
 }

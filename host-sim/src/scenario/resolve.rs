@@ -1,0 +1,322 @@
+//! A scenario file and the command line's overrides resolved into a run: every default filled
+//! in, every value checked, the fire loaded.
+
+use std::path::Path;
+use std::time::Instant;
+
+use firetrack_core::Vec2;
+use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_GEOFENCES, MAX_HEADING_RAD};
+use firetrack_core::uav::{Limits, State};
+
+use crate::fire::scenario::Mission;
+use crate::sim::faults::Faults;
+use crate::sim::obstacles::{self, Geofence, TimedObstacle};
+use crate::sim::policy::{MAX_UAVS, Policy};
+use crate::sim::truth::{Source, Truth};
+use crate::sim::{Setup, UavSetup, ticks_within_limit};
+
+use super::frame::load_fire;
+use super::start::start_of;
+use super::{
+    DEFAULT_SEED, DEFAULT_START_S, DEFAULT_UAVS, Extent, Overrides, Resolved, ScenarioFile, UavTable,
+};
+
+/// `core`'s configuration error with its field names under `flight.`.
+fn flight_error(path: &Path, e: &firetrack_core::config::Error) -> String {
+    // The message names fields between backticks; every one of them is a Config path.
+    let text = e.to_string();
+    let mut out = String::new();
+    for (i, part) in text.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if i % 2 == 1 {
+            out.push_str("flight.");
+        }
+        out.push_str(part);
+    }
+    format!("{}: {out}", path.display())
+}
+
+/// The run's obstacles (the file's, in the local frame, or the built-in ones of the fire's
+/// mission window) after checking them and the file's geofences.
+fn resolve_obstacles(
+    file: &ScenarioFile,
+    mission: Option<&Mission>,
+    truth: &mut Truth,
+    to_local: &dyn Fn([f64; 2]) -> [f64; 2],
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<Vec<TimedObstacle>, String> {
+    let obstacles = match &file.obstacles {
+        Some(list) => {
+            for (i, o) in list.iter().enumerate() {
+                o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
+            }
+            list.iter()
+                .map(|o| TimedObstacle {
+                    vertices: o.vertices.iter().copied().map(to_local).collect(),
+                    ..o.clone()
+                })
+                .collect()
+        }
+        None => {
+            let window =
+                mission.map_or((obstacles::BUILTIN_FROM_S, obstacles::BUILTIN_TO_S), |m| m.obstacles_s);
+            if truth.horizon_s() >= window.0 {
+                obstacles::builtin_between(&truth.front_at(window.0), window)
+            } else {
+                Vec::new()
+            }
+        }
+    };
+
+    if file.geofences.len() > MAX_GEOFENCES {
+        return Err(field(
+            "geofences",
+            &format!("has {} entries; a flight computer holds at most {MAX_GEOFENCES}", file.geofences.len()),
+        ));
+    }
+    for (i, g) in file.geofences.iter().enumerate() {
+        let name = if g.name.is_empty() { String::new() } else { format!("(`{}`) ", g.name) };
+        g.validate().map_err(|why| field(&format!("geofences[{}]", i + 1), &format!("{name}{why}")))?;
+    }
+    Ok(obstacles)
+}
+
+/// UAV `k`'s start and failure time: the `[[uav]]` table `t` over the default start `d`, in the
+/// local frame whose origin is `origin_m` (the policy is left at its default for the caller).
+fn resolve_uav(
+    k: usize,
+    t: &UavTable,
+    d: State,
+    origin_m: [f64; 2],
+    limits: &Limits,
+    failure: Option<f64>,
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<UavSetup, String> {
+    let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
+        match v {
+            None => Ok(dflt),
+            Some(x) if x.abs() <= f64::from(limit) => Ok(x as f32),
+            Some(_) => Err(field(
+                &format!("uav[{}].{what}", k + 1),
+                &format!("must be a finite number within ±{limit}"),
+            )),
+        }
+    };
+    // Within what the flight computer takes (positions, headings) or holds (`f32`).
+    let far = MAX_COORDINATE_M;
+    // A start the file gives is in the fire source's coordinates.
+    let local = |v: Option<f64>, axis: usize| v.map(|x| x - origin_m[axis]);
+    let start = State {
+        position: Vec2::new(
+            num(local(t.x_m, 0), d.position.x, "x_m", far)?,
+            num(local(t.y_m, 1), d.position.y, "y_m", far)?,
+        ),
+        speed_m_s: num(t.speed_m_s, d.speed_m_s, "speed_m_s", f32::MAX)?,
+        heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
+    };
+    if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
+        return Err(field(
+            &format!("uav[{}].speed_m_s", k + 1),
+            &format!(
+                "{} m/s is outside the flight limits [{}, {}] m/s",
+                start.speed_m_s, limits.speed_min_m_s, limits.speed_max_m_s
+            ),
+        ));
+    }
+    if let Some(f) = t.fail_at_s
+        && !f.is_finite()
+    {
+        return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
+    }
+    if failure.is_some() && t.fail_at_s.is_some() {
+        return Err(field(
+            &format!("uav[{}].fail_at_s", k + 1),
+            "is given twice, as [[faults.uav_failure]] and in [[uav]]; keep one",
+        ));
+    }
+    Ok(UavSetup { start, policy: Policy::default(), fail_at_s: failure.or(t.fail_at_s) })
+}
+
+/// Resolves a scenario file (read from `dir`, for relative paths) and the command line's
+/// overrides into a run: loads the fire, fills in defaults, checks every value.
+///
+/// # Errors
+/// One line naming the file (`origin`) and the field, or the fire file and its problem.
+pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> Result<Resolved, String> {
+    let where_ = origin.map_or_else(|| "scenario".to_owned(), |p| p.display().to_string());
+    let field = |name: &str, why: &str| format!("{where_}: field `{name}` {why}");
+    let dir = origin.and_then(Path::parent).unwrap_or(Path::new(""));
+    let fire = file.fire.clone().unwrap_or_default();
+    if !(fire.frame_interval_s.is_finite() && fire.frame_interval_s > 0.0) {
+        return Err(field("fire.frame_interval_s", "must be a positive number of seconds"));
+    }
+    let source = match &over.source {
+        Some(s) => s.clone(),
+        None => {
+            let given = [fire.builtin.is_some(), fire.asc.is_some(), fire.fronts.is_some()];
+            if given.iter().filter(|g| **g).count() > 1 {
+                return Err(field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
+            }
+            if let Some(name) = &fire.builtin {
+                Source::Builtin(name.clone())
+            } else if let Some(p) = &fire.asc {
+                Source::Asc(dir.join(p))
+            } else if let Some(p) = &fire.fronts {
+                Source::Fronts(dir.join(p))
+            } else {
+                return Err(match origin {
+                    Some(p) => format!(
+                        "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv, or a [fire] table in {}",
+                        p.display()
+                    ),
+                    None => "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv".to_owned(),
+                });
+            }
+        }
+    };
+
+    let flight = file.flight.clone();
+    if let Err(e) = flight.validate() {
+        return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
+    }
+    let mut file = file.clone();
+    if let Some(f) = &over.faults {
+        if f.datalink.is_some() {
+            file.datalink = None;
+        }
+        if !f.uav_failure.is_empty() {
+            file.uav.iter_mut().for_each(|u| u.fail_at_s = None);
+        }
+        file.faults = f.clone();
+    }
+    let file = &file;
+    let datalink = match (file.datalink, file.faults.datalink) {
+        (Some(_), Some(_)) => {
+            return Err(field(
+                "datalink",
+                "is given twice, as [faults.datalink] and as [datalink]; keep one",
+            ));
+        }
+        (Some(old), None) => {
+            if let Err((name, why)) = old.validate() {
+                return Err(field(name, &why));
+            }
+            old
+        }
+        (None, given) => given.unwrap_or_default(),
+    };
+    if let Err((name, why)) = file.sensor.validate() {
+        return Err(field(name, why));
+    }
+
+    let started = Instant::now();
+    let mut flight = flight;
+    let (truth, name, mission, frame) = load_fire(&source, fire.frame_interval_s, &flight)?;
+    // The mission area covers the fire: the flight computers normalise and quantise over it.
+    // The belief's point spacing stays as configured: on the 30 km fire (three-zones at 150 m
+    // cells, 3 UAVs, seed 1) a spacing grown with the area to 150 m scored 83.3 % from 2000 s,
+    // 30 m 88.9 %.
+    (flight.map.width_m, flight.map.height_m) = (frame.width_m as f32, frame.height_m as f32);
+    if let Err(e) = flight.validate() {
+        let what = format!(
+            "{} (its mission area fitted to the fire)",
+            origin.unwrap_or(Path::new("scenario")).display()
+        );
+        return Err(flight_error(Path::new(&what), &e));
+    }
+    let to_local = |[x, y]: [f64; 2]| [x - frame.origin_m[0], y - frame.origin_m[1]];
+    let fire_s = started.elapsed().as_secs_f64();
+    let mut truth = truth;
+    let name = file.name.clone().unwrap_or(name);
+
+    let start_s = file.start_s.unwrap_or(DEFAULT_START_S);
+    // Times, speeds and headings reach the flight computer as `f32`: a finite `f64` of 1e39
+    // would reach it as an infinity.
+    let fits_f32 = |v: f64| (v as f32).is_finite();
+    if !(fits_f32(start_s) && start_s >= 0.0) {
+        return Err(field("start_s", "must be a time of at least 0 s"));
+    }
+    let end_s = match (over.end_s, file.end_s) {
+        (Some(t), _) => {
+            if !fits_f32(t) {
+                return Err(format!("--end-s {t} is not a finite time the flight computer can hold"));
+            }
+            t
+        }
+        (None, Some(t)) => {
+            if !fits_f32(t) {
+                return Err(field("end_s", "must be a finite time"));
+            }
+            t
+        }
+        (None, None) => truth.horizon_s(),
+    };
+    let dt = f64::from(flight.uav.dt_s);
+    if end_s < start_s {
+        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
+        return Err(format!("{what} {end_s} s is before the start, {start_s} s"));
+    }
+    if !ticks_within_limit(start_s, end_s, dt) {
+        return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
+    }
+    if end_s > truth.horizon_s() + 1e-6 {
+        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
+        return Err(format!(
+            "{what} {end_s} s is beyond the fire's horizon, {} s: {} describes the fire only to there",
+            truth.horizon_s(),
+            source.describe()
+        ));
+    }
+
+    let own_team = mission.as_ref().map_or(DEFAULT_UAVS, |m| m.team.len());
+    let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
+    if n == 0 || n > MAX_UAVS {
+        let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
+        return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+    }
+    if let Err((name, why)) = file.faults.validate(n) {
+        return Err(field(&name, &why));
+    }
+    let limits = flight.uav.limits;
+    let first = mission.is_none().then(|| truth.front_at(start_s)).and_then(|front| {
+        let points: Vec<&(f64, f64)> = front.rings.iter().flat_map(|r| &r.points_m).collect();
+        (!points.is_empty()).then(|| Extent::of(points))
+    });
+    let mut uavs = Vec::with_capacity(n);
+    for k in 0..n {
+        let d = start_of(mission.as_ref(), k, n, &flight, first);
+        let t = file.uav.get(k).copied().unwrap_or_default();
+        let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
+        let mut uav = resolve_uav(k, &t, d, frame.origin_m, &limits, failure, &field)?;
+        uav.policy = over.policy.or(t.policy).unwrap_or_default();
+        uavs.push(uav);
+    }
+
+    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, &field)?;
+
+    let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
+    let setup = Setup {
+        name,
+        source,
+        start_s,
+        end_s,
+        seed,
+        uavs,
+        datalink,
+        mission_key_hex: file.mission_key_hex,
+        sensor: file.sensor,
+        obstacles,
+        geofences: file
+            .geofences
+            .iter()
+            .map(|g| Geofence { vertices: g.vertices.iter().copied().map(to_local).collect(), ..g.clone() })
+            .collect(),
+        frame,
+        faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
+        flight,
+        record_inputs: false,
+    };
+    Ok(Resolved { setup, truth, fire_s })
+}
