@@ -5,20 +5,23 @@ use std::path::Path;
 use std::time::Instant;
 
 use firetrack_core::Vec2;
+use firetrack_core::config::Config;
 use firetrack_core::tracker::{MAX_COORDINATE_M, MAX_GEOFENCES, MAX_HEADING_RAD};
 use firetrack_core::uav::{Limits, State};
 
 use crate::fire::scenario::Mission;
+use crate::sim::datalink::LinkConfig;
 use crate::sim::faults::Faults;
 use crate::sim::obstacles::{self, Geofence, TimedObstacle};
 use crate::sim::policy::{MAX_UAVS, Policy};
 use crate::sim::truth::{Source, Truth};
-use crate::sim::{Setup, UavSetup, ticks_within_limit};
+use crate::sim::{LocalFrame, Setup, UavSetup, ticks_within_limit};
 
 use super::frame::load_fire;
 use super::start::start_of;
 use super::{
-    DEFAULT_SEED, DEFAULT_START_S, DEFAULT_UAVS, Extent, Overrides, Resolved, ScenarioFile, UavTable,
+    DEFAULT_SEED, DEFAULT_START_S, DEFAULT_UAVS, Extent, FireTable, Overrides, Resolved, ScenarioFile,
+    UavTable,
 };
 
 /// `core`'s configuration error with its field names under `flight.`.
@@ -147,40 +150,91 @@ fn resolve_uav(
 pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> Result<Resolved, String> {
     let where_ = origin.map_or_else(|| "scenario".to_owned(), |p| p.display().to_string());
     let field = |name: &str, why: &str| format!("{where_}: field `{name}` {why}");
-    let dir = origin.and_then(Path::parent).unwrap_or(Path::new(""));
     let fire = file.fire.clone().unwrap_or_default();
+    let source = fire_source(&fire, origin, over, &field)?;
+    if let Err(e) = file.flight.validate() {
+        return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
+    }
+    let file = &with_faults(file, over);
+    let datalink = datalink(file, &field)?;
+    if let Err((name, why)) = file.sensor.validate() {
+        return Err(field(name, why));
+    }
+
+    let started = Instant::now();
+    let (mut truth, name, mission, frame) = load_fire(&source, fire.frame_interval_s, &file.flight)?;
+    let flight = fitted_to_fire(&file.flight, &frame, origin)?;
+    let to_local = |[x, y]: [f64; 2]| [x - frame.origin_m[0], y - frame.origin_m[1]];
+    let fire_s = started.elapsed().as_secs_f64();
+
+    let (start_s, end_s) = times(file, over, &truth, &source, f64::from(flight.uav.dt_s), &where_, &field)?;
+    let team = Team { mission: mission.as_ref(), flight: &flight, origin_m: frame.origin_m };
+    let uavs = team.resolve(file, over, (&mut truth, start_s), &where_, &field)?;
+    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, &field)?;
+
+    let setup = Setup {
+        name: file.name.clone().unwrap_or(name),
+        source,
+        start_s,
+        end_s,
+        seed: over.seed.or(file.seed).unwrap_or(DEFAULT_SEED),
+        uavs,
+        datalink,
+        mission_key_hex: file.mission_key_hex,
+        sensor: file.sensor,
+        obstacles,
+        geofences: file
+            .geofences
+            .iter()
+            .map(|g| Geofence { vertices: g.vertices.iter().copied().map(to_local).collect(), ..g.clone() })
+            .collect(),
+        frame,
+        faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
+        flight,
+        record_inputs: false,
+    };
+    Ok(Resolved { setup, truth, fire_s })
+}
+
+/// Where the fire comes from: the command line's source, else the file's `[fire]` table (its
+/// relative paths read from the file's directory), after checking the table.
+fn fire_source(
+    fire: &FireTable,
+    origin: Option<&Path>,
+    over: &Overrides,
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<Source, String> {
     if !(fire.frame_interval_s.is_finite() && fire.frame_interval_s > 0.0) {
         return Err(field("fire.frame_interval_s", "must be a positive number of seconds"));
     }
-    let source = match &over.source {
-        Some(s) => s.clone(),
-        None => {
-            let given = [fire.builtin.is_some(), fire.asc.is_some(), fire.fronts.is_some()];
-            if given.iter().filter(|g| **g).count() > 1 {
-                return Err(field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
-            }
-            if let Some(name) = &fire.builtin {
-                Source::Builtin(name.clone())
-            } else if let Some(p) = &fire.asc {
-                Source::Asc(dir.join(p))
-            } else if let Some(p) = &fire.fronts {
-                Source::Fronts(dir.join(p))
-            } else {
-                return Err(match origin {
-                    Some(p) => format!(
-                        "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv, or a [fire] table in {}",
-                        p.display()
-                    ),
-                    None => "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv".to_owned(),
-                });
-            }
-        }
-    };
-
-    let flight = file.flight.clone();
-    if let Err(e) = flight.validate() {
-        return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
+    if let Some(s) = &over.source {
+        return Ok(s.clone());
     }
+    let given = [fire.builtin.is_some(), fire.asc.is_some(), fire.fronts.is_some()];
+    if given.iter().filter(|g| **g).count() > 1 {
+        return Err(field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
+    }
+    let dir = origin.and_then(Path::parent).unwrap_or(Path::new(""));
+    if let Some(name) = &fire.builtin {
+        Ok(Source::Builtin(name.clone()))
+    } else if let Some(p) = &fire.asc {
+        Ok(Source::Asc(dir.join(p)))
+    } else if let Some(p) = &fire.fronts {
+        Ok(Source::Fronts(dir.join(p)))
+    } else {
+        Err(match origin {
+            Some(p) => format!(
+                "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv, or a [fire] table in {}",
+                p.display()
+            ),
+            None => "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv".to_owned(),
+        })
+    }
+}
+
+/// The file with the command line's `--faults` in place of its own: a faults file that gives
+/// the datalink's faults or failures replaces the file's in either spelling.
+fn with_faults(file: &ScenarioFile, over: &Overrides) -> ScenarioFile {
     let mut file = file.clone();
     if let Some(f) = &over.faults {
         if f.datalink.is_some() {
@@ -191,33 +245,31 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         }
         file.faults = f.clone();
     }
-    let file = &file;
-    let datalink = match (file.datalink, file.faults.datalink) {
-        (Some(_), Some(_)) => {
-            return Err(field(
-                "datalink",
-                "is given twice, as [faults.datalink] and as [datalink]; keep one",
-            ));
-        }
-        (Some(old), None) => {
-            if let Err((name, why)) = old.validate() {
-                return Err(field(name, &why));
-            }
-            old
-        }
-        (None, given) => given.unwrap_or_default(),
-    };
-    if let Err((name, why)) = file.sensor.validate() {
-        return Err(field(name, why));
-    }
+    file
+}
 
-    let started = Instant::now();
-    let mut flight = flight;
-    let (truth, name, mission, frame) = load_fire(&source, fire.frame_interval_s, &flight)?;
-    // The mission area covers the fire: the flight computers normalise and quantise over it.
+/// The datalink's faults, in either spelling (`[faults.datalink]` or the older `[datalink]`),
+/// but not both.
+fn datalink(file: &ScenarioFile, field: &dyn Fn(&str, &str) -> String) -> Result<LinkConfig, String> {
+    match (file.datalink, file.faults.datalink) {
+        (Some(_), Some(_)) => {
+            Err(field("datalink", "is given twice, as [faults.datalink] and as [datalink]; keep one"))
+        }
+        (Some(old), None) => match old.validate() {
+            Ok(()) => Ok(old),
+            Err((name, why)) => Err(field(name, &why)),
+        },
+        (None, given) => Ok(given.unwrap_or_default()),
+    }
+}
+
+/// The flight configuration with its mission area fitted to the fire's local `frame`: the
+/// flight computers normalise and quantise over it.
+fn fitted_to_fire(flight: &Config, frame: &LocalFrame, origin: Option<&Path>) -> Result<Config, String> {
     // The belief's point spacing stays as configured: on the 30 km fire (three-zones at 150 m
     // cells, 3 UAVs, seed 1) a spacing grown with the area to 150 m scored 83.3 % from 2000 s,
     // 30 m 88.9 %.
+    let mut flight = flight.clone();
     (flight.map.width_m, flight.map.height_m) = (frame.width_m as f32, frame.height_m as f32);
     if let Err(e) = flight.validate() {
         let what = format!(
@@ -226,11 +278,20 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         );
         return Err(flight_error(Path::new(&what), &e));
     }
-    let to_local = |[x, y]: [f64; 2]| [x - frame.origin_m[0], y - frame.origin_m[1]];
-    let fire_s = started.elapsed().as_secs_f64();
-    let mut truth = truth;
-    let name = file.name.clone().unwrap_or(name);
+    Ok(flight)
+}
 
+/// The run's first and last tick, s: the file's start (default [`DEFAULT_START_S`]), the
+/// command line's end or the file's (default: the fire's horizon), in ticks of `dt_s`.
+fn times(
+    file: &ScenarioFile,
+    over: &Overrides,
+    truth: &Truth,
+    source: &Source,
+    dt_s: f64,
+    where_: &str,
+    field: &dyn Fn(&str, &str) -> String,
+) -> Result<(f64, f64), String> {
     let start_s = file.start_s.unwrap_or(DEFAULT_START_S);
     // Times, speeds and headings reach the flight computer as `f32`: a finite `f64` of 1e39
     // would reach it as an infinity.
@@ -253,70 +314,70 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
         }
         (None, None) => truth.horizon_s(),
     };
-    let dt = f64::from(flight.uav.dt_s);
+    let what = || if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
     if end_s < start_s {
-        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
-        return Err(format!("{what} {end_s} s is before the start, {start_s} s"));
+        return Err(format!("{} {end_s} s is before the start, {start_s} s", what()));
     }
-    if !ticks_within_limit(start_s, end_s, dt) {
-        return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt} s"));
+    if !ticks_within_limit(start_s, end_s, dt_s) {
+        return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt_s} s"));
     }
     if end_s > truth.horizon_s() + 1e-6 {
-        let what = if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
         return Err(format!(
-            "{what} {end_s} s is beyond the fire's horizon, {} s: {} describes the fire only to there",
+            "{} {end_s} s is beyond the fire's horizon, {} s: {} describes the fire only to there",
+            what(),
             truth.horizon_s(),
             source.describe()
         ));
     }
+    Ok((start_s, end_s))
+}
 
-    let own_team = mission.as_ref().map_or(DEFAULT_UAVS, |m| m.team.len());
-    let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
-    if n == 0 || n > MAX_UAVS {
-        let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
-        return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
-    }
-    if let Err((name, why)) = file.faults.validate(n) {
-        return Err(field(&name, &why));
-    }
-    let limits = flight.uav.limits;
-    let first = mission.is_none().then(|| truth.front_at(start_s)).and_then(|front| {
-        let points: Vec<&(f64, f64)> = front.rings.iter().flat_map(|r| &r.points_m).collect();
-        (!points.is_empty()).then(|| Extent::of(points))
-    });
-    let mut uavs = Vec::with_capacity(n);
-    for k in 0..n {
-        let d = start_of(mission.as_ref(), k, n, &flight, first);
-        let t = file.uav.get(k).copied().unwrap_or_default();
-        let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
-        let mut uav = resolve_uav(k, &t, d, frame.origin_m, &limits, failure, &field)?;
-        uav.policy = over.policy.or(t.policy).unwrap_or_default();
-        uavs.push(uav);
-    }
+/// What the team's starts are resolved against.
+struct Team<'a> {
+    /// The built-in's mission (its own starts), none on a replayed fire.
+    mission: Option<&'a Mission>,
+    /// The flight configuration, its mission area fitted to the fire.
+    flight: &'a Config,
+    /// The local frame's origin in the fire source's coordinates, m.
+    origin_m: [f64; 2],
+}
 
-    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, &field)?;
-
-    let seed = over.seed.or(file.seed).unwrap_or(DEFAULT_SEED);
-    let setup = Setup {
-        name,
-        source,
-        start_s,
-        end_s,
-        seed,
-        uavs,
-        datalink,
-        mission_key_hex: file.mission_key_hex,
-        sensor: file.sensor,
-        obstacles,
-        geofences: file
-            .geofences
-            .iter()
-            .map(|g| Geofence { vertices: g.vertices.iter().copied().map(to_local).collect(), ..g.clone() })
-            .collect(),
-        frame,
-        faults: Faults { datalink: None, uav_failure: Vec::new(), ..file.faults.clone() },
-        flight,
-        record_inputs: false,
-    };
-    Ok(Resolved { setup, truth, fire_s })
+impl Team<'_> {
+    /// The team: its size (the command line's, else the file's `[[uav]]` count, else the
+    /// mission's), each UAV's start, failure and policy, after checking the file's faults
+    /// against that size. On a replayed fire the starts are placed about the front `truth`
+    /// holds at `start_s`.
+    fn resolve(
+        &self,
+        file: &ScenarioFile,
+        over: &Overrides,
+        (truth, start_s): (&mut Truth, f64),
+        where_: &str,
+        field: &dyn Fn(&str, &str) -> String,
+    ) -> Result<Vec<UavSetup>, String> {
+        let own_team = self.mission.map_or(DEFAULT_UAVS, |m| m.team.len());
+        let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
+        if n == 0 || n > MAX_UAVS {
+            let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
+            return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+        }
+        if let Err((name, why)) = file.faults.validate(n) {
+            return Err(field(&name, &why));
+        }
+        let limits = self.flight.uav.limits;
+        let first = self.mission.is_none().then(|| truth.front_at(start_s)).and_then(|front| {
+            let points: Vec<&(f64, f64)> = front.rings.iter().flat_map(|r| &r.points_m).collect();
+            (!points.is_empty()).then(|| Extent::of(points))
+        });
+        let mut uavs = Vec::with_capacity(n);
+        for k in 0..n {
+            let d = start_of(self.mission, k, n, self.flight, first);
+            let t = file.uav.get(k).copied().unwrap_or_default();
+            let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
+            let mut uav = resolve_uav(k, &t, d, self.origin_m, &limits, failure, field)?;
+            uav.policy = over.policy.or(t.policy).unwrap_or_default();
+            uavs.push(uav);
+        }
+        Ok(uavs)
+    }
 }
