@@ -18,6 +18,7 @@
 use std::borrow::Cow;
 use std::fmt::{self, Write as _};
 use std::io::{self, BufRead, Read};
+use std::path::{Path, PathBuf};
 
 /// Longest line the line-oriented formats take (an `.asc` header line, a fronts CSV row), bytes.
 ///
@@ -233,26 +234,84 @@ pub fn read_line<R: BufRead + ?Sized>(
     }
 }
 
+/// Why [`read_text_file`] could not give a file's text. Each names the file.
+#[derive(Debug)]
+pub enum TextError {
+    /// The file could not be opened or read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: io::Error,
+    },
+    /// The file is larger than the limit ([`Refusal::TooLarge`]).
+    Refused {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        refusal: Refusal,
+    },
+    /// The file is not UTF-8.
+    NotUtf8 {
+        /// The file.
+        path: PathBuf,
+        /// Where its first byte that is not UTF-8 is, from 0.
+        offset: usize,
+    },
+}
+
+impl fmt::Display for TextError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io { path, source } => write!(f, "{}: cannot read: {source}", path.display()),
+            Self::Refused { path, refusal } => write!(f, "{}: {refusal}", path.display()),
+            Self::NotUtf8 { path, offset } => {
+                write!(
+                    f,
+                    "{}: not UTF-8 text (a byte that is not UTF-8 at byte offset {offset})",
+                    path.display()
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for TextError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Io { source, .. } => Some(source),
+            Self::Refused { refusal, .. } => Some(refusal),
+            Self::NotUtf8 { .. } => None,
+        }
+    }
+}
+
 /// Reads a text file of at most `limit_bytes`.
+///
+/// # Errors
+/// [`TextError`]: it cannot be read, is larger than `limit_bytes` (refused having read one byte
+/// more), or is not UTF-8.
+pub fn read_text_file(path: &Path, limit_bytes: u64) -> Result<String, TextError> {
+    let bytes = match std::fs::File::open(path)
+        .map_err(Fault::Io)
+        .and_then(|f| read_to_end(f, limit_bytes, false))
+    {
+        Ok(bytes) => bytes,
+        Err(Fault::Io(source)) => return Err(TextError::Io { path: path.to_owned(), source }),
+        Err(Fault::Refused(refusal)) => return Err(TextError::Refused { path: path.to_owned(), refusal }),
+    };
+    String::from_utf8(bytes)
+        .map_err(|e| TextError::NotUtf8 { path: path.to_owned(), offset: e.utf8_error().valid_up_to() })
+}
+
+/// [`read_text_file`] with its error as the one line it prints, for a caller that carries
+/// messages ([`crate::config::LoadError::Read`]).
 ///
 /// # Errors
 /// One line naming the file: it cannot be read, is larger than `limit_bytes` (refused having
 /// read one byte more), or is not UTF-8.
-pub fn read_text(path: &std::path::Path, limit_bytes: u64) -> Result<String, String> {
-    let named = |why: &dyn fmt::Display| format!("{}: cannot read: {why}", path.display());
-    let bytes =
-        match std::fs::File::open(path).map_err(Fault::Io).and_then(|f| read_to_end(f, limit_bytes, false)) {
-            Ok(bytes) => bytes,
-            Err(Fault::Io(e)) => return Err(named(&e)),
-            Err(Fault::Refused(r)) => return Err(format!("{}: {r}", path.display())),
-        };
-    String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "{}: not UTF-8 text (a byte that is not UTF-8 at byte offset {})",
-            path.display(),
-            e.utf8_error().valid_up_to()
-        )
-    })
+pub fn read_text(path: &Path, limit_bytes: u64) -> Result<String, String> {
+    read_text_file(path, limit_bytes).map_err(|e| e.to_string())
 }
 
 /// Reads all of `input`, refusing it as soon as it passes `limit_bytes` (read through

@@ -15,7 +15,7 @@
 //! column that differs between two sweeps of the same runs.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -116,9 +116,9 @@ impl Shard {
 /// Parses `--shard i/n`.
 ///
 /// # Errors
-/// A message naming the flag and the value.
-pub fn parse_shard(text: &str) -> Result<Shard, String> {
-    let bad = |why: &str| format!("--shard `{text}`: {why}");
+/// [`ArgError`] naming the flag and the value.
+pub fn parse_shard(text: &str) -> Result<Shard, ArgError> {
+    let bad = |why: &str| ArgError::new("--shard", text, why);
     let (i, n) = text.trim().split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/8"))?;
     let i: usize = i.trim().parse().map_err(|_| bad("I is not a whole number"))?;
     let n: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
@@ -132,12 +132,12 @@ pub fn parse_shard(text: &str) -> Result<Shard, String> {
 /// (`1..100`, `1,2,5`, `1..3,10`), in the order given, without repeats.
 ///
 /// # Errors
-/// A message naming the flag and the bad part.
-pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+/// [`ArgError`] naming the flag and the bad part.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, ArgError> {
     let mut out: Vec<u64> = Vec::new();
     for part in text.split(',') {
         let part = part.trim();
-        let bad = |why: &str| format!("--seeds `{text}`: `{part}` {why}");
+        let bad = |why: &str| ArgError::new("--seeds", text, &format!("`{part}` {why}"));
         let num =
             |s: &str| s.trim().parse::<u64>().map_err(|_| bad("is not a seed or a range A..B of seeds"));
         let (a, b) = match part.split_once("..") {
@@ -166,17 +166,18 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
 /// Parses `--policies`: names separated by commas.
 ///
 /// # Errors
-/// A message naming the flag, the unknown name and the known ones.
-pub fn parse_policies(text: &str) -> Result<Vec<Policy>, String> {
+/// [`ArgError`] naming the flag, the unknown name and the known ones.
+pub fn parse_policies(text: &str) -> Result<Vec<Policy>, ArgError> {
     let known = [Policy::Firetrack, Policy::Literal, Policy::Greedy, Policy::Loiter];
     let mut out = Vec::new();
     for part in text.split(',').map(str::trim) {
         let p = known.iter().find(|p| p.name() == part).copied().ok_or_else(|| {
             let names: Vec<&str> = known.iter().map(|p| p.name()).collect();
-            format!("--policies `{text}`: unknown policy `{part}` (there are: {})", names.join(", "))
+            let why = format!("unknown policy `{part}` (there are: {})", names.join(", "));
+            ArgError::new("--policies", text, &why)
         })?;
         if out.contains(&p) {
-            return Err(format!("--policies `{text}`: `{part}` is given twice"));
+            return Err(ArgError::new("--policies", text, &format!("`{part}` is given twice")));
         }
         out.push(p);
     }
@@ -186,14 +187,19 @@ pub fn parse_policies(text: &str) -> Result<Vec<Policy>, String> {
 /// Parses `--uavs`: team sizes separated by commas.
 ///
 /// # Errors
-/// A message naming the flag and the bad part.
-pub fn parse_uavs(text: &str) -> Result<Vec<usize>, String> {
+/// [`ArgError`] naming the flag and the bad part.
+pub fn parse_uavs(text: &str) -> Result<Vec<usize>, ArgError> {
     let mut out = Vec::new();
     for part in text.split(',').map(str::trim) {
         match part.parse::<usize>() {
             Ok(n) if (1..=MAX_UAVS).contains(&n) && !out.contains(&n) => out.push(n),
-            Ok(n) if out.contains(&n) => return Err(format!("--uavs `{text}`: {n} is given twice")),
-            _ => return Err(format!("--uavs `{text}`: `{part}` is not a team size from 1 to {MAX_UAVS}")),
+            Ok(n) if out.contains(&n) => {
+                return Err(ArgError::new("--uavs", text, &format!("{n} is given twice")));
+            }
+            _ => {
+                let why = format!("`{part}` is not a team size from 1 to {MAX_UAVS}");
+                return Err(ArgError::new("--uavs", text, &why));
+            }
         }
     }
     Ok(out)
@@ -234,8 +240,8 @@ impl Row {
 /// Runs one sweep run as a library call (no log, no plots) and returns its row.
 ///
 /// # Errors
-/// The scenario's or the run's one-line message, prefixed with the run.
-pub fn run_one(plan: &Plan, key: RunKey) -> Result<Row, String> {
+/// [`Error::Scenario`], [`Error::Run`] or [`Error::Summary`], naming the run.
+pub fn run_one(plan: &Plan, key: RunKey) -> Result<Row, Error> {
     let wall = Instant::now();
     let over = Overrides {
         source: plan.source.clone(),
@@ -245,16 +251,16 @@ pub fn run_one(plan: &Plan, key: RunKey) -> Result<Row, String> {
         policy: Some(key.policy),
         faults: plan.faults.clone(),
     };
-    let what = format!("{} with {} UAV(s), seed {}", key.policy.name(), key.uavs, key.seed);
-    let resolved =
-        scenario::resolve(&plan.file, plan.origin.as_deref(), &over).map_err(|e| format!("{what}: {e}"))?;
+    let resolved = scenario::resolve(&plan.file, plan.origin.as_deref(), &over)
+        .map_err(|source| Error::Scenario { run: key, source })?;
     let (setup, mut truth) = (resolved.setup, resolved.truth);
-    let outcome = run(&setup, &mut truth, &mut Nothing, &mut |_| {}).map_err(|e| format!("{what}: {e}"))?;
+    let outcome = run(&setup, &mut truth, &mut Nothing, &mut |_| {})
+        .map_err(|source| Error::Run { run: key, source })?;
     let timings = Timings { fire_s: resolved.fire_s, run: outcome.timings, ..Timings::default() };
     let wall_s = wall.elapsed().as_secs_f64();
     let summary =
         Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), wall_s, timings);
-    let json = serde_json::to_value(&summary).map_err(|e| format!("{what}: {e}"))?;
+    let json = serde_json::to_value(&summary).map_err(|source| Error::Summary { run: key, source })?;
     let mut values = Vec::new();
     flatten("", &json, &mut values);
     values.extend(derived(&json));
@@ -358,26 +364,26 @@ struct ShardFile {
 
 /// Reads the rows a shard file holds; a last line cut short (an interrupted write) is dropped,
 /// and the file is rewritten without it.
-fn read_shard(path: &Path) -> Result<ShardFile, String> {
+fn read_shard(path: &Path) -> Result<ShardFile, Error> {
     let mut file = ShardFile { header: None, rows: BTreeMap::new() };
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(file),
-        Err(e) => return Err(format!("{}: cannot read: {e}", path.display())),
+        Err(e) => return Err(Error::file(path, FileOp::Read, e)),
     };
     let complete = match text.rfind('\n') {
         Some(end) => &text[..=end],
         None => "",
     };
     if complete.len() != text.len() {
-        std::fs::write(path, complete).map_err(|e| format!("{}: cannot rewrite: {e}", path.display()))?;
+        std::fs::write(path, complete).map_err(|e| Error::file(path, FileOp::Rewrite, e))?;
     }
     let mut lines = complete.lines();
     let Some(header) = lines.next() else { return Ok(file) };
     let width = header.split(',').count();
     for (n, line) in lines.enumerate() {
         let fields: Vec<&str> = line.split(',').collect();
-        let bad = || format!("{}:{}: not a row of this sweep's CSV", path.display(), n + 2);
+        let bad = || Error::BadRow { path: path.to_owned(), line: n + 2 };
         if fields.len() != width {
             return Err(bad());
         }
@@ -404,7 +410,7 @@ pub struct ShardReport {
 /// shard's CSV; `done(row)` is called as each finishes.
 ///
 /// # Errors
-/// The first run's error (the rows of the runs finished before it stay in the file), or a
+/// The first run's [`Error`] (the rows of the runs finished before it stay in the file), or a
 /// file's.
 pub fn run_shard(
     plan: &Plan,
@@ -412,8 +418,8 @@ pub fn run_shard(
     jobs: usize,
     dir: &Path,
     done: &(dyn Fn(&Row) + Sync),
-) -> Result<ShardReport, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: cannot create: {e}", dir.display()))?;
+) -> Result<ShardReport, Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::CreateOut { dir: dir.to_owned(), source })?;
     let path = shard.csv(dir);
     let existing = read_shard(&path)?;
     let mine = shard.pick(&plan.runs());
@@ -428,25 +434,20 @@ pub fn run_shard(
         .create(true)
         .append(true)
         .open(&path)
-        .map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+        .map_err(|e| Error::file(&path, FileOp::Open, e))?;
     let state = Mutex::new((out, existing.header));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(|e| format!("--jobs {jobs}: cannot start the threads: {e}"))?;
+        .map_err(|source| Error::Threads { jobs, source })?;
     pool.install(|| {
-        pending.par_iter().try_for_each(|&key| -> Result<(), String> {
+        pending.par_iter().try_for_each(|&key| -> Result<(), Error> {
             let row = run_one(plan, key)?;
-            let mut guard = state.lock().map_err(|_| "a sweep thread failed".to_owned())?;
+            let mut guard = state.lock().map_err(|_| Error::ThreadFailed)?;
             let (out, header) = &mut *guard;
             let mut text = String::new();
             match header {
-                Some(h) if *h != row.header() => {
-                    return Err(format!(
-                        "{}: its columns are not this version's; move it away to start the shard afresh",
-                        path.display()
-                    ));
-                }
+                Some(h) if *h != row.header() => return Err(Error::OtherVersion { path: path.clone() }),
                 Some(_) => {}
                 None => {
                     let h = row.header();
@@ -457,23 +458,24 @@ pub fn run_shard(
             let _ = writeln!(text, "{}", row.line());
             out.write_all(text.as_bytes())
                 .and_then(|()| out.flush())
-                .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+                .map_err(|e| Error::file(&path, FileOp::Write, e))?;
             drop(guard);
             done(&row);
             Ok(())
         })
     })?;
     std::fs::write(shard.done(dir), format!("{} runs\n", mine.len()))
-        .map_err(|e| format!("{}: cannot write: {e}", shard.done(dir).display()))?;
+        .map_err(|e| Error::file(&shard.done(dir), FileOp::Write, e))?;
     Ok(ShardReport { runs: mine.len(), skipped, ran: pending.len() })
 }
 
 /// The shard count `n` of the shard files in `dir`, and whether every shard of it is done.
 ///
 /// # Errors
-/// A message when there is none, or shards of several counts.
-pub fn shard_count(dir: &Path) -> Result<(usize, bool), String> {
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: cannot read: {e}", dir.display()))?;
+/// [`Error::NoShards`] when there is none, [`Error::SeveralSplits`] for shards of several
+/// counts, or the directory's.
+pub fn shard_count(dir: &Path) -> Result<(usize, bool), Error> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::file(dir, FileOp::Read, e))?;
     let mut counts = Vec::new();
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -486,9 +488,9 @@ pub fn shard_count(dir: &Path) -> Result<(usize, bool), String> {
         }
     }
     match counts[..] {
-        [] => Err(format!("{}: holds no sweep-shard-I-of-N.csv", dir.display())),
+        [] => Err(Error::NoShards { dir: dir.to_owned() }),
         [n] => Ok((n, (1..=n).all(|i| Shard { index: i, count: n }.done(dir).exists()))),
-        _ => Err(format!("{}: holds shards of several splits ({counts:?}); keep one", dir.display())),
+        _ => Err(Error::SeveralSplits { dir: dir.to_owned(), counts }),
     }
 }
 
@@ -506,8 +508,8 @@ pub struct Merged {
 /// Merges the shards in `dir` into `sweep.csv`, `sweep.md`, `sweep.png` and `sweep.svg`.
 ///
 /// # Errors
-/// A message naming the missing shard or the file that cannot be read or written.
-pub fn merge(dir: &Path) -> Result<Merged, String> {
+/// [`Error`] naming the missing shard or the file that cannot be read or written.
+pub fn merge(dir: &Path) -> Result<Merged, Error> {
     let (n, _) = shard_count(dir)?;
     let mut header: Option<String> = None;
     let mut rows: BTreeMap<(String, usize, String, u64), String> = BTreeMap::new();
@@ -516,16 +518,14 @@ pub fn merge(dir: &Path) -> Result<Merged, String> {
         let shard = Shard { index: i, count: n };
         let path = shard.csv(dir);
         if !path.exists() {
-            return Err(format!("{}: missing; run the sweep with --shard {i}/{n} first", path.display()));
+            return Err(Error::MissingShard { path, shard });
         }
         if !shard.done(dir).exists() {
             unfinished.push(i);
         }
         let file = read_shard(&path)?;
         match (&header, &file.header) {
-            (Some(a), Some(b)) if a != b => {
-                return Err(format!("{}: its columns differ from shard 1's", path.display()));
-            }
+            (Some(a), Some(b)) if a != b => return Err(Error::ColumnsDiffer { path }),
             (None, Some(b)) => header = Some(b.clone()),
             _ => {}
         }
@@ -534,7 +534,7 @@ pub fn merge(dir: &Path) -> Result<Merged, String> {
             rows.insert((scenario, uavs, policy, seed), line);
         }
     }
-    let header = header.ok_or_else(|| format!("{}: the shards hold no rows", dir.display()))?;
+    let header = header.ok_or_else(|| Error::NoRows { dir: dir.to_owned() })?;
     let mut csv = format!("{header}\n");
     for line in rows.values() {
         csv.push_str(line);
@@ -543,19 +543,19 @@ pub fn merge(dir: &Path) -> Result<Merged, String> {
     let columns: Vec<&str> = header.split(',').collect();
     let table: Vec<Vec<&str>> = rows.values().map(|l| l.split(',').collect()).collect();
     let mut written = Vec::new();
-    let write = |name: &str, bytes: &[u8], written: &mut Vec<PathBuf>| -> Result<(), String> {
+    let write = |name: &str, bytes: &[u8], written: &mut Vec<PathBuf>| -> Result<(), Error> {
         let path = dir.join(name);
         let tmp = dir.join(format!(".{name}.tmp"));
         std::fs::write(&tmp, bytes)
             .and_then(|()| std::fs::rename(&tmp, &path))
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+            .map_err(|e| Error::file(&path, FileOp::Write, e))?;
         written.push(path);
         Ok(())
     };
     write("sweep.csv", csv.as_bytes(), &mut written)?;
     write("sweep.md", markdown(&columns, &table).as_bytes(), &mut written)?;
     for format in [crate::plot::Format::Png, crate::plot::Format::Svg] {
-        let bytes = freshness_plot(&columns, &table, format)?;
+        let bytes = freshness_plot(&columns, &table, format).map_err(Error::Plot)?;
         let name = if format == crate::plot::Format::Png { "sweep.png" } else { "sweep.svg" };
         write(name, &bytes, &mut written)?;
     }
@@ -634,7 +634,7 @@ fn freshness_plot(
     columns: &[&str],
     table: &[Vec<&str>],
     format: crate::plot::Format,
-) -> Result<Vec<u8>, String> {
+) -> Result<Vec<u8>, crate::plot::Error> {
     use crate::plot::lines::{self, LineOptions, Series};
     let series: Vec<Series> = groups(columns, table)
         .into_iter()
@@ -653,18 +653,18 @@ fn freshness_plot(
         y_label: "front freshness, mean, %".into(),
         ..LineOptions::new("front freshness per run")
     };
-    lines::lines(&series, &options).map_err(|e| format!("sweep plot: {e}"))
+    lines::lines(&series, &options)
 }
 
 /// The plan's scenario from `--scenario NAME` (flown as the built-in is,
 /// [`scenario::builtin_defaults`]) or `--config FILE`.
 ///
 /// # Errors
-/// The scenario file's message, or an unknown name's.
+/// The scenario file's [`scenario::Error`], or an unknown name's.
 pub fn scenario(
     name: Option<&str>,
     config: Option<&Path>,
-) -> Result<(ScenarioFile, Option<PathBuf>, Option<Source>), String> {
+) -> Result<(ScenarioFile, Option<PathBuf>, Option<Source>), scenario::Error> {
     match (name, config) {
         (_, Some(path)) => {
             let file = scenario::load(path)?;
@@ -673,6 +673,217 @@ pub fn scenario(
         (_, None) => {
             let n = name.unwrap_or("three-zones");
             Ok((scenario::builtin_defaults(n)?, None, Some(Source::Builtin(n.to_owned()))))
+        }
+    }
+}
+
+/// A sweep flag's value that does not parse: `FLAG `VALUE`: why`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ArgError {
+    /// The flag (`--seeds`).
+    pub flag: &'static str,
+    /// Its value as given.
+    pub text: String,
+    /// What is wrong with it, naming the bad part.
+    pub why: String,
+}
+
+impl ArgError {
+    fn new(flag: &'static str, text: &str, why: &str) -> Self {
+        Self { flag, text: text.to_owned(), why: why.to_owned() }
+    }
+}
+
+impl fmt::Display for ArgError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} `{}`: {}", self.flag, self.text, self.why)
+    }
+}
+
+impl std::error::Error for ArgError {}
+
+/// What a sweep did to a file that failed, as its message says it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileOp {
+    /// Read a shard's CSV or the sweep's directory.
+    Read,
+    /// Rewrite a shard's CSV without its cut-off last line.
+    Rewrite,
+    /// Open a shard's CSV to append to it.
+    Open,
+    /// Write a row, a marker or a merged file.
+    Write,
+}
+
+impl fmt::Display for FileOp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Read => "read",
+            Self::Rewrite => "rewrite",
+            Self::Open => "open",
+            Self::Write => "write",
+        })
+    }
+}
+
+/// Why a sweep's run, shard or merge failed: one line naming the run, the file or the flag.
+#[derive(Debug)]
+pub enum Error {
+    /// A run's scenario did not resolve.
+    Scenario {
+        /// The run.
+        run: RunKey,
+        /// Why.
+        source: scenario::Error,
+    },
+    /// A run stopped.
+    Run {
+        /// The run.
+        run: RunKey,
+        /// Why.
+        source: crate::sim::Error,
+    },
+    /// A run's summary did not serialise (not expected).
+    Summary {
+        /// The run.
+        run: RunKey,
+        /// The serialiser's error.
+        source: serde_json::Error,
+    },
+    /// A file or directory could not be read or written.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What was done to it.
+        op: FileOp,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// The `--out` directory could not be created.
+    CreateOut {
+        /// The directory.
+        dir: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A shard's CSV holds a line that is not a row of this sweep.
+    BadRow {
+        /// The CSV.
+        path: PathBuf,
+        /// The line, from 1.
+        line: usize,
+    },
+    /// The thread pool did not start.
+    Threads {
+        /// Threads asked for (`--jobs`).
+        jobs: usize,
+        /// The pool's error.
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// A sweep thread panicked while it held the shard's file.
+    ThreadFailed,
+    /// A shard's CSV has another version's columns.
+    OtherVersion {
+        /// The CSV.
+        path: PathBuf,
+    },
+    /// The directory holds no shard.
+    NoShards {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// The directory holds shards of several splits.
+    SeveralSplits {
+        /// The directory.
+        dir: PathBuf,
+        /// The shard counts found.
+        counts: Vec<usize>,
+    },
+    /// A shard of the split is missing.
+    MissingShard {
+        /// Its CSV.
+        path: PathBuf,
+        /// The shard.
+        shard: Shard,
+    },
+    /// A shard's columns differ from the first shard's.
+    ColumnsDiffer {
+        /// Its CSV.
+        path: PathBuf,
+    },
+    /// No shard holds a row.
+    NoRows {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// The sweep's plot could not be drawn.
+    Plot(crate::plot::Error),
+}
+
+impl Error {
+    fn file(path: &Path, op: FileOp, source: std::io::Error) -> Self {
+        Self::File { path: path.to_owned(), op, source }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let run = |f: &mut fmt::Formatter<'_>, k: &RunKey| {
+            write!(f, "{} with {} UAV(s), seed {}: ", k.policy.name(), k.uavs, k.seed)
+        };
+        match self {
+            Self::Scenario { run: k, source } => run(f, k).and_then(|()| write!(f, "{source}")),
+            Self::Run { run: k, source } => run(f, k).and_then(|()| write!(f, "{source}")),
+            Self::Summary { run: k, source } => run(f, k).and_then(|()| write!(f, "{source}")),
+            Self::File { path, op, source } => write!(f, "{}: cannot {op}: {source}", path.display()),
+            Self::CreateOut { dir, source } => write!(f, "--out {}: cannot create: {source}", dir.display()),
+            Self::BadRow { path, line } => {
+                write!(f, "{}:{line}: not a row of this sweep's CSV", path.display())
+            }
+            Self::Threads { jobs, source } => write!(f, "--jobs {jobs}: cannot start the threads: {source}"),
+            Self::ThreadFailed => f.write_str("a sweep thread failed"),
+            Self::OtherVersion { path } => write!(
+                f,
+                "{}: its columns are not this version's; move it away to start the shard afresh",
+                path.display()
+            ),
+            Self::NoShards { dir } => write!(f, "{}: holds no sweep-shard-I-of-N.csv", dir.display()),
+            Self::SeveralSplits { dir, counts } => {
+                write!(f, "{}: holds shards of several splits ({counts:?}); keep one", dir.display())
+            }
+            Self::MissingShard { path, shard } => write!(
+                f,
+                "{}: missing; run the sweep with --shard {}/{} first",
+                path.display(),
+                shard.index,
+                shard.count
+            ),
+            Self::ColumnsDiffer { path } => {
+                write!(f, "{}: its columns differ from shard 1's", path.display())
+            }
+            Self::NoRows { dir } => write!(f, "{}: the shards hold no rows", dir.display()),
+            Self::Plot(e) => write!(f, "sweep plot: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Scenario { source, .. } => Some(source),
+            Self::Run { source, .. } => Some(source),
+            Self::Summary { source, .. } => Some(source),
+            Self::File { source, .. } | Self::CreateOut { source, .. } => Some(source),
+            Self::Threads { source, .. } => Some(source),
+            Self::Plot(e) => Some(e),
+            Self::BadRow { .. }
+            | Self::ThreadFailed
+            | Self::OtherVersion { .. }
+            | Self::NoShards { .. }
+            | Self::SeveralSplits { .. }
+            | Self::MissingShard { .. }
+            | Self::ColumnsDiffer { .. }
+            | Self::NoRows { .. } => None,
         }
     }
 }

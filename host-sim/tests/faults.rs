@@ -12,7 +12,7 @@ use firetrack_core::uav::{Model, State};
 use firetrack_sim::output::summary::{Summary, Timings};
 use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
 use firetrack_sim::sim::truth::Source;
-use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
+use firetrack_sim::sim::{self, Observer, ObserverError, Outcome, Setup, Tick};
 use serde_json::Value;
 
 /// What the observer saw of one UAV in one tick.
@@ -34,7 +34,7 @@ struct Recorder {
 }
 
 impl Observer for Recorder {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
         for u in tick.uavs {
             self.uavs.push(Seen {
                 t_s: tick.t_s,
@@ -291,7 +291,7 @@ fn the_older_spellings_still_read_and_doubles_are_refused() {
     };
     let resolve = |text: &str| {
         let file = scenario::parse(text, Path::new("s.toml")).unwrap();
-        scenario::resolve(&file, Some(Path::new("s.toml")), &over).map(|r| r.setup)
+        scenario::resolve(&file, Some(Path::new("s.toml")), &over).map(|r| r.setup).map_err(|e| e.to_string())
     };
     let old = resolve("[datalink]\ndrop_rate = 0.3\n\n[[uav]]\nfail_at_s = 350.0\n").unwrap();
     let new =

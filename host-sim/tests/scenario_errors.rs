@@ -32,9 +32,11 @@ impl Fixture {
     /// fire, or over the fire the text names when `own_fire`.
     fn resolve(&self, text: &str, own_fire: bool) -> Result<(), String> {
         let path = self.dir.path("s.toml");
-        let file = parse(text, &path)?;
+        let file = parse(text, &path).map_err(|e| e.to_string())?;
         let source = (!own_fire).then(|| Source::Fronts(self.fronts.clone()));
-        resolve(&file, Some(&path), &Overrides { source, ..Overrides::default() }).map(|_| ())
+        resolve(&file, Some(&path), &Overrides { source, ..Overrides::default() })
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     }
 
     /// Asserts that `text` is refused with one line starting with the scenario file's name

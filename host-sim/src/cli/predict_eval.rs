@@ -100,7 +100,7 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
         train_budget: args.train_budget,
         ..predict_eval::Options::default()
     };
-    predict_eval::check(&truth, &options)?;
+    predict_eval::check(&truth, &options).map_err(|e| e.to_string())?;
     let dir = NewDir::create("--out", &args.out)?;
     let json = Staged::new("--out", &args.out.join(JSON_NAME))?;
     let png = Staged::new("--out", &args.out.join(PLOT_NAME))?;
@@ -110,7 +110,8 @@ pub fn run(args: PredictEvalArgs) -> Result<(), String> {
         if !quiet && r.trigger != "periodic" {
             println!("{}", train_line(r));
         }
-    })?;
+    })
+    .map_err(|e| e.to_string())?;
     let periodic: Vec<&TrainRecord> = report.train.iter().filter(|r| r.trigger == "periodic").collect();
     if !quiet && !periodic.is_empty() {
         let count = |end: &str| periodic.iter().filter(|r| r.end == end).count();
@@ -150,15 +151,16 @@ fn load_truth(args: &PredictEvalArgs) -> Result<Truth, String> {
     if let Some(name) = &args.scenario {
         let s = Scenario::builtin(name).ok_or_else(|| format!("--scenario {name}: no such scenario"))?;
         let raster = s.generate().map_err(|e| format!("--scenario {name}: {e}"))?;
-        return Truth::from_raster(&raster, Some(s.horizon_s), &format!("scenario {name}"));
+        return Truth::from_raster(&raster, Some(s.horizon_s), &format!("scenario {name}"))
+            .map_err(|e| e.to_string());
     }
     if let Some(path) = &args.fire {
         let raster = asc::read_path(path).map_err(|e| e.to_string())?;
-        return Truth::from_raster(&raster, None, &path.display().to_string());
+        return Truth::from_raster(&raster, None, &path.display().to_string()).map_err(|e| e.to_string());
     }
     if let Some(path) = &args.fronts {
         let frames = fronts::read_path(path).map_err(|e| e.to_string())?;
-        return Truth::from_fronts(frames, &path.display().to_string());
+        return Truth::from_fronts(frames, &path.display().to_string()).map_err(|e| e.to_string());
     }
     Err("predict-eval: give one of --scenario, --fire or --fronts".to_owned())
 }

@@ -53,7 +53,7 @@ pub fn run(command: Command) -> Result<(), String> {
         }
         Command::Show { name, uavs } => {
             let uavs = uavs.or_else(|| Mission::builtin(&name).map(|m| m.team.len())).unwrap_or(DEFAULT_UAVS);
-            print_out(&scenario::builtin_toml(&name, uavs)?)
+            print_out(&scenario::builtin_toml(&name, uavs).map_err(|e| e.to_string())?)
         }
     }
 }

@@ -18,10 +18,9 @@ use firetrack_sim::output::summary::{self, Summary, Timings};
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
 use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::Both;
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::truth::{Source, Truth};
-use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
+use firetrack_sim::sim::{self, Both, Observer, ObserverError, Outcome, Setup, Tick};
 
 use super::interfaces::{InterfaceArgs, Interfaces};
 use super::output::{Staged, commit_all};
@@ -187,7 +186,7 @@ fn interrupt_requested() -> bool {
 struct Interruptible<'a>(&'a mut dyn Observer);
 
 impl Observer for Interruptible<'_> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
         self.0.tick(tick)
     }
 
@@ -204,7 +203,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     if args.out.exists() && !args.out.is_dir() {
         return Err(format!("--out {}: is not a directory", args.out.display()));
     }
-    let resolved = scenario::resolve(&file, args.config.as_deref(), &over)?;
+    let resolved = scenario::resolve(&file, args.config.as_deref(), &over).map_err(|e| e.to_string())?;
     // The directory is made only once the run is known to be possible.
     let out = Outputs::new(&args.out)?;
     let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
@@ -236,7 +235,8 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     }
     let mut both = Both(&mut log, interfaces.observer());
     catch_interrupts(out.mcap.path())?;
-    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)?;
+    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)
+        .map_err(|e| e.to_string())?;
     let interrupted = outcome.ticks < ticks;
     let t = Instant::now();
     let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
@@ -327,11 +327,11 @@ fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Override
     // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
     // footprint and retraining times, as `scenario show` prints them).
     let file = match (&args.config, &source) {
-        (Some(p), _) => scenario::load(p)?,
-        (None, Some(Source::Builtin(name))) => scenario::builtin_defaults(name)?,
+        (Some(p), _) => scenario::load(p).map_err(|e| e.to_string())?,
+        (None, Some(Source::Builtin(name))) => scenario::builtin_defaults(name).map_err(|e| e.to_string())?,
         (None, _) => ScenarioFile::default(),
     };
-    let faults = args.faults.as_deref().map(scenario::load_faults).transpose()?;
+    let faults = args.faults.as_deref().map(scenario::load_faults).transpose().map_err(|e| e.to_string())?;
     let over = Overrides {
         source,
         uavs: args.uavs,

@@ -82,10 +82,16 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
         return merge(&dir);
     }
     let a = args.run;
-    let policies = sweep::parse_policies(&a.policies)?;
-    let seeds = sweep::parse_seeds(&a.seeds)?;
-    let uavs = sweep::parse_uavs(&a.uavs)?;
-    let shard = a.shard.as_deref().map(sweep::parse_shard).transpose()?.unwrap_or(Shard::ALL);
+    let policies = sweep::parse_policies(&a.policies).map_err(|e| e.to_string())?;
+    let seeds = sweep::parse_seeds(&a.seeds).map_err(|e| e.to_string())?;
+    let uavs = sweep::parse_uavs(&a.uavs).map_err(|e| e.to_string())?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()
+        .map_err(|e| e.to_string())?
+        .unwrap_or(Shard::ALL);
     let end_s = a
         .end_s
         .as_deref()
@@ -104,8 +110,9 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
     if a.out.exists() && !a.out.is_dir() {
         return Err(format!("--out {}: is not a directory", a.out.display()));
     }
-    let faults = a.faults.as_deref().map(scenario::load_faults).transpose()?;
-    let (file, origin, source) = sweep::scenario(a.scenario.as_deref(), a.config.as_deref())?;
+    let faults = a.faults.as_deref().map(scenario::load_faults).transpose().map_err(|e| e.to_string())?;
+    let (file, origin, source) =
+        sweep::scenario(a.scenario.as_deref(), a.config.as_deref()).map_err(|e| e.to_string())?;
     let plan = Plan { file, origin, source, policies, seeds, uavs, end_s, faults };
 
     let total = shard.pick(&plan.runs()).len() as u64;
@@ -121,7 +128,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
     };
     let report = sweep::run_shard(&plan, shard, jobs, &a.out, &done);
     bar.finish_and_clear();
-    let report = report?;
+    let report = report.map_err(|e| e.to_string())?;
     println!(
         "shard {}/{}: {} runs, {} already in {}, {} run now on {jobs} thread(s)",
         shard.index,
@@ -131,7 +138,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
         shard.csv(&a.out).display(),
         report.ran
     );
-    match sweep::shard_count(&a.out)? {
+    match sweep::shard_count(&a.out).map_err(|e| e.to_string())? {
         (n, true) if n == shard.count => merge(&a.out),
         _ => {
             println!(
@@ -144,7 +151,7 @@ pub fn run(args: SweepArgs) -> Result<(), String> {
 }
 
 fn merge(dir: &std::path::Path) -> Result<(), String> {
-    let merged = sweep::merge(dir)?;
+    let merged = sweep::merge(dir).map_err(|e| e.to_string())?;
     if !merged.unfinished.is_empty() {
         println!("note: shard(s) {:?} have not finished; their rows so far are merged", merged.unfinished);
     }

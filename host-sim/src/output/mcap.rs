@@ -26,6 +26,7 @@
 //! [`CHUNK_INTERVAL_S`] is lost.
 
 use std::collections::BTreeMap;
+use std::fmt;
 use std::io::{Seek, Write};
 
 use firetrack_core::Vec2;
@@ -34,7 +35,7 @@ use serde::Serialize;
 
 use super::map::{GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Map, Time, nanos};
 use crate::plot;
-use crate::sim::{LocalFrame, Observer, Tick, UavTick};
+use crate::sim::{LocalFrame, Observer, ObserverError, Tick, UavTick};
 
 /// Time between two scene updates, s.
 pub const SCENE_INTERVAL_S: f64 = 10.0;
@@ -92,29 +93,35 @@ impl<W: Write + Seek> McapLog<W> {
     /// Starts a log for a team of `uavs` on `w`.
     ///
     /// # Errors
-    /// The MCAP writer's message.
-    pub fn create(w: W, uavs: usize) -> Result<Self, String> {
-        let mut writer = write_options().create(w).map_err(err)?;
+    /// [`Error::Mcap`], the MCAP writer's.
+    pub fn create(w: W, uavs: usize) -> Result<Self, Error> {
+        let mut writer = write_options().create(w).map_err(Error::Mcap)?;
         let scene = writer
             .add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())
-            .map_err(err)?;
+            .map_err(Error::Mcap)?;
         let mut ids = [0u16; 4];
         for (id, (name, doc)) in ids.iter_mut().zip(FIRETRACK_SCHEMAS) {
-            *id = writer.add_schema(name, "jsonschema", doc.as_bytes()).map_err(err)?;
+            *id = writer.add_schema(name, "jsonschema", doc.as_bytes()).map_err(Error::Mcap)?;
         }
         let [state, control, report, metrics] = ids;
         let none = BTreeMap::new();
-        let fire = writer.add_channel(scene, "/fire", "json", &none).map_err(err)?;
-        let metrics = writer.add_channel(metrics, "/metrics", "json", &none).map_err(err)?;
+        let fire = writer.add_channel(scene, "/fire", "json", &none).map_err(Error::Mcap)?;
+        let metrics = writer.add_channel(metrics, "/metrics", "json", &none).map_err(Error::Mcap)?;
         let mut channels = Vec::with_capacity(uavs);
         for k in 1..=uavs {
             channels.push(UavChannels {
-                scene: writer.add_channel(scene, &format!("/uav{k}/scene"), "json", &none).map_err(err)?,
-                state: writer.add_channel(state, &format!("/uav{k}/state"), "json", &none).map_err(err)?,
+                scene: writer
+                    .add_channel(scene, &format!("/uav{k}/scene"), "json", &none)
+                    .map_err(Error::Mcap)?,
+                state: writer
+                    .add_channel(state, &format!("/uav{k}/state"), "json", &none)
+                    .map_err(Error::Mcap)?,
                 control: writer
                     .add_channel(control, &format!("/uav{k}/control"), "json", &none)
-                    .map_err(err)?,
-                report: writer.add_channel(report, &format!("/uav{k}/report"), "json", &none).map_err(err)?,
+                    .map_err(Error::Mcap)?,
+                report: writer
+                    .add_channel(report, &format!("/uav{k}/report"), "json", &none)
+                    .map_err(Error::Mcap)?,
             });
         }
         let colours = (0..uavs).map(|k| Colour::rgb(plot::colour(k, uavs), 1.0)).collect();
@@ -137,8 +144,8 @@ impl<W: Write + Seek> McapLog<W> {
     /// `origin_y_m` (the local origin in the fire source's coordinates), `width_m`, `height_m`.
     ///
     /// # Errors
-    /// The MCAP writer's message.
-    pub fn write_frame(&mut self, frame: &LocalFrame) -> Result<(), String> {
+    /// [`Error::Mcap`], the MCAP writer's.
+    pub fn write_frame(&mut self, frame: &LocalFrame) -> Result<(), Error> {
         let metadata = [
             ("origin_x_m", frame.origin_m[0]),
             ("origin_y_m", frame.origin_m[1]),
@@ -150,32 +157,32 @@ impl<W: Write + Seek> McapLog<W> {
         .collect();
         self.writer
             .write_metadata(&mcap::records::Metadata { name: "firetrack.frame".to_owned(), metadata })
-            .map_err(err)
+            .map_err(Error::Mcap)
     }
 
     /// Adds the map channels: `map` turns local positions into WGS84.
     ///
     /// # Errors
-    /// The MCAP writer's message.
-    pub fn add_map(&mut self, map: Map) -> Result<(), String> {
+    /// [`Error::Mcap`], the MCAP writer's.
+    pub fn add_map(&mut self, map: Map) -> Result<(), Error> {
         let w = &mut self.writer;
         let fix_schema = w
             .add_schema("foxglove.LocationFix", "jsonschema", LOCATION_FIX_SCHEMA.as_bytes())
-            .map_err(err)?;
+            .map_err(Error::Mcap)?;
         let geo_schema =
-            w.add_schema("foxglove.GeoJSON", "jsonschema", GEOJSON_SCHEMA.as_bytes()).map_err(err)?;
+            w.add_schema("foxglove.GeoJSON", "jsonschema", GEOJSON_SCHEMA.as_bytes()).map_err(Error::Mcap)?;
         let none = BTreeMap::new();
-        let fire = w.add_channel(geo_schema, "/map/fire", "json", &none).map_err(err)?;
+        let fire = w.add_channel(geo_schema, "/map/fire", "json", &none).map_err(Error::Mcap)?;
         let (mut fix, mut uav) = (Vec::new(), Vec::new());
         for k in 1..=self.uavs.len() {
-            fix.push(w.add_channel(fix_schema, &format!("/uav{k}/fix"), "json", &none).map_err(err)?);
-            uav.push(w.add_channel(geo_schema, &format!("/uav{k}/map"), "json", &none).map_err(err)?);
+            fix.push(w.add_channel(fix_schema, &format!("/uav{k}/fix"), "json", &none).map_err(Error::Mcap)?);
+            uav.push(w.add_channel(geo_schema, &format!("/uav{k}/map"), "json", &none).map_err(Error::Mcap)?);
         }
         self.map = Some(MapChannels { map, fire, fix, uav });
         Ok(())
     }
 
-    fn map_fixes(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn map_fixes(&mut self, tick: &Tick<'_>) -> Result<(), Error> {
         let Some(mut m) = self.map.take() else { return Ok(()) };
         let mut result = Ok(());
         for u in tick.uavs {
@@ -188,7 +195,7 @@ impl<W: Write + Seek> McapLog<W> {
         result
     }
 
-    fn map_scene(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn map_scene(&mut self, tick: &Tick<'_>) -> Result<(), Error> {
         let Some(m) = self.map.take() else { return Ok(()) };
         let mut result = self.put(m.fire, tick.t_s, &m.map.fire(tick.frame.rings()));
         for u in tick.uavs {
@@ -203,15 +210,15 @@ impl<W: Write + Seek> McapLog<W> {
     /// Ends the log: writes the summary and returns the writer's output.
     ///
     /// # Errors
-    /// The MCAP writer's message.
-    pub fn finish(mut self) -> Result<W, String> {
-        self.writer.finish().map_err(err)?;
+    /// [`Error::Mcap`], the MCAP writer's.
+    pub fn finish(mut self) -> Result<W, Error> {
+        self.writer.finish().map_err(Error::Mcap)?;
         Ok(self.writer.into_inner())
     }
 
-    fn put<T: Serialize>(&mut self, channel: u16, t_s: f64, message: &T) -> Result<(), String> {
+    fn put<T: Serialize>(&mut self, channel: u16, t_s: f64, message: &T) -> Result<(), Error> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, message).map_err(|e| e.to_string())?;
+        serde_json::to_writer(&mut self.buf, message).map_err(Error::Json)?;
         let seq = self.sequence.entry(channel).or_insert(0);
         *seq += 1;
         let time = nanos(t_s);
@@ -221,10 +228,10 @@ impl<W: Write + Seek> McapLog<W> {
             log_time: time,
             publish_time: time,
         };
-        self.writer.write_to_known_channel(&header, &self.buf).map_err(err)
+        self.writer.write_to_known_channel(&header, &self.buf).map_err(Error::Mcap)
     }
 
-    fn uav_messages(&mut self, t_s: f64, u: &UavTick<'_>) -> Result<(), String> {
+    fn uav_messages(&mut self, t_s: f64, u: &UavTick<'_>) -> Result<(), Error> {
         let ch = &self.uavs[u.id];
         let (state_ch, control_ch, report_ch) = (ch.state, ch.control, ch.report);
         let uav = u.id + 1;
@@ -297,7 +304,7 @@ impl<W: Write + Seek> McapLog<W> {
         self.put(report_ch, t_s, &report)
     }
 
-    fn scene(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn scene(&mut self, tick: &Tick<'_>) -> Result<(), Error> {
         let t_s = tick.t_s;
         let stamp = Time::at(t_s);
         // The fire: the true front and the obstacles that exist now.
@@ -390,7 +397,14 @@ impl<W: Write + Seek> McapLog<W> {
 }
 
 impl<W: Write + Seek> Observer for McapLog<W> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
+        Ok(self.log(tick)?)
+    }
+}
+
+impl<W: Write + Seek> McapLog<W> {
+    /// Writes one tick's messages, and the scene when it is due.
+    fn log(&mut self, tick: &Tick<'_>) -> Result<(), Error> {
         if let Some(f) = tick.freshness {
             self.freshness = f;
         }
@@ -407,7 +421,7 @@ impl<W: Write + Seek> Observer for McapLog<W> {
         match self.next_flush_s {
             None => self.next_flush_s = Some(tick.t_s + CHUNK_INTERVAL_S),
             Some(t) if tick.t_s + 1e-9 >= t => {
-                self.writer.flush().map_err(err)?;
+                self.writer.flush().map_err(Error::Mcap)?;
                 self.next_flush_s = Some(t + CHUNK_INTERVAL_S);
             }
             Some(_) => {}
@@ -441,13 +455,9 @@ pub struct Recovered {
 /// files that are not MCAP without reading them.
 ///
 /// # Errors
-/// One line saying so.
-pub fn check_magic(head: &[u8]) -> Result<(), String> {
-    if head.starts_with(mcap::MAGIC) {
-        Ok(())
-    } else {
-        Err("not an MCAP file: it does not start with MCAP's magic bytes".to_owned())
-    }
+/// [`Error::NoMagic`].
+pub fn check_magic(head: &[u8]) -> Result<(), Error> {
+    if head.starts_with(mcap::MAGIC) { Ok(()) } else { Err(Error::NoMagic) }
 }
 
 /// Whether `partial` starts as an MCAP file does: its magic bytes, then a header record that
@@ -455,19 +465,17 @@ pub fn check_magic(head: &[u8]) -> Result<(), String> {
 /// never was one.
 ///
 /// # Errors
-/// What is wrong, one line (a parser's message in it cut short and escaped).
-pub fn check_start(partial: &[u8]) -> Result<(), String> {
+/// What is wrong ([`Error::NoMagic`], [`Error::NotHeader`], [`Error::Unreadable`],
+/// [`Error::NothingAfterMagic`]), or the reader's own error.
+pub fn check_start(partial: &[u8]) -> Result<(), Error> {
     check_magic(partial)?;
     let options = mcap::read::Options::IgnoreEndMagic.into();
-    let mut records = mcap::read::LinearReader::new_with_options(partial, options).map_err(err)?;
+    let mut records = mcap::read::LinearReader::new_with_options(partial, options).map_err(Error::Mcap)?;
     match records.next() {
         Some(Ok(mcap::records::Record::Header(_))) => Ok(()),
-        Some(Ok(_)) => Err("not an MCAP file: its first record is not a header".to_owned()),
-        Some(Err(e)) => Err(format!(
-            "not an MCAP file: its first record does not read ({})",
-            crate::input::message(&e.to_string())
-        )),
-        None => Err("not an MCAP file: nothing follows its magic bytes".to_owned()),
+        Some(Ok(_)) => Err(Error::NotHeader),
+        Some(Err(e)) => Err(Error::Unreadable(e)),
+        None => Err(Error::NothingAfterMagic),
     }
 }
 
@@ -478,16 +486,16 @@ pub fn check_start(partial: &[u8]) -> Result<(), String> {
 /// # Errors
 /// `partial` does not start as an MCAP file ([`check_start`]), or writing fails; nothing is
 /// written to `w` for a file that does not start as MCAP.
-pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), String> {
+pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), Error> {
     check_start(partial)?;
     let stream = mcap::MessageStream::new_with_options(partial, mcap::read::Options::IgnoreEndMagic.into())
-        .map_err(err)?;
-    let mut writer = write_options().create(w).map_err(err)?;
+        .map_err(Error::Mcap)?;
+    let mut writer = write_options().create(w).map_err(Error::Mcap)?;
     let mut found = Recovered { messages: 0, last_log_time_ns: None, cut_off: None };
     for message in stream {
         match message {
             Ok(m) => {
-                writer.write(&m).map_err(err)?;
+                writer.write(&m).map_err(Error::Mcap)?;
                 found.messages += 1;
                 found.last_log_time_ns = Some(m.log_time);
             }
@@ -497,12 +505,53 @@ pub fn recover<W: Write + Seek>(partial: &[u8], w: W) -> Result<(W, Recovered), 
             }
         }
     }
-    writer.finish().map_err(err)?;
+    writer.finish().map_err(Error::Mcap)?;
     Ok((writer.into_inner(), found))
 }
 
-fn err(e: mcap::McapError) -> String {
-    format!("MCAP: {e}")
+/// Why a log could not be written, or a cut-off one recovered.
+#[derive(Debug)]
+pub enum Error {
+    /// The MCAP writer or reader failed (the writer's own I/O among it).
+    Mcap(mcap::McapError),
+    /// A message did not serialise.
+    Json(serde_json::Error),
+    /// A file to recover does not start with MCAP's magic bytes.
+    NoMagic,
+    /// A file to recover has nothing after its magic bytes.
+    NothingAfterMagic,
+    /// A file to recover starts with a record other than a header.
+    NotHeader,
+    /// A file to recover has a first record that does not read.
+    Unreadable(mcap::McapError),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Mcap(e) => write!(f, "MCAP: {e}"),
+            Self::Json(e) => write!(f, "{e}"),
+            Self::NoMagic => f.write_str("not an MCAP file: it does not start with MCAP's magic bytes"),
+            Self::NothingAfterMagic => f.write_str("not an MCAP file: nothing follows its magic bytes"),
+            Self::NotHeader => f.write_str("not an MCAP file: its first record is not a header"),
+            // The reader's message may quote the file: cut short and escaped.
+            Self::Unreadable(e) => write!(
+                f,
+                "not an MCAP file: its first record does not read ({})",
+                crate::input::message(&e.to_string())
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Mcap(e) | Self::Unreadable(e) => Some(e),
+            Self::Json(e) => Some(e),
+            Self::NoMagic | Self::NothingAfterMagic | Self::NotHeader => None,
+        }
+    }
 }
 
 fn dm(v: f32) -> f64 {
@@ -768,7 +817,7 @@ mod tests {
         let mut w = write_options().create(std::io::Cursor::new(&mut log)).unwrap();
         w.finish().unwrap();
         drop(w);
-        assert_eq!(check_start(&log), Ok(()));
+        assert!(check_start(&log).is_ok());
         let cases: [(&[u8], &str); 4] = [
             (b"t_s,ring,x_m,y_m\n", "does not start with MCAP's magic bytes"),
             (b"", "does not start with MCAP's magic bytes"),
@@ -780,7 +829,7 @@ mod tests {
         ];
         for (bytes, why) in cases {
             let e = recover(bytes, std::io::Cursor::new(Vec::new())).expect_err(why);
-            assert!(e.contains(why), "{e}");
+            assert!(e.to_string().contains(why), "{e}");
         }
         // A cut-off log still recovers.
         let cut = log.get(..log.len() - 20).unwrap();

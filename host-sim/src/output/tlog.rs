@@ -11,13 +11,14 @@
 //! 1970-01-01), the same zero as the MCAP log's; a tick's frames from all UAVs are written in
 //! time order, so the log never goes back in time.
 
-use std::io::Write;
+use std::fmt;
+use std::io::{self, Write};
 
-use firetrack_core::autopilot::{Config, Kind, Sink, Stream};
+use firetrack_core::autopilot::{self, Config, Kind, Sink, Stream};
 use firetrack_core::config::Config as FlightConfig;
 use firetrack_core::mavlink::Frame;
 
-use crate::sim::{Observer, Tick};
+use crate::sim::{Observer, ObserverError, Tick};
 
 /// Flight altitude of a configuration: the camera's, else the dissertation's 200 m.
 pub fn flight_altitude_m(flight: &FlightConfig) -> f32 {
@@ -76,20 +77,27 @@ impl<W: Write> TlogLog<W> {
     ///
     /// # Errors
     /// The first write error.
-    pub fn finish(mut self) -> Result<W, String> {
-        self.w.flush().map_err(|e| e.to_string())?;
+    pub fn finish(mut self) -> Result<W, io::Error> {
+        self.w.flush()?;
         Ok(self.w)
     }
 }
 
 impl<W: Write> Observer for TlogLog<W> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
+        Ok(self.log(tick)?)
+    }
+}
+
+impl<W: Write> TlogLog<W> {
+    /// Writes one tick's frames, every UAV's, in time order.
+    fn log(&mut self, tick: &Tick<'_>) -> Result<(), Error> {
         self.pending.0.clear();
         for u in tick.uavs {
             let Some(stream) = self.streams.get_mut(u.id) else { continue };
             let sent = stream
                 .tick(tick.t_s as f32, self.dt_s, &u.state, u.output.control, &mut self.pending)
-                .map_err(|e| format!("uav{} at {} s: {e}", u.id + 1, tick.t_s))?;
+                .map_err(|source| Error::Setpoints { uav: u.id + 1, t_s: tick.t_s, source })?;
             self.counts.frames += u64::from(sent.frames);
             self.counts.setpoints += u64::from(sent.setpoints);
             self.counts.clamped_ticks += u64::from(sent.guidance.clamped);
@@ -100,17 +108,69 @@ impl<W: Write> Observer for TlogLog<W> {
             self.w
                 .write_all(&micros.to_be_bytes())
                 .and_then(|()| self.w.write_all(frame))
-                .map_err(|e| format!("telemetry log: {e}"))?;
+                .map_err(Error::Write)?;
         }
         Ok(())
     }
 }
 
+/// Why a telemetry log stopped a run.
+#[derive(Debug)]
+pub enum Error {
+    /// A UAV's control and state do not make setpoints.
+    Setpoints {
+        /// The UAV's number, from 1.
+        uav: usize,
+        /// The tick's time, s.
+        t_s: f64,
+        /// The stream's refusal.
+        source: autopilot::Error,
+    },
+    /// The log could not be written.
+    Write(io::Error),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Setpoints { uav, t_s, source } => write!(f, "uav{uav} at {t_s} s: {source}"),
+            Self::Write(e) => write!(f, "telemetry log: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Setpoints { source, .. } => Some(source),
+            Self::Write(e) => Some(e),
+        }
+    }
+}
+
+/// An autopilot name the command line does not know.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownKind {
+    /// The name given, trimmed and in lower case.
+    pub found: String,
+}
+
+impl fmt::Display for UnknownKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "expected px4 or ardupilot, found `{}`", self.found)
+    }
+}
+
+impl std::error::Error for UnknownKind {}
+
 /// The autopilot named on the command line.
-pub fn parse_kind(text: &str) -> Result<Kind, String> {
+///
+/// # Errors
+/// [`UnknownKind`] for a name other than `px4`, `ardupilot` or `arduplane`.
+pub fn parse_kind(text: &str) -> Result<Kind, UnknownKind> {
     match text.trim().to_ascii_lowercase().as_str() {
         "px4" => Ok(Kind::Px4),
         "ardupilot" | "arduplane" => Ok(Kind::ArduPlane),
-        other => Err(format!("expected px4 or ardupilot, found `{other}`")),
+        other => Err(UnknownKind { found: other.to_owned() }),
     }
 }

@@ -41,6 +41,9 @@
 
 pub mod accuracy;
 pub mod baselines;
+mod error;
+
+pub use error::Error;
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -88,20 +91,17 @@ impl Truth {
     /// whole 10 s).
     ///
     /// # Errors
-    /// A message naming `name` when the raster cannot be contoured or never burns.
-    pub fn from_raster(raster: &Raster, horizon_s: Option<f64>, name: &str) -> Result<Self, String> {
-        let last = raster
-            .last_arrival_s()
-            .ok_or_else(|| format!("{name}: no cell ever burns: there is no front to predict"))?;
+    /// [`Error`] naming `name` when the raster cannot be contoured, never burns or starts west
+    /// or south of (0, 0) m.
+    pub fn from_raster(raster: &Raster, horizon_s: Option<f64>, name: &str) -> Result<Self, Error> {
+        let last = raster.last_arrival_s().ok_or_else(|| Error::NeverBurns { name: name.to_owned() })?;
         let end_s = horizon_s.unwrap_or_else(|| (last / 10.0 - 1e-9).ceil() * 10.0).max(last);
         let options = contour::Options { horizon_s: Some(end_s), ..contour::Options::default() };
-        let extractor = Extractor::new(raster, &options).map_err(|e| format!("{name}: {e}"))?;
+        let extractor = Extractor::new(raster, &options)
+            .map_err(|source| Error::Contour { name: name.to_owned(), source })?;
         let (x0, y0) = raster.origin_m;
         if x0 < 0.0 || y0 < 0.0 {
-            return Err(format!(
-                "{name}: the grid starts at ({x0}, {y0}) m; the predictor's mission area starts at (0, 0) m \
-                 (shift the grid's corner to x, y ≥ 0)"
-            ));
+            return Err(Error::GridOutside { name: name.to_owned(), origin_m: (x0, y0) });
         }
         let extent_m = (x0 + raster.cols as f64 * raster.cell_m, y0 + raster.rows as f64 * raster.cell_m);
         Ok(Self {
@@ -118,17 +118,14 @@ impl Truth {
     /// Fronts read from a fronts file (frames in non-decreasing time).
     ///
     /// # Errors
-    /// A message naming `name` when there is no frame with a ring, or the fire lies west or
+    /// [`Error`] naming `name` when there is no frame with a ring, or the fire lies west or
     /// south of (0, 0) m.
-    pub fn from_fronts(fronts: Vec<Front>, name: &str) -> Result<Self, String> {
-        let bounds = crate::plot::fronts_bounds(&fronts)
-            .ok_or_else(|| format!("{name}: no frame holds a ring: there is no front to predict"))?;
+    pub fn from_fronts(fronts: Vec<Front>, name: &str) -> Result<Self, Error> {
+        let bounds =
+            crate::plot::fronts_bounds(&fronts).ok_or_else(|| Error::NoRing { name: name.to_owned() })?;
         let ((x0, y0), (x1, y1)) = bounds;
         if x0 < 0.0 || y0 < 0.0 {
-            return Err(format!(
-                "{name}: the fire reaches ({x0:.1}, {y0:.1}) m; the predictor's mission area starts at \
-                 (0, 0) m (shift the coordinates to x, y ≥ 0)"
-            ));
+            return Err(Error::FireOutside { name: name.to_owned(), lo_m: (x0, y0) });
         }
         let (first_s, end_s) = (fronts.first().map_or(0.0, |f| f.t_s), fronts.last().map_or(0.0, |f| f.t_s));
         // The mission area: whole kilometres around the fire, at least the default 6 km.
@@ -167,8 +164,8 @@ impl Truth {
     /// The true front at `t_s` and its holes (a fronts file has none).
     ///
     /// # Errors
-    /// For a fronts file without a frame at `t_s`: a message naming the file and the time.
-    pub fn front(&mut self, t_s: f64) -> Result<(Front, Vec<Ring>), String> {
+    /// [`Error::NoFrame`] for a fronts file without a frame at `t_s`.
+    pub fn front(&mut self, t_s: f64) -> Result<(Front, Vec<Ring>), Error> {
         let at = self.frame_index(t_s)?;
         match &mut self.source {
             Source::Raster(extractor) => Ok(extractor.front_and_holes(t_s)),
@@ -179,17 +176,13 @@ impl Truth {
     /// For a fronts file, the index of the frame at `t_s` (0 for a raster).
     ///
     /// # Errors
-    /// A message naming the file and the time when it has no frame there.
-    fn frame_index(&self, t_s: f64) -> Result<usize, String> {
+    /// [`Error::NoFrame`] naming the file and the time when it has no frame there.
+    fn frame_index(&self, t_s: f64) -> Result<usize, Error> {
         let Source::Fronts(frames) = &self.source else { return Ok(0) };
         let at = frames.partition_point(|f| f.t_s < t_s - FRAME_TOLERANCE_S);
         match frames.get(at) {
             Some(f) if (f.t_s - t_s).abs() <= FRAME_TOLERANCE_S => Ok(at),
-            _ => Err(format!(
-                "{}: no frame at {} s: predict-eval needs a frame every Δk (predictor.sample_interval_s)",
-                self.name,
-                crate::plot::format_time_s(t_s)
-            )),
+            _ => Err(Error::NoFrame { name: self.name.clone(), t_s }),
         }
     }
 
@@ -479,19 +472,20 @@ fn predict(map: &Map, forecast: &dyn Forecast, to_s: f64) -> Rings {
 ///
 /// # Errors
 /// The map's refusal (a bad configuration, a ring that is not simple and counter-clockwise,
-/// more than [`map::MAX_RINGS`] rings, a bad span or time) as a message.
+/// more than [`map::MAX_RINGS`] rings, a bad span or time): [`Error::Config`] or
+/// [`Error::Map`].
 pub fn advance_front(
     config: &MapConfig,
     rings: &[Ring],
     t_s: f64,
     forecast: &dyn Forecast,
     to_s: f64,
-) -> Result<Vec<Ring>, String> {
-    let mut m: Box<Map> = Box::new(Map::new(config).map_err(|e| e.to_string())?);
+) -> Result<Vec<Ring>, Error> {
+    let mut m: Box<Map> = Box::new(Map::new(config).map_err(Error::Config)?);
     let points = map_rings(&Front { t_s, rings: rings.to_vec() });
     let all: Vec<&[Vec2]> = points.iter().map(Vec::as_slice).collect();
-    m.load_front(t_s as f32, &all).map_err(|e| e.to_string())?;
-    m.advance(forecast, to_s as f32).map_err(|e| e.to_string())?;
+    m.load_front(t_s as f32, &all).map_err(Error::Map)?;
+    m.advance(forecast, to_s as f32).map_err(Error::Map)?;
     Ok(belief_rings(&m).into_iter().map(Ring::new).collect())
 }
 
@@ -571,63 +565,42 @@ pub const MAX_TIME_S: f64 = 16_777_216.0;
 /// replay that will run.
 ///
 /// # Errors
-/// As [`run`]: a one-line message naming the field, the fire or the time.
-pub fn check(truth: &Truth, options: &Options) -> Result<(), String> {
+/// As [`run`]: an [`Error`] naming the field, the fire or the time.
+pub fn check(truth: &Truth, options: &Options) -> Result<(), Error> {
     plan(truth, options).map(|_| ())
 }
 
-fn plan(truth: &Truth, options: &Options) -> Result<Plan, String> {
+fn plan(truth: &Truth, options: &Options) -> Result<Plan, Error> {
     let pc = &options.config.predictor;
-    pc.validate().map_err(|e| e.to_string())?;
+    pc.validate().map_err(Error::Config)?;
     let (extent_x, extent_y) = truth.extent_m();
     let mc = MapConfig {
         width_m: options.config.map.width_m.max(extent_x as f32),
         height_m: options.config.map.height_m.max(extent_y as f32),
         ..options.config.map
     };
-    mc.validate().map_err(|e| e.to_string())?;
+    mc.validate().map_err(Error::Config)?;
     if options.tick_s == 0 || options.eval_every_s == 0 {
-        return Err("predict-eval: the tick and the evaluation interval must be at least 1 s".to_owned());
+        return Err(Error::ZeroInterval);
     }
     let dk = u64::from(pc.sample_interval_s);
     let span = u64::from(pc.span_s);
     if !dk.is_multiple_of(u64::from(options.tick_s)) {
-        return Err(format!(
-            "predict-eval: Δk = {dk} s (predictor.sample_interval_s) is not a whole number of {} s ticks",
-            options.tick_s
-        ));
+        return Err(Error::TickMismatch { dk_s: dk, tick_s: options.tick_s });
     }
     let end_s = options.end_s.unwrap_or(truth.end_s()).min(truth.end_s());
     let start = ((truth.first_s().max(0.0) / dk as f64 - 1e-9).ceil() as u64).saturating_mul(dk);
     let start_s = start as f64;
-    // A time from a file may be 1e300 s: printed short.
-    let time = |t: f64| crate::input::bounded_number(crate::plot::format_time_s(t), t);
+    let name = || truth.name().to_owned();
     if end_s < start_s {
-        return Err(format!(
-            "predict-eval: the end, {} s, is before the first front of {} ({} s)",
-            time(end_s),
-            truth.name(),
-            time(start_s)
-        ));
+        return Err(Error::EndBeforeStart { name: name(), end_s, start_s });
     }
     let tick_s = f64::from(options.tick_s);
     if !crate::sim::ticks_within_limit(start_s, end_s, tick_s) {
-        return Err(format!(
-            "predict-eval: {}: a replay from {} s to {} s is more than {} million ticks of {tick_s} s \
-             (give an earlier --end-s)",
-            truth.name(),
-            time(start_s),
-            time(end_s),
-            crate::sim::MAX_TICKS / 1_000_000
-        ));
+        return Err(Error::TooManyTicks { name: name(), start_s, end_s, tick_s });
     }
     if end_s > MAX_TIME_S {
-        return Err(format!(
-            "predict-eval: {}: the replay reaches {} s, beyond {MAX_TIME_S} s, the last whole second \
-             the predictor's clock holds",
-            truth.name(),
-            time(end_s)
-        ));
+        return Err(Error::BeyondClock { name: name(), end_s });
     }
     let end = end_s.floor() as u64;
     if let Source::Fronts(_) = truth.source {
@@ -644,20 +617,20 @@ fn plan(truth: &Truth, options: &Options) -> Result<Plan, String> {
 /// the [module](self) docs. `progress` is told of each retraining as it ends.
 ///
 /// # Errors
-/// A one-line message: a bad configuration (naming the field), a replay longer than
+/// [`Error`], one line: a bad configuration (naming the field), a replay longer than
 /// [`crate::sim::MAX_TICKS`] ticks or past [`MAX_TIME_S`], a fronts file without a frame at a
 /// Δk, an end before the first front (all found by [`check`] before the replay starts).
 pub fn run(
     truth: &mut Truth,
     options: &Options,
     mut progress: impl FnMut(&TrainRecord),
-) -> Result<Report, String> {
+) -> Result<Report, Error> {
     let Plan { mc, dk, span, start, end } = plan(truth, options)?;
     let pc = &options.config.predictor;
 
     let mut predictor: Box<Predictor> =
-        Box::new(Predictor::new(pc, &mc, options.seed).map_err(|e| e.to_string())?);
-    let mut belief: Box<Map> = Box::new(Map::new(&mc).map_err(|e| e.to_string())?);
+        Box::new(Predictor::new(pc, &mc, options.seed).map_err(Error::Predictor)?);
+    let mut belief: Box<Map> = Box::new(Map::new(&mc).map_err(Error::Config)?);
     let persistence = Persistence { span_s: pc.span_s as f32 };
     // Fronts of the last span, oldest first: (time, front).
     let mut recent: VecDeque<(u64, Front)> = VecDeque::new();
@@ -694,7 +667,7 @@ pub fn run(
 
         let clock = Instant::now();
         let was_training = predictor.is_training();
-        let step = predictor.step(t as f32, &belief, options.train_budget).map_err(|e| e.to_string())?;
+        let step = predictor.step(t as f32, &belief, options.train_budget).map_err(Error::Step)?;
         if was_training || step.started.is_some() || predictor.is_training() {
             training_wall_s += clock.elapsed().as_secs_f64();
         }

@@ -10,8 +10,8 @@ use crate::sim::truth::Truth;
 
 use super::start::start_of;
 use super::{
-    DEFAULT_FRAME_INTERVAL_S, DEFAULT_SEED, DEFAULT_START_S, FireTable, ScenarioFile, SensorTable, UavTable,
-    to_toml,
+    DEFAULT_FRAME_INTERVAL_S, DEFAULT_SEED, DEFAULT_START_S, Error, FireTable, ScenarioFile, SensorTable,
+    UavTable, to_toml,
 };
 
 /// The built-in scenario `name` as a file: every value explicit, the UAVs of a team of `uavs`,
@@ -19,12 +19,13 @@ use super::{
 /// configuration ([`Mission::flight`]).
 ///
 /// # Errors
-/// A message for an unknown name.
-pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
+/// [`Error::UnknownScenario`] for an unknown name.
+pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, Error> {
     let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
     let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
-    let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
-    let mut truth = Truth::from_raster(&raster, DEFAULT_FRAME_INTERVAL_S, Some(scenario.horizon_s))?;
+    let raster = scenario.generate().map_err(|source| Error::Generate { name: name.to_owned(), source })?;
+    let mut truth = Truth::from_raster(&raster, DEFAULT_FRAME_INTERVAL_S, Some(scenario.horizon_s))
+        .map_err(|source| Error::Truth { fire: None, source })?;
     let flight = mission.flight();
     let uav = (0..uavs)
         .map(|k| {
@@ -62,8 +63,8 @@ pub fn builtin(name: &str, uavs: usize) -> Result<ScenarioFile, String> {
 /// [`builtin`] gives).
 ///
 /// # Errors
-/// A message for an unknown name.
-pub fn builtin_defaults(name: &str) -> Result<ScenarioFile, String> {
+/// [`Error::UnknownScenario`] for an unknown name.
+pub fn builtin_defaults(name: &str) -> Result<ScenarioFile, Error> {
     let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
     Ok(ScenarioFile { flight: mission.flight(), ..ScenarioFile::default() })
 }
@@ -72,8 +73,8 @@ pub fn builtin_defaults(name: &str) -> Result<ScenarioFile, String> {
 /// each value the dissertation gives under a comment naming its section and quoting it.
 ///
 /// # Errors
-/// A message for an unknown name.
-pub fn builtin_toml(name: &str, uavs: usize) -> Result<String, String> {
+/// [`Error::UnknownScenario`] for an unknown name.
+pub fn builtin_toml(name: &str, uavs: usize) -> Result<String, Error> {
     let file = builtin(name, uavs)?;
     let mission = Mission::builtin(name).ok_or_else(|| unknown_scenario(name))?;
     let mut notes: Vec<(String, String)> = vec![
@@ -245,7 +246,7 @@ fn exact_heading(h: f32) -> f64 {
     h.to_string().parse().unwrap_or(f64::from(h))
 }
 
-/// The message for a built-in scenario that does not exist, with the names of those that do.
-pub(super) fn unknown_scenario(name: &str) -> String {
-    format!("no built-in scenario `{name}` (there are: {})", Scenario::names().join(", "))
+/// The error for a built-in scenario that does not exist.
+pub(super) fn unknown_scenario(name: &str) -> Error {
+    Error::UnknownScenario { name: name.to_owned() }
 }

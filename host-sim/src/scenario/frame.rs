@@ -8,10 +8,10 @@ use firetrack_core::config::Config;
 use crate::fire::scenario::{Mission, Scenario};
 use crate::fire::{Front, Raster, asc, fronts};
 use crate::sim::LocalFrame;
-use crate::sim::truth::{Source, Truth};
+use crate::sim::truth::{self, Source, Truth};
 
 use super::builtin::unknown_scenario;
-use super::{Extent, FRONTS_MARGIN_M, MAX_AREA_M};
+use super::{Error, Extent, FRONTS_MARGIN_M, FrameError, MAX_AREA_M};
 
 /// A fire as read, in its source's coordinates.
 enum Fire {
@@ -46,7 +46,7 @@ impl Fire {
         }
     }
 
-    fn into_truth(self, frame_interval_s: f64) -> Result<Truth, String> {
+    fn into_truth(self, frame_interval_s: f64) -> Result<Truth, truth::Error> {
         match self {
             Self::Raster(r, horizon_s) => Truth::from_raster(&r, frame_interval_s, horizon_s),
             Self::Fronts(list) => Truth::from_fronts(list),
@@ -56,11 +56,12 @@ impl Fire {
 
 /// Reads the fire: the fire in its source's coordinates, a name for the run, and a built-in's
 /// mission (its team and obstacles; none for a replayed fire).
-fn read_fire(source: &Source) -> Result<(Fire, String, Option<Mission>), String> {
+fn read_fire(source: &Source) -> Result<(Fire, String, Option<Mission>), Error> {
     match source {
         Source::Builtin(name) => {
             let scenario = Scenario::builtin(name).ok_or_else(|| unknown_scenario(name))?;
-            let raster = scenario.generate().map_err(|e| format!("scenario {name}: {e}"))?;
+            let raster =
+                scenario.generate().map_err(|source| Error::Generate { name: name.clone(), source })?;
             Ok((
                 Fire::Raster(Box::new(raster), Some(scenario.horizon_s)),
                 name.clone(),
@@ -68,16 +69,16 @@ fn read_fire(source: &Source) -> Result<(Fire, String, Option<Mission>), String>
             ))
         }
         Source::Asc(path) => {
-            let raster = asc::read_path(path).map_err(|e| e.to_string())?;
+            let raster = asc::read_path(path).map_err(Error::Asc)?;
             if raster.last_arrival_s().is_none() {
-                return Err(format!("{}: no cell ever burns: there is no fire to track", path.display()));
+                return Err(Error::NeverBurns { path: path.clone() });
             }
             Ok((Fire::Raster(Box::new(raster), None), stem(path), None))
         }
         Source::Fronts(path) => {
-            let list = fronts::read_path(path).map_err(|e| e.to_string())?;
+            let list = fronts::read_path(path).map_err(Error::Fronts)?;
             if list.iter().all(|f| f.rings.is_empty()) {
-                return Err(format!("{}: holds no ring: there is no fire to track", path.display()));
+                return Err(Error::NoRing { path: path.clone() });
             }
             Ok((Fire::Fronts(list), stem(path), None))
         }
@@ -95,24 +96,21 @@ fn read_fire(source: &Source) -> Result<(Fire, String, Option<Mission>), String>
 /// than [`MAX_AREA_M`] on a side is refused.
 ///
 /// # Errors
-/// One line naming `what` when the source is larger than [`MAX_AREA_M`], or not finite.
+/// [`FrameError`] naming `what` when the source is larger than [`MAX_AREA_M`], or not finite.
 pub fn local_frame(
     extent: Extent,
     margin_m: f64,
     width_m: f64,
     height_m: f64,
     what: &str,
-) -> Result<LocalFrame, String> {
+) -> Result<LocalFrame, FrameError> {
     let Extent { lo: (x0, y0), hi: (x1, y1) } = extent;
     if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) || x1 < x0 || y1 < y0 {
-        return Err(format!("{what}: covers no finite area"));
+        return Err(FrameError::NotFinite { what: what.to_owned() });
     }
     let (w, h) = (x1 - x0, y1 - y0);
     if w > MAX_AREA_M || h > MAX_AREA_M {
-        return Err(format!(
-            "{what}: the fire covers {w:.0} × {h:.0} m; the largest mission area a flight computer holds is \
-             {MAX_AREA_M:.0} × {MAX_AREA_M:.0} m (crop the source, or split the fire between missions)"
-        ));
+        return Err(FrameError::TooLarge { what: what.to_owned(), width_m: w, height_m: h });
     }
     if x0 >= 0.0 && y0 >= 0.0 && x1 <= width_m && y1 <= height_m {
         return Ok(LocalFrame { origin_m: [0.0, 0.0], width_m, height_m });
@@ -131,7 +129,7 @@ pub(super) fn load_fire(
     source: &Source,
     frame_interval_s: f64,
     flight: &Config,
-) -> Result<(Truth, String, Option<Mission>, LocalFrame), String> {
+) -> Result<(Truth, String, Option<Mission>, LocalFrame), Error> {
     let (mut fire, name, mission) = read_fire(source)?;
     let what = match source {
         Source::Builtin(name) => format!("scenario {name}"),
@@ -146,7 +144,8 @@ pub(super) fn load_fire(
         &what,
     )?;
     fire.shift((frame.origin_m[0], frame.origin_m[1]));
-    let truth = fire.into_truth(frame_interval_s).map_err(|e| format!("{what}: {e}"))?;
+    let truth =
+        fire.into_truth(frame_interval_s).map_err(|source| Error::Truth { fire: Some(what), source })?;
     Ok((truth, name, mission, frame))
 }
 

@@ -73,11 +73,13 @@
 //! frame (`frame`).
 
 mod builtin;
+mod error;
 mod frame;
 mod resolve;
 mod start;
 
 pub use builtin::{builtin, builtin_defaults, builtin_toml};
+pub use error::{Error, FrameError};
 pub use frame::local_frame;
 pub use resolve::resolve;
 pub use start::{REPLAY_START_EDGE_M, REPLAY_START_OFFSET_M, default_start, replay_start};
@@ -88,6 +90,7 @@ use firetrack_core::config::Config;
 use serde::{Deserialize, Serialize};
 
 use crate::config::toml_error;
+use crate::input;
 use crate::sim::Setup;
 use crate::sim::datalink::{KeyHex, LinkConfig};
 use crate::sim::faults::Faults;
@@ -258,18 +261,23 @@ impl Extent {
 /// Parses a scenario file's text; `path` names it in errors.
 ///
 /// # Errors
-/// One line: `FILE:LINE:COLUMN: reason (the line)` for bad TOML, unknown fields and values of
-/// the wrong type.
-pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, String> {
-    toml::from_str(text).map_err(|e| toml_error(path, text, &e))
+/// [`Error::Toml`], one line: `FILE:LINE:COLUMN: reason (the line)` for bad TOML, unknown fields
+/// and values of the wrong type.
+pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, Error> {
+    toml::from_str(text).map_err(|e| toml(path, text, e))
+}
+
+/// The parser's error on `text`, read from `path`, as one line naming the file.
+fn toml(path: &Path, text: &str, source: toml::de::Error) -> Error {
+    Error::Toml { path: path.to_owned(), message: toml_error(path, text, &source), source: Box::new(source) }
 }
 
 /// Reads a scenario file.
 ///
 /// # Errors
-/// One line naming the file and what is wrong.
-pub fn load(path: &Path) -> Result<ScenarioFile, String> {
-    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
+/// [`Error::Read`] or [`Error::Toml`], naming the file and what is wrong.
+pub fn load(path: &Path) -> Result<ScenarioFile, Error> {
+    let text = input::read_text_file(path, input::MAX_TOML_BYTES).map_err(Error::Read)?;
     parse(&text, path)
 }
 
@@ -284,19 +292,20 @@ struct FaultsFile {
 /// Reads a faults file (a TOML file holding only a `[faults]` table).
 ///
 /// # Errors
-/// One line naming the file, and its line for bad TOML or unknown fields.
-pub fn load_faults(path: &Path) -> Result<Faults, String> {
-    let text = crate::input::read_text(path, crate::input::MAX_TOML_BYTES)?;
-    let file: FaultsFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+/// [`Error::Read`] or [`Error::Toml`], naming the file, and its line for bad TOML or unknown
+/// fields.
+pub fn load_faults(path: &Path) -> Result<Faults, Error> {
+    let text = input::read_text_file(path, input::MAX_TOML_BYTES).map_err(Error::Read)?;
+    let file: FaultsFile = toml::from_str(&text).map_err(|e| toml(path, &text, e))?;
     Ok(file.faults)
 }
 
 /// The file as TOML, with a comment saying what it is.
 ///
 /// # Errors
-/// The serialiser's message (not expected).
-pub fn to_toml(file: &ScenarioFile) -> Result<String, String> {
-    let body = toml::to_string(file).map_err(|e| e.to_string())?;
+/// [`Error::Serialise`] (not expected).
+pub fn to_toml(file: &ScenarioFile) -> Result<String, Error> {
+    let body = toml::to_string(file).map_err(Error::Serialise)?;
     // Escaped: a name holding a line break would otherwise end the comment and turn the rest
     // of the name into TOML.
     let name = file.name.as_deref().unwrap_or("scenario").escape_debug();

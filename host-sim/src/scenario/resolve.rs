@@ -20,25 +20,32 @@ use crate::sim::{LocalFrame, Setup, UavSetup, ticks_within_limit};
 use super::frame::load_fire;
 use super::start::start_of;
 use super::{
-    DEFAULT_SEED, DEFAULT_START_S, DEFAULT_UAVS, Extent, FireTable, Overrides, Resolved, ScenarioFile,
+    DEFAULT_SEED, DEFAULT_START_S, DEFAULT_UAVS, Error, Extent, FireTable, Overrides, Resolved, ScenarioFile,
     UavTable,
 };
 
-/// `core`'s configuration error with its field names under `flight.`.
-fn flight_error(path: &Path, e: &firetrack_core::config::Error) -> String {
-    // The message names fields between backticks; every one of them is a Config path.
-    let text = e.to_string();
-    let mut out = String::new();
-    for (i, part) in text.split('`').enumerate() {
-        if i > 0 {
-            out.push('`');
-        }
-        if i % 2 == 1 {
-            out.push_str("flight.");
-        }
-        out.push_str(part);
+/// The scenario file being resolved, as its errors name it.
+struct Origin<'a> {
+    /// The file, if it was read from one.
+    path: Option<&'a Path>,
+    /// Its name in messages: the path, or `scenario`.
+    file: String,
+}
+
+impl<'a> Origin<'a> {
+    fn new(path: Option<&'a Path>) -> Self {
+        Self { path, file: path.map_or_else(|| "scenario".to_owned(), |p| p.display().to_string()) }
     }
-    format!("{}: {out}", path.display())
+
+    /// `field` holds an impossible value: `why`.
+    fn field(&self, field: &str, why: &str) -> Error {
+        Error::Field { file: self.file.clone(), field: field.to_owned(), why: why.to_owned() }
+    }
+
+    /// A value of the file, `key`, as messages name it.
+    fn key(&self, key: &str) -> String {
+        format!("{}: {key}", self.file)
+    }
 }
 
 /// The run's obstacles (the file's, in the local frame, or the built-in ones of the fire's
@@ -48,12 +55,16 @@ fn resolve_obstacles(
     mission: Option<&Mission>,
     truth: &mut Truth,
     to_local: &dyn Fn([f64; 2]) -> [f64; 2],
-    field: &dyn Fn(&str, &str) -> String,
-) -> Result<Vec<TimedObstacle>, String> {
+    origin: &Origin<'_>,
+) -> Result<Vec<TimedObstacle>, Error> {
     let obstacles = match &file.obstacles {
         Some(list) => {
             for (i, o) in list.iter().enumerate() {
-                o.validate().map_err(|why| field(&format!("obstacles[{}]", i + 1), &why))?;
+                o.validate().map_err(|source| Error::Obstacle {
+                    file: origin.file.clone(),
+                    index: i + 1,
+                    source,
+                })?;
             }
             list.iter()
                 .map(|o| TimedObstacle {
@@ -74,14 +85,15 @@ fn resolve_obstacles(
     };
 
     if file.geofences.len() > MAX_GEOFENCES {
-        return Err(field(
-            "geofences",
-            &format!("has {} entries; a flight computer holds at most {MAX_GEOFENCES}", file.geofences.len()),
-        ));
+        return Err(Error::TooManyGeofences { file: origin.file.clone(), count: file.geofences.len() });
     }
     for (i, g) in file.geofences.iter().enumerate() {
-        let name = if g.name.is_empty() { String::new() } else { format!("(`{}`) ", g.name) };
-        g.validate().map_err(|why| field(&format!("geofences[{}]", i + 1), &format!("{name}{why}")))?;
+        g.validate().map_err(|source| Error::Geofence {
+            file: origin.file.clone(),
+            index: i + 1,
+            name: g.name.clone(),
+            source,
+        })?;
     }
     Ok(obstacles)
 }
@@ -95,13 +107,13 @@ fn resolve_uav(
     origin_m: [f64; 2],
     limits: &Limits,
     failure: Option<f64>,
-    field: &dyn Fn(&str, &str) -> String,
-) -> Result<UavSetup, String> {
-    let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, String> {
+    origin: &Origin<'_>,
+) -> Result<UavSetup, Error> {
+    let num = |v: Option<f64>, dflt: f32, what: &str, limit: f32| -> Result<f32, Error> {
         match v {
             None => Ok(dflt),
             Some(x) if x.abs() <= f64::from(limit) => Ok(x as f32),
-            Some(_) => Err(field(
+            Some(_) => Err(origin.field(
                 &format!("uav[{}].{what}", k + 1),
                 &format!("must be a finite number within ±{limit}"),
             )),
@@ -120,7 +132,7 @@ fn resolve_uav(
         heading_rad: num(t.heading_rad, d.heading_rad, "heading_rad", MAX_HEADING_RAD)?,
     };
     if !(limits.speed_min_m_s..=limits.speed_max_m_s).contains(&start.speed_m_s) {
-        return Err(field(
+        return Err(origin.field(
             &format!("uav[{}].speed_m_s", k + 1),
             &format!(
                 "{} m/s is outside the flight limits [{}, {}] m/s",
@@ -131,10 +143,10 @@ fn resolve_uav(
     if let Some(f) = t.fail_at_s
         && !f.is_finite()
     {
-        return Err(field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
+        return Err(origin.field(&format!("uav[{}].fail_at_s", k + 1), "must be a finite time"));
     }
     if failure.is_some() && t.fail_at_s.is_some() {
-        return Err(field(
+        return Err(origin.field(
             &format!("uav[{}].fail_at_s", k + 1),
             "is given twice, as [[faults.uav_failure]] and in [[uav]]; keep one",
         ));
@@ -146,19 +158,19 @@ fn resolve_uav(
 /// overrides into a run: loads the fire, fills in defaults, checks every value.
 ///
 /// # Errors
-/// One line naming the file (`origin`) and the field, or the fire file and its problem.
-pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> Result<Resolved, String> {
-    let where_ = origin.map_or_else(|| "scenario".to_owned(), |p| p.display().to_string());
-    let field = |name: &str, why: &str| format!("{where_}: field `{name}` {why}");
+/// [`Error`], one line naming the file (`origin`) and the field, or the fire file and its
+/// problem.
+pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> Result<Resolved, Error> {
+    let origin = &Origin::new(origin);
     let fire = file.fire.clone().unwrap_or_default();
-    let source = fire_source(&fire, origin, over, &field)?;
-    if let Err(e) = file.flight.validate() {
-        return Err(flight_error(origin.unwrap_or(Path::new("scenario")), &e));
+    let source = fire_source(&fire, origin, over)?;
+    if let Err(source) = file.flight.validate() {
+        return Err(Error::Flight { file: origin.file.clone(), fitted: false, source });
     }
     let file = &with_faults(file, over);
-    let datalink = datalink(file, &field)?;
+    let datalink = datalink(file, origin)?;
     if let Err((name, why)) = file.sensor.validate() {
-        return Err(field(name, why));
+        return Err(origin.field(name, why));
     }
 
     let started = Instant::now();
@@ -167,10 +179,10 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
     let to_local = |[x, y]: [f64; 2]| [x - frame.origin_m[0], y - frame.origin_m[1]];
     let fire_s = started.elapsed().as_secs_f64();
 
-    let (start_s, end_s) = times(file, over, &truth, &source, f64::from(flight.uav.dt_s), &where_, &field)?;
+    let (start_s, end_s) = times(file, over, &truth, &source, f64::from(flight.uav.dt_s), origin)?;
     let team = Team { mission: mission.as_ref(), flight: &flight, origin_m: frame.origin_m };
-    let uavs = team.resolve(file, over, (&mut truth, start_s), &where_, &field)?;
-    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, &field)?;
+    let uavs = team.resolve(file, over, (&mut truth, start_s), origin)?;
+    let obstacles = resolve_obstacles(file, mission.as_ref(), &mut truth, &to_local, origin)?;
 
     let setup = Setup {
         name: file.name.clone().unwrap_or(name),
@@ -198,23 +210,18 @@ pub fn resolve(file: &ScenarioFile, origin: Option<&Path>, over: &Overrides) -> 
 
 /// Where the fire comes from: the command line's source, else the file's `[fire]` table (its
 /// relative paths read from the file's directory), after checking the table.
-fn fire_source(
-    fire: &FireTable,
-    origin: Option<&Path>,
-    over: &Overrides,
-    field: &dyn Fn(&str, &str) -> String,
-) -> Result<Source, String> {
+fn fire_source(fire: &FireTable, origin: &Origin<'_>, over: &Overrides) -> Result<Source, Error> {
     if !(fire.frame_interval_s.is_finite() && fire.frame_interval_s > 0.0) {
-        return Err(field("fire.frame_interval_s", "must be a positive number of seconds"));
+        return Err(origin.field("fire.frame_interval_s", "must be a positive number of seconds"));
     }
     if let Some(s) = &over.source {
         return Ok(s.clone());
     }
     let given = [fire.builtin.is_some(), fire.asc.is_some(), fire.fronts.is_some()];
     if given.iter().filter(|g| **g).count() > 1 {
-        return Err(field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
+        return Err(origin.field("fire", "must give one of `builtin`, `asc` and `fronts`, not several"));
     }
-    let dir = origin.and_then(Path::parent).unwrap_or(Path::new(""));
+    let dir = origin.path.and_then(Path::parent).unwrap_or(Path::new(""));
     if let Some(name) = &fire.builtin {
         Ok(Source::Builtin(name.clone()))
     } else if let Some(p) = &fire.asc {
@@ -222,13 +229,7 @@ fn fire_source(
     } else if let Some(p) = &fire.fronts {
         Ok(Source::Fronts(dir.join(p)))
     } else {
-        Err(match origin {
-            Some(p) => format!(
-                "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv, or a [fire] table in {}",
-                p.display()
-            ),
-            None => "no fire: give --scenario NAME, --fire FILE.asc or --fronts FILE.csv".to_owned(),
-        })
+        Err(Error::NoFire { path: origin.path.map(Path::to_path_buf) })
     }
 }
 
@@ -250,14 +251,14 @@ fn with_faults(file: &ScenarioFile, over: &Overrides) -> ScenarioFile {
 
 /// The datalink's faults, in either spelling (`[faults.datalink]` or the older `[datalink]`),
 /// but not both.
-fn datalink(file: &ScenarioFile, field: &dyn Fn(&str, &str) -> String) -> Result<LinkConfig, String> {
+fn datalink(file: &ScenarioFile, origin: &Origin<'_>) -> Result<LinkConfig, Error> {
     match (file.datalink, file.faults.datalink) {
         (Some(_), Some(_)) => {
-            Err(field("datalink", "is given twice, as [faults.datalink] and as [datalink]; keep one"))
+            Err(origin.field("datalink", "is given twice, as [faults.datalink] and as [datalink]; keep one"))
         }
         (Some(old), None) => match old.validate() {
             Ok(()) => Ok(old),
-            Err((name, why)) => Err(field(name, &why)),
+            Err((name, why)) => Err(origin.field(name, &why)),
         },
         (None, given) => Ok(given.unwrap_or_default()),
     }
@@ -265,20 +266,16 @@ fn datalink(file: &ScenarioFile, field: &dyn Fn(&str, &str) -> String) -> Result
 
 /// The flight configuration with its mission area fitted to the fire's local `frame`: the
 /// flight computers normalise and quantise over it.
-fn fitted_to_fire(flight: &Config, frame: &LocalFrame, origin: Option<&Path>) -> Result<Config, String> {
+fn fitted_to_fire(flight: &Config, frame: &LocalFrame, origin: &Origin<'_>) -> Result<Config, Error> {
     // The belief's point spacing stays as configured: on the 30 km fire (three-zones at 150 m
     // cells, 3 UAVs, seed 1) a spacing grown with the area to 150 m scored 83.3 % from 2000 s,
     // 30 m 88.9 %.
     let mut flight = flight.clone();
     (flight.map.width_m, flight.map.height_m) = (frame.width_m as f32, frame.height_m as f32);
-    if let Err(e) = flight.validate() {
-        let what = format!(
-            "{} (its mission area fitted to the fire)",
-            origin.unwrap_or(Path::new("scenario")).display()
-        );
-        return Err(flight_error(Path::new(&what), &e));
+    match flight.validate() {
+        Ok(()) => Ok(flight),
+        Err(source) => Err(Error::Flight { file: origin.file.clone(), fitted: true, source }),
     }
-    Ok(flight)
 }
 
 /// The run's first and last tick, s: the file's start (default [`DEFAULT_START_S`]), the
@@ -289,45 +286,40 @@ fn times(
     truth: &Truth,
     source: &Source,
     dt_s: f64,
-    where_: &str,
-    field: &dyn Fn(&str, &str) -> String,
-) -> Result<(f64, f64), String> {
+    origin: &Origin<'_>,
+) -> Result<(f64, f64), Error> {
     let start_s = file.start_s.unwrap_or(DEFAULT_START_S);
     // Times, speeds and headings reach the flight computer as `f32`: a finite `f64` of 1e39
     // would reach it as an infinity.
     let fits_f32 = |v: f64| (v as f32).is_finite();
     if !(fits_f32(start_s) && start_s >= 0.0) {
-        return Err(field("start_s", "must be a time of at least 0 s"));
+        return Err(origin.field("start_s", "must be a time of at least 0 s"));
     }
     let end_s = match (over.end_s, file.end_s) {
         (Some(t), _) => {
             if !fits_f32(t) {
-                return Err(format!("--end-s {t} is not a finite time the flight computer can hold"));
+                return Err(Error::EndNotFinite { end_s: t });
             }
             t
         }
         (None, Some(t)) => {
             if !fits_f32(t) {
-                return Err(field("end_s", "must be a finite time"));
+                return Err(origin.field("end_s", "must be a finite time"));
             }
             t
         }
         (None, None) => truth.horizon_s(),
     };
-    let what = || if over.end_s.is_some() { "--end-s".to_owned() } else { format!("{where_}: end_s") };
+    let what = || if over.end_s.is_some() { "--end-s".to_owned() } else { origin.key("end_s") };
     if end_s < start_s {
-        return Err(format!("{} {end_s} s is before the start, {start_s} s", what()));
+        return Err(Error::EndBeforeStart { what: what(), end_s, start_s });
     }
     if !ticks_within_limit(start_s, end_s, dt_s) {
-        return Err(format!("a run from {start_s} s to {end_s} s is more than 10 million ticks of {dt_s} s"));
+        return Err(Error::TooManyTicks { start_s, end_s, dt_s });
     }
     if end_s > truth.horizon_s() + 1e-6 {
-        return Err(format!(
-            "{} {end_s} s is beyond the fire's horizon, {} s: {} describes the fire only to there",
-            what(),
-            truth.horizon_s(),
-            source.describe()
-        ));
+        let (horizon_s, fire) = (truth.horizon_s(), source.describe());
+        return Err(Error::BeyondHorizon { what: what(), end_s, horizon_s, fire });
     }
     Ok((start_s, end_s))
 }
@@ -352,17 +344,16 @@ impl Team<'_> {
         file: &ScenarioFile,
         over: &Overrides,
         (truth, start_s): (&mut Truth, f64),
-        where_: &str,
-        field: &dyn Fn(&str, &str) -> String,
-    ) -> Result<Vec<UavSetup>, String> {
+        origin: &Origin<'_>,
+    ) -> Result<Vec<UavSetup>, Error> {
         let own_team = self.mission.map_or(DEFAULT_UAVS, |m| m.team.len());
         let n = over.uavs.unwrap_or(if file.uav.is_empty() { own_team } else { file.uav.len() });
         if n == 0 || n > MAX_UAVS {
-            let what = if over.uavs.is_some() { "--uavs".to_owned() } else { format!("{where_}: [[uav]]") };
-            return Err(format!("{what}: a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+            let what = if over.uavs.is_some() { "--uavs".to_owned() } else { origin.key("[[uav]]") };
+            return Err(Error::TeamSize { what, uavs: n });
         }
         if let Err((name, why)) = file.faults.validate(n) {
-            return Err(field(&name, &why));
+            return Err(origin.field(&name, &why));
         }
         let limits = self.flight.uav.limits;
         let first = self.mission.is_none().then(|| truth.front_at(start_s)).and_then(|front| {
@@ -374,7 +365,7 @@ impl Team<'_> {
             let d = start_of(self.mission, k, n, self.flight, first);
             let t = file.uav.get(k).copied().unwrap_or_default();
             let failure = file.faults.uav_failure.iter().find(|f| f.uav == k + 1).map(|f| f.at_s);
-            let mut uav = resolve_uav(k, &t, d, self.origin_m, &limits, failure, field)?;
+            let mut uav = resolve_uav(k, &t, d, self.origin_m, &limits, failure, origin)?;
             uav.policy = over.policy.or(t.policy).unwrap_or_default();
             uavs.push(uav);
         }

@@ -21,7 +21,8 @@ fn a_fire_is_flown_where_it_is_when_it_fits_the_area_else_in_a_frame_about_it() 
     // 30 km is the largest; the margin never takes an area beyond it.
     let thirty = local_frame(e(0.0, 0.0, 30_000.0, 100.0), 1000.0, 6000.0, 6000.0, "f").unwrap();
     assert_eq!(thirty.width_m, MAX_AREA_M);
-    let e2 = local_frame(e(0.0, 0.0, 30_001.0, 100.0), 0.0, 6000.0, 6000.0, "big.asc").unwrap_err();
+    let e2 =
+        local_frame(e(0.0, 0.0, 30_001.0, 100.0), 0.0, 6000.0, 6000.0, "big.asc").unwrap_err().to_string();
     assert!(e2.starts_with("big.asc: the fire covers 30001 × 100 m") && e2.contains("30000 × 30000"), "{e2}");
     assert!(local_frame(e(0.0, 0.0, f64::NAN, 1.0), 0.0, 6000.0, 6000.0, "f").is_err());
 }
@@ -228,12 +229,13 @@ fn geofences_read_back_and_bad_ones_name_the_file_and_entry() {
         Path::new("g.toml"),
     )
     .unwrap();
-    let e = resolve(&two, Some(Path::new("g.toml")), &over).err().unwrap();
+    let e = resolve(&two, Some(Path::new("g.toml")), &over).err().unwrap().to_string();
     assert_eq!(e, "g.toml: field `geofences[2]` (`line`) has 2 vertices; a geofence has 3 to 8");
     let many = ScenarioFile { geofences: vec![file.geofences[0].clone(); 5], ..file.clone() };
-    let e = resolve(&many, Some(Path::new("m.toml")), &over).err().unwrap();
+    let e = resolve(&many, Some(Path::new("m.toml")), &over).err().unwrap().to_string();
     assert!(e.starts_with("m.toml: field `geofences` has 5 entries"), "{e}");
-    let e = parse("[[geofences]]\nvertices = []\nfrom_s = 1.0\n", Path::new("u.toml")).unwrap_err();
+    let e =
+        parse("[[geofences]]\nvertices = []\nfrom_s = 1.0\n", Path::new("u.toml")).unwrap_err().to_string();
     assert!(e.starts_with("u.toml:3:1: unknown field `from_s`"), "{e}");
     // `scenario show` ends with a commented example that reads as one fence.
     let shown = builtin_toml("three-zones", 2).unwrap();
@@ -260,12 +262,12 @@ fn missing_fields_take_defaults() {
 
 #[test]
 fn unknown_fields_and_bad_types_name_line_and_field() {
-    let e = parse("seed = 3\n[datalink]\ndrop_rat = 0.1\n", Path::new("typo.toml")).unwrap_err();
+    let e = parse("seed = 3\n[datalink]\ndrop_rat = 0.1\n", Path::new("typo.toml")).unwrap_err().to_string();
     assert!(e.starts_with("typo.toml:3:1: unknown field `drop_rat`"), "{e}");
     assert!(!e.contains('\n'));
-    let e = parse("[flight.cost]\nalpha = \"high\"\n", Path::new("t.toml")).unwrap_err();
+    let e = parse("[flight.cost]\nalpha = \"high\"\n", Path::new("t.toml")).unwrap_err().to_string();
     assert!(e.starts_with("t.toml:2:") && e.contains("alpha = \"high\""), "{e}");
-    let e = parse("[[uav]]\npolicy = \"random\"\n", Path::new("p.toml")).unwrap_err();
+    let e = parse("[[uav]]\npolicy = \"random\"\n", Path::new("p.toml")).unwrap_err().to_string();
     assert!(e.contains("random") && e.contains("p.toml:2:"), "{e}");
 }
 
@@ -273,15 +275,17 @@ fn unknown_fields_and_bad_types_name_line_and_field() {
 fn impossible_values_name_file_and_field() {
     let over = Overrides { source: Some(Source::Builtin("nope".into())), ..Overrides::default() };
     let file = parse("[flight.cost]\nalpha = 1.5\n", Path::new("a.toml")).unwrap();
-    let e = resolve(&file, Some(Path::new("a.toml")), &over).err().unwrap();
+    let e = resolve(&file, Some(Path::new("a.toml")), &over).err().unwrap().to_string();
     assert_eq!(e, "a.toml: config field `flight.cost.alpha` must lie in (0, 1]");
     let file = parse("[datalink]\ndrop_rate = 2.0\n", Path::new("b.toml")).unwrap();
-    let e = resolve(&file, Some(Path::new("b.toml")), &over).err().unwrap();
+    let e = resolve(&file, Some(Path::new("b.toml")), &over).err().unwrap().to_string();
     assert!(e.starts_with("b.toml: field `datalink.drop_rate` must lie in [0, 1]"), "{e}");
-    let e =
-        resolve(&ScenarioFile::default(), Some(Path::new("c.toml")), &Overrides::default()).err().unwrap();
+    let e = resolve(&ScenarioFile::default(), Some(Path::new("c.toml")), &Overrides::default())
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.starts_with("no fire:") && e.contains("c.toml"), "{e}");
-    let e = resolve(&ScenarioFile::default(), None, &over).err().unwrap();
+    let e = resolve(&ScenarioFile::default(), None, &over).err().unwrap().to_string();
     assert!(e.contains("no built-in scenario `nope`"), "{e}");
 }
 
@@ -303,15 +307,21 @@ fn resolution_fills_the_team_and_checks_it() {
     assert_eq!((s.start_s, s.end_s, s.seed), (300.0, 18_000.0, DEFAULT_SEED));
     assert_eq!(s.obstacles.len(), 3);
     let file = parse("[[uav]]\nspeed_m_s = 40.0\n", Path::new("v.toml")).unwrap();
-    let e = resolve(&file, Some(Path::new("v.toml")), &over).err().unwrap();
+    let e = resolve(&file, Some(Path::new("v.toml")), &over).err().unwrap().to_string();
     assert!(e.starts_with("v.toml: field `uav[1].speed_m_s` 40 m/s is outside"), "{e}");
     let many = Overrides { uavs: Some(9), ..over.clone() };
-    assert!(resolve(&ScenarioFile::default(), None, &many).err().unwrap().starts_with("--uavs"));
+    assert!(resolve(&ScenarioFile::default(), None, &many).err().unwrap().to_string().starts_with("--uavs"));
     let early = Overrides { end_s: Some(100.0), ..over.clone() };
-    assert!(resolve(&ScenarioFile::default(), None, &early).err().unwrap().starts_with("--end-s 100 s"));
+    assert!(
+        resolve(&ScenarioFile::default(), None, &early)
+            .err()
+            .unwrap()
+            .to_string()
+            .starts_with("--end-s 100 s")
+    );
     for t in [f64::NAN, f64::INFINITY, 1e39] {
         let beyond = Overrides { end_s: Some(t), ..over.clone() };
-        let e = resolve(&ScenarioFile::default(), None, &beyond).err().unwrap();
+        let e = resolve(&ScenarioFile::default(), None, &beyond).err().unwrap().to_string();
         assert!(e.starts_with("--end-s ") && e.contains("not a finite time"), "{e}");
     }
 }

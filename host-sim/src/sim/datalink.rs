@@ -42,27 +42,53 @@ impl core::fmt::Debug for KeyHex {
     }
 }
 
-impl std::str::FromStr for KeyHex {
-    type Err = String;
+/// Why a `mission_key_hex` is not a key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyHexError {
+    /// It is not `2 · KEY_LEN` characters long.
+    Length {
+        /// Characters found.
+        chars: usize,
+    },
+    /// A character that is not a hex digit.
+    NotHex {
+        /// Near this 1-based position (the first of its pair of digits).
+        position: usize,
+    },
+}
 
-    fn from_str(text: &str) -> Result<Self, String> {
+impl core::fmt::Display for KeyHexError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Self::Length { chars } => write!(
+                f,
+                "`mission_key_hex` must be {} hex digits ({KEY_LEN} bytes), found {chars} characters",
+                2 * KEY_LEN
+            ),
+            Self::NotHex { position } => {
+                write!(
+                    f,
+                    "`mission_key_hex` has a character that is not a hex digit near position {position}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for KeyHexError {}
+
+impl std::str::FromStr for KeyHex {
+    type Err = KeyHexError;
+
+    fn from_str(text: &str) -> Result<Self, KeyHexError> {
         let digits = text.as_bytes();
         if digits.len() != 2 * KEY_LEN {
-            return Err(format!(
-                "`mission_key_hex` must be {} hex digits ({KEY_LEN} bytes), found {} characters",
-                2 * KEY_LEN,
-                text.chars().count()
-            ));
+            return Err(KeyHexError::Length { chars: text.chars().count() });
         }
         let mut key = [0u8; KEY_LEN];
         for (k, (byte, pair)) in key.iter_mut().zip(digits.chunks(2)).enumerate() {
             let pair = std::str::from_utf8(pair).ok().and_then(|p| u8::from_str_radix(p, 16).ok());
-            *byte = pair.ok_or_else(|| {
-                format!(
-                    "`mission_key_hex` has a character that is not a hex digit near position {}",
-                    2 * k + 1
-                )
-            })?;
+            *byte = pair.ok_or(KeyHexError::NotHex { position: 2 * k + 1 })?;
         }
         Ok(Self(key))
     }
@@ -284,9 +310,9 @@ mod tests {
         );
         assert_eq!(mission_key_bytes(Some(&given), 1)[31], 0xff);
         assert!(!format!("{given:?}").to_lowercase().contains("aabbcc"));
-        let short = "abc".parse::<KeyHex>().unwrap_err();
+        let short = "abc".parse::<KeyHex>().unwrap_err().to_string();
         assert!(short.contains("64 hex digits") && short.contains("found 3"), "{short}");
-        let bad = format!("{}zz", &hex[..62]).parse::<KeyHex>().unwrap_err();
+        let bad = format!("{}zz", &hex[..62]).parse::<KeyHex>().unwrap_err().to_string();
         assert!(bad.contains("not a hex digit near position 63"), "{bad}");
         let wide = format!("{}é", &hex[..62]);
         assert!(wide.parse::<KeyHex>().is_err(), "a 2-byte character is not two digits");

@@ -33,6 +33,7 @@
 pub mod avoidability;
 pub mod camera;
 pub mod datalink;
+mod error;
 pub mod faults;
 pub mod metrics;
 mod observe;
@@ -44,7 +45,8 @@ pub mod rng;
 pub mod truth;
 mod world;
 
-pub use observe::{Both, Nothing, Observer, Tick, UavTick};
+pub use error::Error;
+pub use observe::{Both, Nothing, Observer, ObserverError, Tick, UavTick};
 use world::World;
 
 use std::time::Instant;
@@ -234,14 +236,14 @@ pub struct Outcome {
 /// Runs `setup` against `truth`, calling `observer` every tick and `progress(t_s)` as it goes.
 ///
 /// # Errors
-/// A one-line message naming the UAV and time when a flight computer refuses its input or
-/// returns an impossible control, or the observer's message.
+/// [`Error`], one line naming the UAV and time when a flight computer refuses its input or
+/// returns an impossible control; or the observer's error.
 pub fn run(
     setup: &Setup,
     truth: &mut Truth,
     observer: &mut dyn Observer,
     progress: &mut dyn FnMut(f64),
-) -> Result<Outcome, String> {
+) -> Result<Outcome, Error> {
     let mut world = World::new(setup)?;
     let started = Instant::now();
     let mut ticks_run = 0;

@@ -9,6 +9,10 @@ use super::obstacles::TimedObstacle;
 use super::policy::Computer;
 use super::truth::Frame;
 
+/// Why an observer stopped a run: its own error, whatever its type (the run knows no output's),
+/// shown as it shows itself.
+pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
+
 /// One flying UAV in one tick, as the observer sees it.
 pub struct UavTick<'a> {
     /// Team id.
@@ -60,8 +64,9 @@ pub trait Observer {
     /// Called once per tick, after every UAV has stepped.
     ///
     /// # Errors
-    /// A message that stops the run.
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String>;
+    /// Whatever stops the run (an output that cannot be written); the run returns it as
+    /// [`Error::Observer`](super::Error::Observer).
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError>;
 
     /// Asked after every tick: `true` ends the run there, with the outcome of the ticks run so
     /// far ([`Outcome::ticks`](super::Outcome::ticks) then counts fewer than
@@ -75,7 +80,7 @@ pub trait Observer {
 pub struct Nothing;
 
 impl Observer for Nothing {
-    fn tick(&mut self, _: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, _: &Tick<'_>) -> Result<(), ObserverError> {
         Ok(())
     }
 }
@@ -84,7 +89,7 @@ impl Observer for Nothing {
 pub struct Both<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
 
 impl Observer for Both<'_> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
         self.0.tick(tick)?;
         self.1.tick(tick)
     }

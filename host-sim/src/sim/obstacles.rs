@@ -8,6 +8,8 @@
 //! ring's centroid (the fire's head) when it is the first on its ring, else at the ring's point
 //! farthest from the obstacles already on it. That is where a tracking UAV flies.
 
+use std::fmt;
+
 use firetrack_core::Vec2;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::tracker::MAX_COORDINATE_M;
@@ -59,14 +61,14 @@ impl TimedObstacle {
     /// The first problem with it, if any.
     ///
     /// # Errors
-    /// A sentence naming what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    /// The [`Problem`].
+    pub fn validate(&self) -> Result<(), Problem> {
         if !self.from_s.is_finite() || !self.to_s.is_finite() {
-            return Err("holds a number that is not finite".to_owned());
+            return Err(Problem::NotFinite);
         }
-        vertex_problem(&self.vertices, "an obstacle")?;
+        vertex_problem(&self.vertices, Shape::Obstacle)?;
         if self.to_s <= self.from_s {
-            return Err(format!("ends ({} s) before it starts ({} s)", self.to_s, self.from_s));
+            return Err(Problem::EndsBeforeStart { from_s: self.from_s, to_s: self.to_s });
         }
         Ok(())
     }
@@ -108,9 +110,9 @@ impl Geofence {
     /// The first problem with it, if any.
     ///
     /// # Errors
-    /// A sentence naming what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
-        vertex_problem(&self.vertices, "a geofence")
+    /// The [`Problem`].
+    pub fn validate(&self) -> Result<(), Problem> {
+        vertex_problem(&self.vertices, Shape::Geofence)
     }
 }
 
@@ -136,17 +138,77 @@ fn contains(v: &[[f64; 2]], x: f64, y: f64) -> bool {
     inside
 }
 
-/// The first problem with the vertices of `what` (an obstacle, a geofence), if any.
-fn vertex_problem(vertices: &[[f64; 2]], what: &str) -> Result<(), String> {
-    let n = vertices.len();
-    if !(3..=MAX_OBSTACLE_VERTICES).contains(&n) {
-        return Err(format!("has {n} vertices; {what} has 3 to {MAX_OBSTACLE_VERTICES}"));
+/// What is wrong with an obstacle or a geofence: a sentence about it, to follow its name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Problem {
+    /// A time or a coordinate is not finite.
+    NotFinite,
+    /// Fewer than 3 vertices or more than [`MAX_OBSTACLE_VERTICES`].
+    Vertices {
+        /// How many it has.
+        count: usize,
+        /// What it is.
+        shape: Shape,
+    },
+    /// A vertex lies beyond [`MAX_COORDINATE_M`], where the flight computer refuses it.
+    TooFar,
+    /// An obstacle's window is empty.
+    EndsBeforeStart {
+        /// When it appears, s.
+        from_s: f64,
+        /// When it is gone, s.
+        to_s: f64,
+    },
+}
+
+/// The two polygons a scenario names, as a problem's sentence names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A [`TimedObstacle`].
+    Obstacle,
+    /// A [`Geofence`].
+    Geofence,
+}
+
+impl fmt::Display for Shape {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Obstacle => "an obstacle",
+            Self::Geofence => "a geofence",
+        })
+    }
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NotFinite => f.write_str("holds a number that is not finite"),
+            Self::Vertices { count, shape } => {
+                write!(f, "has {count} vertices; {shape} has 3 to {MAX_OBSTACLE_VERTICES}")
+            }
+            Self::TooFar => {
+                write!(f, "has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range")
+            }
+            Self::EndsBeforeStart { from_s, to_s } => {
+                write!(f, "ends ({to_s} s) before it starts ({from_s} s)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for Problem {}
+
+/// The first problem with the vertices of a `shape`, if any.
+fn vertex_problem(vertices: &[[f64; 2]], shape: Shape) -> Result<(), Problem> {
+    let count = vertices.len();
+    if !(3..=MAX_OBSTACLE_VERTICES).contains(&count) {
+        return Err(Problem::Vertices { count, shape });
     }
     if vertices.iter().flatten().any(|c| !c.is_finite()) {
-        return Err("holds a number that is not finite".to_owned());
+        return Err(Problem::NotFinite);
     }
     if vertices.iter().flatten().any(|c| c.abs() > f64::from(MAX_COORDINATE_M)) {
-        return Err(format!("has a vertex beyond ±{MAX_COORDINATE_M} m, the flight computer's range"));
+        return Err(Problem::TooFar);
     }
     Ok(())
 }
@@ -254,7 +316,7 @@ mod tests {
     fn bad_obstacles_are_named() {
         let mut o = regular("t", (0.0, 0.0), 3, 10.0, (BUILTIN_FROM_S, BUILTIN_TO_S));
         o.vertices.truncate(2);
-        assert!(o.validate().unwrap_err().contains("2 vertices"));
+        assert!(o.validate().unwrap_err().to_string().contains("2 vertices"));
         let mut o = regular("t", (0.0, 0.0), 3, 10.0, (BUILTIN_FROM_S, BUILTIN_TO_S));
         o.to_s = o.from_s;
         assert!(o.validate().is_err());
@@ -269,12 +331,12 @@ mod tests {
         assert!(g.as_obstacle().active(0.0) && g.as_obstacle().active(1e9));
         assert_eq!(g.polygon().len, 4);
         let two = Geofence { vertices: g.vertices[..2].to_vec(), ..g.clone() };
-        assert!(two.validate().unwrap_err().contains("2 vertices; a geofence has 3 to 8"));
+        assert!(two.validate().unwrap_err().to_string().contains("2 vertices; a geofence has 3 to 8"));
         let mut nan = g.clone();
         nan.vertices[1][0] = f64::NAN;
-        assert!(nan.validate().unwrap_err().contains("not finite"));
+        assert!(nan.validate().unwrap_err().to_string().contains("not finite"));
         let mut far = g;
         far.vertices[1][1] = 1e8;
-        assert!(far.validate().unwrap_err().contains("beyond"));
+        assert!(far.validate().unwrap_err().to_string().contains("beyond"));
     }
 }

@@ -11,9 +11,11 @@
 //! unobserved points stay where they were last seen. The twins plan nothing and send nothing;
 //! the run is the same with or without them. A UAV that fails is no longer scored.
 
+use std::fmt;
+
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
-use firetrack_core::tracker::{Member, TickInput};
+use firetrack_core::tracker::{self, Member, TickInput};
 use serde::Serialize;
 
 use super::policy::{Belief, Computer};
@@ -109,6 +111,51 @@ impl BeliefFigures {
     }
 }
 
+/// Why the scoring twins could not be built or stepped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Error {
+    /// More UAVs than a team id holds.
+    TeamTooLarge,
+    /// A twin refused its configuration.
+    Twin {
+        /// The UAV's number, from 1.
+        uav: usize,
+        /// The flight computer's refusal.
+        source: firetrack_core::Error,
+    },
+    /// A twin refused an input its original accepted.
+    TwinStep {
+        /// The UAV's number, from 1.
+        uav: usize,
+        /// The tick's time, s.
+        t_s: f32,
+        /// The flight computer's refusal.
+        source: tracker::Error,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::TeamTooLarge => f.write_str("a team of more than 255 UAVs"),
+            Self::Twin { uav, source } => write!(f, "the unpredicted twin of uav{uav}: {source}"),
+            Self::TwinStep { uav, t_s, source } => {
+                write!(f, "the unpredicted twin of uav{uav} at {t_s} s: {source}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::TeamTooLarge => None,
+            Self::Twin { source, .. } => Some(source),
+            Self::TwinStep { source, .. } => Some(source),
+        }
+    }
+}
+
 /// The twins and the scores so far.
 pub struct Scorer {
     twins: Vec<Box<Computer>>,
@@ -121,16 +168,17 @@ impl Scorer {
     /// seed, in the mission sealed under `key`; scoring from [`FROM_S`].
     ///
     /// # Errors
-    /// A flight computer's refusal of its configuration, naming the UAV.
-    pub fn new(members: &[(Config, u64)], key: &Key) -> Result<Self, String> {
-        let team_size = u8::try_from(members.len()).map_err(|_| "a team of more than 255 UAVs".to_owned())?;
+    /// [`Error::TeamTooLarge`], or [`Error::Twin`]: a flight computer's refusal of its
+    /// configuration, naming the UAV.
+    pub fn new(members: &[(Config, u64)], key: &Key) -> Result<Self, Error> {
+        let team_size = u8::try_from(members.len()).map_err(|_| Error::TeamTooLarge)?;
         let twins = members
             .iter()
             .zip(0u8..)
             .map(|((flight, seed), id)| {
                 Computer::new(flight, key, Member { id, team_size }, *seed)
                     .map(Box::new)
-                    .map_err(|e| format!("the unpredicted twin of uav{}: {e}", id + 1))
+                    .map_err(|source| Error::Twin { uav: usize::from(id) + 1, source })
             })
             .collect::<Result<_, _>>()?;
         Ok(Self { twins, next_s: FROM_S, samples: Vec::new() })
@@ -139,11 +187,15 @@ impl Scorer {
     /// Gives UAV `k`'s twin the input its original was given (after the original accepted it).
     ///
     /// # Errors
-    /// The twin's refusal, which its original accepted: a message naming the UAV and time.
-    pub fn observe(&mut self, k: usize, input: &TickInput<'_>) -> Result<(), String> {
+    /// [`Error::TwinStep`]: the twin's refusal, which its original accepted, naming the UAV
+    /// and time.
+    pub fn observe(&mut self, k: usize, input: &TickInput<'_>) -> Result<(), Error> {
         let Some(twin) = self.twins.get_mut(k) else { return Ok(()) };
-        twin.step_unpredicted(input)
-            .map_err(|e| format!("the unpredicted twin of uav{} at {} s: {e}", k + 1, input.now_s))
+        twin.step_unpredicted(input).map_err(|source| Error::TwinStep {
+            uav: k + 1,
+            t_s: input.now_s,
+            source,
+        })
     }
 
     /// Scores each flying UAV's belief (`beliefs[k]`, `None` for one that failed) and its

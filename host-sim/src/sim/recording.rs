@@ -8,7 +8,22 @@ use firetrack_core::record::{HEADER_LEN, Header, Writer, fingerprint};
 use firetrack_core::tracker::{Member, TickInput, TickOutput};
 
 /// Largest encoded tick accepted: far above a tick's seen lines, messages and initial front.
-const MAX_TICK_BYTES: usize = 1 << 20;
+pub const MAX_TICK_BYTES: usize = 1 << 20;
+
+/// A tick too large to record (beyond [`MAX_TICK_BYTES`] encoded).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickTooLarge {
+    /// The tick's time, s.
+    pub t_s: f32,
+}
+
+impl std::fmt::Display for TickTooLarge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "recording: the tick at {} s exceeds {MAX_TICK_BYTES} bytes", self.t_s)
+    }
+}
+
+impl std::error::Error for TickTooLarge {}
 
 /// A recording being built in memory.
 pub struct Recorder {
@@ -29,13 +44,13 @@ impl Recorder {
     /// Appends one tick.
     ///
     /// # Errors
-    /// A tick whose encoding exceeds 1 MiB.
-    pub fn push(&mut self, input: &TickInput<'_>, output: &TickOutput) -> Result<(), String> {
+    /// [`TickTooLarge`] for a tick whose encoding exceeds 1 MiB.
+    pub fn push(&mut self, input: &TickInput<'_>, output: &TickOutput) -> Result<(), TickTooLarge> {
         // core's writer starts every buffer with a header: encode the tick after one, keep the tick.
         let mut w = Writer::new(&mut self.scratch, &self.header);
         w.push(input, output);
         if w.overflowed() {
-            return Err(format!("recording: the tick at {} s exceeds {MAX_TICK_BYTES} bytes", input.now_s));
+            return Err(TickTooLarge { t_s: input.now_s });
         }
         let end = w.len();
         self.bytes.extend_from_slice(&self.scratch[HEADER_LEN..end]);

@@ -8,6 +8,7 @@
 //! about 1 m between ticks. Recorded fronts are used as recorded: at time `t` the latest frame at or
 //! before `t` (the first frame before the recording starts).
 
+use std::fmt;
 use std::path::PathBuf;
 
 use firetrack_core::Vec2;
@@ -104,6 +105,33 @@ enum Kind {
     Fronts(Vec<Front>),
 }
 
+/// Why a fire source cannot be a run's truth; the caller names the source.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// The raster cannot be contoured.
+    Contour(contour::Error),
+    /// The recording holds no frame.
+    NoFrame,
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Contour(e) => write!(f, "{e}"),
+            Self::NoFrame => f.write_str("holds no frame"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Contour(e) => Some(e),
+            Self::NoFrame => None,
+        }
+    }
+}
+
 /// The true front at any time of the run.
 pub struct Truth {
     kind: Kind,
@@ -121,14 +149,14 @@ impl Truth {
     /// raster is complete to (a generated scenario's horizon; `None`: its last arrival).
     ///
     /// # Errors
-    /// The contour extractor's message for an unusable raster.
+    /// [`Error::Contour`] for an unusable raster.
     pub fn from_raster(
         raster: &Raster,
         frame_interval_s: f64,
         horizon_s: Option<f64>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Error> {
         let options = contour::Options { horizon_s, ..contour::Options::default() };
-        let extractor = Extractor::new(raster, &options).map_err(|e| e.to_string())?;
+        let extractor = Extractor::new(raster, &options).map_err(Error::Contour)?;
         let horizon_s = horizon_s.unwrap_or_else(|| extractor.horizon_s());
         Ok(Self::new(Kind::Raster(Box::new(extractor)), frame_interval_s, horizon_s))
     }
@@ -136,10 +164,10 @@ impl Truth {
     /// The truth of recorded fronts (in non-decreasing time, as the fronts reader returns them).
     ///
     /// # Errors
-    /// A message when there is no frame.
-    pub fn from_fronts(fronts: Vec<Front>) -> Result<Self, String> {
+    /// [`Error::NoFrame`] when there is none.
+    pub fn from_fronts(fronts: Vec<Front>) -> Result<Self, Error> {
         let Some(last) = fronts.last() else {
-            return Err("holds no frame".to_owned());
+            return Err(Error::NoFrame);
         };
         let horizon_s = last.t_s;
         let interval = fronts.windows(2).map(|w| w[1].t_s - w[0].t_s).fold(0.0, f64::max);

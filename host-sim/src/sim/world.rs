@@ -23,8 +23,8 @@ use super::policy::{self, Belief, MAX_UAVS, Pilot};
 use super::rng::{SplitMix64, Stream};
 use super::truth::{Frame, Truth};
 use super::{
-    LoopTimings, Observer, Outcome, Setup, Tick, TrackPoint, UavTick, avoidability, prediction, reach_notes,
-    recording,
+    Error, LoopTimings, Observer, Outcome, Setup, Tick, TrackPoint, UavTick, avoidability, prediction,
+    reach_notes, recording,
 };
 
 /// What one UAV's step produced, before the observer sees it.
@@ -93,19 +93,17 @@ fn incursion_event(
 
 /// Gives every flight computer the scenario's geofences as a ground station would: one fence
 /// message, sequence 1, sealed under the mission key.
-fn deliver_fences(setup: &Setup, key: &firetrack_core::link::Key, uavs: &mut [Uav]) -> Result<(), String> {
+fn deliver_fences(setup: &Setup, key: &firetrack_core::link::Key, uavs: &mut [Uav]) -> Result<(), Error> {
     if setup.geofences.is_empty() {
         return Ok(());
     }
     let mut message = FenceMessage::new(1);
     for g in &setup.geofences {
-        message
-            .push(g.polygon())
-            .map_err(|_| format!("more than {} geofences", firetrack_core::tracker::MAX_GEOFENCES))?;
+        message.push(g.polygon()).map_err(|_| Error::TooManyGeofences)?;
     }
     let bytes = message.encode(key);
     for (k, u) in uavs.iter_mut().enumerate() {
-        u.pilot.receive_fences(&bytes).map_err(|e| format!("uav{}: geofences: {e}", k + 1))?;
+        u.pilot.receive_fences(&bytes).map_err(|source| Error::Fences { uav: k + 1, source })?;
     }
     Ok(())
 }
@@ -139,15 +137,15 @@ impl<'a> World<'a> {
     /// The world at `setup`'s start: every flight computer built and given the geofences.
     ///
     /// # Errors
-    /// A one-line message: a team size out of range, a configuration a flight computer
-    /// refuses, or `--record-inputs` on a run whose replay could not match.
-    pub(super) fn new(setup: &'a Setup) -> Result<Self, String> {
+    /// [`Error`]: a team size out of range, a configuration a flight computer refuses, or
+    /// `--record-inputs` on a run whose replay could not match.
+    pub(super) fn new(setup: &'a Setup) -> Result<Self, Error> {
         let n = setup.uavs.len();
         if n == 0 || n > MAX_UAVS {
-            return Err(format!("a team has 1 to {MAX_UAVS} UAVs, not {n}"));
+            return Err(Error::TeamSize { uavs: n });
         }
-        let model = Model::new(setup.flight.uav.limits, setup.flight.uav.dt_s).map_err(|e| e.to_string())?;
-        let footprint = setup.flight.camera.footprint().map_err(|e| e.to_string())?;
+        let model = Model::new(setup.flight.uav.limits, setup.flight.uav.dt_s).map_err(Error::Model)?;
+        let footprint = setup.flight.camera.footprint().map_err(Error::Footprint)?;
         let limits = *model.limits();
         let key = datalink::mission_key(setup.mission_key_hex.as_ref(), setup.seed);
         let mut uavs = Vec::with_capacity(n);
@@ -155,7 +153,7 @@ impl<'a> World<'a> {
             let seed = SplitMix64::stream(setup.seed, Stream::Tracker(k)).next_u64();
             let member = Member { id: k as u8, team_size: n as u8 };
             let pilot = Pilot::new(u.policy, &setup.flight, &key, member, seed)
-                .map_err(|e| format!("uav{}: {e}", k + 1))?;
+                .map_err(|source| Error::Pilot { uav: k + 1, source })?;
             uavs.push(Uav {
                 pilot,
                 state: u.start,
@@ -187,20 +185,13 @@ impl<'a> World<'a> {
             .collect();
         let scorer = prediction::Scorer::new(&twins, &key)?;
         if setup.record_inputs && !setup.geofences.is_empty() {
-            return Err(
-                "--record-inputs: a recording does not carry geofences, and its replay would fly without them; \
-                        record a scenario without [[geofences]]"
-                    .to_owned(),
-            );
+            return Err(Error::RecordGeofences);
         }
         // Greedy and loiter replace the tracker's control: a replay of the tracker would not match.
         if setup.record_inputs
             && !matches!(setup.uavs[0].policy, policy::Policy::Firetrack | policy::Policy::Literal)
         {
-            return Err(format!(
-                "--record-inputs records UAV 1's flight computer, whose control the {} policy replaces; use firetrack or literal",
-                setup.uavs[0].policy.name()
-            ));
+            return Err(Error::RecordPolicy { policy: setup.uavs[0].policy });
         }
         let first = Member { id: 0, team_size: n as u8 };
         let recorder = setup.record_inputs.then(|| {
@@ -233,14 +224,14 @@ impl<'a> World<'a> {
     /// flight computer and flight, the team's scores, then `observer`. Returns the tick's time.
     ///
     /// # Errors
-    /// A one-line message naming the UAV and time when a flight computer refuses its input or
-    /// returns an impossible control, or the observer's message.
+    /// [`Error`] naming the UAV and time when a flight computer refuses its input or returns
+    /// an impossible control, or the observer's error.
     pub(super) fn tick(
         &mut self,
         index: u64,
         truth: &mut Truth,
         observer: &mut dyn Observer,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, Error> {
         let t_s = self.setup.start_s + index as f64 * self.dt_s;
         self.fail_due(t_s);
         self.spawn_obstacles(t_s);
@@ -298,18 +289,20 @@ impl<'a> World<'a> {
                 computer: self.uavs[o.id].pilot.computer(),
             })
             .collect();
-        observer.tick(&Tick {
-            t_s,
-            index,
-            frame,
-            frame_changed,
-            obstacles: &active_obstacles,
-            uavs: &views,
-            freshness,
-            fire_in_view,
-            min_separation_m: self.team.min_separation_m(),
-            no_fire_in_view_s: self.team.no_fire_in_view_s(),
-        })?;
+        observer
+            .tick(&Tick {
+                t_s,
+                index,
+                frame,
+                frame_changed,
+                obstacles: &active_obstacles,
+                uavs: &views,
+                freshness,
+                fire_in_view,
+                min_separation_m: self.team.min_separation_m(),
+                no_fire_in_view_s: self.team.no_fire_in_view_s(),
+            })
+            .map_err(Error::Observer)?;
         self.timings.observer_s += t3.elapsed().as_secs_f64();
         Ok(t_s)
     }
@@ -347,7 +340,7 @@ impl<'a> World<'a> {
         k: usize,
         at: &Now<'_>,
         fire_in_view: &mut bool,
-    ) -> Result<Option<Stepped>, String> {
+    ) -> Result<Option<Stepped>, Error> {
         let t_s = at.t_s;
         let u = &mut self.uavs[k];
         if !u.alive {
@@ -408,7 +401,7 @@ impl<'a> World<'a> {
         self.timings.trackers_s += elapsed;
         self.timings.step_max_s = self.timings.step_max_s.max(elapsed);
         self.steps += 1;
-        let out = result.map_err(|e| format!("uav{} at {t_s} s: {e}", k + 1))?;
+        let out = result.map_err(|source| Error::Step { uav: k + 1, t_s, source })?;
         if k == 0
             && let Some(r) = self.recorder.as_mut()
         {
@@ -424,10 +417,12 @@ impl<'a> World<'a> {
             u.stats.non_finite_controls += 1;
             c = Control { accel_m_s2: 0.0, bank_rad: 0.0 };
         }
-        let next = self
-            .model
-            .step(&u.state, c)
-            .map_err(|e| format!("uav{} at {t_s} s: control {c:?} cannot be flown: {e}", k + 1))?;
+        let next = self.model.step(&u.state, c).map_err(|source| Error::Flight {
+            uav: k + 1,
+            t_s,
+            control: c,
+            source,
+        })?;
         let step_m = f64::from(next.position.distance(u.state.position));
         u.stats.tick(&out, within, u.sighting.saw_fire(), step_m, contact);
         u.track.push(TrackPoint { t_s, state: u.state, control: c });
@@ -516,7 +511,7 @@ impl Uav {
         model: &Model,
         places: &Places<'_>,
         injector: &mut Injector,
-    ) -> Result<Contact, String> {
+    ) -> Result<Contact, Error> {
         let pos = self.state.position;
         let mut contact = Contact::Clear;
         for &i in places.active {
@@ -529,8 +524,10 @@ impl Uav {
             let entered = inside && !self.appeared_over[i];
             injector.watch(k, i, pos, entered, entered && !self.was_inside[i]);
             if entered && !self.was_inside[i] {
-                let event = incursion_event(model, t_s, ob, &places.polygons[i], self.first_sight[i])
-                    .map_err(|e| format!("uav{} at {t_s} s: avoidability of {}: {e}", k + 1, ob.name))?;
+                let event =
+                    incursion_event(model, t_s, ob, &places.polygons[i], self.first_sight[i]).map_err(
+                        |source| Error::Avoidability { uav: k + 1, t_s, obstacle: ob.name.clone(), source },
+                    )?;
                 self.stats.incursion(event);
             }
             self.was_inside[i] = entered;
