@@ -36,16 +36,7 @@ fn build_parity(cross: &Cross) -> PathBuf {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
     let var = |what: &str| format!("CARGO_TARGET_{}_{what}", target.to_uppercase().replace('-', "_"));
     let status = Command::new(cargo)
-        .args([
-            "build",
-            "--release",
-            "--locked",
-            "--bin",
-            "parity",
-            "--target",
-            target,
-            "--manifest-path",
-        ])
+        .args(["build", "--release", "--locked", "--bin", "parity", "--target", target, "--manifest-path"])
         .arg(&manifest)
         .env(var("LINKER"), cross.linker)
         .env(var("RUSTFLAGS"), cross.rustflags)

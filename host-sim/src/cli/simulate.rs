@@ -11,15 +11,14 @@ use std::time::Instant;
 
 use clap::Args;
 
+use firetrack_sim::output::mcap::{self as mcap_log, McapLog};
+use firetrack_sim::output::summary::{self, Summary, Timings};
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
-use firetrack_sim::sim::mcap_out::{self, McapLog};
+use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
-use firetrack_sim::sim::scenario_toml::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::summary::{self, Summary, Timings};
-use firetrack_sim::sim::tlog::Both;
 use firetrack_sim::sim::truth::{Source, Truth};
-use firetrack_sim::sim::{self, Observer, Outcome, Setup, Tick};
+use firetrack_sim::sim::{self, Both, Observer, ObserverError, Outcome, Setup, Tick};
 
 use super::fire::{SourceArgs, in_place};
 use super::interfaces::{InterfaceArgs, Interfaces};
@@ -182,7 +181,7 @@ fn interrupt_requested() -> bool {
 struct Interruptible<'a>(&'a mut dyn Observer);
 
 impl Observer for Interruptible<'_> {
-    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), String> {
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
         self.0.tick(tick)
     }
 
@@ -199,7 +198,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     if args.out.exists() && !args.out.is_dir() {
         return Err(format!("--out {}: is not a directory", args.out.display()));
     }
-    let resolved = scenario_toml::resolve(&file, args.config.as_deref(), &over)?;
+    let resolved = scenario::resolve(&file, args.config.as_deref(), &over).map_err(|e| e.to_string())?;
     // The directory is made only once the run is known to be possible.
     let out = Outputs::new(&args.out)?;
     let recording = args.record_inputs.as_deref().map(|p| Staged::new("--record-inputs", p)).transpose()?;
@@ -231,7 +230,8 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     }
     let mut both = Both(&mut log, interfaces.observer());
     catch_interrupts(out.mcap.path())?;
-    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)?;
+    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)
+        .map_err(|e| e.to_string())?;
     let interrupted = outcome.ticks < ticks;
     let t = Instant::now();
     let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
@@ -323,11 +323,11 @@ fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Override
     // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
     // footprint and retraining times, as `scenario show` prints them).
     let file = match (&args.config, &source) {
-        (Some(p), _) => scenario_toml::load(p)?,
-        (None, Some(Source::Builtin(name))) => scenario_toml::builtin_defaults(name)?,
+        (Some(p), _) => scenario::load(p).map_err(|e| e.to_string())?,
+        (None, Some(Source::Builtin(name))) => scenario::builtin_defaults(name).map_err(|e| e.to_string())?,
         (None, _) => ScenarioFile::default(),
     };
-    let faults = args.faults.as_deref().map(scenario_toml::load_faults).transpose()?;
+    let faults = args.faults.as_deref().map(scenario::load_faults).transpose().map_err(|e| e.to_string())?;
     let over = Overrides {
         source,
         uavs: args.uavs,
@@ -347,13 +347,13 @@ pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     let mut file = File::open(partial).map_err(|e| named(&e))?;
     let mut head = Vec::with_capacity(mcap::MAGIC.len());
     (&mut file).take(mcap::MAGIC.len() as u64).read_to_end(&mut head).map_err(|e| named(&e))?;
-    mcap_out::check_magic(&head).map_err(|e| named(&e))?;
+    mcap_log::check_magic(&head).map_err(|e| named(&e))?;
     let mut bytes = head;
     file.read_to_end(&mut bytes).map_err(|e| named(&e))?;
-    mcap_out::check_start(&bytes).map_err(|e| named(&e))?;
+    mcap_log::check_start(&bytes).map_err(|e| named(&e))?;
     let f = File::create(staged.path()).map_err(|e| staged.failed(&e))?;
     let (mut w, found) =
-        mcap_out::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
+        mcap_log::recover(&bytes, BufWriter::new(f)).map_err(|e| format!("{}: {e}", partial.display()))?;
     w.flush().map_err(|e| staged.failed(&e))?;
     staged.commit()?;
     let until = found
