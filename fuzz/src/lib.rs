@@ -21,7 +21,7 @@ use firetrack_core::map::{Ground, Line};
 use firetrack_core::tracker::{CameraFrame, MAX_COORDINATE_M, MAX_HEADING_RAD, Member, TickInput, TickOutput, Tracker};
 use firetrack_core::uav::{Control, Limits, State};
 use firetrack_sim::fire::{asc, fronts};
-use firetrack_sim::sim::scenario_toml::{self, Overrides};
+use firetrack_sim::scenario::{self, Overrides};
 use firetrack_sim::sim::truth::{Source, Truth};
 
 /// A target's body: the fuzzer's bytes in, a panic when a property fails.
@@ -140,20 +140,22 @@ fn fire_file() -> &'static Path {
 pub fn scenario_toml(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let name = Path::new("fuzz.toml");
-    let file = match scenario_toml::parse(text, name) {
+    let file = match scenario::parse(text, name) {
         Err(e) => {
+            let e = e.to_string();
             assert!(e.starts_with("fuzz.toml") && !e.contains('\n'), "{e}");
             return;
         }
         Ok(f) => f,
     };
-    let shown = scenario_toml::to_toml(&file).expect("an accepted scenario serialises");
-    let back = scenario_toml::parse(&shown, name).expect("a serialised scenario parses");
-    assert_eq!(scenario_toml::to_toml(&back).as_deref(), Ok(shown.as_str()), "TOML round trip");
+    let shown = scenario::to_toml(&file).expect("an accepted scenario serialises");
+    let back = scenario::parse(&shown, name).expect("a serialised scenario parses");
+    assert_eq!(scenario::to_toml(&back).ok().as_deref(), Some(shown.as_str()), "TOML round trip");
 
     let over = Overrides { source: Some(Source::Fronts(fire_file().to_path_buf())), ..Overrides::default() };
-    let setup = match scenario_toml::resolve(&file, Some(name), &over) {
+    let setup = match scenario::resolve(&file, Some(name), &over) {
         Err(e) => {
+            let e = e.to_string();
             assert!(!e.is_empty() && !e.contains('\n'), "{e}");
             return;
         }
@@ -162,7 +164,7 @@ pub fn scenario_toml(data: &[u8]) {
     assert!(setup.flight.validate().is_ok() && setup.datalink.validate().is_ok());
     assert!(setup.start_s.is_finite() && setup.end_s.is_finite() && 0.0 <= setup.start_s);
     assert!(setup.start_s <= setup.end_s && fits_f32(setup.end_s));
-    assert!(setup.disturbance_m.is_finite() && setup.disturbance_m >= 0.0);
+    assert!(setup.sensor.validate().is_ok(), "{:?}", setup.sensor);
     let limits = setup.flight.uav.limits;
     for (k, u) in setup.uavs.iter().enumerate() {
         let s = u.start;
