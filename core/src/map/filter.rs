@@ -1,8 +1,8 @@
 //! The belief as a filter over noisy sightings (`map.observation_sigma_m` above 0).
 
-use super::fold::Sink;
 use super::report::FoldReport;
 use super::ring::distance_to_path;
+use super::sink::Sink;
 use super::{Point, sigma_dm};
 use crate::config::MapConfig;
 use crate::geometry::Vec2;

@@ -69,6 +69,7 @@ mod merge;
 mod report;
 mod resample;
 mod ring;
+mod sink;
 #[cfg(test)]
 mod tests;
 
