@@ -310,6 +310,8 @@ fn sample(p: &Value) -> Option<Sample> {
                 unpredicted_accuracy: u["unpredicted_accuracy"].as_f64()?,
                 points: usize::try_from(u["points"].as_u64()?).ok()?,
                 unpredicted_points: usize::try_from(u["unpredicted_points"].as_u64()?).ok()?,
+                extrapolated_accuracy: u["extrapolated_accuracy"].as_f64()?,
+                extrapolated_points: usize::try_from(u["extrapolated_points"].as_u64()?).ok()?,
             })
         })
         .collect::<Option<Vec<_>>>()?;
@@ -319,6 +321,8 @@ fn sample(p: &Value) -> Option<Sample> {
         worst_accuracy: p["worst_accuracy"].as_f64()?,
         unpredicted_accuracy: p["unpredicted_accuracy"].as_f64()?,
         unpredicted_worst_accuracy: p["unpredicted_worst_accuracy"].as_f64()?,
+        extrapolated_accuracy: p["extrapolated_accuracy"].as_f64()?,
+        extrapolated_worst_accuracy: p["extrapolated_worst_accuracy"].as_f64()?,
         uavs,
     })
 }
@@ -343,6 +347,11 @@ fn derived(s: &Value) -> Vec<(String, String)> {
         (
             "belief_accuracy_from_2000s_scores_below_unpredicted".into(),
             figures.map_or_else(String::new, |b| b.below_unpredicted.to_string()),
+        ),
+        ("belief_accuracy_from_2000s_extrapolated_mean".into(), figure(|b| b.extrapolated_mean)),
+        (
+            "belief_accuracy_from_2000s_scores_below_extrapolated".into(),
+            figures.map_or_else(String::new, |b| b.below_extrapolated.to_string()),
         ),
         ("faults.camera_dropout_ticks_total".into(), sum("camera_dropout_ticks").to_string()),
         ("faults.gnss_noised_ticks_total".into(), sum("gnss_noised_ticks").to_string()),

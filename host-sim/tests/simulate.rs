@@ -111,14 +111,21 @@ fn same_seed_same_summary_and_sane_metrics() {
     assert!(m["front_freshness"]["series"].as_array().unwrap().len() >= 70);
     assert!(m["min_separation_m"].as_f64().unwrap() > 0.0);
     assert_eq!(m["control_limit_violations"], 0);
-    // The belief scored every 100 s from 600 s, with and without prediction.
+    // The belief scored every 100 s from 600 s, with prediction, without, and extrapolated.
     let prediction = m["prediction"].as_array().unwrap();
     let times: Vec<f64> = prediction.iter().map(|p| p["t_s"].as_f64().unwrap()).collect();
     assert_eq!(times, [600.0, 700.0, 800.0, 900.0, 1000.0]);
     // Every UAV's own map is scored: the team's figure is their mean, and the worst is named.
     let team = a["uavs"].as_array().unwrap().len();
     for p in prediction {
-        for key in ["accuracy", "unpredicted_accuracy", "worst_accuracy", "unpredicted_worst_accuracy"] {
+        for key in [
+            "accuracy",
+            "unpredicted_accuracy",
+            "worst_accuracy",
+            "unpredicted_worst_accuracy",
+            "extrapolated_accuracy",
+            "extrapolated_worst_accuracy",
+        ] {
             let a = p[key].as_f64().unwrap();
             assert!(a > 0.0 && a <= 1.0, "{key} {a} at {}", p["t_s"]);
         }
@@ -128,6 +135,10 @@ fn same_seed_same_summary_and_sane_metrics() {
         let mean = each.iter().sum::<f64>() / each.len() as f64;
         assert!((p["accuracy"].as_f64().unwrap() - mean).abs() < 1e-12, "at {}", p["t_s"]);
         assert_eq!(p["worst_accuracy"].as_f64().unwrap(), each.iter().copied().fold(f64::INFINITY, f64::min));
+        let extrapolated: Vec<f64> =
+            uavs.iter().map(|u| u["extrapolated_accuracy"].as_f64().unwrap()).collect();
+        let mean = extrapolated.iter().sum::<f64>() / extrapolated.len() as f64;
+        assert!((p["extrapolated_accuracy"].as_f64().unwrap() - mean).abs() < 1e-12, "at {}", p["t_s"]);
     }
     for key in [
         "cost_evaluations_mean",

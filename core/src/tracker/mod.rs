@@ -35,7 +35,7 @@ use crate::config::Config;
 use crate::cost::{self, MAX_OBSTACLES, Obstacle, Target};
 use crate::geometry::Vec2;
 use crate::link::{self, FenceMessage, Message, WIRE_LEN};
-use crate::map::{self, Ground, Line, Map, Persistence};
+use crate::map::{self, Forecast, Ground, Line, Map, Persistence};
 use crate::math;
 use crate::plan::{self, Plan, Planner};
 use crate::predict::{self, Predictor};
@@ -588,7 +588,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
         let view = self.footprint.at(&input.state);
         let Belief { map_degraded, folds, predictor, advance } =
-            self.update_belief(input, &view, now_ms, true);
+            self.update_belief(input, &view, now_ms, None::<fn(&Map<POINTS>) -> Persistence>);
 
         // 4: planning targets.
         let (targets, reduced) = self.targets(input.now_s);
@@ -631,18 +631,43 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// # Errors
     /// As [`Tracker::step`]; the tracker is then unchanged.
     pub fn step_unpredicted(&mut self, input: &TickInput<'_>) -> Result<(), Error> {
+        let span_s = self.cfg.predictor.span_s as f32;
+        self.step_forecast(input, |_| Persistence { span_s })
+    }
+
+    /// Steps 1–3 of [`Tracker::step`] with a forecast of the caller's in the predictor's
+    /// place: observations folded, then every Δk the unobserved points advanced by the
+    /// forecast `build` makes from the folded map (called only then), and resampled; nothing
+    /// is planned or broadcast. A twin tracker given the same inputs holds the belief a
+    /// baseline forecast would have kept (the host's last-displacement extrapolation, built
+    /// from the twin's own belief at the last two advances).
+    ///
+    /// # Errors
+    /// As [`Tracker::step`]; the tracker is then unchanged.
+    pub fn step_forecast<F: Forecast>(
+        &mut self,
+        input: &TickInput<'_>,
+        build: impl FnOnce(&Map<POINTS>) -> F,
+    ) -> Result<(), Error> {
         self.validate(input)?;
         if let Some(front) = input.initial_front {
             self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
-        self.update_belief(input, &self.footprint.at(&input.state), now_ms, false);
+        self.update_belief(input, &self.footprint.at(&input.state), now_ms, Some(build));
         Ok(())
     }
 
     /// Steps 1–3: teammates' messages, every observation into the map, then the predictor
-    /// (or persistence), the advance every Δk and resampling.
-    fn update_belief(&mut self, input: &TickInput<'_>, view: &View, now_ms: u32, predict: bool) -> Belief {
+    /// (or, given `baseline`, no predictor and the forecast it builds), the advance every Δk
+    /// and resampling.
+    fn update_belief<F: Forecast>(
+        &mut self,
+        input: &TickInput<'_>,
+        view: &View,
+        now_ms: u32,
+        baseline: Option<impl FnOnce(&Map<POINTS>) -> F>,
+    ) -> Belief {
         self.last_now_s = input.now_s;
         let mut map_degraded = false;
         let mut folds = map::FoldReport::default();
@@ -682,17 +707,22 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         }
 
         // 3: predictor, advance every Δk, resample.
-        let predictor =
-            if predict { self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok() } else { None };
+        let predictor = if baseline.is_none() {
+            self.predictor.step(input.now_s, &self.map, TRAIN_BUDGET).ok()
+        } else {
+            None
+        };
         let dk = self.cfg.predictor.sample_interval_s as f32;
         let mut advance = None;
         if !self.map.is_empty() && input.now_s - self.advanced_at_s >= dk {
             // The map advances by one span per call; the flying network forecasts Δp ahead,
             // so each Δk call moves the unobserved points by the Δk share of it.
-            let moved = if predict {
-                self.map.advance(self.predictor.flying(), input.now_s)
-            } else {
-                self.map.advance(&Persistence { span_s: self.cfg.predictor.span_s as f32 }, input.now_s)
+            let moved = match baseline {
+                None => self.map.advance(self.predictor.flying(), input.now_s),
+                Some(build) => {
+                    let forecast = build(&self.map);
+                    self.map.advance(&forecast, input.now_s)
+                }
             };
             advance = moved.ok();
             self.advanced_at_s = input.now_s;

@@ -396,3 +396,50 @@ fn the_camera_never_forgets_nor_evicts_a_geofence() {
     assert_eq!(tr.geofences(), &[fence]);
     assert_eq!(tr.obstacles.remembered(), &many[1..]);
 }
+
+/// Moves every point 100 m east per span.
+struct East;
+
+impl Forecast for East {
+    fn span_s(&self) -> f32 {
+        100.0
+    }
+
+    fn forecast(&self, _frame: &map::Frame, p: Vec2) -> Vec2 {
+        p + Vec2::new(100.0, 0.0)
+    }
+}
+
+#[test]
+fn a_twin_builds_the_callers_forecast_once_an_advance_and_flies_it() {
+    let mut tr = tracker();
+    let ring = circle(Vec2::new(3000.0, 3000.0), 400.0, 40);
+    let front: [&[Vec2]; 1] = [&ring];
+    let state = State { position: Vec2::new(500.0, 500.0), speed_m_s: 18.0, heading_rad: 0.0 };
+    let east_before = tr.map().points().iter().map(|p| p.position.x).fold(f32::NEG_INFINITY, f32::max);
+    assert_eq!(east_before, f32::NEG_INFINITY, "the map starts empty");
+    let mut builds = Vec::new();
+    for t in 300..=325 {
+        let input = TickInput {
+            now_s: t as f32,
+            state,
+            camera: None,
+            messages: &[],
+            initial_front: (t == 300).then_some(&front[..]),
+        };
+        tr.step_forecast(&input, |map| {
+            builds.push((t, map.len()));
+            East
+        })
+        .unwrap();
+    }
+    // Δk = 10 s: the first advance at the first tick with a belief, then every 10 s; the map
+    // handed over is the folded one.
+    assert_eq!(builds.iter().map(|b| b.0).collect::<Vec<_>>(), [300, 310, 320]);
+    assert!(builds.iter().all(|b| b.1 > 0));
+    // Unseen, the east side moved east (the west side's move is inward: held).
+    let east = tr.map().points().iter().map(|p| p.position.x).fold(f32::NEG_INFINITY, f32::max);
+    assert!(east > 3400.0 + 15.0, "east-most point at {east} m");
+    let west = tr.map().points().iter().map(|p| p.position.x).fold(f32::INFINITY, f32::min);
+    assert!(west > 2600.0 - 1.0, "west-most point at {west} m");
+}

@@ -247,8 +247,8 @@ fn summary_text(report: &Report) -> String {
     );
     let _ = writeln!(
         out,
-        "  network / persistence {:.3} (target <= 0.3), extrapolation / persistence {:.3}",
-        s.nn_over_persistence, s.extrapolation_over_persistence
+        "  network / persistence {:.3} (target <= 0.3), extrapolation / persistence {:.3}, network / extrapolation {:.3}",
+        s.nn_over_persistence, s.extrapolation_over_persistence, s.nn_over_extrapolation
     );
     let show = |v: Option<f64>| v.map_or_else(|| "not evaluated".to_owned(), |a| format!("{} %", pct(a)));
     let _ = writeln!(

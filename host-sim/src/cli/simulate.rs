@@ -404,6 +404,13 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
             b.below_unpredicted,
             b.scores
         );
+        let _ = writeln!(
+            o,
+            "  the same maps extrapolated (last displacement) instead of predicted: {:.2} %; the predicted map below it at {} of {} UAV scores",
+            100.0 * b.extrapolated_mean,
+            b.below_extrapolated,
+            b.scores
+        );
     }
     let sep = m.min_separation_m.map_or_else(|| "-".to_owned(), |d| format!("{d:.0} m"));
     let _ = writeln!(

@@ -21,6 +21,8 @@
 
 use std::collections::HashMap;
 
+use foldhash::fast::FixedState;
+
 use firetrack_core::geometry::Vec2;
 use firetrack_core::map::{Forecast, Frame};
 
@@ -46,7 +48,7 @@ impl Default for Options {
 #[derive(Clone, Debug, Default)]
 struct Index {
     cell_m: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    cells: HashMap<(i64, i64), Vec<u32>, FixedState>,
     points: Vec<(f64, f64)>,
     /// Largest cell distance from any cell to a filled one (bounds the search).
     span_cells: i64,
@@ -56,7 +58,8 @@ struct Index {
 
 impl Index {
     fn new(points: Vec<(f64, f64)>, cell_m: f64) -> Self {
-        let mut cells: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
+        // Only looked up, never iterated: the hash cannot change a result.
+        let mut cells: HashMap<(i64, i64), Vec<u32>, FixedState> = HashMap::default();
         let (mut lo, mut hi) = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
         for (k, &p) in points.iter().enumerate() {
             let c = Self::cell_of(p, cell_m);

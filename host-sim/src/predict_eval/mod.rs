@@ -384,6 +384,9 @@ pub struct Summary {
     pub nn_over_persistence: f64,
     /// Extrapolation's mean error over persistence's.
     pub extrapolation_over_persistence: f64,
+    /// The network's mean error over extrapolation's (the design asks ≤ 0.8; not one of
+    /// [`Summary::targets_met`]'s).
+    pub nn_over_extrapolation: f64,
     /// The network's accuracy at 2000 s (target ≥ 0.95), if evaluated.
     pub nn_accuracy_at_2000_s: Option<f64>,
     /// The network's lowest accuracy from 3000 s on (target ≥ 0.97), if evaluated.
@@ -803,6 +806,7 @@ pub fn summarise(evaluations: &[Evaluation]) -> Summary {
         from_s: FROM_S,
         evaluations: used.len(),
         extrapolation_over_persistence: mean_error.extrapolation / mean_error.persistence,
+        nn_over_extrapolation: mean_error.nn / mean_error.extrapolation,
         mean_error,
         nn_over_persistence,
         nn_accuracy_at_2000_s: at_2000,

@@ -39,7 +39,8 @@ pub enum Error {
         /// Its refusal.
         source: FenceError,
     },
-    /// The unpredicted twins that score the beliefs could not be built or stepped.
+    /// The twins that score the beliefs (unpredicted, extrapolated) could not be built or
+    /// stepped.
     Scoring(prediction::Error),
     /// `--record-inputs` on a run with geofences, which a recording does not carry.
     RecordGeofences,

@@ -8,19 +8,27 @@
 //! mean and the worst. Next to each, the same belief *without* prediction: a twin flight
 //! computer that gets that UAV's inputs tick by tick
 //! ([`Tracker::step_unpredicted`](firetrack_core::tracker::Tracker::step_unpredicted)), so its
-//! unobserved points stay where they were last seen. The twins plan nothing and send nothing;
-//! the run is the same with or without them. A UAV that fails is no longer scored.
+//! unobserved points stay where they were last seen; and the same belief *extrapolated*: a
+//! second twin whose unobserved points move, every Δk, by last-displacement extrapolation
+//! ([`Extrapolation`]) of its own belief at its last two advances
+//! ([`Tracker::step_forecast`](firetrack_core::tracker::Tracker::step_forecast)), the
+//! predictor's baseline without learning. The twins plan nothing and send nothing; the run is
+//! the same with or without them. A UAV that fails is no longer scored.
 
 use std::fmt;
 
+use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
+use firetrack_core::map::{Forecast, Frame as ZoneFrame, Persistence};
 use firetrack_core::tracker::{self, Member, TickInput};
 use serde::Serialize;
 
 use super::policy::{Belief, Computer};
 use super::truth::Frame;
+use crate::fire::Ring;
 use crate::predict_eval::accuracy;
+use crate::predict_eval::baselines::{Extrapolation, Options};
 use crate::predict_eval::{belief_rings, region};
 
 /// First scored time, s.
@@ -41,6 +49,10 @@ pub struct Sample {
     pub unpredicted_accuracy: f64,
     /// The lowest of those.
     pub unpredicted_worst_accuracy: f64,
+    /// The scored UAVs' mean accuracy of the same beliefs extrapolated instead of predicted.
+    pub extrapolated_accuracy: f64,
+    /// The lowest of those.
+    pub extrapolated_worst_accuracy: f64,
     /// Each scored UAV's.
     pub uavs: Vec<UavSample>,
 }
@@ -58,6 +70,10 @@ pub struct UavSample {
     pub points: usize,
     /// Points in the belief without prediction.
     pub unpredicted_points: usize,
+    /// The accuracy of the same belief extrapolated instead of predicted.
+    pub extrapolated_accuracy: f64,
+    /// Points in the extrapolated belief.
+    pub extrapolated_points: usize,
 }
 
 /// From when the belief scores are summed up, s: the first 2000 s are the fire's first
@@ -79,6 +95,10 @@ pub struct BeliefFigures {
     pub scores: usize,
     /// UAV scores below the same UAV's belief without prediction.
     pub below_unpredicted: usize,
+    /// Mean of the scores' team means extrapolated instead of predicted.
+    pub extrapolated_mean: f64,
+    /// UAV scores below the same UAV's extrapolated belief.
+    pub below_extrapolated: usize,
 }
 
 impl BeliefFigures {
@@ -107,6 +127,8 @@ impl BeliefFigures {
             unpredicted_mean: later.iter().map(|p| p.unpredicted_accuracy).sum::<f64>() / n,
             scores: uav_scores().count(),
             below_unpredicted: uav_scores().filter(|u| u.accuracy < u.unpredicted_accuracy).count(),
+            extrapolated_mean: later.iter().map(|p| p.extrapolated_accuracy).sum::<f64>() / n,
+            below_extrapolated: uav_scores().filter(|u| u.accuracy < u.extrapolated_accuracy).count(),
         })
     }
 }
@@ -138,9 +160,9 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::TeamTooLarge => f.write_str("a team of more than 255 UAVs"),
-            Self::Twin { uav, source } => write!(f, "the unpredicted twin of uav{uav}: {source}"),
+            Self::Twin { uav, source } => write!(f, "the scoring twin of uav{uav}: {source}"),
             Self::TwinStep { uav, t_s, source } => {
-                write!(f, "the unpredicted twin of uav{uav} at {t_s} s: {source}")
+                write!(f, "the scoring twin of uav{uav} at {t_s} s: {source}")
             }
         }
     }
@@ -159,8 +181,60 @@ impl std::error::Error for Error {
 /// The twins and the scores so far.
 pub struct Scorer {
     twins: Vec<Box<Computer>>,
+    extrapolated: Vec<Extrapolated>,
     next_s: f64,
     samples: Vec<Sample>,
+}
+
+/// A twin whose belief is advanced by last-displacement extrapolation of itself.
+struct Extrapolated {
+    twin: Box<Computer>,
+    /// Its belief at its last advance, and when.
+    earlier: Option<(f64, Vec<Ring>)>,
+    span_s: f32,
+}
+
+/// The extrapolated twin's forecast: persistence until it has a belief to extrapolate from.
+enum Baseline {
+    Still(Persistence),
+    Extrapolate(Box<Extrapolation>),
+}
+
+impl Forecast for Baseline {
+    fn span_s(&self) -> f32 {
+        match self {
+            Self::Still(f) => f.span_s(),
+            Self::Extrapolate(f) => f.span_s(),
+        }
+    }
+
+    fn forecast(&self, frame: &ZoneFrame, p: Vec2) -> Vec2 {
+        match self {
+            Self::Still(f) => f.forecast(frame, p),
+            Self::Extrapolate(f) => f.forecast(frame, p),
+        }
+    }
+}
+
+impl Extrapolated {
+    fn step(&mut self, input: &TickInput<'_>) -> Result<(), tracker::Error> {
+        let (earlier, span_s, t_s) = (&mut self.earlier, self.span_s, f64::from(input.now_s));
+        self.twin.step_forecast(input, |map| {
+            let now: Vec<Ring> = belief_rings(map).into_iter().map(|points_m| Ring { points_m }).collect();
+            let forecast = match earlier.take() {
+                Some((then_s, then)) => Baseline::Extrapolate(Box::new(Extrapolation::new(
+                    &then,
+                    &now,
+                    t_s - then_s,
+                    span_s,
+                    &Options::default(),
+                ))),
+                None => Baseline::Still(Persistence { span_s }),
+            };
+            *earlier = Some((t_s, now));
+            forecast
+        })
+    }
 }
 
 impl Scorer {
@@ -172,16 +246,25 @@ impl Scorer {
     /// configuration, naming the UAV.
     pub fn new(members: &[(Config, u64)], key: &Key) -> Result<Self, Error> {
         let team_size = u8::try_from(members.len()).map_err(|_| Error::TeamTooLarge)?;
+        let twin = |flight: &Config, seed: u64, id: u8| {
+            Computer::new(flight, key, Member { id, team_size }, seed)
+                .map(Box::new)
+                .map_err(|source| Error::Twin { uav: usize::from(id) + 1, source })
+        };
         let twins = members
             .iter()
             .zip(0u8..)
+            .map(|((flight, seed), id)| twin(flight, *seed, id))
+            .collect::<Result<_, _>>()?;
+        let extrapolated = members
+            .iter()
+            .zip(0u8..)
             .map(|((flight, seed), id)| {
-                Computer::new(flight, key, Member { id, team_size }, *seed)
-                    .map(Box::new)
-                    .map_err(|source| Error::Twin { uav: usize::from(id) + 1, source })
+                let span_s = flight.predictor.span_s as f32;
+                Ok(Extrapolated { twin: twin(flight, *seed, id)?, earlier: None, span_s })
             })
             .collect::<Result<_, _>>()?;
-        Ok(Self { twins, next_s: FROM_S, samples: Vec::new() })
+        Ok(Self { twins, extrapolated, next_s: FROM_S, samples: Vec::new() })
     }
 
     /// Gives UAV `k`'s twin the input its original was given (after the original accepted it).
@@ -190,12 +273,14 @@ impl Scorer {
     /// [`Error::TwinStep`]: the twin's refusal, which its original accepted, naming the UAV
     /// and time.
     pub fn observe(&mut self, k: usize, input: &TickInput<'_>) -> Result<(), Error> {
-        let Some(twin) = self.twins.get_mut(k) else { return Ok(()) };
-        twin.step_unpredicted(input).map_err(|source| Error::TwinStep {
-            uav: k + 1,
-            t_s: input.now_s,
-            source,
-        })
+        let refused = |source| Error::TwinStep { uav: k + 1, t_s: input.now_s, source };
+        if let Some(twin) = self.twins.get_mut(k) {
+            twin.step_unpredicted(input).map_err(refused)?;
+        }
+        if let Some(twin) = self.extrapolated.get_mut(k) {
+            twin.step(input).map_err(refused)?;
+        }
+        Ok(())
     }
 
     /// Scores each flying UAV's belief (`beliefs[k]`, `None` for one that failed) and its
@@ -216,9 +301,9 @@ impl Scorer {
         };
         let uavs: Vec<UavSample> = beliefs
             .iter()
-            .zip(&self.twins)
+            .zip(self.twins.iter().zip(&self.extrapolated))
             .enumerate()
-            .filter_map(|(id, (belief, twin))| {
+            .filter_map(|(id, (belief, (twin, extrapolated)))| {
                 let belief = (*belief)?;
                 Some(UavSample {
                     id,
@@ -226,6 +311,8 @@ impl Scorer {
                     unpredicted_accuracy: score(twin.map()),
                     points: belief.len(),
                     unpredicted_points: twin.map().len(),
+                    extrapolated_accuracy: score(extrapolated.twin.map()),
+                    extrapolated_points: extrapolated.twin.map().len(),
                 })
             })
             .collect();
@@ -241,6 +328,8 @@ impl Scorer {
             worst_accuracy: worst(|u| u.accuracy),
             unpredicted_accuracy: mean(|u| u.unpredicted_accuracy),
             unpredicted_worst_accuracy: worst(|u| u.unpredicted_accuracy),
+            extrapolated_accuracy: mean(|u| u.extrapolated_accuracy),
+            extrapolated_worst_accuracy: worst(|u| u.extrapolated_accuracy),
             uavs,
         });
     }
