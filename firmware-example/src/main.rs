@@ -173,8 +173,9 @@ fn time_link(out: &mut impl Write, meter: &Meter) -> core::fmt::Result {
 /// The host's recording of one tracker's ticks (see `build.rs`); empty when none was given.
 static RECORDING: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/recording.bin"));
 
-/// Most ticks whose instruction counts are kept for the median.
-const MAX_TICKS: usize = 1024;
+/// Most ticks whose counts are kept for the median (the recording has 180): small, so the
+/// example's stack fits a 64 KiB CCM with room to spare.
+const MAX_TICKS: usize = 256;
 
 /// Replays [`RECORDING`] through a `Tracker` built in `slot` with the default configuration,
 /// comparing every output with the host's bit for bit, and prints the mismatches and
@@ -253,6 +254,9 @@ fn replay(
     }
     let tick_stack = stack_used().saturating_sub(loop_frame);
     writeln!(out, "replay ticks {n_ticks} mismatches {mismatches}")?;
+    if n_ticks > MAX_TICKS {
+        writeln!(out, "replay_{UNIT} counted the first {MAX_TICKS} of {n_ticks} ticks")?;
+    }
     writeln!(out, "replay_training ticks {training_ticks} most_gradients {most_gradients}")?;
     setpoints.report(out)?;
     let kinds = [

@@ -406,6 +406,8 @@ fn board_layouts_link_and_the_compact_tracker_fits_160_kib() {
             .unwrap_or_else(|| panic!("no {what}: {memory}"))
     };
     assert!(field("static_ram_bytes") + field("tick_stack_bytes") <= 160 * 1024, "{memory}");
+    // On the STM32F405 the whole example's stack lives in the 64 KiB CCM: keep 4 KiB spare.
+    assert!(field("stack_bytes") <= 60 * 1024, "{memory}");
     // The recording never fills 512 points or pairs, so the compact tracker flies it alike.
     let replayed = out.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{out}"));
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{out}");
