@@ -2,7 +2,6 @@
 //! dropped, never waited for), counts from the DWT cycle counter, and at the end an idle loop.
 
 use cortex_m::peripheral::DWT;
-use cortex_m_rt::{ExceptionFrame, exception};
 
 /// What a count counts: core clock cycles.
 pub const UNIT: &str = "cycles";
@@ -63,15 +62,4 @@ pub fn exit(_ok: bool) -> ! {
     loop {
         cortex_m::asm::wfi();
     }
-}
-
-#[exception]
-#[allow(unsafe_code)]
-unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
-    exit(false)
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    exit(false)
 }

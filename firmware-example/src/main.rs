@@ -35,7 +35,7 @@ use core::hint::black_box;
 use core::mem::MaybeUninit;
 
 use board::{Meter, UNIT};
-use cortex_m_rt::entry;
+use cortex_m_rt::{ExceptionFrame, entry, exception};
 
 /// The tracker this board flies: the default capacities, or the compact ones (512 fire
 /// points, for the STM32F405's 128 KiB of SRAM).
@@ -367,4 +367,16 @@ fn stack_used() -> usize {
         p += 4;
     }
     top - p
+}
+
+/// A fault or a panic ends the run as a failure (under QEMU: exit status 1).
+#[exception]
+#[allow(unsafe_code)]
+unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
+    board::exit(false)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    board::exit(false)
 }

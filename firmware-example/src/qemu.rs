@@ -4,7 +4,6 @@
 use core::fmt::Write;
 
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
-use cortex_m_rt::{ExceptionFrame, exception};
 use cortex_m_semihosting::{debug, hio};
 
 /// What a count counts: with `-icount shift=0` one guest instruction takes 1 ns.
@@ -98,15 +97,4 @@ pub fn exit(ok: bool) -> ! {
     loop {
         cortex_m::asm::nop();
     }
-}
-
-#[exception]
-#[allow(unsafe_code)]
-unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
-    exit(false)
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    exit(false)
 }

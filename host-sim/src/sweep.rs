@@ -310,8 +310,9 @@ fn sample(p: &Value) -> Option<Sample> {
                 unpredicted_accuracy: u["unpredicted_accuracy"].as_f64()?,
                 points: usize::try_from(u["points"].as_u64()?).ok()?,
                 unpredicted_points: usize::try_from(u["unpredicted_points"].as_u64()?).ok()?,
-                extrapolated_accuracy: u["extrapolated_accuracy"].as_f64()?,
-                extrapolated_points: usize::try_from(u["extrapolated_points"].as_u64()?).ok()?,
+                // Absent from summaries written before the extrapolated twin: not a number.
+                extrapolated_accuracy: u["extrapolated_accuracy"].as_f64().unwrap_or(f64::NAN),
+                extrapolated_points: u["extrapolated_points"].as_u64().map_or(0, |n| n as usize),
             })
         })
         .collect::<Option<Vec<_>>>()?;
@@ -321,8 +322,8 @@ fn sample(p: &Value) -> Option<Sample> {
         worst_accuracy: p["worst_accuracy"].as_f64()?,
         unpredicted_accuracy: p["unpredicted_accuracy"].as_f64()?,
         unpredicted_worst_accuracy: p["unpredicted_worst_accuracy"].as_f64()?,
-        extrapolated_accuracy: p["extrapolated_accuracy"].as_f64()?,
-        extrapolated_worst_accuracy: p["extrapolated_worst_accuracy"].as_f64()?,
+        extrapolated_accuracy: p["extrapolated_accuracy"].as_f64().unwrap_or(f64::NAN),
+        extrapolated_worst_accuracy: p["extrapolated_worst_accuracy"].as_f64().unwrap_or(f64::NAN),
         uavs,
     })
 }

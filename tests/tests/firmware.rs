@@ -229,6 +229,22 @@ fn results(text: &str) -> Vec<&str> {
     lines[first..=end].to_vec()
 }
 
+/// The firmware's `memory flash_bytes …` line.
+fn memory_line(out: &str) -> &str {
+    out.lines()
+        .find(|l| l.starts_with("memory flash_bytes"))
+        .unwrap_or_else(|| panic!("no memory line:\n{out}"))
+}
+
+/// A number of the firmware's `memory flash_bytes …` line.
+fn memory_field(out: &str, what: &str) -> usize {
+    let memory = memory_line(out);
+    value_after(memory, what)
+        .first()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no {what}: {memory}"))
+}
+
 fn value_after<'a>(text: &'a str, key: &str) -> Vec<&'a str> {
     text.lines()
         .filter_map(|l| {
@@ -331,14 +347,7 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{first}");
     // The tracker lives in static RAM, built in place: a tick's own stack and the whole
     // example's memory stay within the M4F budget (64 KiB, and 256 KiB with the statics).
-    let memory =
-        first.lines().find(|l| l.starts_with("memory flash_bytes")).unwrap_or_else(|| panic!("{first}"));
-    let field = |what: &str| -> usize {
-        value_after(memory, what)
-            .first()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_else(|| panic!("no {what}: {memory}"))
-    };
+    let (memory, field) = (memory_line(&first), |what| memory_field(&first, what));
     assert!(field("tick_stack_bytes") <= 64 * 1024, "{memory}");
     assert!(field("static_ram_bytes") + field("stack_bytes") <= 256 * 1024, "{memory}");
     // Retraining runs in flight, and no slice exceeds its budget.
@@ -398,13 +407,7 @@ fn board_layouts_link_and_the_compact_tracker_fits_160_kib() {
     let elf = build_firmware(&rec_path, Board::Compact);
     let (code, out) = run_qemu(&elf, Board::Compact);
     assert_eq!(code, 0, "compact firmware exited with {code}; output:\n{out}");
-    let memory = out.lines().find(|l| l.starts_with("memory flash_bytes")).unwrap_or_else(|| panic!("{out}"));
-    let field = |what: &str| -> usize {
-        value_after(memory, what)
-            .first()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_else(|| panic!("no {what}: {memory}"))
-    };
+    let (memory, field) = (memory_line(&out), |what| memory_field(&out, what));
     assert!(field("static_ram_bytes") + field("tick_stack_bytes") <= 160 * 1024, "{memory}");
     // On the STM32F405 the whole example's stack lives in the 64 KiB CCM: keep 4 KiB spare.
     assert!(field("stack_bytes") <= 60 * 1024, "{memory}");

@@ -17,10 +17,8 @@
 
 use std::fmt;
 
-use firetrack_core::Vec2;
 use firetrack_core::config::Config;
 use firetrack_core::link::Key;
-use firetrack_core::map::{Forecast, Frame as ZoneFrame, Persistence};
 use firetrack_core::tracker::{self, Member, TickInput};
 use serde::Serialize;
 
@@ -194,43 +192,15 @@ struct Extrapolated {
     span_s: f32,
 }
 
-/// The extrapolated twin's forecast: persistence until it has a belief to extrapolate from.
-enum Baseline {
-    Still(Persistence),
-    Extrapolate(Box<Extrapolation>),
-}
-
-impl Forecast for Baseline {
-    fn span_s(&self) -> f32 {
-        match self {
-            Self::Still(f) => f.span_s(),
-            Self::Extrapolate(f) => f.span_s(),
-        }
-    }
-
-    fn forecast(&self, frame: &ZoneFrame, p: Vec2) -> Vec2 {
-        match self {
-            Self::Still(f) => f.forecast(frame, p),
-            Self::Extrapolate(f) => f.forecast(frame, p),
-        }
-    }
-}
-
 impl Extrapolated {
     fn step(&mut self, input: &TickInput<'_>) -> Result<(), tracker::Error> {
         let (earlier, span_s, t_s) = (&mut self.earlier, self.span_s, f64::from(input.now_s));
         self.twin.step_forecast(input, |map| {
             let now: Vec<Ring> = belief_rings(map).into_iter().map(|points_m| Ring { points_m }).collect();
-            let forecast = match earlier.take() {
-                Some((then_s, then)) => Baseline::Extrapolate(Box::new(Extrapolation::new(
-                    &then,
-                    &now,
-                    t_s - then_s,
-                    span_s,
-                    &Options::default(),
-                ))),
-                None => Baseline::Still(Persistence { span_s }),
-            };
+            // Before a second advance there is no earlier belief: no point has a move to
+            // repeat, and the forecast holds every one (persistence).
+            let (then_s, then) = earlier.take().unwrap_or((t_s, Vec::new()));
+            let forecast = Extrapolation::new(&then, &now, t_s - then_s, span_s, &Options::default());
             *earlier = Some((t_s, now));
             forecast
         })
