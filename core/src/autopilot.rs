@@ -81,6 +81,13 @@ pub const MAV_MODE_FLAG_CUSTOM_MODE_ENABLED: f32 = 1.0;
 pub const PX4_MAIN_MODE_OFFBOARD: f32 = 6.0;
 /// ArduPlane's mode number of GUIDED.
 pub const ARDUPLANE_MODE_GUIDED: f32 = 15.0;
+/// PX4's main mode number of the automatic modes (`PX4_CUSTOM_MAIN_MODE_AUTO`).
+pub const PX4_MAIN_MODE_AUTO: f32 = 4.0;
+/// PX4's automatic sub-mode loiter (`PX4_CUSTOM_SUB_MODE_AUTO_LOITER`): with
+/// [`PX4_MAIN_MODE_AUTO`], PX4's "Hold" mode, which circles where it is.
+pub const PX4_SUB_MODE_AUTO_LOITER: f32 = 3.0;
+/// ArduPlane's mode number of LOITER: it circles where it is at `WP_LOITER_RAD`.
+pub const ARDUPLANE_MODE_LOITER: f32 = 12.0;
 
 /// Which autopilot the companion talks to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -301,6 +308,8 @@ pub struct Stream {
     next_heartbeat_s: f32,
     switched: bool,
     last_airspeed_m_s: Option<f32>,
+    /// The last tick's first setpoint: what [`Stream::hold`] repeats.
+    last: Option<(Guidance, Ned)>,
 }
 
 /// What one [`Stream::tick`] sent.
@@ -326,6 +335,7 @@ impl Stream {
             next_heartbeat_s: f32::NEG_INFINITY,
             switched: false,
             last_airspeed_m_s: None,
+            last: None,
         }
     }
 
@@ -356,17 +366,11 @@ impl Stream {
         }
         let started = *self.started_s.get_or_insert(now_s);
         let sys = self.cfg.system_id;
-        let mut frames = 0u32;
+        let mut frames = self.heartbeat_if_due(now_s, sink);
         let mut emit = |t: f32, frame: Frame| {
             sink.send(t, &frame);
             frames += 1;
         };
-        if now_s >= self.next_heartbeat_s {
-            let hb = Heartbeat { mav_type: 18, autopilot: 8, base_mode: 0, custom_mode: 0, system_status: 4 };
-            let f = self.sender.frame(&hb);
-            emit(now_s, f);
-            self.next_heartbeat_s = now_s + 1.0;
-        }
         if self.last_airspeed_m_s.is_none_or(|v| (v - guidance.airspeed_m_s).abs() >= SPEED_STEP_M_S) {
             let f = self.sender.frame(&guidance.change_speed(sys));
             emit(now_s, f);
@@ -380,6 +384,7 @@ impl Stream {
         };
         // At least one setpoint per tick; STREAM_HZ a second over longer ticks, up to the cap.
         let per_tick = (libm::ceilf(dt_s * STREAM_HZ as f32).max(1.0) as u32).min(MAX_SETPOINTS_PER_TICK);
+        self.last = Some((guidance, position));
         let mut switched_now = false;
         for i in 0..per_tick {
             let t = now_s + i as f32 / STREAM_HZ as f32;
@@ -399,18 +404,77 @@ impl Stream {
         Ok(Sent { guidance, setpoints: per_tick, frames, switched: switched_now })
     }
 
+    /// With no fresh state (telemetry lost), the last tick's setpoint again at `now_s`, with a
+    /// new sequence number and time (and the heartbeat when due): the autopilot keeps flying
+    /// the last tick's arc, and PX4's offboard and ArduPlane's `GUID_TIMEOUT` stay satisfied.
+    /// Returns the frames sent: none before the first tick, or when `now_s` is not finite.
+    pub fn hold(&mut self, now_s: f32, sink: &mut dyn Sink) -> u32 {
+        let Some((guidance, position)) = self.last else { return 0 };
+        if !now_s.is_finite() {
+            return 0;
+        }
+        let mut frames = self.heartbeat_if_due(now_s, sink);
+        let sys = self.cfg.system_id;
+        let ms = (now_s.max(0.0) * 1000.0) as u32;
+        let f = match self.cfg.kind {
+            Kind::Px4 => self.sender.frame(&guidance.px4_setpoint(position, ms, sys)),
+            Kind::ArduPlane => self.sender.frame(&guidance.arduplane_setpoint(ms, sys)),
+        };
+        sink.send(now_s, &f);
+        frames += 1;
+        frames
+    }
+
+    /// `MAV_CMD_DO_SET_MODE` into the autopilot's own loiter (PX4 Hold, ArduPlane LOITER),
+    /// which circles where it is without the companion: what a companion asks for when it can
+    /// no longer guide. After it, [`Stream::tick`] asks for the external mode again only after
+    /// [`Stream::rearm`].
+    pub fn loiter(&mut self, now_s: f32, sink: &mut dyn Sink) {
+        let (main, sub) = match self.cfg.kind {
+            Kind::Px4 => (PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_AUTO_LOITER),
+            Kind::ArduPlane => (ARDUPLANE_MODE_LOITER, 0.0),
+        };
+        let f = self.sender.frame(&self.mode_command(main, sub));
+        sink.send(now_s, &f);
+    }
+
+    /// Streams afresh: the next [`Stream::tick`] starts the [`SWITCH_AFTER_S`] count again and
+    /// then asks for the external mode (after a [`Stream::loiter`], say). The sequence
+    /// numbers go on.
+    pub fn rearm(&mut self) {
+        self.started_s = None;
+        self.switched = false;
+    }
+
+    /// A heartbeat at `now_s` if one is due; the frames sent (0 or 1).
+    fn heartbeat_if_due(&mut self, now_s: f32, sink: &mut dyn Sink) -> u32 {
+        if now_s < self.next_heartbeat_s {
+            return 0;
+        }
+        let hb = Heartbeat { mav_type: 18, autopilot: 8, base_mode: 0, custom_mode: 0, system_status: 4 };
+        let f = self.sender.frame(&hb);
+        sink.send(now_s, &f);
+        self.next_heartbeat_s = now_s + 1.0;
+        1
+    }
+
     /// `MAV_CMD_DO_SET_MODE` into the mode that takes external setpoints.
     fn set_mode(&self) -> CommandLong {
-        let mode = match self.cfg.kind {
-            Kind::Px4 => PX4_MAIN_MODE_OFFBOARD,
-            Kind::ArduPlane => ARDUPLANE_MODE_GUIDED,
-        };
+        match self.cfg.kind {
+            Kind::Px4 => self.mode_command(PX4_MAIN_MODE_OFFBOARD, 0.0),
+            Kind::ArduPlane => self.mode_command(ARDUPLANE_MODE_GUIDED, 0.0),
+        }
+    }
+
+    /// `MAV_CMD_DO_SET_MODE` into custom mode `main` (PX4's main mode, ArduPlane's mode
+    /// number) and PX4 sub-mode `sub`.
+    fn mode_command(&self, main: f32, sub: f32) -> CommandLong {
         CommandLong {
             target_system: self.cfg.system_id,
             target_component: COMP_ID_AUTOPILOT,
             command: MAV_CMD_DO_SET_MODE,
             confirmation: 0,
-            params: [MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode, 0.0, 0.0, 0.0, 0.0, 0.0],
+            params: [MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, 0.0, 0.0, 0.0, 0.0],
         }
     }
 }
@@ -559,5 +623,38 @@ mod tests {
         assert_eq!(s.tick(300.0, 1.0, &state(0.0, 16.0), bad, &mut sink), Err(Error::BadInput));
         assert!(sink.0.is_empty());
         assert_eq!(s, before);
+    }
+
+    #[test]
+    fn hold_repeats_the_last_setpoint_and_loiter_asks_for_the_autopilots_own_mode() {
+        let mut s = Stream::new(Config::new(Kind::ArduPlane, 2, 200.0));
+        let mut out = Collect(Vec::new());
+        // Nothing to hold before the first tick.
+        assert_eq!(s.hold(0.0, &mut out), 0);
+        assert!(out.0.is_empty());
+        let control = Control { accel_m_s2: 0.0, bank_rad: 0.2 };
+        s.tick(10.0, 1.0, &state(0.3, 18.0), control, &mut out).unwrap();
+        let last_setpoint = out.0.last().unwrap().1.clone();
+        out.0.clear();
+        // 1.5 s later: heartbeat due, then the same attitude target with a new sequence and time.
+        assert_eq!(s.hold(11.5, &mut out), 2);
+        let held = &out.0[1].1;
+        assert_eq!(held[7], 82, "SET_ATTITUDE_TARGET");
+        assert_ne!(held[4], last_setpoint[4], "a new sequence number");
+        // Time (first 4 payload bytes) moved on; q and the mask (bytes 14.. of the payload) did not.
+        assert_eq!(u32::from_le_bytes(held[10..14].try_into().unwrap()), 11_500);
+        assert_eq!(held[14..14 + 16], last_setpoint[14..14 + 16]);
+        out.0.clear();
+        s.loiter(12.0, &mut out);
+        let cmd = &out.0[0].1;
+        assert_eq!(u32::from_le_bytes([cmd[7], cmd[8], cmd[9], 0]), 76, "COMMAND_LONG");
+        let param = |k: usize| f32::from_le_bytes(cmd[10 + 4 * k..14 + 4 * k].try_into().unwrap());
+        assert_eq!((param(0), param(1)), (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUPLANE_MODE_LOITER));
+        // Rearmed: the external mode is asked for again after SWITCH_AFTER_S of stream.
+        s.rearm();
+        let switched: Vec<bool> = (0..4)
+            .map(|k| s.tick(20.0 + k as f32, 1.0, &state(0.3, 18.0), control, &mut out).unwrap().switched)
+            .collect();
+        assert_eq!(switched, [false, false, true, false]);
     }
 }

@@ -19,6 +19,7 @@
 
 pub mod config;
 pub mod fire;
+pub mod fly;
 pub mod input;
 pub mod output;
 pub mod plot;
