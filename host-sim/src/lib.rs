@@ -15,7 +15,11 @@
 //! - [`sweep`]: many runs of one scenario in parallel, merged into one table;
 //! - [`predict_eval`]: prediction accuracy (eq 15) under full observation, the predictor
 //!   against its baselines;
-//! - [`plot`]: PNG and SVG plots, text drawn with an embedded font.
+//! - [`plot`]: PNG and SVG plots, text drawn with an embedded font;
+//! - [`fly`]: one UAV's flight computer as a live process: MAVLink 2 to its autopilot, the
+//!   camera's detections, the team's datalink over UDP;
+//! - [`sil`]: software in the loop: a run whose flight computers are `fly` processes, the
+//!   simulator playing their autopilots, cameras and radio over real sockets.
 
 pub mod config;
 pub mod fire;
@@ -25,5 +29,6 @@ pub mod output;
 pub mod plot;
 pub mod predict_eval;
 pub mod scenario;
+pub mod sil;
 pub mod sim;
 pub mod sweep;

@@ -36,6 +36,13 @@ enum Command {
     /// Fly a team of UAVs over a fire, each with its own flight computer: metrics in
     /// summary.json, an MCAP log for Foxglove, trajectory and control plots.
     Simulate(Box<cli::simulate::SimulateArgs>),
+    /// One UAV's flight computer as a live process on its companion computer: MAVLink 2 to
+    /// its autopilot (PX4 offboard or ArduPlane GUIDED), the camera's detections, the team's
+    /// datalink over UDP. Runs until SIGINT.
+    Fly(Box<cli::fly::FlyArgs>),
+    /// Software in the loop: `simulate` with each UAV's flight computer a `firetrack fly`
+    /// process, the simulator playing its autopilot, camera and radio over real sockets.
+    Sil(Box<SilArgs>),
     /// Make a whole MCAP file of what a cut-off log holds (a run stopped by a second Ctrl-C
     /// leaves one as `.tmp-…-run.mcap`): every message of every complete chunk.
     Recover {
@@ -53,6 +60,15 @@ enum Command {
         #[command(subcommand)]
         command: cli::scenario::Command,
     },
+}
+
+/// `sil`'s flags: `simulate`'s, and how the flight computers run.
+#[derive(clap::Args)]
+struct SilArgs {
+    #[command(flatten)]
+    simulate: cli::simulate::SimulateArgs,
+    #[command(flatten)]
+    in_loop: cli::simulate::InLoop,
 }
 
 #[derive(Subcommand)]
@@ -98,6 +114,8 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
         }
         Command::Fire { command } => cli::fire::run(*command),
         Command::Simulate(args) => return cli::simulate::run(*args),
+        Command::Fly(args) => cli::fly::run(*args),
+        Command::Sil(args) => return cli::simulate::run_with(args.simulate, Some(args.in_loop)),
         Command::Recover { partial, out } => cli::simulate::recover(&partial, &out),
         Command::Scenario { command } => cli::scenario::run(command),
         Command::Sweep(args) => cli::sweep::run(*args),

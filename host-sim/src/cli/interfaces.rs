@@ -21,13 +21,21 @@ pub struct InterfaceArgs {
     /// number) as a telemetry log, the form QGroundControl and MAVProxy open.
     #[arg(long, value_name = "FILE.tlog")]
     mavlink_out: Option<PathBuf>,
-    /// The autopilot the setpoints are for: px4 (offboard) or ardupilot (ArduPlane GUIDED).
+    /// The autopilot the setpoints are for: px4 (offboard) or ardupilot (ArduPlane GUIDED);
+    /// under `sil`, the autopilot the simulator plays for every UAV.
     #[arg(long, value_name = "AUTOPILOT", default_value = "px4", value_parser = tlog::parse_kind)]
     autopilot: Kind,
     /// Georeference the run: the map's south-west corner (0, 0) m is at LAT,LON degrees; the
     /// MCAP log then also carries foxglove.LocationFix and foxglove.GeoJSON for the Map panel.
     #[arg(long, value_name = "LAT,LON", value_parser = super::fire::parse_geo_origin)]
     origin: Option<GeoOrigin>,
+}
+
+impl InterfaceArgs {
+    /// The autopilot `--autopilot` names.
+    pub fn autopilot(&self) -> Kind {
+        self.autopilot
+    }
 }
 
 /// The telemetry log of a run, while it is written.

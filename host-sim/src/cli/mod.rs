@@ -5,6 +5,7 @@
 //! (the file and line, or the flag).
 
 pub mod fire;
+pub mod fly;
 pub mod interfaces;
 pub mod output;
 pub mod predict_eval;

@@ -18,6 +18,8 @@ use firetrack_sim::plot::{self, Format, format_time_s};
 use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
 use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::truth::{Source, Truth};
+use firetrack_sim::sil::{Loop, LoopConfig};
+use firetrack_sim::sim::remote::Remote;
 use firetrack_sim::sim::{self, Both, Observer, ObserverError, Outcome, Setup, Tick};
 
 use super::fire::{SourceArgs, in_place};
@@ -43,6 +45,15 @@ Examples:
 const SCENARIO_HELP: &str = "Built-in scenario whose fire to generate (see `firetrack fire scenarios`); \
     without --config it flies as `firetrack scenario show NAME` prints it (the experiment's team, \
     obstacles and flight configuration) [default, with no --fire, --fronts or --config: three-zones]";
+
+/// How `sil` runs the flight computers (its flags beyond `simulate`'s; `--autopilot` names
+/// the autopilot the simulator plays).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct InLoop {
+    /// Each `fly` process writes its own MCAP log, `uavK.mcap` in --out.
+    #[arg(long)]
+    pub fly_logs: bool,
+}
 
 /// Options of `simulate`.
 #[derive(Args, Debug)]
@@ -193,6 +204,12 @@ impl Observer for Interruptible<'_> {
 /// Runs `simulate`: success, or [`INTERRUPTED_EXIT`] after an interrupt (the outputs are
 /// written all the same: the run to where it stopped, the plots drawn until then).
 pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
+    run_with(args, None)
+}
+
+/// Runs `simulate`, or `sil` when `in_loop` says how to start the flight computers'
+/// processes ([`firetrack_sim::sil`]): the same outputs, and `summary.json`'s `in_the_loop`.
+pub fn run_with(args: SimulateArgs, in_loop: Option<InLoop>) -> Result<ExitCode, String> {
     let wall = Instant::now();
     let (file, over) = scenario_and_overrides(&args)?;
     if args.out.exists() && !args.out.is_dir() {
@@ -228,10 +245,29 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
     if let Some(map) = interfaces.map(&setup) {
         log.add_map(map).map_err(|e| out.mcap.failed(&e))?;
     }
+    let mut remote = match in_loop {
+        Some(l) => {
+            let cfg = LoopConfig {
+                exe: std::env::current_exe().map_err(|e| format!("cannot find this executable to start `fly`: {e}"))?,
+                scenario_flags: scenario_flags(&args, &setup),
+                kind: args.interfaces.autopilot(),
+                log_dir: l.fly_logs.then(|| out.dir.clone()),
+            };
+            Some(Loop::start(&setup, &cfg).map_err(|e| format!("sil: {e}"))?)
+        }
+        None => None,
+    };
     let mut both = Both(&mut log, interfaces.observer());
     catch_interrupts(out.mcap.path())?;
-    let outcome = sim::run(&setup, &mut truth, &mut Interruptible(&mut both), &mut progress)
-        .map_err(|e| e.to_string())?;
+    let outcome = sim::run_with(
+        &setup,
+        &mut truth,
+        &mut Interruptible(&mut both),
+        &mut progress,
+        remote.as_mut().map(|r| r as &mut dyn Remote),
+    )
+    .map_err(|e| e.to_string())?;
+    let in_the_loop = remote.map(Loop::finish);
     let interrupted = outcome.ticks < ticks;
     let t = Instant::now();
     let mut w = log.finish().map_err(|e| out.mcap.failed(&e))?;
@@ -258,8 +294,9 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
         fronts_extracted: truth.extraction_cost().0,
         real_time_factor_loop: simulated_s / outcome.timings.loop_s.max(1e-9),
     };
-    let summary =
+    let mut summary =
         Summary::new(&setup, &outcome, truth.horizon_s(), truth.frame_interval_s(), wall_s, timings);
+    summary.in_the_loop = in_the_loop;
 
     let mut written = Vec::new();
     if let (Some(staged), Some(bytes)) = (recording, &outcome.recording) {
@@ -307,14 +344,44 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode, String> {
 
 /// The scenario file the flags name (or a built-in's defaults) and the flags that override it.
 fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Overrides), String> {
-    let given = &args.source;
+    let faults = args.faults.as_deref().map(scenario::load_faults).transpose().map_err(|e| e.to_string())?;
+    let picked = Picked {
+        source: &args.source,
+        config: args.config.as_deref(),
+        uavs: args.uavs,
+        end_s: args.end_s,
+        seed: args.seed,
+        policy: args.policy,
+    };
+    pick(&picked, faults)
+}
+
+/// What a command's flags pick of a scenario: `simulate`'s, `sil`'s and `fly`'s.
+pub struct Picked<'a> {
+    /// The fire.
+    pub source: &'a SourceArgs,
+    /// The scenario file.
+    pub config: Option<&'a Path>,
+    /// Team size.
+    pub uavs: Option<usize>,
+    /// Last tick.
+    pub end_s: Option<f64>,
+    /// The seed.
+    pub seed: Option<u64>,
+    /// Every UAV's policy.
+    pub policy: Option<Policy>,
+}
+
+/// The scenario file `picked` names (or a built-in's defaults) and the overrides it gives.
+pub fn pick(picked: &Picked<'_>, faults: Option<sim::faults::Faults>) -> Result<(ScenarioFile, Overrides), String> {
+    let given = picked.source;
     let source = if let Some(name) = &given.scenario.name {
         Some(Source::Builtin(name.clone()))
     } else if let Some(p) = &given.fire {
         Some(Source::Asc(p.clone()))
     } else if let Some(p) = &given.fronts {
         Some(Source::Fronts(p.clone()))
-    } else if args.config.is_none() {
+    } else if picked.config.is_none() {
         // `firetrack simulate` alone: the dissertation's chapter 3 fire.
         Some(Source::Builtin(DEFAULT_SCENARIO.to_owned()))
     } else {
@@ -322,21 +389,45 @@ fn scenario_and_overrides(args: &SimulateArgs) -> Result<(ScenarioFile, Override
     };
     // Without a file a built-in scenario flies as the dissertation ran it (its bank limit,
     // footprint and retraining times, as `scenario show` prints them).
-    let file = match (&args.config, &source) {
+    let file = match (picked.config, &source) {
         (Some(p), _) => scenario::load(p).map_err(|e| e.to_string())?,
         (None, Some(Source::Builtin(name))) => scenario::builtin_defaults(name).map_err(|e| e.to_string())?,
         (None, _) => ScenarioFile::default(),
     };
-    let faults = args.faults.as_deref().map(scenario::load_faults).transpose().map_err(|e| e.to_string())?;
     let over = Overrides {
         source,
-        uavs: args.uavs,
-        end_s: args.end_s,
-        seed: args.seed,
-        policy: args.policy,
+        uavs: picked.uavs,
+        end_s: picked.end_s,
+        seed: picked.seed,
+        policy: picked.policy,
         faults,
     };
     Ok((file, over))
+}
+
+/// The flags that make `fly` resolve the same scenario as `args` (fire, file, team, seed).
+fn scenario_flags(args: &SimulateArgs, setup: &Setup) -> Vec<String> {
+    let mut flags = Vec::new();
+    let mut path = |flag: &str, p: &Path| {
+        flags.push(flag.to_owned());
+        flags.push(p.display().to_string());
+    };
+    if let Some(p) = &args.config {
+        path("--config", p);
+    }
+    if let Some(p) = &args.source.fire {
+        path("--fire", p);
+    }
+    if let Some(p) = &args.source.fronts {
+        path("--fronts", p);
+    }
+    if let Some(name) = &args.source.scenario.name {
+        flags.extend(["--scenario".to_owned(), name.clone()]);
+    } else if args.config.is_none() && args.source.fire.is_none() && args.source.fronts.is_none() {
+        flags.extend(["--scenario".to_owned(), DEFAULT_SCENARIO.to_owned()]);
+    }
+    flags.extend(["--uavs".to_owned(), setup.uavs.len().to_string(), "--seed".to_owned(), setup.seed.to_string()]);
+    flags
 }
 
 /// Runs `recover`: `partial`'s readable messages into a whole MCAP file at `out`.

@@ -156,7 +156,15 @@ impl Link {
             Self::Serial(port) => port.read(buf),
         };
         match r {
-            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => Ok(0),
+            // A signal (SIGINT, the stop) interrupts the wait like a timeout.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(0)
+            }
             // A `udpout` peer not listening yet bounces an ICMP error back on the next read.
             Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => Ok(0),
             other => other,

@@ -92,6 +92,18 @@ pub struct Mission {
     pub failsafe: Failsafe,
 }
 
+/// The autopilot's envelope for an airframe's: the tracker plans within the airframe's
+/// limits, so the autopilot must accept them (PX4 `FW_AIRSPD_MIN`/`FW_AIRSPD_MAX`/`FW_R_LIM`,
+/// ArduPlane `AIRSPEED_MIN`/`AIRSPEED_MAX`/`ROLL_LIMIT_DEG`); its setpoints are clamped to
+/// them.
+pub fn autopilot_limits(airframe: &firetrack_core::uav::Limits) -> autopilot::Limits {
+    autopilot::Limits {
+        airspeed_min_m_s: airframe.speed_min_m_s,
+        airspeed_max_m_s: airframe.speed_max_m_s,
+        roll_max_rad: airframe.bank_max_rad,
+    }
+}
+
 /// Mission time of a sample at `ms` on the autopilot's clock, the first having been at
 /// `first_ms` and mission time `at_first_s`: what both `fly` and `sil`'s mirror compute.
 pub fn mission_time_s(at_first_s: f64, first_ms: u32, ms: u32) -> f32 {
@@ -344,9 +356,10 @@ impl Companion {
         let output = result.map_err(|source| Error::Step { t_s: now_s, source })?;
         self.last_tick_ms = Some(ms);
         self.counts.ticks += 1;
+        // The tracker's counts run from its start.
         let link = output.report.link;
-        self.counts.link_accepted += u64::from(link.accepted);
-        self.counts.link_refused +=
+        self.counts.link_accepted = u64::from(link.accepted);
+        self.counts.link_refused =
             u64::from(link.corrupt + link.bad_mac + link.stale + link.replayed + link.unknown_sender);
         let dt_s = self.mission.flight.uav.dt_s;
         // A control the autopilot's setpoint refuses (not finite) sends nothing this tick: the
@@ -474,6 +487,18 @@ pub struct Links {
 pub fn run(
     companion: &mut Companion,
     links: &mut Links,
+    log: Option<&mut dyn Observer>,
+    stop: &dyn Fn() -> bool,
+    notes: &mut dyn FnMut(&str),
+) -> Result<(), Error> {
+    let result = fly_until(companion, links, log, stop, notes);
+    companion.counts.team = links.team.counts();
+    result
+}
+
+fn fly_until(
+    companion: &mut Companion,
+    links: &mut Links,
     mut log: Option<&mut dyn Observer>,
     stop: &dyn Fn() -> bool,
     notes: &mut dyn FnMut(&str),
@@ -543,6 +568,5 @@ pub fn run(
             notes(&n);
         }
     }
-    companion.counts.team = links.team.counts();
     Ok(())
 }

@@ -54,6 +54,9 @@ pub struct Summary {
     pub notes: Vec<String>,
     /// Where the wall time went (differs from run to run).
     pub timings: Timings,
+    /// Under `sil`: what the flight computers' processes and their simulated autopilots did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub in_the_loop: Option<crate::sil::Report>,
 }
 
 /// What was run.
@@ -207,6 +210,7 @@ impl Summary {
             },
             notes: outcome.notes.clone(),
             timings,
+            in_the_loop: None,
         }
     }
 }

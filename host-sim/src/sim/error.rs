@@ -84,6 +84,15 @@ pub enum Error {
     },
     /// The observer stopped the run (an output could not be written).
     Observer(ObserverError),
+    /// A flight computer in another process failed or did not answer (`sil`).
+    Remote {
+        /// The UAV, 1-based.
+        uav: usize,
+        /// The time, s.
+        t_s: f64,
+        /// What went wrong.
+        source: super::remote::RemoteError,
+    },
 }
 
 impl fmt::Display for Error {
@@ -113,6 +122,7 @@ impl fmt::Display for Error {
                 write!(f, "uav{uav} at {t_s} s: avoidability of {obstacle}: {source}")
             }
             Self::Observer(e) => write!(f, "{e}"),
+            Self::Remote { uav, t_s, source } => write!(f, "uav{uav} at {t_s} s: {source}"),
         }
     }
 }
@@ -131,7 +141,7 @@ impl std::error::Error for Error {
             Self::Step { source, .. } => Some(source),
             Self::Recording(e) => Some(e),
             Self::Flight { source, .. } | Self::Avoidability { source, .. } => Some(source),
-            Self::Observer(e) => Some(e.as_ref()),
+            Self::Observer(e) | Self::Remote { source: e, .. } => Some(e.as_ref()),
         }
     }
 }

@@ -41,6 +41,7 @@ pub mod obstacles;
 pub mod policy;
 pub mod prediction;
 pub mod recording;
+pub mod remote;
 pub mod rng;
 pub mod truth;
 mod world;
@@ -244,7 +245,21 @@ pub fn run(
     observer: &mut dyn Observer,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, Error> {
-    let mut world = World::new(setup)?;
+    run_with(setup, truth, observer, progress, None)
+}
+
+/// [`run`], the flight computers in other processes when `remote` is given ([`remote`]).
+///
+/// # Errors
+/// As [`run`], and [`Error::Remote`] when a process fails or does not answer.
+pub fn run_with<'a>(
+    setup: &'a Setup,
+    truth: &mut Truth,
+    observer: &mut dyn Observer,
+    progress: &mut dyn FnMut(f64),
+    remote: Option<&'a mut dyn remote::Remote>,
+) -> Result<Outcome, Error> {
+    let mut world = World::new(setup, remote)?;
     let started = Instant::now();
     let mut ticks_run = 0;
     for index in 0..setup.ticks() {

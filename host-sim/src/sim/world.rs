@@ -20,6 +20,7 @@ use super::faults::Injector;
 use super::metrics::{self, Contact, IncursionEvent, Team, UavStats};
 use super::obstacles::{Geofence, TimedObstacle};
 use super::policy::{self, Belief, MAX_UAVS, Pilot};
+use super::remote::{Answer, Remote};
 use super::rng::{SplitMix64, Stream};
 use super::truth::{Frame, Truth};
 use super::{
@@ -111,6 +112,8 @@ fn deliver_fences(setup: &Setup, key: &firetrack_core::link::Key, uavs: &mut [Ua
 /// One run's world between ticks.
 pub(super) struct World<'a> {
     setup: &'a Setup,
+    /// The flight computers' processes, under `sil`.
+    remote: Option<&'a mut dyn Remote>,
     model: Model,
     footprint: Footprint,
     limits: Limits,
@@ -139,7 +142,7 @@ impl<'a> World<'a> {
     /// # Errors
     /// [`Error`]: a team size out of range, a configuration a flight computer refuses, or
     /// `--record-inputs` on a run whose replay could not match.
-    pub(super) fn new(setup: &'a Setup) -> Result<Self, Error> {
+    pub(super) fn new(setup: &'a Setup, remote: Option<&'a mut dyn Remote>) -> Result<Self, Error> {
         let n = setup.uavs.len();
         if n == 0 || n > MAX_UAVS {
             return Err(Error::TeamSize { uavs: n });
@@ -200,6 +203,7 @@ impl<'a> World<'a> {
         let obstacles = setup.obstacles.clone();
         Ok(Self {
             setup,
+            remote,
             model,
             footprint,
             limits,
@@ -315,6 +319,9 @@ impl<'a> World<'a> {
                 u.stats.failed_at_s = Some(t_s);
                 self.failures.push((k, t_s));
                 self.link.drop_receiver(k);
+                if let Some(r) = self.remote.as_mut() {
+                    r.fail(k);
+                }
             }
         }
     }
@@ -387,6 +394,29 @@ impl<'a> World<'a> {
             messages: &u.inbox,
             initial_front: (at.index == 0).then_some(at.initial),
         };
+        // Under `sil` the process gets the input over the wire, and the mirror steps on what
+        // the process decoded.
+        let wired = match self.remote.as_mut() {
+            Some(r) => Some(
+                r.send(k, at.index, t_s, &input).map_err(|source| Error::Remote { uav: k + 1, t_s, source })?,
+            ),
+            None => None,
+        };
+        let wired_lines = wired.as_ref().and_then(|w| w.camera.as_ref()).map(|f| f.lines()).unwrap_or_default();
+        let wired_known: Vec<&[Vec2]> = wired
+            .as_ref()
+            .and_then(|w| w.camera.as_ref())
+            .and_then(|f| f.known_front())
+            .map(|k| k.iter().map(Vec::as_slice).collect())
+            .unwrap_or_default();
+        if let Some(w) = &wired {
+            input.now_s = w.now_s;
+            input.state = w.state;
+            input.camera = w.camera.as_ref().map(|f| f.camera(&wired_lines));
+            if at.index == 0 {
+                input.initial_front = Some(&wired_known);
+            }
+        }
         let t2 = Instant::now();
         let mut result = u.pilot.step(&input);
         if let Err(tracker::Error::InitialFront(e)) = result {
@@ -410,7 +440,13 @@ impl<'a> World<'a> {
         let t = Instant::now();
         self.scorer.observe(k, &input)?;
         self.timings.metrics_s += t.elapsed().as_secs_f64();
-        let mut c = out.control;
+        let answer = match (self.remote.as_mut(), &wired) {
+            (Some(r), Some(w)) => r
+                .receive(k, t_s, &u.state, w, &out)
+                .map_err(|source| Error::Remote { uav: k + 1, t_s, source })?,
+            _ => Answer { control: out.control, message: out.message },
+        };
+        let mut c = answer.control;
         let finite = c.accel_m_s2.is_finite() && c.bank_rad.is_finite();
         let within = finite && self.limits.admits(c);
         if !finite {
@@ -436,7 +472,7 @@ impl<'a> World<'a> {
             footprint: view.corners(),
             seen_points: u.sighting.seen_points,
         };
-        self.link.send(k, at.index, &out.message, at.alive);
+        self.link.send(k, at.index, &answer.message, at.alive);
         u.state = next;
         Ok(Some(stepped))
     }
