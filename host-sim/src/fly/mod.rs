@@ -22,7 +22,8 @@
 //!   companion holds the last setpoint (re-sent at the stream's rate, so the autopilot keeps
 //!   the external mode and flies the last arc); after `loiter_after_s` it asks for the
 //!   autopilot's own loiter (PX4 Hold, ArduPlane LOITER) and repeats that request each second.
-//!   When samples come back it streams again and asks for the external mode after 2 s.
+//!   When samples come back it streams again; after a loiter request it asks for the
+//!   external mode again once the stream has run for 2 s.
 //! - **Loss of the datalink** needs nothing here: the tracker drops a teammate whose last
 //!   message is stale and flies on alone; its report counts what arrived and what was refused.
 
@@ -304,8 +305,12 @@ impl Companion {
             self.last_sample = Some((now, t));
             if matches!(self.state, LinkState::Holding | LinkState::Loitering) {
                 self.counts.recoveries += 1;
+                // After a hold the autopilot never left the external mode; after a loiter
+                // request it did, and is asked back once the stream has run again.
+                if self.state == LinkState::Loitering {
+                    self.stream.rearm();
+                }
                 self.notes.push("autopilot telemetry back: streaming again".into());
-                self.stream.rearm();
                 self.state = LinkState::Tracking;
             }
         }
