@@ -12,9 +12,7 @@ use std::time::{Duration, Instant};
 use common::{Scratch, firetrack, p};
 use firetrack_sim::fly::telemetry::{Deframer, decode_frame};
 use mavlink::MavHeader;
-use mavlink::dialects::common::{
-    LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, VFR_HUD_DATA,
-};
+use mavlink::dialects::common::{LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, VFR_HUD_DATA};
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 use serde_json::Value;
@@ -80,8 +78,11 @@ fn sil_flies_the_run_simulate_flies_over_real_sockets() {
 fn a_lossy_datalink_and_a_failure_are_flown_through() {
     let scratch = Scratch::new("sil-lossy");
     let faults = scratch.path("faults.toml");
-    std::fs::write(&faults, "[[faults.uav_failure]]\nuav = 2\nat_s = 600.0\n\n[faults.datalink]\ndrop_rate = 0.2\n")
-        .unwrap();
+    std::fs::write(
+        &faults,
+        "[[faults.uav_failure]]\nuav = 2\nat_s = 600.0\n\n[faults.datalink]\ndrop_rate = 0.2\n",
+    )
+    .unwrap();
     let s = run(
         "sil",
         &scratch.path("out"),
@@ -177,7 +178,14 @@ fn fly_holds_then_asks_for_loiter_when_telemetry_stops_and_streams_again_when_it
     let mut child = Command::new(env!("CARGO_BIN_EXE_firetrack"))
         .args(["fly", "--scenario", "three-zones", "--uav", "1", "--key-file", p(&key)])
         .args(["--autopilot", &format!("udpout:{}", socket.local_addr().unwrap())])
-        .args(["--camera", "udpin:127.0.0.1:0", "--datalink-bind", "127.0.0.1:0", "--log", p(&scratch.path("fly.mcap"))])
+        .args([
+            "--camera",
+            "udpin:127.0.0.1:0",
+            "--datalink-bind",
+            "127.0.0.1:0",
+            "--log",
+            p(&scratch.path("fly.mcap")),
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -194,7 +202,11 @@ fn fly_holds_then_asks_for_loiter_when_telemetry_stops_and_streams_again_when_it
         heard.extend(ap.listen(Duration::from_millis(250)));
     }
     assert!(setpoints(&heard) >= 13, "{heard:?}");
-    assert!(heard.iter().any(|m| is_mode(m, 6.0, 0.0)), "offboard requested after 2 s of stream: {:?}", heard.iter().filter(|m| matches!(m, MavMessage::COMMAND_LONG(_))).collect::<Vec<_>>());
+    assert!(
+        heard.iter().any(|m| is_mode(m, 6.0, 0.0)),
+        "offboard requested after 2 s of stream: {:?}",
+        heard.iter().filter(|m| matches!(m, MavMessage::COMMAND_LONG(_))).collect::<Vec<_>>()
+    );
     // Silence: the last setpoint is held (after 1 s), then PX4's Hold is asked for (after 3 s).
     let silent = ap.listen(Duration::from_millis(4500));
     let loiter = silent.iter().position(|m| is_mode(m, 4.0, 3.0)).expect("a loiter request");

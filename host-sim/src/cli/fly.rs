@@ -93,9 +93,14 @@ pub struct FlyArgs {
 }
 
 fn parse_pair(text: &str) -> Result<(f32, f32), String> {
-    let (a, b) = text.split_once(',').ok_or_else(|| format!("expected NORTH,EAST in metres, found `{text}`"))?;
+    let (a, b) =
+        text.split_once(',').ok_or_else(|| format!("expected NORTH,EAST in metres, found `{text}`"))?;
     let num = |t: &str| {
-        t.trim().parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{}` is not a number of metres", t.trim()))
+        t.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{}` is not a number of metres", t.trim()))
     };
     Ok((num(a)?, num(b)?))
 }
@@ -119,9 +124,13 @@ fn read_key(path: &Path) -> Result<Key, String> {
         key.copy_from_slice(&bytes);
         return Ok(Key::new(&key));
     }
-    let text = std::str::from_utf8(&bytes).map_err(|_| named(&"neither 32 raw bytes nor 64 hex digits"))?.trim();
+    let text =
+        std::str::from_utf8(&bytes).map_err(|_| named(&"neither 32 raw bytes nor 64 hex digits"))?.trim();
     if text.len() != 2 * KEY_LEN || !text.bytes().all(|b| b.is_ascii_hexdigit()) {
-        return Err(named(&format!("expected 64 hex digits (or 32 raw bytes), found {} characters", text.len())));
+        return Err(named(&format!(
+            "expected 64 hex digits (or 32 raw bytes), found {} characters",
+            text.len()
+        )));
     }
     for (k, slot) in key.iter_mut().enumerate() {
         *slot = u8::from_str_radix(&text[2 * k..2 * k + 2], 16).map_err(|e| named(&e))?;
@@ -132,8 +141,14 @@ fn read_key(path: &Path) -> Result<Key, String> {
 /// Runs `fly` until SIGINT or SIGTERM.
 pub fn run(args: FlyArgs) -> Result<(), String> {
     let key = read_key(&args.key_file)?;
-    let picked =
-        Picked { source: &args.source, config: args.config.as_deref(), uavs: args.uavs, end_s: None, seed: args.seed, policy: None };
+    let picked = Picked {
+        source: &args.source,
+        config: args.config.as_deref(),
+        uavs: args.uavs,
+        end_s: None,
+        seed: args.seed,
+        policy: None,
+    };
     let (file, over) = pick(&picked, None)?;
     let setup = scenario::resolve(&file, args.config.as_deref(), &over).map_err(|e| e.to_string())?.setup;
     let team = setup.uavs.len();
@@ -182,7 +197,8 @@ pub fn run(args: FlyArgs) -> Result<(), String> {
     };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).map_err(|e| format!("cannot catch SIGINT: {e}"))?;
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .map_err(|e| format!("cannot catch SIGINT: {e}"))?;
     let addr = |l: &Link| l.local_addr().map_or_else(|| "-".to_owned(), |a| a.to_string());
     let l = &ap.limits;
     eprintln!(

@@ -16,10 +16,10 @@ use firetrack_sim::output::summary::{self, Summary, Timings};
 use firetrack_sim::plot::sim::{Controls, Track};
 use firetrack_sim::plot::{self, Format, format_time_s};
 use firetrack_sim::scenario::{self, Overrides, ScenarioFile};
-use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
-use firetrack_sim::sim::truth::{Source, Truth};
 use firetrack_sim::sil::{Loop, LoopConfig};
+use firetrack_sim::sim::policy::{MAX_UAVS, Policy};
 use firetrack_sim::sim::remote::Remote;
+use firetrack_sim::sim::truth::{Source, Truth};
 use firetrack_sim::sim::{self, Both, Observer, ObserverError, Outcome, Setup, Tick};
 
 use super::fire::{SourceArgs, in_place};
@@ -248,7 +248,8 @@ pub fn run_with(args: SimulateArgs, in_loop: Option<InLoop>) -> Result<ExitCode,
     let mut remote = match in_loop {
         Some(l) => {
             let cfg = LoopConfig {
-                exe: std::env::current_exe().map_err(|e| format!("cannot find this executable to start `fly`: {e}"))?,
+                exe: std::env::current_exe()
+                    .map_err(|e| format!("cannot find this executable to start `fly`: {e}"))?,
                 scenario_flags: scenario_flags(&args, &setup),
                 kind: args.interfaces.autopilot(),
                 log_dir: l.fly_logs.then(|| out.dir.clone()),
@@ -373,7 +374,10 @@ pub struct Picked<'a> {
 }
 
 /// The scenario file `picked` names (or a built-in's defaults) and the overrides it gives.
-pub fn pick(picked: &Picked<'_>, faults: Option<sim::faults::Faults>) -> Result<(ScenarioFile, Overrides), String> {
+pub fn pick(
+    picked: &Picked<'_>,
+    faults: Option<sim::faults::Faults>,
+) -> Result<(ScenarioFile, Overrides), String> {
     let given = picked.source;
     let source = if let Some(name) = &given.scenario.name {
         Some(Source::Builtin(name.clone()))
@@ -426,7 +430,12 @@ fn scenario_flags(args: &SimulateArgs, setup: &Setup) -> Vec<String> {
     } else if args.config.is_none() && args.source.fire.is_none() && args.source.fronts.is_none() {
         flags.extend(["--scenario".to_owned(), DEFAULT_SCENARIO.to_owned()]);
     }
-    flags.extend(["--uavs".to_owned(), setup.uavs.len().to_string(), "--seed".to_owned(), setup.seed.to_string()]);
+    flags.extend([
+        "--uavs".to_owned(),
+        setup.uavs.len().to_string(),
+        "--seed".to_owned(),
+        setup.seed.to_string(),
+    ]);
     flags
 }
 

@@ -121,7 +121,11 @@ pub struct Frame {
 
 fn points(p: &[[f32; 2]]) -> Result<Vec<Vec2>, Error> {
     p.iter()
-        .map(|&[x, y]| if x.is_finite() && y.is_finite() { Ok(Vec2::new(x, y)) } else { Err(Error::NotFinite) })
+        .map(
+            |&[x, y]| {
+                if x.is_finite() && y.is_finite() { Ok(Vec2::new(x, y)) } else { Err(Error::NotFinite) }
+            },
+        )
         .collect()
 }
 
@@ -140,7 +144,8 @@ impl Frame {
     /// # Errors
     /// [`Error`] for a malformed obstacle or a coordinate that is not finite.
     pub fn from_detection(d: &Detection) -> Result<Self, Error> {
-        let lines = d.lines.iter().map(|l| Ok((points(&l.points)?, l.closed))).collect::<Result<_, Error>>()?;
+        let lines =
+            d.lines.iter().map(|l| Ok((points(&l.points)?, l.closed))).collect::<Result<_, Error>>()?;
         let obstacles = d
             .obstacles
             .iter()

@@ -65,9 +65,7 @@ impl std::str::FromStr for Endpoint {
                     .ok_or_else(|| ParseError(format!("`{s}`: `{baud}` is not a baud rate")))?;
                 Ok(Self::Serial(path.to_owned(), baud))
             }
-            _ => Err(ParseError(format!(
-                "`{s}`: unknown kind `{kind}` (udpin, udpout or serial)"
-            ))),
+            _ => Err(ParseError(format!("`{s}`: unknown kind `{kind}` (udpin, udpout or serial)"))),
         }
     }
 }
@@ -111,15 +109,26 @@ impl Link {
         match endpoint {
             Endpoint::UdpIn(a) => {
                 let socket = UdpSocket::bind(a)?;
-                if wait { socket.set_read_timeout(Some(POLL))? } else { socket.set_nonblocking(true)? }
+                if wait {
+                    socket.set_read_timeout(Some(POLL))?
+                } else {
+                    socket.set_nonblocking(true)?
+                }
                 Ok(Self::Udp { socket, peer: None, follow: true })
             }
             Endpoint::UdpOut(a) => {
-                let any: SocketAddr =
-                    if a.is_ipv4() { ([0, 0, 0, 0], 0).into() } else { (std::net::Ipv6Addr::UNSPECIFIED, 0).into() };
+                let any: SocketAddr = if a.is_ipv4() {
+                    ([0, 0, 0, 0], 0).into()
+                } else {
+                    (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+                };
                 let local = if a.ip().is_loopback() { SocketAddr::new(a.ip(), 0) } else { any };
                 let socket = UdpSocket::bind(local)?;
-                if wait { socket.set_read_timeout(Some(POLL))? } else { socket.set_nonblocking(true)? }
+                if wait {
+                    socket.set_read_timeout(Some(POLL))?
+                } else {
+                    socket.set_nonblocking(true)?
+                }
                 Ok(Self::Udp { socket, peer: Some(*a), follow: false })
             }
             Endpoint::Serial(path, baud) => {

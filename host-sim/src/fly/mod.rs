@@ -233,8 +233,9 @@ impl Companion {
     /// # Errors
     /// [`Error::Setup`] when the tracker refuses the configuration or the fences.
     pub fn new(mission: Mission) -> Result<Self, Error> {
-        let pilot = Pilot::new(Policy::Firetrack, &mission.flight, &mission.key, mission.member, mission.seed)
-            .map_err(|e| Error::Setup(e.to_string()))?;
+        let pilot =
+            Pilot::new(Policy::Firetrack, &mission.flight, &mission.key, mission.member, mission.seed)
+                .map_err(|e| Error::Setup(e.to_string()))?;
         let footprint = mission.flight.camera.footprint().map_err(|e| Error::Setup(e.to_string()))?;
         let mut c = Self {
             stream: Stream::new(mission.autopilot),
@@ -401,7 +402,8 @@ impl Companion {
             }
         } else if silent_s >= f.hold_after_s {
             if self.state != LinkState::Holding {
-                self.notes.push(format!("no autopilot telemetry for {silent_s:.1} s: holding the last setpoint"));
+                self.notes
+                    .push(format!("no autopilot telemetry for {silent_s:.1} s: holding the last setpoint"));
                 self.state = LinkState::Holding;
             }
             if due {
@@ -536,7 +538,8 @@ fn fly_until(
                 if m == 0 {
                     break;
                 }
-                for line in buf[..m].split(|&b| b == b'\n').filter(|l| !l.iter().all(u8::is_ascii_whitespace)) {
+                for line in buf[..m].split(|&b| b == b'\n').filter(|l| !l.iter().all(u8::is_ascii_whitespace))
+                {
                     companion.camera_bytes(line);
                 }
             }

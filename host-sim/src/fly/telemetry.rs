@@ -135,6 +135,9 @@ pub struct Deframer {
     carry: Vec<u8>,
 }
 
+/// A frame decoded: who sent it, and what.
+pub type Decoded = (MavHeader, MavMessage);
+
 /// Most bytes kept waiting for the rest of a frame: two of the longest frames.
 const MAX_CARRY: usize = 2 * 280;
 
@@ -142,7 +145,7 @@ impl Deframer {
     /// Takes `bytes` and calls `frame` for each complete frame: its bytes and its decoding, or
     /// `None` when it does not decode (bad checksum, unknown message). Bytes before a start
     /// byte are skipped; each run of them is one `None`.
-    pub fn push(&mut self, bytes: &[u8], frame: &mut dyn FnMut(&[u8], Option<(MavHeader, MavMessage)>)) {
+    pub fn push(&mut self, bytes: &[u8], frame: &mut dyn FnMut(&[u8], Option<Decoded>)) {
         self.carry.extend_from_slice(bytes);
         let mut at = 0;
         let buf = &self.carry;
@@ -161,7 +164,8 @@ impl Deframer {
                 break;
             }
             let signed = rest[2] & 1 != 0;
-            let len = firetrack_core::mavlink::HEADER_LEN + usize::from(rest[1]) + 2 + if signed { 13 } else { 0 };
+            let len =
+                firetrack_core::mavlink::HEADER_LEN + usize::from(rest[1]) + 2 + if signed { 13 } else { 0 };
             if rest.len() < len {
                 break;
             }
@@ -186,7 +190,7 @@ impl Deframer {
 }
 
 /// One whole frame decoded, if its checksum holds and its message is known.
-pub fn decode_frame(frame: &[u8]) -> Option<(MavHeader, MavMessage)> {
+pub fn decode_frame(frame: &[u8]) -> Option<Decoded> {
     use mavlink::Message as _;
     let signed = frame.get(2)? & 1 != 0;
     let crc_end = frame.len().checked_sub(2 + if signed { 13 } else { 0 })?;
@@ -268,7 +272,8 @@ mod tests {
     #[test]
     fn slow_over_ground_the_yaw_gives_the_heading() {
         let mut t = Telemetry::new(1);
-        let yaw = MavMessage::ATTITUDE(ATTITUDE_DATA { yaw: core::f32::consts::PI, ..ATTITUDE_DATA::default() });
+        let yaw =
+            MavMessage::ATTITUDE(ATTITUDE_DATA { yaw: core::f32::consts::PI, ..ATTITUDE_DATA::default() });
         let mut bytes = frame(header(1, 1), &yaw);
         bytes.extend(frame(header(1, 1), &hud(12.0)));
         bytes.extend(frame(header(1, 1), &position(0, 0.0, 0.0, 0.1, 0.0)));

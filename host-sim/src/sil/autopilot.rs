@@ -21,8 +21,8 @@ use firetrack_core::mavlink::COMP_ID_AUTOPILOT;
 use firetrack_core::uav::{Control, GRAVITY_M_S2, Limits, State};
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    ATTITUDE_DATA, COMMAND_ACK_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavMessage,
-    MavModeFlag, MavResult, MavState, MavType, VFR_HUD_DATA,
+    ATTITUDE_DATA, COMMAND_ACK_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd,
+    MavMessage, MavModeFlag, MavResult, MavState, MavType, VFR_HUD_DATA,
 };
 use serde::Serialize;
 
@@ -100,7 +100,8 @@ impl Autopilot {
             custom_mode: self.custom_mode,
             mavtype: MavType::MAV_TYPE_FIXED_WING,
             autopilot,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
             system_status: MavState::MAV_STATE_ACTIVE,
             mavlink_version: 3,
         });
@@ -178,7 +179,7 @@ impl Autopilot {
                         MavResult::MAV_RESULT_UNSUPPORTED
                     }
                 };
-                self.acks.push(COMMAND_ACK_DATA { command: cmd.command, result, ..COMMAND_ACK_DATA::default() });
+                self.acks.push(COMMAND_ACK_DATA { command: cmd.command, result });
             }
             MavMessage::HEARTBEAT(_) => self.counts.heartbeats += 1,
             _ => {}
@@ -269,7 +270,11 @@ mod tests {
             assert!((flown.bank_rad - control.bank_rad).abs() < 1e-5, "{kind:?}: {flown:?}");
             assert!((flown.accel_m_s2 - control.accel_m_s2).abs() < 1e-4, "{kind:?}: {flown:?}");
             let c = ap.counts();
-            assert_eq!((c.undecodable, c.setpoints, c.speed_commands, c.heartbeats), (0, 4, 1, 1), "{kind:?}");
+            assert_eq!(
+                (c.undecodable, c.setpoints, c.speed_commands, c.heartbeats),
+                (0, 4, 1, 1),
+                "{kind:?}"
+            );
             // The next tick without a setpoint holds the bank.
             let held = ap.control(&state, 1.0, &limits);
             assert_eq!(held.bank_rad, flown.bank_rad);

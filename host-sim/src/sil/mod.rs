@@ -30,8 +30,8 @@ pub mod autopilot;
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader};
 use std::net::{SocketAddr, UdpSocket};
-use std::path::PathBuf;
 use std::os::unix::process::CommandExt as _;
+use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
@@ -166,9 +166,8 @@ fn write_key(key: &[u8; firetrack_core::link::KEY_LEN]) -> std::io::Result<KeyFi
 /// `ready autopilot=A camera=C datalink=D`.
 fn parse_ready(line: &str) -> Option<(SocketAddr, SocketAddr, SocketAddr)> {
     let rest = line.strip_prefix("ready ")?;
-    let get = |name: &str| {
-        rest.split_whitespace().find_map(|w| w.strip_prefix(name).and_then(|a| a.parse().ok()))
-    };
+    let get =
+        |name: &str| rest.split_whitespace().find_map(|w| w.strip_prefix(name).and_then(|a| a.parse().ok()));
     Some((get("autopilot=")?, get("camera=")?, get("datalink=")?))
 }
 
@@ -229,7 +228,8 @@ impl Loop {
             if let Some(dir) = &cfg.log_dir {
                 cmd.arg("--log").arg(dir.join(format!("uav{}.mcap", k + 1)));
             }
-            let mut child = cmd.spawn().map_err(|e| fail(format!("cannot start {}: {e}", cfg.exe.display())))?;
+            let mut child =
+                cmd.spawn().map_err(|e| fail(format!("cannot start {}: {e}", cfg.exe.display())))?;
             let (tx, lines) = mpsc::channel();
             if let Some(out) = child.stdout.take() {
                 std::thread::spawn(move || {
@@ -264,7 +264,8 @@ impl Loop {
             loop {
                 let left = deadline.saturating_duration_since(Instant::now());
                 let line = p.lines.recv_timeout(left).map_err(|_| {
-                    let status = p.child.try_wait().ok().flatten().map_or_else(String::new, |s| format!(" ({s})"));
+                    let status =
+                        p.child.try_wait().ok().flatten().map_or_else(String::new, |s| format!(" ({s})"));
                     fail(format!("uav{}'s flight computer did not start{status}", k + 1))
                 })?;
                 if let Some((a, c, d)) = parse_ready(&line) {
@@ -418,8 +419,11 @@ impl Remote for Loop {
             match p.autopilot.recv_from(&mut buf) {
                 Ok((n, from)) if from == p.fly_autopilot => break n,
                 Ok(_) => {}
-                Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
-                    let status = p.child.try_wait().ok().flatten().map_or_else(String::new, |s| format!(" ({s})"));
+                Err(e)
+                    if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) =>
+                {
+                    let status =
+                        p.child.try_wait().ok().flatten().map_or_else(String::new, |s| format!(" ({s})"));
                     return Err(fail(format!(
                         "its flight computer sent no setpoints within {} s{status}",
                         ANSWER_TIMEOUT.as_secs()

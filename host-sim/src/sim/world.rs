@@ -397,12 +397,15 @@ impl<'a> World<'a> {
         // Under `sil` the process gets the input over the wire, and the mirror steps on what
         // the process decoded.
         let wired = match self.remote.as_mut() {
-            Some(r) => Some(
-                r.send(k, at.index, t_s, &input).map_err(|source| Error::Remote { uav: k + 1, t_s, source })?,
-            ),
+            Some(r) => Some(r.send(k, at.index, t_s, &input).map_err(|source| Error::Remote {
+                uav: k + 1,
+                t_s,
+                source,
+            })?),
             None => None,
         };
-        let wired_lines = wired.as_ref().and_then(|w| w.camera.as_ref()).map(|f| f.lines()).unwrap_or_default();
+        let wired_lines =
+            wired.as_ref().and_then(|w| w.camera.as_ref()).map(|f| f.lines()).unwrap_or_default();
         let wired_known: Vec<&[Vec2]> = wired
             .as_ref()
             .and_then(|w| w.camera.as_ref())
@@ -440,12 +443,13 @@ impl<'a> World<'a> {
         let t = Instant::now();
         self.scorer.observe(k, &input)?;
         self.timings.metrics_s += t.elapsed().as_secs_f64();
-        let answer = match (self.remote.as_mut(), &wired) {
-            (Some(r), Some(w)) => r
-                .receive(k, t_s, &u.state, w, &out)
-                .map_err(|source| Error::Remote { uav: k + 1, t_s, source })?,
-            _ => Answer { control: out.control, message: out.message },
-        };
+        let answer =
+            match (self.remote.as_mut(), &wired) {
+                (Some(r), Some(w)) => r
+                    .receive(k, t_s, &u.state, w, &out)
+                    .map_err(|source| Error::Remote { uav: k + 1, t_s, source })?,
+                _ => Answer { control: out.control, message: out.message },
+            };
         let mut c = answer.control;
         let finite = c.accel_m_s2.is_finite() && c.bank_rad.is_finite();
         let within = finite && self.limits.admits(c);
