@@ -50,6 +50,8 @@ fn sil_flies_the_run_simulate_flies_over_real_sockets() {
         assert_eq!(u["autopilot"]["setpoints"].as_u64().unwrap(), 4 * ticks, "{u}");
         // PX4 offboard: main mode 6 in custom_mode's third byte.
         assert_eq!(u["custom_mode"], 6 << 16, "{u}");
+        // Stopped, each left its aircraft in PX4's Hold (auto main mode 4, loiter sub-mode 3).
+        assert_eq!(u["custom_mode_after_stop"], (4 << 16) | (3 << 24), "{u}");
         assert_eq!(u["exit"], "exit status: 0", "{u}");
         assert_eq!(u["fly"]["ticks"].as_u64(), Some(ticks), "{u}");
         assert_eq!(u["fly"]["telemetry"]["undecodable"], 0, "{u}");
@@ -98,6 +100,7 @@ fn a_lossy_datalink_and_a_failure_are_flown_through() {
         assert_eq!(u["divergent_setpoint_ticks"], 0, "{u}");
         // ArduPlane GUIDED.
         assert_eq!(u["custom_mode"], 15, "{u}");
+        assert_eq!(u["custom_mode_after_stop"], 12, "{u}");
         assert_eq!(u["exit"], "exit status: 0", "{u}");
         // What the radio dropped never reached the process: it received fewer messages than
         // its teammates broadcast while it flew.
@@ -222,12 +225,15 @@ fn fly_holds_then_asks_for_loiter_when_telemetry_stops_and_streams_again_when_it
     kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
     let status = child.wait().unwrap();
     assert!(status.success(), "{status}");
+    // Stopped while guiding: it left the aircraft loitering.
+    let last = ap.listen(Duration::from_millis(100));
+    assert!(last.last().is_some_and(|m| is_mode(m, 4.0, 3.0)), "{last:?}");
     let mut rest = String::new();
     std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
     let counts: Value = serde_json::from_str(rest.lines().last().unwrap()).unwrap();
     assert_eq!(counts["ticks"], 8, "{counts}");
     assert_eq!(counts["recoveries"], 1, "{counts}");
-    assert!(counts["loiter_requests"].as_u64().unwrap() >= 1, "{counts}");
+    assert!(counts["loiter_requests"].as_u64().unwrap() >= 2, "{counts}");
     assert!(counts["held_setpoints"].as_u64().unwrap() >= 4, "{counts}");
     // The log was finished on SIGINT: it reads back, a state per tick.
     let log = std::fs::read(scratch.path("fly.mcap")).unwrap();

@@ -24,6 +24,8 @@
 //!   autopilot's own loiter (PX4 Hold, ArduPlane LOITER) and repeats that request each second.
 //!   When samples come back it streams again; after a loiter request it asks for the
 //!   external mode again once the stream has run for 2 s.
+//! - **Stopping** (SIGINT, SIGTERM, or a failure) while guiding sends one loiter request, so
+//!   the aircraft circles on its own instead of taking the autopilot's offboard-loss action.
 //! - **Loss of the datalink** needs nothing here: the tracker drops a teammate whose last
 //!   message is stale and flies on alone; its report counts what arrived and what was refused.
 
@@ -500,6 +502,19 @@ pub fn run(
 ) -> Result<(), Error> {
     let result = fly_until(companion, links, log, stop, notes);
     companion.counts.team = links.team.counts();
+    // Stopped (SIGINT, or a failure) while guiding: leave the aircraft loitering on its own
+    // rather than to the autopilot's offboard-loss action.
+    if companion.state != LinkState::Waiting {
+        let mut out = Outbox::default();
+        let t_s = companion.last_sample.map_or(0.0, |s| s.1);
+        companion.stream.loiter(t_s, &mut out);
+        companion.counts.loiter_requests += 1;
+        for (_, f) in &out.0 {
+            if links.autopilot.send(f).is_ok() {
+                companion.counts.frames_sent += 1;
+            }
+        }
+    }
     result
 }
 

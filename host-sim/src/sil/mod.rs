@@ -86,8 +86,12 @@ pub struct UavReport {
     pub divergent_message_ticks: u64,
     /// What its simulated autopilot received.
     pub autopilot: AutopilotCounts,
-    /// The autopilot's custom mode at the end (PX4 offboard is 393216, ArduPlane GUIDED 15).
+    /// The autopilot's custom mode at the run's end (PX4 offboard is 393216, ArduPlane GUIDED
+    /// 15).
     pub custom_mode: u32,
+    /// Its mode once the process had stopped: the loiter it asks for on the way out (PX4 Hold
+    /// 50593792, ArduPlane LOITER 12).
+    pub custom_mode_after_stop: u32,
     /// The process's resident memory at [`RSS_SAMPLE_S`], KiB (Linux).
     pub rss_kib_at_600_s: Option<u64>,
     /// Its resident memory at the end, KiB (Linux).
@@ -292,6 +296,7 @@ impl Loop {
     /// Interrupts every process, waits for it, and reports.
     pub fn finish(mut self) -> Report {
         for p in &mut self.uavs {
+            p.report.custom_mode = p.emulator.custom_mode();
             let (rss, peak) = memory_kib(p.child.id());
             p.report.rss_kib_at_end = rss;
             p.report.peak_rss_kib = peak;
@@ -312,9 +317,19 @@ impl Loop {
                 }
             };
             p.report.exit = status;
+            // What it sent on the way out (its loiter request): every frame is decoded.
+            let mut buf = vec![0u8; 65_536];
+            let _ = p.autopilot.set_nonblocking(true);
+            while let Ok((n, _)) = p.autopilot.recv_from(&mut buf) {
+                let emulator = &mut p.emulator;
+                p.answer_deframer.push(&buf[..n], &mut |_, m| match m {
+                    Some((_, msg)) => emulator.take(&msg),
+                    None => emulator.undecodable(),
+                });
+            }
             p.report.fly = p.lines.try_iter().filter_map(|l| serde_json::from_str(&l).ok()).last();
             p.report.autopilot = p.emulator.counts();
-            p.report.custom_mode = p.emulator.custom_mode();
+            p.report.custom_mode_after_stop = p.emulator.custom_mode();
             uavs.push(p.report);
         }
         let _ = &self.key_file;
