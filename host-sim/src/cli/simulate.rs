@@ -48,11 +48,16 @@ const SCENARIO_HELP: &str = "Built-in scenario whose fire to generate (see `fire
 
 /// How `sil` runs the flight computers (its flags beyond `simulate`'s; `--autopilot` names
 /// the autopilot the simulator plays).
-#[derive(Args, Debug, Clone, Copy)]
+#[derive(Args, Debug, Clone)]
 pub struct InLoop {
     /// Each `fly` process writes its own MCAP log, `uavK.mcap` in --out.
     #[arg(long)]
     pub fly_logs: bool,
+    /// The program to start as `fly` (it gets `fly` and its flags): another build of
+    /// firetrack, say one cross-compiled for the companion run under an emulator's wrapper
+    /// script [default: this executable].
+    #[arg(long, value_name = "PROGRAM")]
+    pub fly_exe: Option<PathBuf>,
 }
 
 /// Options of `simulate`.
@@ -248,8 +253,11 @@ pub fn run_with(args: SimulateArgs, in_loop: Option<InLoop>) -> Result<ExitCode,
     let mut remote = match in_loop {
         Some(l) => {
             let cfg = LoopConfig {
-                exe: std::env::current_exe()
-                    .map_err(|e| format!("cannot find this executable to start `fly`: {e}"))?,
+                exe: match l.fly_exe {
+                    Some(p) => p,
+                    None => std::env::current_exe()
+                        .map_err(|e| format!("cannot find this executable to start `fly`: {e}"))?,
+                },
                 scenario_flags: scenario_flags(&args, &setup),
                 kind: args.interfaces.autopilot(),
                 log_dir: l.fly_logs.then(|| out.dir.clone()),
@@ -331,6 +339,9 @@ pub fn run_with(args: SimulateArgs, in_loop: Option<InLoop>) -> Result<ExitCode,
         written.push(line);
     }
     print_report(&setup, &summary, &written)?;
+    if let Some(report) = &summary.in_the_loop {
+        in_loop_report(report)?;
+    }
     if interrupted {
         eprintln!(
             "firetrack: interrupted at t = {} s ({} s simulated; summary.json's last_tick_s and sim_time_s): the outputs above cover the run to there; plots skipped",
@@ -465,6 +476,35 @@ pub fn recover(partial: &Path, out: &Path) -> Result<(), String> {
     };
     println!("wrote {}: {} messages of {}{until}{end}", out.display(), found.messages, partial.display());
     Ok(())
+}
+
+/// `sil`'s lines: what each process did, and an error when one disagreed with its mirror (the
+/// scores then describe the mirror, not the process).
+fn in_loop_report(report: &firetrack_sim::sil::Report) -> Result<(), String> {
+    let mut diverged = Vec::new();
+    for u in &report.uavs {
+        println!(
+            "  uav{} in the loop ({}): {} ticks, {} frames decoded ({} not), setpoints or broadcast unlike the mirror's at {} and {} ticks; {}",
+            u.uav,
+            report.autopilot,
+            u.ticks,
+            u.autopilot.frames,
+            u.autopilot.undecodable,
+            u.divergent_setpoint_ticks,
+            u.divergent_message_ticks,
+            u.exit
+        );
+        if u.divergent_setpoint_ticks + u.divergent_message_ticks > 0 {
+            diverged.push(format!("uav{}", u.uav));
+        }
+    }
+    if diverged.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "sil: the flight computer of {} disagreed with its mirror (summary.json's in_the_loop): the scores describe the mirror, not that process",
+        diverged.join(", ")
+    ))
 }
 
 fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), String> {

@@ -102,9 +102,10 @@ impl Telemetry {
     pub fn state(&self, map_origin_ned: Ned) -> Option<State> {
         let p = self.position.as_ref()?;
         let speed_m_s = self.hud.as_ref()?.airspeed;
-        let ground = p.vx.hypot(p.vy);
+        // libm, not the platform's: a companion on aarch64 reads the same bits as `sil`'s mirror.
+        let ground = libm::hypotf(p.vx, p.vy);
         let course = if ground >= MIN_COURSE_SPEED_M_S {
-            Course::from_rad(p.vy.atan2(p.vx))
+            Course::from_rad(libm::atan2f(p.vy, p.vx))
         } else {
             Course::from_rad(self.attitude.as_ref()?.yaw)
         };
