@@ -6,7 +6,7 @@
 //!
 //! - `LOCAL_POSITION_NED`: the position (north, east of the autopilot's EKF origin) and the
 //!   velocity over ground. Its `time_boot_ms` is the clock that drives the ticks
-//!   ([`super::Clock`]); each one is a state sample.
+//!   ([`super::mission_time_s`]); each one is a state sample.
 //! - `VFR_HUD`: the airspeed, the model's speed (the dissertation's speed is airspeed in still
 //!   air; in wind the ground track is the velocity's).
 //! - `ATTITUDE`: the yaw, the heading when the UAV is too slow over ground for a course.
