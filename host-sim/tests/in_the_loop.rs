@@ -1,6 +1,7 @@
 //! The flight computer as a live process: `firetrack sil` against `firetrack simulate` on the
 //! same run, over a lossy datalink with a failure, and `firetrack fly` alone against a test's
-//! autopilot that goes silent and comes back.
+//! autopilot that goes silent and comes back, over UDP and over a serial line (a
+//! pseudo-terminal).
 #![cfg(unix)]
 
 mod common;
@@ -277,4 +278,76 @@ fn fly_refuses_a_bad_key_file_and_a_uav_outside_the_team() {
     let out = firetrack(&bad_uav);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--uav 0: the team has UAVs 1 to 2"), "{err}");
+}
+
+#[test]
+fn fly_flies_over_a_serial_link() {
+    use serialport::SerialPort as _;
+    use std::io::{Read as _, Write as _};
+    let scratch = Scratch::new("fly-serial");
+    let key = scratch.path("mission.key");
+    std::fs::write(&key, "ef".repeat(32)).unwrap();
+    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
+    // A pseudo-terminal stands in for the autopilot's UART: `fly` opens its far end by name.
+    let (mut autopilot, port) = serialport::TTYPort::pair().unwrap();
+    let path = port.name().unwrap();
+    autopilot.set_timeout(Duration::from_millis(10)).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_firetrack"))
+        .args(["fly", "--scenario", "three-zones", "--uav", "2", "--key-file", p(&key)])
+        .args(["--autopilot", &format!("serial:{path}:921600"), "--autopilot-kind", "ardupilot"])
+        .args(["--camera", "udpin:127.0.0.1:0", "--datalink-bind", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut ready = String::new();
+    std::io::BufRead::read_line(&mut stdout, &mut ready).unwrap();
+    assert!(ready.starts_with("ready autopilot=- "), "{ready}");
+    let mut deframer = Deframer::default();
+    let mut attitude_targets = 0;
+    let mut sequence = 0u8;
+    for k in 0..12u32 {
+        let mut bytes = Vec::new();
+        let hud = MavMessage::VFR_HUD(VFR_HUD_DATA { airspeed: 16.0, ..VFR_HUD_DATA::default() });
+        let pos = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: 250 * k,
+            x: 2000.0,
+            y: 1000.0 + 4.0 * k as f32,
+            z: -200.0,
+            vx: 0.0,
+            vy: 16.0,
+            vz: 0.0,
+        });
+        for m in [hud, pos] {
+            let h = MavHeader { system_id: 2, component_id: 1, sequence };
+            sequence = sequence.wrapping_add(1);
+            mavlink::write_v2_msg(&mut bytes, h, &m).unwrap();
+        }
+        // In two pieces, as a UART may deliver a frame.
+        let (a, b) = bytes.split_at(bytes.len() / 2);
+        autopilot.write_all(a).unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+        autopilot.write_all(b).unwrap();
+        let until = Instant::now() + Duration::from_millis(250);
+        let mut buf = [0u8; 1024];
+        while Instant::now() < until {
+            if let Ok(n) = autopilot.read(&mut buf) {
+                deframer.push(&buf[..n], &mut |_, m| {
+                    let (h, msg) = m.expect("decodes");
+                    assert_eq!((h.system_id, h.component_id), (2, 191));
+                    attitude_targets += usize::from(matches!(msg, MavMessage::SET_ATTITUDE_TARGET(_)));
+                });
+            }
+        }
+    }
+    // Three ticks (at 0, 1 and 2 s) of four setpoints each, less what is still due.
+    assert!(attitude_targets >= 9, "{attitude_targets}");
+    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
+    assert!(child.wait().unwrap().success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
+    let counts: Value = serde_json::from_str(rest.lines().last().unwrap()).unwrap();
+    assert_eq!(counts["ticks"], 3, "{counts}");
+    assert_eq!(counts["telemetry"]["undecodable"], 0, "{counts}");
 }
