@@ -81,7 +81,7 @@ pub struct FlyArgs {
     datalink_peer: Vec<SocketAddr>,
     /// Mission time at the first telemetry sample, s since ignition [default: the scenario's
     /// start].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_time)]
     mission_time_s: Option<f64>,
     /// Write an MCAP log of the flight (the channels of `simulate`'s for this UAV).
     #[arg(long, value_name = "FILE.mcap")]
@@ -90,6 +90,19 @@ pub struct FlyArgs {
     /// pauses are not a loss of telemetry.
     #[arg(long)]
     lockstep: bool,
+}
+
+fn parse_time(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=f64::from(firetrack_core::time::MAX_MISSION_S)).contains(&v) => {
+            Ok(v)
+        }
+        _ => Err(format!(
+            "expected a mission time from 0 to {} s, found `{}`",
+            firetrack_core::time::MAX_MISSION_S,
+            text.trim()
+        )),
+    }
 }
 
 fn parse_pair(text: &str) -> Result<(f32, f32), String> {
@@ -140,6 +153,12 @@ fn read_key(path: &Path) -> Result<Key, String> {
 
 /// Runs `fly` until SIGINT or SIGTERM.
 pub fn run(args: FlyArgs) -> Result<(), String> {
+    if matches!(args.camera, Endpoint::Serial(..)) {
+        return Err(format!(
+            "--camera {}: the camera's detections come over UDP (udpin:HOST:PORT)",
+            args.camera
+        ));
+    }
     let key = read_key(&args.key_file)?;
     let picked = Picked {
         source: &args.source,
