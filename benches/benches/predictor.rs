@@ -77,5 +77,26 @@ fn predictor(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, predictor);
+/// Last, as it leaves AVX2 on for the rest of the process: the batched inference in AVX2
+/// registers where the CPU has them (`firetrack_core::simd`), the same bits.
+fn avx2(c: &mut Criterion) {
+    if !firetrack_sim::use_cpu_features() {
+        println!("no AVX2 on this CPU: the AVX2 inference is not measured");
+        return;
+    }
+    let mut trained = started();
+    run(&mut trained);
+    let model = *trained.flying();
+    let points = fire(2000.0, 1000);
+    let frame = Frame::of(points.iter().copied());
+    c.bench_function("predict: inference, 1000 points (f32, 8 lanes, AVX2)", |b| {
+        b.iter_batched_ref(
+            || points.clone(),
+            |p| model.forecast_batch(&frame, black_box(p)),
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+criterion_group!(benches, predictor, avx2);
 criterion_main!(benches);

@@ -67,6 +67,8 @@ pub mod predict;
 pub mod record;
 pub mod reduce;
 pub mod reflex;
+#[cfg(target_arch = "x86_64")]
+pub mod simd;
 pub mod time;
 pub mod tracker;
 pub mod uav;

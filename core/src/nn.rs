@@ -76,7 +76,11 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
     /// [`Dense::affine`] for [`LANES`] inputs at once (`x[i][lane]`), same order per lane.
     /// The loop over inputs is outermost, so the `OUT × LANES` sums advance side by side (no
     /// chain of dependent additions) while each still adds its products from `i = 0`.
-    #[inline]
+    // Inlined whole on x86-64, so an AVX2 caller (`crate::simd`) compiles it in 256-bit
+    // registers; elsewhere the compiler chooses, as the firmware's instruction counts were
+    // measured.
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    #[cfg_attr(not(target_arch = "x86_64"), inline)]
     pub fn affine_lanes(&self, x: &[[f32; LANES]; IN]) -> [[f32; LANES]; OUT] {
         let mut acc = [[0.0f32; LANES]; OUT];
         for (i, xi) in x.iter().enumerate() {
@@ -274,7 +278,11 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
     }
 
     /// [`Mlp::forward`] for [`LANES`] inputs side by side (`x[i][lane]`); the same bits per lane.
-    #[inline]
+    // Inlined whole on x86-64, so an AVX2 caller (`crate::simd`) compiles it in 256-bit
+    // registers; elsewhere the compiler chooses, as the firmware's instruction counts were
+    // measured.
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    #[cfg_attr(not(target_arch = "x86_64"), inline)]
     pub fn forward_lanes(&self, x: &[[f32; LANES]; IN]) -> [[f32; LANES]; OUT] {
         let mut h = self.input.affine_lanes(x);
         tanh_lanes(&mut h);
@@ -393,7 +401,8 @@ impl<const IN: usize, const H: usize, const D: usize, const OUT: usize> Mlp<IN, 
     }
 }
 
-#[inline]
+#[cfg_attr(target_arch = "x86_64", inline(always))]
+#[cfg_attr(not(target_arch = "x86_64"), inline)]
 fn tanh_lanes<const H: usize>(h: &mut [[f32; LANES]; H]) {
     for v in h.as_flattened_mut() {
         *v = math::tanh(*v);

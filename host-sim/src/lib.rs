@@ -32,3 +32,19 @@ pub mod scenario;
 pub mod sil;
 pub mod sim;
 pub mod sweep;
+
+/// Lets `core` use the CPU's wider vectors where it has them ([`firetrack_core::simd`]: AVX2 on
+/// x86-64, for the network's batched inference): the same bits, faster. Returns whether it
+/// could. Call once, at the start; `firetrack` does.
+pub fn use_cpu_features() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU and the operating system were just asked.
+        #[allow(unsafe_code, reason = "core's promise: AVX2 detected")]
+        unsafe {
+            firetrack_core::simd::assume_avx2();
+        }
+        return true;
+    }
+    false
+}

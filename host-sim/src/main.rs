@@ -83,6 +83,7 @@ enum ConfigAction {
 }
 
 fn main() -> ExitCode {
+    firetrack_sim::use_cpu_features();
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(message) => {

@@ -112,6 +112,42 @@ fn a_lossy_datalink_and_a_failure_are_flown_through() {
     }
 }
 
+/// A `fly` process with `args` after `fly`, its output, and its ready line.
+fn start_fly(args: &[&str]) -> (std::process::Child, std::io::BufReader<std::process::ChildStdout>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_firetrack"))
+        .arg("fly")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut ready = String::new();
+    std::io::BufRead::read_line(&mut stdout, &mut ready).unwrap();
+    (child, stdout, ready)
+}
+
+/// SIGINT to a `fly` process: it exits cleanly; its counts (its last line).
+fn stop_fly(
+    mut child: std::process::Child,
+    mut stdout: std::io::BufReader<std::process::ChildStdout>,
+) -> Value {
+    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status}");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
+    serde_json::from_str(rest.lines().last().unwrap()).unwrap()
+}
+
+/// A mission key in a file only its user can read.
+fn key_file(scratch: &Scratch) -> std::path::PathBuf {
+    let key = scratch.path("mission.key");
+    std::fs::write(&key, format!("{}\n", "ab".repeat(32))).unwrap();
+    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
+    key
+}
+
 /// A test's autopilot: system 1, talking to one `fly` process over UDP.
 struct FakeAutopilot {
     socket: UdpSocket,
@@ -175,28 +211,26 @@ fn setpoints(msgs: &[MavMessage]) -> usize {
 #[test]
 fn fly_holds_then_asks_for_loiter_when_telemetry_stops_and_streams_again_when_it_returns() {
     let scratch = Scratch::new("fly-failsafe");
-    let key = scratch.path("mission.key");
-    std::fs::write(&key, format!("{}\n", "ab".repeat(32))).unwrap();
-    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
+    let key = key_file(&scratch);
     let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_firetrack"))
-        .args(["fly", "--scenario", "three-zones", "--uav", "1", "--key-file", p(&key)])
-        .args(["--autopilot", &format!("udpout:{}", socket.local_addr().unwrap())])
-        .args([
-            "--camera",
-            "udpin:127.0.0.1:0",
-            "--datalink-bind",
-            "127.0.0.1:0",
-            "--log",
-            p(&scratch.path("fly.mcap")),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut ready = String::new();
-    std::io::BufRead::read_line(&mut stdout, &mut ready).unwrap();
+    let autopilot = format!("udpout:{}", socket.local_addr().unwrap());
+    let log = scratch.path("fly.mcap");
+    let (child, stdout, ready) = start_fly(&[
+        "--scenario",
+        "three-zones",
+        "--uav",
+        "1",
+        "--key-file",
+        p(&key),
+        "--autopilot",
+        &autopilot,
+        "--camera",
+        "udpin:127.0.0.1:0",
+        "--datalink-bind",
+        "127.0.0.1:0",
+        "--log",
+        p(&log),
+    ]);
     let fly = ready.split_whitespace().find_map(|w| w.strip_prefix("autopilot=")).unwrap().parse().unwrap();
     let mut ap = FakeAutopilot { socket, fly, sequence: 0, deframer: Deframer::default() };
     // Four seconds of telemetry at 4 Hz, four ticks: four ticks' setpoints (4 Hz) come back.
@@ -223,21 +257,16 @@ fn fly_holds_then_asks_for_loiter_when_telemetry_stops_and_streams_again_when_it
         back.extend(ap.listen(Duration::from_millis(250)));
     }
     assert!(setpoints(&back) >= 13 && back.iter().any(|m| is_mode(m, 6.0, 0.0)), "{back:?}");
-    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
-    let status = child.wait().unwrap();
-    assert!(status.success(), "{status}");
+    let counts = stop_fly(child, stdout);
     // Stopped while guiding: it left the aircraft loitering.
     let last = ap.listen(Duration::from_millis(100));
     assert!(last.last().is_some_and(|m| is_mode(m, 4.0, 3.0)), "{last:?}");
-    let mut rest = String::new();
-    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
-    let counts: Value = serde_json::from_str(rest.lines().last().unwrap()).unwrap();
     assert_eq!(counts["ticks"], 8, "{counts}");
     assert_eq!(counts["recoveries"], 1, "{counts}");
     assert!(counts["loiter_requests"].as_u64().unwrap() >= 2, "{counts}");
     assert!(counts["held_setpoints"].as_u64().unwrap() >= 4, "{counts}");
     // The log was finished on SIGINT: it reads back, a state per tick.
-    let log = std::fs::read(scratch.path("fly.mcap")).unwrap();
+    let log = std::fs::read(&log).unwrap();
     let states = mcap::MessageStream::new(&log)
         .unwrap()
         .map(Result::unwrap)
@@ -285,24 +314,27 @@ fn fly_flies_over_a_serial_link() {
     use serialport::SerialPort as _;
     use std::io::{Read as _, Write as _};
     let scratch = Scratch::new("fly-serial");
-    let key = scratch.path("mission.key");
-    std::fs::write(&key, "ef".repeat(32)).unwrap();
-    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
+    let key = key_file(&scratch);
     // A pseudo-terminal stands in for the autopilot's UART: `fly` opens its far end by name.
     let (mut autopilot, port) = serialport::TTYPort::pair().unwrap();
-    let path = port.name().unwrap();
+    let serial = format!("serial:{}:921600", port.name().unwrap());
     autopilot.set_timeout(Duration::from_millis(10)).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_firetrack"))
-        .args(["fly", "--scenario", "three-zones", "--uav", "2", "--key-file", p(&key)])
-        .args(["--autopilot", &format!("serial:{path}:921600"), "--autopilot-kind", "ardupilot"])
-        .args(["--camera", "udpin:127.0.0.1:0", "--datalink-bind", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut ready = String::new();
-    std::io::BufRead::read_line(&mut stdout, &mut ready).unwrap();
+    let (child, stdout, ready) = start_fly(&[
+        "--scenario",
+        "three-zones",
+        "--uav",
+        "2",
+        "--key-file",
+        p(&key),
+        "--autopilot",
+        &serial,
+        "--autopilot-kind",
+        "ardupilot",
+        "--camera",
+        "udpin:127.0.0.1:0",
+        "--datalink-bind",
+        "127.0.0.1:0",
+    ]);
     assert!(ready.starts_with("ready autopilot=- "), "{ready}");
     let mut deframer = Deframer::default();
     let mut attitude_targets = 0;
@@ -343,11 +375,7 @@ fn fly_flies_over_a_serial_link() {
     }
     // Three ticks (at 0, 1 and 2 s) of four setpoints each, less what is still due.
     assert!(attitude_targets >= 9, "{attitude_targets}");
-    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
-    assert!(child.wait().unwrap().success());
-    let mut rest = String::new();
-    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
-    let counts: Value = serde_json::from_str(rest.lines().last().unwrap()).unwrap();
+    let counts = stop_fly(child, stdout);
     assert_eq!(counts["ticks"], 3, "{counts}");
     assert_eq!(counts["telemetry"]["undecodable"], 0, "{counts}");
 }

@@ -68,21 +68,44 @@ impl Forecast for Model {
     }
 
     /// [`LANES`] points at a time through [`nn::Mlp::forward_lanes`]: the same bits as
-    /// [`Forecast::forecast`], several times faster.
+    /// [`Forecast::forecast`], several times faster (and faster again in AVX2 registers on an
+    /// x86-64 host that has them, [`crate::simd`]).
     fn forecast_batch(&self, frame: &Frame, points: &mut [Vec2]) {
-        // Frame::input's reciprocal, once: the same operations, so the same bits.
-        let inv = 1.0 / frame.radius_m;
-        for chunk in points.chunks_mut(LANES) {
-            let mut x = [[0.0; LANES]; 2];
-            let [xs, ys] = &mut x;
-            for ((p, a), b) in chunk.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
-                let u = (*p - frame.centre) * inv;
-                [*a, *b] = [u.x, u.y];
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2() {
+            // SAFETY: `simd::assume_avx2`'s caller promised that this CPU has AVX2.
+            #[allow(unsafe_code, reason = "a target-feature function, called once the host detected it")]
+            unsafe {
+                batch_avx2(self, frame, points);
             }
-            let [yx, yy] = self.net.forward_lanes(&x);
-            for ((p, dx), dy) in chunk.iter_mut().zip(yx).zip(yy) {
-                *p = self.output(*p, [dx, dy]);
-            }
+            return;
+        }
+        batch(self, frame, points);
+    }
+}
+
+/// [`batch`] compiled for AVX2: the same operations in 256-bit registers, the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn batch_avx2(model: &Model, frame: &Frame, points: &mut [Vec2]) {
+    batch(model, frame, points);
+}
+
+/// [`Model`]'s batched forecast.
+#[inline(always)]
+fn batch(model: &Model, frame: &Frame, points: &mut [Vec2]) {
+    // Frame::input's reciprocal, once: the same operations, so the same bits.
+    let inv = 1.0 / frame.radius_m;
+    for chunk in points.chunks_mut(LANES) {
+        let mut x = [[0.0; LANES]; 2];
+        let [xs, ys] = &mut x;
+        for ((p, a), b) in chunk.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
+            let u = (*p - frame.centre) * inv;
+            [*a, *b] = [u.x, u.y];
+        }
+        let [yx, yy] = model.net.forward_lanes(&x);
+        for ((p, dx), dy) in chunk.iter_mut().zip(yx).zip(yy) {
+            *p = model.output(*p, [dx, dy]);
         }
     }
 }

@@ -96,11 +96,23 @@ fn retraining_beats_persistence_on_a_growing_ellipse() {
         .fold(0.0f32, f32::max);
     println!("fixed-point gap: {gap:.4} m");
     assert!(gap <= 0.5, "fixed-point gap {gap} m");
-    // Batched inference gives the same bits as one point at a time.
+    // Batched inference gives the same bits as one point at a time, and in AVX2 registers
+    // too (where the CPU has them).
     let mut batch = from.clone();
     p.flying().forecast_batch(&frame, &mut batch);
     for (b, q) in batch.iter().zip(&from) {
         assert_eq!(*b, p.flying().forecast(&frame, *q));
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: just detected.
+        #[allow(unsafe_code, reason = "the AVX2 path's test")]
+        unsafe {
+            crate::simd::assume_avx2();
+        }
+        let mut wide = from.clone();
+        p.flying().forecast_batch(&frame, &mut wide);
+        assert_eq!(wide, batch);
     }
 }
 

@@ -532,15 +532,7 @@ fn fly_until(
     let lockstep = companion.mission.lockstep;
     while !stop() {
         // The camera first: a frame taken for the coming tick is there before its sample.
-        loop {
-            let n = links.camera.read(&mut buf).map_err(io("camera"))?;
-            if n == 0 {
-                break;
-            }
-            for line in buf[..n].split(|&b| b == b'\n').filter(|l| !l.iter().all(u8::is_ascii_whitespace)) {
-                companion.camera_bytes(line);
-            }
-        }
+        take_camera(companion, &mut links.camera, &mut buf).map_err(io("camera"))?;
         let n = links.autopilot.read(&mut buf).map_err(io("autopilot"))?;
         let now = Instant::now();
         let mut out = Outbox::default();
@@ -548,16 +540,7 @@ fn fly_until(
             && let Some(ms) = companion.autopilot_bytes(&buf[..n], now)
         {
             // Everything a camera or a teammate sent before this sample is queued by now.
-            loop {
-                let m = links.camera.read(&mut buf).map_err(io("camera"))?;
-                if m == 0 {
-                    break;
-                }
-                for line in buf[..m].split(|&b| b == b'\n').filter(|l| !l.iter().all(u8::is_ascii_whitespace))
-                {
-                    companion.camera_bytes(line);
-                }
-            }
+            take_camera(companion, &mut links.camera, &mut buf).map_err(io("camera"))?;
             links.team.drain(&mut inbox);
             let log: Option<&mut dyn Observer> = match log {
                 Some(ref mut l) => Some(&mut **l),
@@ -592,4 +575,21 @@ fn fly_until(
         }
     }
     Ok(())
+}
+
+/// Every camera datagram waiting, each line of it a frame, into `companion`.
+fn take_camera(
+    companion: &mut Companion,
+    camera: &mut endpoint::Link,
+    buf: &mut [u8],
+) -> std::io::Result<()> {
+    loop {
+        let n = camera.read(buf)?;
+        if n == 0 {
+            return Ok(());
+        }
+        for line in buf[..n].split(|&b| b == b'\n').filter(|l| !l.iter().all(u8::is_ascii_whitespace)) {
+            companion.camera_bytes(line);
+        }
+    }
 }
