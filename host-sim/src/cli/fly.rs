@@ -16,6 +16,7 @@ use firetrack_core::link::{KEY_LEN, Key};
 use firetrack_core::tracker::Member;
 use firetrack_sim::fly::endpoint::{Endpoint, Link};
 use firetrack_sim::fly::team::Team;
+use firetrack_sim::fly::telemetry::PositionSource;
 use firetrack_sim::fly::{self, Companion, Failsafe, Links, Mission};
 use firetrack_sim::output::mcap::McapLog;
 use firetrack_sim::scenario;
@@ -70,6 +71,11 @@ pub struct FlyArgs {
     /// NORTH,EAST.
     #[arg(long, value_name = "NORTH,EAST", value_parser = parse_pair, default_value = "0,0")]
     map_origin_ned: (f32, f32),
+    /// Read the position from GLOBAL_POSITION_INT, the map's origin (the scenario's
+    /// south-west corner, (0, 0) m) being at LAT,LON degrees, instead of from
+    /// LOCAL_POSITION_NED and --map-origin-ned.
+    #[arg(long, value_name = "LAT,LON", value_parser = super::fire::parse_geo_origin, conflicts_with = "map_origin_ned")]
+    origin: Option<firetrack_sim::fire::geojson::GeoOrigin>,
     /// The camera's detections (JSON lines): udpin:HOST:PORT.
     #[arg(long, value_name = "ENDPOINT")]
     camera: Endpoint,
@@ -190,6 +196,7 @@ pub fn run(args: FlyArgs) -> Result<(), String> {
         key,
         geofences: setup.geofences.iter().map(|g| g.polygon()).collect(),
         autopilot: ap,
+        position: args.origin.map_or(PositionSource::Local, PositionSource::Global),
         mission_time_s: args.mission_time_s.unwrap_or(setup.start_s),
         lockstep: args.lockstep,
         failsafe: if args.lockstep { Failsafe::LOCKSTEP } else { Failsafe::FLIGHT },

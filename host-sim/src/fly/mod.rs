@@ -87,6 +87,8 @@ pub struct Mission {
     pub geofences: Vec<firetrack_core::cost::Obstacle>,
     /// The autopilot link.
     pub autopilot: autopilot::Config,
+    /// Which of the autopilot's messages gives the position.
+    pub position: telemetry::PositionSource,
     /// Mission time (s since ignition) of the first position sample.
     pub mission_time_s: f64,
     /// Lockstep (under `sil`): a tick's frames go at once.
@@ -241,7 +243,7 @@ impl Companion {
         let footprint = mission.flight.camera.footprint().map_err(|e| Error::Setup(e.to_string()))?;
         let mut c = Self {
             stream: Stream::new(mission.autopilot),
-            telemetry: Telemetry::new(mission.autopilot.system_id),
+            telemetry: Telemetry::new(mission.autopilot.system_id, mission.position),
             deframer: telemetry::Deframer::default(),
             dt_ms: ((f64::from(mission.flight.uav.dt_s) * 1000.0).round() as u32).max(1),
             pilot,

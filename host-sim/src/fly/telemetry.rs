@@ -7,6 +7,9 @@
 //! - `LOCAL_POSITION_NED`: the position (north, east of the autopilot's EKF origin) and the
 //!   velocity over ground. Its `time_boot_ms` is the clock that drives the ticks
 //!   ([`super::mission_time_s`]); each one is a state sample.
+//! - or, given the map origin's latitude and longitude ([`PositionSource::Global`]),
+//!   `GLOBAL_POSITION_INT` in its place: latitude and longitude (1e-7°, about a centimetre)
+//!   through [`firetrack_core::geo`] into the map's frame, the velocity in cm/s.
 //! - `VFR_HUD`: the airspeed, the model's speed (the dissertation's speed is airspeed in still
 //!   air; in wind the ground track is the velocity's).
 //! - `ATTITUDE`: the yaw, the heading when the UAV is too slow over ground for a course.
@@ -20,11 +23,13 @@
 
 use firetrack_core::Vec2;
 use firetrack_core::frame::{Course, Ned};
+use firetrack_core::geo::{Geodetic, Origin};
 use firetrack_core::mavlink::COMP_ID_AUTOPILOT;
 use firetrack_core::uav::State;
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    ATTITUDE_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavMessage, MavResult, VFR_HUD_DATA,
+    ATTITUDE_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavMessage, MavResult,
+    VFR_HUD_DATA,
 };
 use serde::Serialize;
 
@@ -48,11 +53,23 @@ pub struct TelemetryCounts {
     pub undecodable: u64,
 }
 
+/// Which message gives the position (and drives the ticks).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PositionSource {
+    /// `LOCAL_POSITION_NED`, less where the map's origin lies in the autopilot's local frame.
+    #[default]
+    Local,
+    /// `GLOBAL_POSITION_INT`, the map's origin (0, 0) m being at this geodetic point.
+    Global(Origin),
+}
+
 /// The autopilot's latest messages.
 #[derive(Clone, Debug, Default)]
 pub struct Telemetry {
     system_id: u8,
+    source: PositionSource,
     position: Option<LOCAL_POSITION_NED_DATA>,
+    global: Option<GLOBAL_POSITION_INT_DATA>,
     attitude: Option<ATTITUDE_DATA>,
     hud: Option<VFR_HUD_DATA>,
     heartbeat: Option<HEARTBEAT_DATA>,
@@ -60,9 +77,9 @@ pub struct Telemetry {
 }
 
 impl Telemetry {
-    /// Telemetry from the autopilot of system `system_id`.
-    pub fn new(system_id: u8) -> Self {
-        Self { system_id, ..Self::default() }
+    /// Telemetry from the autopilot of system `system_id`, its position from `source`.
+    pub fn new(system_id: u8, source: PositionSource) -> Self {
+        Self { system_id, source, ..Self::default() }
     }
 
     /// Takes one decoded frame; returns the sample time (ms since the autopilot booted) when it
@@ -76,8 +93,17 @@ impl Telemetry {
         match msg {
             MavMessage::LOCAL_POSITION_NED(p) => {
                 self.position = Some(p.clone());
-                self.counts.positions += 1;
-                return Some(p.time_boot_ms);
+                if self.source == PositionSource::Local {
+                    self.counts.positions += 1;
+                    return Some(p.time_boot_ms);
+                }
+            }
+            MavMessage::GLOBAL_POSITION_INT(p) => {
+                self.global = Some(p.clone());
+                if matches!(self.source, PositionSource::Global(_)) {
+                    self.counts.positions += 1;
+                    return Some(p.time_boot_ms);
+                }
             }
             MavMessage::ATTITUDE(a) => self.attitude = Some(a.clone()),
             MavMessage::VFR_HUD(h) => self.hud = Some(h.clone()),
@@ -100,20 +126,33 @@ impl Telemetry {
 
     /// The state in the map's frame, once position and airspeed have both arrived.
     pub fn state(&self, map_origin_ned: Ned) -> Option<State> {
-        let p = self.position.as_ref()?;
         let speed_m_s = self.hud.as_ref()?.airspeed;
+        let (position, v_north, v_east) = match &self.source {
+            PositionSource::Local => {
+                let p = self.position.as_ref()?;
+                (Vec2::new(p.y - map_origin_ned.east_m, p.x - map_origin_ned.north_m), p.vx, p.vy)
+            }
+            PositionSource::Global(origin) => {
+                let p = self.global.as_ref()?;
+                // The ground point below the aircraft: its height would lean it off the
+                // tangent plane by height × distance / R (7 cm at 200 m up, 2 km out).
+                let at = Geodetic {
+                    lat_deg: f64::from(p.lat) * 1e-7,
+                    lon_deg: f64::from(p.lon) * 1e-7,
+                    alt_m: 0.0,
+                };
+                let (x, y) = origin.to_local(at);
+                (Vec2::new(x as f32, y as f32), f32::from(p.vx) * 0.01, f32::from(p.vy) * 0.01)
+            }
+        };
         // libm, not the platform's: a companion on aarch64 reads the same bits as `sil`'s mirror.
-        let ground = libm::hypotf(p.vx, p.vy);
+        let ground = libm::hypotf(v_north, v_east);
         let course = if ground >= MIN_COURSE_SPEED_M_S {
-            Course::from_rad(libm::atan2f(p.vy, p.vx))
+            Course::from_rad(libm::atan2f(v_east, v_north))
         } else {
             Course::from_rad(self.attitude.as_ref()?.yaw)
         };
-        Some(State {
-            position: Vec2::new(p.y - map_origin_ned.east_m, p.x - map_origin_ned.north_m),
-            speed_m_s,
-            heading_rad: course.heading_rad(),
-        })
+        Some(State { position, speed_m_s, heading_rad: course.heading_rad() })
     }
 
     /// The autopilot's last `custom_mode`, if it sent a heartbeat.
@@ -255,7 +294,7 @@ mod tests {
 
     #[test]
     fn the_state_is_the_map_frame_position_airspeed_and_course() {
-        let mut t = Telemetry::new(3);
+        let mut t = Telemetry::new(3, PositionSource::Local);
         let mut bytes = frame(header(3, 1), &hud(18.0));
         // Flying north-east (course 45°): 10 m/s north and east over ground.
         bytes.extend(frame(header(3, 1), &position(5_000, 1200.0, 800.0, 10.0, 10.0)));
@@ -272,7 +311,7 @@ mod tests {
 
     #[test]
     fn slow_over_ground_the_yaw_gives_the_heading() {
-        let mut t = Telemetry::new(1);
+        let mut t = Telemetry::new(1, PositionSource::Local);
         let yaw =
             MavMessage::ATTITUDE(ATTITUDE_DATA { yaw: core::f32::consts::PI, ..ATTITUDE_DATA::default() });
         let mut bytes = frame(header(1, 1), &yaw);
@@ -286,7 +325,7 @@ mod tests {
 
     #[test]
     fn strangers_and_garbage_are_counted_not_taken() {
-        let mut t = Telemetry::new(1);
+        let mut t = Telemetry::new(1, PositionSource::Local);
         let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: 7,
             mavtype: MavType::MAV_TYPE_FIXED_WING,
@@ -316,5 +355,36 @@ mod tests {
         assert_eq!(got, 1);
         assert_eq!(t.custom_mode(), Some(7));
         assert!(t.state(Ned::default()).is_none());
+    }
+
+    #[test]
+    fn global_positions_land_in_the_map_frame() {
+        // The map's origin on the ellipsoid; a sample 1 km east and 2 km north of it.
+        let origin = Origin::new(Geodetic { lat_deg: 42.3, lon_deg: 9.15, alt_m: 0.0 }, (0.0, 0.0)).unwrap();
+        let there = origin.to_wgs84(1000.0, 2000.0);
+        let mut t = Telemetry::new(1, PositionSource::Global(origin));
+        let global = MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: 9_000,
+            lat: (there.lat_deg * 1e7).round() as i32,
+            lon: (there.lon_deg * 1e7).round() as i32,
+            alt: 200_000,
+            relative_alt: 200_000,
+            vx: 0,
+            vy: -1500,
+            vz: 0,
+            hdg: 27_000,
+        });
+        let mut bytes = frame(header(1, 1), &hud(15.0));
+        // A local sample is kept but does not drive the ticks.
+        bytes.extend(frame(header(1, 1), &position(8_000, 0.0, 0.0, 1.0, 0.0)));
+        bytes.extend(frame(header(1, 1), &global));
+        let mut samples = Vec::new();
+        decode_into(&mut Deframer::default(), &bytes, &mut t, &mut |_, ms| samples.push(ms));
+        assert_eq!(samples, [9_000]);
+        let s = t.state(Ned::default()).unwrap();
+        // 1e-7° is 1.1 cm of latitude.
+        assert!(s.position.distance(Vec2::new(1000.0, 2000.0)) < 0.02, "{:?}", s.position);
+        // 15 m/s west: heading π from east.
+        assert!((s.heading_rad.abs() - core::f32::consts::PI).abs() < 1e-6, "{}", s.heading_rad);
     }
 }

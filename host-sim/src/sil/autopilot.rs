@@ -234,7 +234,7 @@ mod tests {
         let mut ap = Autopilot::new(Kind::Px4, 2);
         let state = State { position: Vec2::new(1500.25, 2200.5), speed_m_s: 17.5, heading_rad: 2.0 };
         let bytes = ap.telemetry(42_000, &state, 200.0);
-        let mut t = Telemetry::new(2);
+        let mut t = Telemetry::new(2, crate::fly::telemetry::PositionSource::Local);
         let mut at = None;
         decode_into(&mut Deframer::default(), &bytes, &mut t, &mut |_, ms| at = Some(ms));
         assert_eq!(at, Some(42_000));

@@ -43,7 +43,7 @@ use firetrack_core::uav::{Limits, State};
 use serde::Serialize;
 
 use crate::fly::detections::Frame;
-use crate::fly::telemetry::{Deframer, Telemetry, decode_into};
+use crate::fly::telemetry::{Deframer, PositionSource, Telemetry, decode_into};
 use crate::fly::{self, mission_time_s};
 use crate::sim::Setup;
 use crate::sim::remote::{Answer, Remote, RemoteError, Wired};
@@ -254,7 +254,7 @@ impl Loop {
                 fly_camera: local,
                 fly_datalink: local,
                 emulator: Autopilot::new(cfg.kind, (k + 1) as u8),
-                mirror_telemetry: Telemetry::new((k + 1) as u8),
+                mirror_telemetry: Telemetry::new((k + 1) as u8, PositionSource::Local),
                 mirror_deframer: Deframer::default(),
                 mirror_stream: Stream::new(acfg),
                 answer_deframer: Deframer::default(),
