@@ -157,7 +157,7 @@ impl std::fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
-/// What a `fly` session did: printed at exit, and what its tests check.
+/// What a `fly` run did: printed at exit, and what its tests check.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Counts {
     /// Ticks stepped.
