@@ -1,8 +1,8 @@
 //! Wider vectors where the host has them: on an x86-64 whose CPU has AVX2, the network's
 //! batched inference runs in 256-bit registers. The operations and their order are the same
 //! (Rust never fuses a multiply and an add), so the bits are the same as the baseline
-//! x86-64's and the firmware's; only the speed differs (481–553 µs against about 140 µs for
-//! 1000 points on the development machine).
+//! x86-64's and the firmware's; only the speed differs (BENCHMARKS.md: 1000 points in 73–101
+//! µs against 162–217 µs on the development machine).
 //!
 //! `core` cannot ask the CPU itself (detection needs the operating system's word that it
 //! saves the wider registers): the host asks (`std::is_x86_feature_detected!("avx2")`) and

@@ -115,12 +115,6 @@ pub fn mission_time_s(at_first_s: f64, first_ms: u32, ms: u32) -> f32 {
     (at_first_s + f64::from(ms.wrapping_sub(first_ms)) / 1000.0) as f32
 }
 
-/// The state the tracker flies from, as `fly` reads it from the autopilot: what `sil`'s mirror
-/// feeds its own tracker so that it steps on the same bits.
-pub fn state_from_telemetry(telemetry: &Telemetry, cfg: &autopilot::Config) -> Option<State> {
-    telemetry.state(cfg.map_origin_ned)
-}
-
 /// Why `fly` stopped.
 #[derive(Debug)]
 pub enum Error {
@@ -204,6 +198,13 @@ pub enum LinkState {
 #[derive(Default)]
 pub struct Outbox(pub Vec<(f32, Vec<u8>)>);
 
+impl Outbox {
+    /// Every frame, one after another: a lockstep tick's one datagram.
+    pub fn datagram(&self) -> Vec<u8> {
+        self.0.iter().flat_map(|(_, f)| f.iter().copied()).collect()
+    }
+}
+
 impl Sink for Outbox {
     fn send(&mut self, t_s: f32, frame: &MavFrame) {
         self.0.push((t_s, frame.as_bytes().to_vec()));
@@ -223,8 +224,8 @@ pub struct Companion {
     dt_ms: u32,
     camera: Option<Frame>,
     known_front: Option<Vec<Vec<Vec2>>>,
-    /// When the last position sample came, and the mission time of the last tick.
-    last_sample: Option<(Instant, f32)>,
+    /// When the last position sample came (wall time).
+    heard_at: Option<Instant>,
     state: LinkState,
     next_failsafe_frame: Option<Instant>,
     counts: Counts,
@@ -252,7 +253,7 @@ impl Companion {
             last_tick_ms: None,
             camera: None,
             known_front: None,
-            last_sample: None,
+            heard_at: None,
             state: LinkState::Waiting,
             next_failsafe_frame: None,
             counts: Counts::default(),
@@ -306,8 +307,7 @@ impl Companion {
             }
         });
         if sampled {
-            let t = self.last_sample.map_or(0.0, |s| s.1);
-            self.last_sample = Some((now, t));
+            self.heard_at = Some(now);
             if matches!(self.state, LinkState::Holding | LinkState::Loitering) {
                 self.counts.recoveries += 1;
                 // After a hold the autopilot never left the external mode; after a loiter
@@ -335,7 +335,7 @@ impl Companion {
         out: &mut Outbox,
         log: Option<&mut dyn Observer>,
     ) -> Result<Option<TickOutput>, Error> {
-        let Some(state) = state_from_telemetry(&self.telemetry, &self.mission.autopilot) else {
+        let Some(state) = self.telemetry.state(self.mission.autopilot.map_origin_ned) else {
             return Ok(None);
         };
         let first = *self.first_ms.get_or_insert(ms);
@@ -377,7 +377,6 @@ impl Companion {
         if self.stream.tick(now_s, dt_s, &state, output.control, out).is_err() {
             self.notes.push(format!("t = {now_s} s: no setpoint for a control the autopilot cannot take"));
         }
-        self.last_sample = Some((self.last_sample.map_or_else(Instant::now, |s| s.0), now_s));
         if self.state == LinkState::Waiting {
             self.state = LinkState::Tracking;
         }
@@ -389,7 +388,8 @@ impl Companion {
 
     /// The failsafe at wall time `now`: frames to send when the autopilot has gone silent.
     pub fn idle(&mut self, now: Instant, out: &mut Outbox) {
-        let Some((heard, t_s)) = self.last_sample else { return };
+        let Some(heard) = self.heard_at else { return };
+        let t_s = self.last_tick_s();
         let silent_s = now.duration_since(heard).as_secs_f64();
         let f = self.mission.failsafe;
         let due = self.next_failsafe_frame.is_none_or(|t| now >= t);
@@ -459,6 +459,14 @@ impl Companion {
         .map_err(|e| Error::Log(e.to_string()))
     }
 
+    /// Mission time of the last tick (the mission's start before the first).
+    fn last_tick_s(&self) -> f32 {
+        match (self.first_ms, self.last_tick_ms) {
+            (Some(first), Some(last)) => mission_time_s(self.mission.mission_time_s, first, last),
+            _ => self.mission.mission_time_s as f32,
+        }
+    }
+
     /// Where it is with its autopilot.
     pub fn link_state(&self) -> LinkState {
         self.state
@@ -508,7 +516,7 @@ pub fn run(
     // rather than to the autopilot's offboard-loss action.
     if companion.state != LinkState::Waiting {
         let mut out = Outbox::default();
-        let t_s = companion.last_sample.map_or(0.0, |s| s.1);
+        let t_s = companion.last_tick_s();
         companion.stream.loiter(t_s, &mut out);
         companion.counts.loiter_requests += 1;
         for (_, f) in &out.0 {
@@ -554,7 +562,7 @@ fn fly_until(
         }
         companion.idle(now, &mut out);
         if lockstep {
-            let all: Vec<u8> = out.0.iter().flat_map(|(_, f)| f.iter().copied()).collect();
+            let all = out.datagram();
             if !all.is_empty() {
                 links.autopilot.send(&all).map_err(io("autopilot"))?;
                 companion.counts.frames_sent += out.0.len() as u64;

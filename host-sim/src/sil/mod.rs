@@ -36,7 +36,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
 
-use firetrack_core::autopilot::{self as ap, Kind, Sink, Stream};
+use firetrack_core::autopilot::{self as ap, Kind, Stream};
 use firetrack_core::link::WIRE_LEN;
 use firetrack_core::tracker::{TickInput, TickOutput};
 use firetrack_core::uav::{Limits, State};
@@ -44,7 +44,7 @@ use serde::Serialize;
 
 use crate::fly::detections::Frame;
 use crate::fly::telemetry::{Deframer, PositionSource, Telemetry, decode_into};
-use crate::fly::{self, mission_time_s};
+use crate::fly::{self, Outbox, mission_time_s};
 use crate::sim::Setup;
 use crate::sim::remote::{Answer, Remote, RemoteError, Wired};
 
@@ -141,7 +141,8 @@ pub struct Loop {
     dt_s: f32,
     altitude_m: f32,
     limits: Limits,
-    key_file: KeyFile,
+    /// Held for its removal when the loop drops.
+    _key_file: KeyFile,
 }
 
 /// The mission key in a file only this user can read, removed with the loop.
@@ -289,7 +290,7 @@ impl Loop {
             dt_s: setup.flight.uav.dt_s,
             altitude_m,
             limits,
-            key_file,
+            _key_file: key_file,
         })
     }
 
@@ -332,7 +333,6 @@ impl Loop {
             p.report.custom_mode_after_stop = p.emulator.custom_mode();
             uavs.push(p.report);
         }
-        let _ = &self.key_file;
         Report { autopilot: kind_name(self.kind), uavs }
     }
 
@@ -381,21 +381,13 @@ pub fn kind_name(kind: Kind) -> &'static str {
     }
 }
 
-struct Bytes(Vec<u8>);
-
-impl Sink for Bytes {
-    fn send(&mut self, _: f32, frame: &firetrack_core::mavlink::Frame) {
-        self.0.extend_from_slice(frame.as_bytes());
-    }
-}
-
 impl Remote for Loop {
     fn send(&mut self, k: usize, index: u64, t_s: f64, input: &TickInput<'_>) -> Result<Wired, RemoteError> {
         let (start_s, altitude_m) = (self.start_s, self.altitude_m);
         let p = self.uavs.get_mut(k).ok_or_else(|| fail(format!("no process for uav{}", k + 1)))?;
+        let ms = tick_ms(t_s, start_s);
         let camera = match input.camera {
             Some(c) => {
-                let ms = tick_ms(t_s, start_s);
                 let known = if index == 0 { input.initial_front } else { None };
                 let d = Frame::detection(ms, c.seen, c.obstacles, c.ground, known);
                 let text = serde_json::to_vec(&d).map_err(|e| fail(e.to_string()))?;
@@ -407,11 +399,12 @@ impl Remote for Loop {
         for m in input.messages {
             self.radio.send_to(m, p.fly_datalink).map_err(io)?;
         }
-        let ms = tick_ms(t_s, start_s);
         let telemetry = p.emulator.telemetry(ms, &input.state, altitude_m);
         p.autopilot.send_to(&telemetry, p.fly_autopilot).map_err(io)?;
         decode_into(&mut p.mirror_deframer, &telemetry, &mut p.mirror_telemetry, &mut |_, _| {});
-        let state = fly::state_from_telemetry(&p.mirror_telemetry, p.mirror_stream.config())
+        let state = p
+            .mirror_telemetry
+            .state(p.mirror_stream.config().map_origin_ned)
             .ok_or_else(|| fail("the telemetry sil wrote does not give a state".into()))?;
         if t_s >= RSS_SAMPLE_S && p.report.rss_kib_at_600_s.is_none() {
             p.report.rss_kib_at_600_s = memory_kib(p.child.id()).0;
@@ -453,10 +446,11 @@ impl Remote for Loop {
             Some((_, msg)) => emulator.take(&msg),
             None => emulator.undecodable(),
         });
-        let mut expected = Bytes(Vec::new());
+        // What the process's lockstep datagram must be: the mirror's stream, as fly sends it.
+        let mut expected = Outbox::default();
         let _ = p.mirror_stream.tick(wired.now_s, dt_s, &wired.state, mirror.control, &mut expected);
         p.report.ticks += 1;
-        p.report.divergent_setpoint_ticks += u64::from(expected.0 != got);
+        p.report.divergent_setpoint_ticks += u64::from(expected.datagram() != got);
         let control = p.emulator.control(flown, dt_s, &limits);
         self.radio_drain();
         let p = self.uavs.get_mut(k).ok_or_else(|| fail(format!("no process for uav{}", k + 1)))?;
