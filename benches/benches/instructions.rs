@@ -75,5 +75,21 @@ fn inference((model, frame, mut points): (firetrack_core::predict::Model, Frame,
     points
 }
 
-library_benchmark_group!(name = host, benchmarks = [tracker_step, plan_step, inference]);
+/// A predictor with `predictor.kind = extrapolation` holding fronts at 1900 s and 2000 s, and the
+/// later front's 1000 points with their frame.
+fn extrapolating() -> (Box<predictor::Full>, Frame, Vec<Vec2>) {
+    let points = predictor::fire(2000.0, 1000);
+    (predictor::extrapolating(), Frame::of(points.iter().copied()), points)
+}
+
+#[library_benchmark]
+#[bench::points_1000(setup = extrapolating)]
+fn extrapolation(
+    (mut p, frame, mut points): (Box<predictor::Full>, Frame, Vec<Vec2>),
+) -> (Box<predictor::Full>, Vec<Vec2>) {
+    p.forecaster(2000.0).forecast_batch(&frame, black_box(&mut points));
+    (p, points)
+}
+
+library_benchmark_group!(name = host, benchmarks = [tracker_step, plan_step, inference, extrapolation]);
 main!(library_benchmark_groups = host);

@@ -43,6 +43,18 @@ fn predictor(c: &mut Criterion) {
         b.iter(|| black_box(&points).iter().map(|p| fixed.forecast(&frame, *p)).fold(0.0, |s, q| s + q.x))
     });
 
+    let extrapolating = firetrack_benches::predictor::extrapolating();
+    c.bench_function(
+        "predict: on-board extrapolation, 1000 points (file the earlier front, forecast)",
+        |b| {
+            b.iter_batched_ref(
+                || (extrapolating.clone(), points.clone()),
+                |(p, q)| p.forecaster(2000.0).forecast_batch(&frame, black_box(q)),
+                BatchSize::LargeInput,
+            )
+        },
+    );
+
     // 880 points: below the 7/8 of capacity that resampling keeps, so a fold needs no thinning.
     let mut map: Box<Map> = Box::new(Map::new(&MapConfig::default()).unwrap());
     map.load_front(2000.0, &[&fire(2000.0, 880)]).unwrap();

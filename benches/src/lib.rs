@@ -213,7 +213,7 @@ pub mod predictor {
     //! The predictor trained on a drifting, growing ellipse.
 
     use firetrack_core::Vec2;
-    use firetrack_core::config::{MapConfig, PredictorConfig};
+    use firetrack_core::config::{MapConfig, PredictorConfig, PredictorKind};
     use firetrack_core::map::Map;
     use firetrack_core::predict::{Outcome, Predictor, Status};
 
@@ -232,17 +232,27 @@ pub mod predictor {
             .collect()
     }
 
-    /// A predictor with fronts of 1000 points at 1900 s and 2000 s, its retraining started.
-    pub fn started() -> Box<Full> {
-        let mut predictor =
-            Box::new(Full::new(&PredictorConfig::default(), &MapConfig::default(), 1).unwrap());
+    /// A predictor of `config` that recorded fronts of 1000 points at 1900 s and 2000 s.
+    fn recorded(config: &PredictorConfig) -> Box<Full> {
+        let mut predictor = Box::new(Full::new(config, &MapConfig::default(), 1).unwrap());
         let mut map: Box<Map> = Box::new(Map::new(&MapConfig::default()).unwrap());
         for t in [1900.0, 2000.0] {
             map.load_front(t as f32, &[&fire(t, 1000)]).unwrap();
             predictor.record(t as f32, &map).unwrap();
         }
+        predictor
+    }
+
+    /// A predictor with those two fronts, its retraining started.
+    pub fn started() -> Box<Full> {
+        let mut predictor = recorded(&PredictorConfig::default());
         predictor.start_retrain().unwrap();
         predictor
+    }
+
+    /// A predictor with `predictor.kind = extrapolation` and the same two fronts.
+    pub fn extrapolating() -> Box<Full> {
+        recorded(&PredictorConfig { kind: PredictorKind::Extrapolation, ..PredictorConfig::default() })
     }
 
     /// Runs a started retraining to its end.

@@ -219,11 +219,26 @@ pub enum Pairing {
     Normal,
 }
 
+/// What advances the map's unobserved points every Δk (`predictor.kind`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum PredictorKind {
+    /// The retrained network (§2.4).
+    #[default]
+    Network,
+    /// Last-displacement extrapolation, no learning: each point moves as it moved from the
+    /// belief one span earlier (its nearest point there). Nothing is retrained.
+    Extrapolation,
+}
+
 /// Predictor timing and retraining schedule (§2.4, Table 1).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PredictorConfig {
+    /// What advances the map: the network or last-displacement extrapolation.
+    pub kind: PredictorKind,
     /// How far ahead the network predicts (Δp), s.
     pub span_s: u32,
     /// How often the map is advanced and history is sampled (Δk), s.
@@ -287,6 +302,7 @@ impl Default for PredictorConfig {
         // An array longer than MAX_RETRAIN_TIMES would not compile.
         let retrain_at_s = heapless::Vec::from_array([300, 1000, 2000, 6000, 10_000, 12_000, 16_000]);
         Self {
+            kind: PredictorKind::Network,
             span_s: 100,
             sample_interval_s: 10,
             history_s: 100,

@@ -177,15 +177,22 @@ static RECORDING: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/recording.bi
 /// example's stack fits a 64 KiB CCM with room to spare.
 const MAX_TICKS: usize = 256;
 
-/// Replays [`RECORDING`] through a `Tracker` built in `slot` with the default configuration,
-/// comparing every output with the host's bit for bit, and prints the mismatches and
-/// per-mode counts. Returns the deepest stack below the replay loop's frame: a tick's own.
+/// The predictor the recording was made with: the network, or with the `extrapolation`
+/// feature the on-board extrapolation.
+const PREDICTOR: firetrack_core::config::PredictorKind = if cfg!(feature = "extrapolation") {
+    firetrack_core::config::PredictorKind::Extrapolation
+} else {
+    firetrack_core::config::PredictorKind::Network
+};
+
+/// Replays [`RECORDING`] through a `Tracker` built in `slot` with the default configuration
+/// flying [`PREDICTOR`], comparing every output with the host's bit for bit, and prints the
+/// mismatches and per-mode counts. Returns the deepest stack below the replay loop's frame: a tick's own.
 fn replay(
     out: &mut impl Write,
     meter: &Meter,
     slot: &mut MaybeUninit<Preset>,
 ) -> Result<usize, core::fmt::Error> {
-    use firetrack_core::config::Config;
     use firetrack_core::record::{self, Buffers, Reader};
     use firetrack_core::tracker::Mode;
 
@@ -193,7 +200,7 @@ fn replay(
         writeln!(out, "replay none")?;
         return Ok(0);
     }
-    let cfg = Config::default();
+    let cfg = firetrack_tests::replay::config(PREDICTOR);
     let key = firetrack_core::link::Key::new(&firetrack_tests::link::REPLAY_KEY);
     let mut reader = Reader::new(RECORDING).map_err(|_| core::fmt::Error)?;
     if reader.header.config != record::fingerprint(&cfg) {

@@ -9,7 +9,7 @@ mod common;
 
 use common::seen_runs;
 use firetrack_core::Vec2;
-use firetrack_core::config::Config;
+use firetrack_core::config::PredictorKind;
 use firetrack_core::cost::{MAX_OBSTACLE_VERTICES, Obstacle};
 use firetrack_core::link::{Key, Message};
 use firetrack_core::map::{Ground, Line};
@@ -26,16 +26,29 @@ fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example")
 }
 
-/// Flies one tracker for 180 s against a growing fire (a ring of 1.5 km, so the map exceeds
-/// VFL-FE's trigger) with a scripted teammate on the datalink and an obstacle dropped ahead of
-/// the UAV, and records every tick. Covers the nearest-target mode (it starts 1 km out), the
-/// obstacle reflex, VFL-FE, and the retraining due at 300 s (started at 400 s, once a span of
-/// history exists). Returns the recording, the modes, whether VFL-FE ran, and the training
-/// gradients spent.
+/// The recordings' last tick (exclusive), s; they start at 300 s.
 const TICKS_END: u32 = 480;
 
-fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
-    let cfg = Config::default();
+/// What [`golden_recording`] recorded and saw.
+struct Recorded {
+    bytes: Vec<u8>,
+    modes: Vec<Mode>,
+    /// VFL-FE ran.
+    reduced: bool,
+    /// Points the advances moved after the first span (from 400 s).
+    moved_late: u32,
+    /// The setpoint streams' report.
+    setpoints: String,
+}
+
+/// Flies one tracker with predictor `kind` for 180 s against a growing fire (a ring of 1.5 km,
+/// so the map exceeds VFL-FE's trigger) with a scripted teammate on the datalink and an
+/// obstacle dropped ahead of the UAV, and records every tick. Covers the nearest-target mode
+/// (it starts 1 km out), the obstacle reflex, VFL-FE, and with the network the retraining due
+/// at 300 s (started at 400 s, once a span of history exists; under partial observation it
+/// finds too few pairs and ends as `TooFewPairs`, after its pairing slice).
+fn golden_recording(kind: PredictorKind) -> Recorded {
+    let cfg = firetrack_tests::replay::config(kind);
     let key = Key::new(&firetrack_tests::link::REPLAY_KEY);
     let member = Member { id: 0, team_size: 2 };
     let mut tracker = Box::new(Tracker::<1024, 3>::new(&cfg, &key, member, 2024).unwrap());
@@ -56,7 +69,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     };
     let mut state = State { position: Vec2::new(3000.0, 5600.0), speed_m_s: 18.0, heading_rad: 0.0 };
     let mut modes = Vec::new();
-    let (mut reduced, mut gradients) = (false, 0u32);
+    let (mut reduced, mut moved_late) = (false, 0u32);
     let mut obstacle = None;
     let mut setpoints = firetrack_tests::setpoints::Setpoints::default();
     for t in 300..TICKS_END {
@@ -109,7 +122,9 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
         setpoints.tick(now, cfg.uav.dt_s, &state, out.control);
         modes.push(out.report.mode);
         reduced |= out.report.reduced;
-        gradients += out.report.predictor.map_or(0, |p| p.slice.gradients);
+        if t >= 400 {
+            moved_late += out.report.advance.map_or(0, |a| a.moved);
+        }
         state = model.step(&state, out.control).unwrap();
     }
     assert!(!w.overflowed());
@@ -117,7 +132,7 @@ fn golden_recording() -> (Vec<u8>, Vec<Mode>, bool, u32, String) {
     buf.truncate(len);
     let mut expected_setpoints = String::new();
     setpoints.report(&mut expected_setpoints).unwrap();
-    (buf, modes, reduced, gradients, expected_setpoints)
+    Recorded { bytes: buf, modes, reduced, moved_late, setpoints: expected_setpoints }
 }
 
 /// The firmware builds: QEMU's boards, and the real boards' layouts, which are only linked.
@@ -129,6 +144,9 @@ enum Board {
     M7,
     /// MPS2-AN386 with the compact capacities (feature `compact`).
     Compact,
+    /// MPS2-AN386 replaying a recording made with the on-board extrapolation (feature
+    /// `extrapolation`).
+    Extrapolation,
     /// A real board (its `firmware-example` feature), a Cortex-M7 or the M4F STM32F405.
     Real(&'static str),
 }
@@ -136,7 +154,9 @@ enum Board {
 impl Board {
     fn qemu(self) -> [&'static str; 4] {
         match self {
-            Board::M4 | Board::Compact | Board::Real(_) => ["-cpu", "cortex-m4", "-machine", "mps2-an386"],
+            Board::M4 | Board::Compact | Board::Extrapolation | Board::Real(_) => {
+                ["-cpu", "cortex-m4", "-machine", "mps2-an386"]
+            }
             Board::M7 => ["-cpu", "cortex-m7", "-machine", "mps2-an500"],
         }
     }
@@ -153,6 +173,7 @@ fn build_firmware(recording: &Path, board: Board) -> PathBuf {
         Board::M4 => "target",
         Board::M7 => "target-m7",
         Board::Compact => "target-compact",
+        Board::Extrapolation => "target-extrapolation",
         Board::Real(_) if board.is_m7() => "target-boards-m7",
         Board::Real(_) => "target-boards",
     });
@@ -169,6 +190,9 @@ fn build_firmware(recording: &Path, board: Board) -> PathBuf {
     match board {
         Board::Compact => {
             cmd.args(["--features", "compact"]);
+        }
+        Board::Extrapolation => {
+            cmd.args(["--features", "extrapolation"]);
         }
         Board::Real(feature) => {
             cmd.args(["--features", feature]);
@@ -265,12 +289,10 @@ fn firmware_matches_host_bit_for_bit_with_repeatable_counts() {
         eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
         return;
     }
-    let (recording, modes, reduced, gradients, expected_setpoints) = golden_recording();
+    let Recorded { bytes: recording, modes, reduced, setpoints: expected_setpoints, .. } =
+        golden_recording(PredictorKind::Network);
     assert!(modes.contains(&Mode::Nearest) && modes.contains(&Mode::Reflex) && modes.contains(&Mode::Track));
     assert!(reduced, "the recording never ran VFL-FE");
-    // Under partial observation the scheduled retraining at 300 s (run at 400 s) finds too few
-    // training pairs and ends as TooFewPairs; it still runs its pairing slice on target.
-    let _ = gradients;
     let rec_path = firmware_dir().join("target/recording.bin");
     std::fs::create_dir_all(rec_path.parent().unwrap()).unwrap();
     std::fs::write(&rec_path, &recording).unwrap();
@@ -397,7 +419,7 @@ fn board_layouts_link_and_the_compact_tracker_fits_160_kib() {
         eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
         return;
     }
-    let (recording, ..) = golden_recording();
+    let recording = golden_recording(PredictorKind::Network).bytes;
     let rec_path = firmware_dir().join("target-boards-recording.bin");
     std::fs::write(&rec_path, &recording).unwrap();
     for feature in ["stm32h743", "stm32f765", "stm32f405"] {
@@ -416,5 +438,36 @@ fn board_layouts_link_and_the_compact_tracker_fits_160_kib() {
     assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{out}");
     for line in out.lines().filter(|l| l.starts_with("memory ") || l.starts_with("replay_instructions")) {
         println!("compact {line}");
+    }
+}
+
+/// The tracker flying the on-board extrapolation (`predictor.kind = "extrapolation"`) replays
+/// its recording bit for bit on the M4F, never trains, and its ticks (the every-Δk advance
+/// with a nearest-point search per unobserved point among them) stay within the budgets.
+#[test]
+fn the_extrapolating_tracker_replays_bit_for_bit_and_never_trains() {
+    if std::env::var_os("FIRETRACK_SKIP_FIRMWARE").is_some_and(|v| v == "1") {
+        eprintln!("SKIPPED: FIRETRACK_SKIP_FIRMWARE=1");
+        return;
+    }
+    let recorded = golden_recording(PredictorKind::Extrapolation);
+    // From 400 s the history holds a belief one span back, and points move from it.
+    assert!(recorded.moved_late > 0, "the extrapolation moved no point");
+    let rec_path = firmware_dir().join("target-extrapolation-recording.bin");
+    std::fs::write(&rec_path, &recorded.bytes).unwrap();
+    let elf = build_firmware(&rec_path, Board::Extrapolation);
+    let (code, out) = run_qemu(&elf, Board::Extrapolation);
+    assert_eq!(code, 0, "firmware exited with {code}; output:\n{out}");
+    let replayed = out.lines().find(|l| l.starts_with("replay ticks")).unwrap_or_else(|| panic!("{out}"));
+    assert_eq!(replayed, format!("replay ticks {} mismatches 0", TICKS_END - 300), "{out}");
+    let training = out.lines().find(|l| l.starts_with("replay_training")).unwrap_or_else(|| panic!("{out}"));
+    assert_eq!(training, "replay_training ticks 0 most_gradients 0", "{out}");
+    let (memory, field) = (memory_line(&out), |what| memory_field(&out, what));
+    assert!(field("tick_stack_bytes") <= 64 * 1024, "{memory}");
+    assert!(field("static_ram_bytes") + field("stack_bytes") <= 256 * 1024, "{memory}");
+    let worst = value_after(&out, "max").iter().filter_map(|v| v.parse::<u64>().ok()).max().unwrap_or(0);
+    assert!(worst > 0 && worst <= 20_000_000, "a tick took {worst} instructions:\n{out}");
+    for line in out.lines().filter(|l| l.starts_with("memory ") || l.starts_with("replay")) {
+        println!("extrapolation {line}");
     }
 }

@@ -50,6 +50,7 @@
 //! # Panics
 //! Never.
 
+mod forecaster;
 mod model;
 mod pairing;
 #[cfg(test)]
@@ -58,6 +59,7 @@ mod train;
 
 use crate::config::MapConfig;
 use crate::config::PredictorConfig;
+use crate::config::PredictorKind;
 use crate::geometry::Vec2;
 use crate::map;
 use crate::map::FoldReport;
@@ -69,6 +71,7 @@ use crate::nn::Net;
 use crate::nn::SplitMix64;
 use crate::nn::TraceLanes;
 use core::mem::MaybeUninit;
+pub use forecaster::{Extrapolation, Forecaster};
 pub use model::{FixedFrame, FixedModel, Model};
 use train::Phase;
 
@@ -104,6 +107,8 @@ pub enum Error {
     NotEnoughHistory,
     /// The history window needs more snapshots than the predictor holds (`S`).
     HistoryCapacity,
+    /// `predictor.kind` is extrapolation: there is no network to retrain.
+    NoNetwork,
 }
 
 impl core::fmt::Display for Error {
@@ -114,6 +119,7 @@ impl core::fmt::Display for Error {
             Self::Busy => "predictor: a retraining is already running",
             Self::NotEnoughHistory => "predictor: no front one span before the latest snapshot",
             Self::HistoryCapacity => "predictor: the history window needs more snapshots than it holds",
+            Self::NoNetwork => "predictor: predictor.kind is extrapolation, which has no network to retrain",
         })
     }
 }
@@ -578,8 +584,12 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         });
     }
 
-    /// Which retraining is due at `now_s`, if any (scheduled first).
+    /// Which retraining is due at `now_s`, if any (scheduled first; never with
+    /// `predictor.kind = extrapolation`).
     pub fn due(&self, now_s: f32) -> Option<Trigger> {
+        if self.config.kind == PredictorKind::Extrapolation {
+            return None;
+        }
         if let Some(&at_s) = self.config.retrain_at_s.get(self.schedule_next)
             && at_s as f32 <= now_s
         {
@@ -606,13 +616,16 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     ///
     /// # Errors
     /// [`Error::Busy`] while one runs; [`Error::NotEnoughHistory`] without a front one span
-    /// before the latest snapshot.
+    /// before the latest snapshot; [`Error::NoNetwork`] with `predictor.kind = extrapolation`.
     pub fn start_retrain(&mut self) -> Result<(), Error> {
         let now = self.latest().map_or(f32::NEG_INFINITY, |s| s.t_s);
         self.start(now, Trigger::Manual)
     }
 
     fn start(&mut self, now_s: f32, trigger: Trigger) -> Result<(), Error> {
+        if self.config.kind == PredictorKind::Extrapolation {
+            return Err(Error::NoNetwork);
+        }
         if self.job.is_some() {
             return Err(Error::Busy);
         }
@@ -705,6 +718,11 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
 
     fn is_target(&self, snap: &Snapshot<N>, k: usize) -> bool {
         self.config.train_on_predicted || snap.flags.get(k).is_some_and(|f| f & OBSERVED != 0)
+    }
+
+    /// Whether point `k` of snapshot `slot` was observed in the Δk before it.
+    fn observed(&self, slot: usize, k: usize) -> bool {
+        self.history.get(slot).and_then(|s| s.flags.get(k)).is_some_and(|f| f & OBSERVED != 0)
     }
 
     fn position(&self, slot: usize, k: usize) -> Vec2 {

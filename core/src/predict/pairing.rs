@@ -117,16 +117,51 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
         }
     }
 
-    fn nearest_source(&self, earlier: usize, p: Vec2) -> Option<(Vec2, usize)> {
+    /// The filed front's vertex nearest `p` within `pair_search_m` (the lowest index among
+    /// equals), searched one square ring of cells at a time outward from `p`'s cell. A vertex
+    /// in a cell `r + 1` rings out is at least `r` cells from `p`, so the search ends once the
+    /// best is nearer than that: on a front that moved a few cells, a few rings instead of
+    /// all of them.
+    pub(super) fn nearest_vertex(&self, earlier: usize, p: Vec2) -> Option<usize> {
         let reach_sq = self.config.pair_search_m * self.config.pair_search_m;
+        let rings = (self.config.pair_search_m / self.cell_m) as i32 + 1;
+        // Floored, so that `p` lies in its cell (filed vertices are never negative, so their
+        // truncated cells are floored ones too).
+        let (cx, cy) = (libm::floorf(p.x / self.cell_m) as i32, libm::floorf(p.y / self.cell_m) as i32);
         let mut best: Option<(f32, usize)> = None;
-        self.candidates(p, |k| {
-            let d = (self.position(earlier, k) - p).norm_sq();
-            if d <= reach_sq && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
-                best = Some((d, k));
+        for r in 0..=rings {
+            for dx in -r..=r {
+                // The ring's cells: whole columns at its two sides, top and bottom between.
+                let side = dx == -r || dx == r;
+                let mut dy = -r;
+                while dy <= r {
+                    let mut t =
+                        self.heads.get(Self::bucket((cx.wrapping_add(dx), cy.wrapping_add(dy)))).copied();
+                    let mut guard = 0;
+                    while let Some(k) = t.filter(|&k| k != NIL && guard <= N) {
+                        let k = usize::from(k);
+                        let d = (self.position(earlier, k) - p).norm_sq();
+                        if d <= reach_sq && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
+                            best = Some((d, k));
+                        }
+                        t = self.next.get(k).copied();
+                        guard += 1;
+                    }
+                    dy += if side || r == 0 { 1 } else { 2 * r };
+                }
             }
-        });
-        let (_, k) = best?;
+            let bound = r as f32 * self.cell_m;
+            if best.is_some_and(|(d, _)| d < bound * bound) {
+                break;
+            }
+        }
+        best.map(|(_, k)| k)
+    }
+
+    /// The point of the filed front (snapshot `earlier`) nearest `p` within
+    /// `pair_search_m`, edges included, and the vertex it is at or next to.
+    pub(super) fn nearest_source(&self, earlier: usize, p: Vec2) -> Option<(Vec2, usize)> {
+        let k = self.nearest_vertex(earlier, p)?;
         // Refine onto the two edges at the nearest vertex.
         let (prev, next) = self.neighbours(earlier, k);
         let q = self.position(earlier, k);

@@ -4,7 +4,7 @@ use super::model::Model;
 use super::pairing::closest_on_segment;
 use super::train::Phase;
 use super::*;
-use crate::config::{self, MapConfig, Pairing, PredictorConfig};
+use crate::config::{self, MapConfig, Pairing, PredictorConfig, PredictorKind};
 use crate::geometry::Vec2;
 use crate::map::Persistence;
 use crate::map::{FoldReport, Forecast, Frame, Map};
@@ -373,4 +373,141 @@ fn a_predictor_built_in_place_over_a_used_one_is_a_new_one() {
     let built = Big::new_in(&mut slot, &other, &MapConfig::default(), 9).unwrap();
     // Debug prints every field, arrays whole: equal text is an equal predictor.
     assert_eq!(format!("{built:?}"), format!("{:?}", predictor(&other, 9)));
+}
+
+/// A circle of `radius` about (3000, 3000), `n` points, counter-clockwise.
+fn circle(radius: f64, n: usize) -> Vec<Vec2> {
+    (0..n)
+        .map(|k| {
+            let th = std::f64::consts::TAU * k as f64 / n as f64;
+            Vec2::new((3000.0 + radius * th.cos()) as f32, (3000.0 + radius * th.sin()) as f32)
+        })
+        .collect()
+}
+
+fn extrapolating() -> Box<Big> {
+    predictor(&PredictorConfig { kind: PredictorKind::Extrapolation, ..PredictorConfig::default() }, 1)
+}
+
+/// Records `front` at `t_s`, loaded (observed) at `loaded_s`.
+fn record_front(p: &mut Big, front: &[Vec2], loaded_s: f32, t_s: f32) {
+    let mut m = map();
+    m.load_front(loaded_s, &[front]).unwrap();
+    p.record(t_s, &m).unwrap();
+}
+
+#[test]
+fn the_ring_search_finds_the_nearest_vertex_a_scan_of_every_vertex_finds() {
+    let mut p = predictor(&PredictorConfig::default(), 1);
+    let mut rng = crate::nn::SplitMix64::new(7);
+    // A wobbly ring: vertices 3–60 m apart, so the nearest can be several cells away.
+    let front: Vec<Vec2> = (0..700)
+        .map(|k| {
+            let th = std::f32::consts::TAU * k as f32 / 700.0;
+            let r = 1500.0 + 300.0 * (5.0 * th).sin() + 40.0 * crate::nn::unit(&mut rng);
+            Vec2::new(3000.0 + r * th.cos(), 3000.0 + r * th.sin())
+        })
+        .collect();
+    record_front(&mut p, &front, 100.0, 100.0);
+    let slot = p.slots_newest_first().next().unwrap();
+    p.heads = [NIL; BUCKETS];
+    p.file_points(slot, 0, front.len());
+    let reach_sq = p.config.pair_search_m * p.config.pair_search_m;
+    let mut found = 0;
+    for _ in 0..3000 {
+        // Queries over the whole map and a little outside it (negative coordinates too).
+        let q =
+            Vec2::new(7000.0 * crate::nn::unit(&mut rng) - 500.0, 7000.0 * crate::nn::unit(&mut rng) - 500.0);
+        let scan = (0..front.len())
+            .map(|k| ((p.position(slot, k) - q).norm_sq(), k))
+            .filter(|&(d, _)| d <= reach_sq)
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            .map(|(_, k)| k);
+        assert_eq!(p.nearest_vertex(slot, q), scan, "at {q:?}");
+        found += usize::from(scan.is_some());
+    }
+    assert!(found > 300, "only {found} queries had a vertex within reach");
+}
+
+#[test]
+fn extrapolation_repeats_a_circles_growth() {
+    // A circle growing 0.5 m/s: 950 m at 900 s, 1000 m at 1000 s; one span (100 s) on it is
+    // 1050 m. Each point's nearest point on the earlier circle is straight in, 50 m away.
+    let mut p = extrapolating();
+    record_front(&mut p, &circle(950.0, 600), 900.0, 900.0);
+    let now = circle(1000.0, 600);
+    record_front(&mut p, &now, 1000.0, 1000.0);
+    let forecaster = p.forecaster(1000.0);
+    assert!(matches!(forecaster, Forecaster::Extrapolation(e) if e.has_earlier()));
+    assert_eq!(forecaster.span_s(), 100.0);
+    let frame = Frame::of(now.iter().copied());
+    for q in &now {
+        let r = forecaster.forecast(&frame, *q).distance(Vec2::new(3000.0, 3000.0));
+        // Polygon chords (1000 m, 600 points: 0.014 m sagitta) and the 0.09 m grid.
+        assert!((r - 1050.0).abs() < 0.3, "{r}");
+    }
+    // Half a span of history: the move is scaled to the span.
+    let mut half = extrapolating();
+    record_front(&mut half, &circle(975.0, 600), 950.0, 950.0);
+    record_front(&mut half, &now, 1000.0, 1000.0);
+    let forecaster = half.forecaster(1000.0);
+    let r = forecaster.forecast(&frame, now[17]).distance(Vec2::new(3000.0, 3000.0));
+    assert!((r - 1050.0).abs() < 0.5, "{r}");
+}
+
+#[test]
+fn extrapolation_moves_only_from_an_observed_earlier_belief() {
+    let mut p = extrapolating();
+    // The earlier belief was last observed 100 s before its snapshot: predicted there.
+    record_front(&mut p, &circle(950.0, 600), 800.0, 900.0);
+    let now = circle(1000.0, 600);
+    record_front(&mut p, &now, 1000.0, 1000.0);
+    let frame = Frame::of(now.iter().copied());
+    let forecaster = p.forecaster(1000.0);
+    assert!(now.iter().all(|q| forecaster.forecast(&frame, *q) == *q));
+    // Nothing within pair_search_m (300 m) of a new ring: it stays.
+    let mut far = extrapolating();
+    record_front(&mut far, &circle(500.0, 300), 900.0, 900.0);
+    record_front(&mut far, &now, 1000.0, 1000.0);
+    let forecaster = far.forecaster(1000.0);
+    let mut batch = now.clone();
+    forecaster.forecast_batch(&frame, &mut batch);
+    assert_eq!(batch, now);
+    // No earlier belief at all: persistence.
+    let mut young = extrapolating();
+    record_front(&mut young, &now, 1000.0, 1000.0);
+    let forecaster = young.forecaster(1000.0);
+    assert!(matches!(forecaster, Forecaster::Extrapolation(e) if !e.has_earlier()));
+    assert_eq!(forecaster.forecast(&frame, now[3]), now[3]);
+}
+
+#[test]
+fn an_extrapolating_predictor_never_retrains_and_a_network_one_forecasts_with_its_network() {
+    let mut p = extrapolating();
+    let m = {
+        let mut m = map();
+        m.load_front(0.0, &[&fire(0.0, 200)]).unwrap();
+        m
+    };
+    for t in 0..=400 {
+        let step = p.step(t as f32, &m, 64).unwrap();
+        assert_eq!(step.started, None, "at {t} s");
+        assert_eq!(step.slice.gradients, 0);
+    }
+    assert_eq!(p.due(1000.0), None);
+    assert_eq!(p.start_retrain(), Err(Error::NoNetwork));
+    assert!(p.last_outcome().is_none());
+
+    let mut n = predictor(&PredictorConfig::default(), 1);
+    trained_history(&mut n, 1000.0, 200);
+    let _ = run_to_end(&mut n, 64);
+    let flying = *n.flying();
+    let frame = Frame::of(fire(1000.0, 200).into_iter());
+    let forecaster = n.forecaster(1000.0);
+    assert!(matches!(forecaster, Forecaster::Network(_)));
+    let mut batch = fire(1000.0, 200);
+    forecaster.forecast_batch(&frame, &mut batch);
+    for (b, q) in batch.iter().zip(fire(1000.0, 200)) {
+        assert_eq!(*b, flying.forecast(&frame, q));
+    }
 }

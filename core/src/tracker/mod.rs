@@ -38,7 +38,7 @@ use crate::link::{self, FenceMessage, Message, WIRE_LEN};
 use crate::map::{self, Forecast, Ground, Line, Map, Persistence};
 use crate::math;
 use crate::plan::{self, Plan, Planner};
-use crate::predict::{self, Predictor};
+use crate::predict::{self, Forecaster, Predictor};
 use crate::reduce;
 use crate::reflex;
 use crate::uav::{self, Control, GRAVITY_M_S2, Model, State};
@@ -635,16 +635,37 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
         self.step_forecast(input, |_| Persistence { span_s })
     }
 
-    /// Steps 1–3 of [`Tracker::step`] with a forecast of the caller's in the predictor's
-    /// place: observations folded, then every Δk the unobserved points advanced by the
-    /// forecast `build` makes from the folded map (called only then), and resampled; nothing
-    /// is planned or broadcast. A twin tracker given the same inputs holds the belief a
-    /// baseline forecast would have kept (the host's last-displacement extrapolation, built
-    /// from the twin's own belief at the last two advances).
+    /// Steps 1–3 of [`Tracker::step`] with the tracker's own predictor: observations folded,
+    /// the predictor stepped, every Δk the unobserved points advanced and resampled; nothing
+    /// is planned or broadcast. A twin tracker configured with `predictor.kind =
+    /// extrapolation` and given the same inputs holds the belief that last-displacement
+    /// extrapolation would have kept.
     ///
     /// # Errors
     /// As [`Tracker::step`]; the tracker is then unchanged.
-    pub fn step_forecast<F: Forecast>(
+    pub fn step_belief(&mut self, input: &TickInput<'_>) -> Result<(), Error> {
+        self.validate(input)?;
+        if let Some(front) = input.initial_front {
+            self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
+        }
+        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
+        self.update_belief(
+            input,
+            &self.footprint.at(&input.state),
+            now_ms,
+            None::<fn(&Map<POINTS>) -> Persistence>,
+        );
+        Ok(())
+    }
+
+    /// Steps 1–3 of [`Tracker::step`] with a forecast of the caller's in the predictor's
+    /// place: observations folded, then every Δk the unobserved points advanced by the
+    /// forecast `build` makes from the folded map (called only then), and resampled; nothing
+    /// is planned or broadcast.
+    ///
+    /// # Errors
+    /// As [`Tracker::step`]; the tracker is then unchanged.
+    fn step_forecast<F: Forecast>(
         &mut self,
         input: &TickInput<'_>,
         build: impl FnOnce(&Map<POINTS>) -> F,
@@ -718,7 +739,11 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
             // The map advances by one span per call; the flying network forecasts Δp ahead,
             // so each Δk call moves the unobserved points by the Δk share of it.
             let moved = match baseline {
-                None => self.map.advance(self.predictor.flying(), input.now_s),
+                // Matched, so that the network's advance is compiled for it alone.
+                None => match self.predictor.forecaster(input.now_s) {
+                    Forecaster::Network(model) => self.map.advance(model, input.now_s),
+                    Forecaster::Extrapolation(e) => self.map.advance(&e, input.now_s),
+                },
                 Some(build) => {
                     let forecast = build(&self.map);
                     self.map.advance(&forecast, input.now_s)

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use clap::Args;
-use firetrack_core::config::Config;
+use firetrack_core::config::{Config, PredictorKind};
 use firetrack_core::tracker::TRAIN_BUDGET;
 
 use firetrack_sim::fire::scenario::Scenario;
@@ -196,8 +196,17 @@ fn pct(v: f64) -> String {
     if v.is_finite() { format!("{:.2}", 100.0 * v) } else { "-".to_owned() }
 }
 
+/// What the table (short) and the chart (long) call the predictor under test.
+fn predictor_label(kind: PredictorKind) -> (&'static str, &'static str) {
+    match kind {
+        PredictorKind::Network => ("network", "network"),
+        PredictorKind::Extrapolation => ("on board", "on-board extrapolation"),
+    }
+}
+
 fn summary_text(report: &Report) -> String {
     let mut out = String::new();
+    let (name, _) = predictor_label(report.predictor);
     let _ = writeln!(
         out,
         "{}: {} evaluations, {} … {} s; {} retrainings; accuracy (%), Δp = {} s ahead:",
@@ -211,7 +220,7 @@ fn summary_text(report: &Report) -> String {
     let _ = writeln!(
         out,
         "  {:>8}  {:>8}  {:>11}  {:>9}  {:>13}  {:>7}",
-        "t (s)", "network", "persistence", "expansion", "extrapolation", "points"
+        "t (s)", name, "persistence", "expansion", "extrapolation", "points"
     );
     let row = |e: &Evaluation| {
         format!(
@@ -237,7 +246,7 @@ fn summary_text(report: &Report) -> String {
     let m = &s.mean_error;
     let _ = writeln!(
         out,
-        "  mean error from {} s ({} evaluations): network {:.4}, persistence {:.4}, expansion {:.4}, extrapolation {:.4}",
+        "  mean error from {} s ({} evaluations): {name} {:.4}, persistence {:.4}, expansion {:.4}, extrapolation {:.4}",
         format_time_s(s.from_s),
         s.evaluations,
         m.nn,
@@ -247,13 +256,13 @@ fn summary_text(report: &Report) -> String {
     );
     let _ = writeln!(
         out,
-        "  network / persistence {:.3} (target <= 0.3), extrapolation / persistence {:.3}, network / extrapolation {:.3}",
+        "  {name} / persistence {:.3} (target <= 0.3), extrapolation / persistence {:.3}, {name} / extrapolation {:.3}",
         s.nn_over_persistence, s.extrapolation_over_persistence, s.nn_over_extrapolation
     );
     let show = |v: Option<f64>| v.map_or_else(|| "not evaluated".to_owned(), |a| format!("{} %", pct(a)));
     let _ = writeln!(
         out,
-        "  network at 2000 s {} (target >= 95 %), lowest from 3000 s {} (target >= 97 %): targets {}",
+        "  {name} at 2000 s {} (target >= 95 %), lowest from 3000 s {} (target >= 97 %): targets {}",
         show(s.nn_accuracy_at_2000_s),
         show(s.nn_min_accuracy_from_3000_s),
         if s.targets_met { "met" } else { "NOT met" }
@@ -268,7 +277,7 @@ fn error_chart(report: &Report) -> Result<Vec<u8>, firetrack_sim::plot::Error> {
         points: report.evaluations.iter().map(|e| (e.t_s, 1.0 - f(e))).collect(),
     };
     let all = [
-        series("network", &|e| e.accuracy),
+        series(predictor_label(report.predictor).1, &|e| e.accuracy),
         series("persistence", &|e| e.persistence_accuracy),
         series("constant-rate expansion", &|e| e.expansion_accuracy),
         series("last-displacement extrapolation", &|e| e.extrapolation_accuracy),

@@ -546,7 +546,7 @@ fn print_report(setup: &Setup, s: &Summary, written: &[String]) -> Result<(), St
         );
         let _ = writeln!(
             o,
-            "  the same maps extrapolated (last displacement) instead of predicted: {:.2} %; the predicted map below it at {} of {} UAV scores",
+            "  the same maps extrapolated (predictor.kind = extrapolation) instead of predicted: {:.2} %; the predicted map below it at {} of {} UAV scores",
             100.0 * b.extrapolated_mean,
             b.below_extrapolated,
             b.scores

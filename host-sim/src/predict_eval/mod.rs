@@ -48,7 +48,7 @@ pub use error::Error;
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use firetrack_core::config::{Config, MapConfig};
+use firetrack_core::config::{Config, MapConfig, PredictorKind};
 use firetrack_core::geometry::Vec2;
 use firetrack_core::map::{self, FoldReport, Forecast, Map, Persistence};
 use firetrack_core::predict::{End, Outcome, Predictor, Status, Trigger};
@@ -402,6 +402,9 @@ pub struct Report {
     pub fire: String,
     /// Seed of the predictor.
     pub seed: u64,
+    /// What the predictor forecasts with (`predictor.kind`): the network, or the on-board
+    /// last-displacement extrapolation (its figures are then the `nn` ones).
+    pub predictor: PredictorKind,
     /// Δp, s.
     pub span_s: u32,
     /// Δk, s.
@@ -687,7 +690,7 @@ pub fn run(
         if at_sample && !belief.is_empty() {
             let target = t + span;
             if target <= end {
-                ahead.push_back((target, predict(&belief, predictor.flying(), target as f64)));
+                ahead.push_back((target, predict(&belief, &predictor.forecaster(t as f32), target as f64)));
             }
             let eval_due = target >= u64::from(options.eval_from_s)
                 && (target - u64::from(options.eval_from_s)).is_multiple_of(u64::from(options.eval_every_s))
@@ -721,6 +724,7 @@ pub fn run(
     Ok(Report {
         fire: truth.name().to_owned(),
         seed: options.seed,
+        predictor: pc.kind,
         span_s: pc.span_s,
         sample_interval_s: pc.sample_interval_s,
         end_s: end as f64,

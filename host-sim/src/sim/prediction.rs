@@ -9,24 +9,22 @@
 //! computer that gets that UAV's inputs tick by tick
 //! ([`Tracker::step_unpredicted`](firetrack_core::tracker::Tracker::step_unpredicted)), so its
 //! unobserved points stay where they were last seen; and the same belief *extrapolated*: a
-//! second twin whose unobserved points move, every Δk, by last-displacement extrapolation
-//! ([`Extrapolation`]) of its own belief at its last two advances
-//! ([`Tracker::step_forecast`](firetrack_core::tracker::Tracker::step_forecast)), the
+//! second twin flying `predictor.kind = extrapolation`
+//! ([`Tracker::step_belief`](firetrack_core::tracker::Tracker::step_belief)), whose
+//! unobserved points move every Δk as they moved from its own belief one span earlier: the
 //! predictor's baseline without learning. The twins plan nothing and send nothing; the run is
 //! the same with or without them. A UAV that fails is no longer scored.
 
 use std::fmt;
 
-use firetrack_core::config::Config;
+use firetrack_core::config::{Config, PredictorKind};
 use firetrack_core::link::Key;
 use firetrack_core::tracker::{self, Member, TickInput};
 use serde::Serialize;
 
 use super::policy::{Belief, Computer};
 use super::truth::Frame;
-use crate::fire::Ring;
 use crate::predict_eval::accuracy;
-use crate::predict_eval::baselines::{Extrapolation, Options};
 use crate::predict_eval::{belief_rings, region};
 
 /// First scored time, s.
@@ -179,32 +177,9 @@ impl std::error::Error for Error {
 /// The twins and the scores so far.
 pub struct Scorer {
     twins: Vec<Box<Computer>>,
-    extrapolated: Vec<Extrapolated>,
+    extrapolated: Vec<Box<Computer>>,
     next_s: f64,
     samples: Vec<Sample>,
-}
-
-/// A twin whose belief is advanced by last-displacement extrapolation of itself.
-struct Extrapolated {
-    twin: Box<Computer>,
-    /// Its belief at its last advance, and when.
-    earlier: Option<(f64, Vec<Ring>)>,
-    span_s: f32,
-}
-
-impl Extrapolated {
-    fn step(&mut self, input: &TickInput<'_>) -> Result<(), tracker::Error> {
-        let (earlier, span_s, t_s) = (&mut self.earlier, self.span_s, f64::from(input.now_s));
-        self.twin.step_forecast(input, |map| {
-            let now: Vec<Ring> = belief_rings(map).into_iter().map(|points_m| Ring { points_m }).collect();
-            // Before a second advance there is no earlier belief: no point has a move to
-            // repeat, and the forecast holds every one (persistence).
-            let (then_s, then) = earlier.take().unwrap_or((t_s, Vec::new()));
-            let forecast = Extrapolation::new(&then, &now, t_s - then_s, span_s, &Options::default());
-            *earlier = Some((t_s, now));
-            forecast
-        })
-    }
 }
 
 impl Scorer {
@@ -230,8 +205,9 @@ impl Scorer {
             .iter()
             .zip(0u8..)
             .map(|((flight, seed), id)| {
-                let span_s = flight.predictor.span_s as f32;
-                Ok(Extrapolated { twin: twin(flight, *seed, id)?, earlier: None, span_s })
+                let mut flight = flight.clone();
+                flight.predictor.kind = PredictorKind::Extrapolation;
+                twin(&flight, *seed, id)
             })
             .collect::<Result<_, _>>()?;
         Ok(Self { twins, extrapolated, next_s: FROM_S, samples: Vec::new() })
@@ -248,7 +224,7 @@ impl Scorer {
             twin.step_unpredicted(input).map_err(refused)?;
         }
         if let Some(twin) = self.extrapolated.get_mut(k) {
-            twin.step(input).map_err(refused)?;
+            twin.step_belief(input).map_err(refused)?;
         }
         Ok(())
     }
@@ -281,8 +257,8 @@ impl Scorer {
                     unpredicted_accuracy: score(twin.map()),
                     points: belief.len(),
                     unpredicted_points: twin.map().len(),
-                    extrapolated_accuracy: score(extrapolated.twin.map()),
-                    extrapolated_points: extrapolated.twin.map().len(),
+                    extrapolated_accuracy: score(extrapolated.map()),
+                    extrapolated_points: extrapolated.map().len(),
                 })
             })
             .collect();
