@@ -46,8 +46,16 @@ impl std::error::Error for LoadError {}
 /// # Errors
 /// [`LoadError::Parse`] or [`LoadError::Invalid`].
 pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
-    let config: Config = toml::from_str(text)
-        .map_err(|e| LoadError::Parse { path: path.to_owned(), message: toml_error(path, text, &e) })?;
+    let config: Config = toml::from_str(text).map_err(|e| {
+        let mut message = toml_error(path, text, &e);
+        if unknown_field(&e).is_some_and(|f| SCENARIO_FIELDS.contains(&f)) {
+            message.push_str(
+                "; that is a scenario file's field, and this file is a flight configuration \
+                 (`firetrack config defaults` prints one): give its [flight] sections without `flight.`",
+            );
+        }
+        LoadError::Parse { path: path.to_owned(), message }
+    })?;
     config.validate().map_err(|source| LoadError::Invalid { path: path.to_owned(), source })?;
     Ok(config)
 }
@@ -59,6 +67,32 @@ pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
 pub fn load(path: &Path) -> Result<Config, LoadError> {
     let text = input::read_text(path, input::MAX_TOML_BYTES).map_err(LoadError::Read)?;
     parse(&text, path)
+}
+
+/// A flight configuration's sections: under `[flight]` in a scenario file.
+pub const FLIGHT_SECTIONS: [&str; 8] =
+    ["uav", "camera", "map", "predictor", "reduce", "cost", "planner", "reflex"];
+
+/// A scenario file's own top-level fields, which a flight configuration does not have (its
+/// `[[uav]]` list shares the name of the flight configuration's `[uav]`).
+const SCENARIO_FIELDS: [&str; 12] = [
+    "name",
+    "seed",
+    "start_s",
+    "end_s",
+    "fire",
+    "mission_key_hex",
+    "sensor",
+    "datalink",
+    "faults",
+    "obstacles",
+    "geofences",
+    "flight",
+];
+
+/// The field an "unknown field" error names, if that is the error.
+pub fn unknown_field(e: &toml::de::Error) -> Option<&str> {
+    e.message().strip_prefix("unknown field `")?.split('`').next()
 }
 
 /// A TOML error as one line naming the file: `FILE:LINE:COLUMN: message (in `the line`)`,
@@ -112,5 +146,20 @@ mod tests {
         assert!(msg.ends_with("`obstacle` (in `alpah = 0.5`)") && !msg.contains('\n'), "{msg}");
         let e = load(Path::new("/nonexistent/firetrack.toml")).unwrap_err();
         assert!(e.to_string().starts_with("/nonexistent/firetrack.toml: cannot read"), "{e}");
+    }
+
+    #[test]
+    fn a_scenario_file_given_as_a_flight_configuration_says_so() {
+        let msg = parse("[flight.predictor]\nkind = \"extrapolation\"\n", Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("s.toml:1:2: unknown field `flight`"), "{msg}");
+        assert!(
+            msg.ends_with("give its [flight] sections without `flight.`") && !msg.contains('\n'),
+            "{msg}"
+        );
+        // Another unknown field gets no such hint.
+        let msg = parse("[predictr]\n", Path::new("t.toml")).unwrap_err().to_string();
+        assert!(!msg.contains("scenario"), "{msg}");
     }
 }

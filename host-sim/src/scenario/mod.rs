@@ -264,7 +264,18 @@ impl Extent {
 /// [`Error::Toml`], one line: `FILE:LINE:COLUMN: reason (the line)` for bad TOML, unknown fields
 /// and values of the wrong type.
 pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, Error> {
-    toml::from_str(text).map_err(|e| toml(path, text, e))
+    toml::from_str(text).map_err(|e| {
+        let section = crate::config::unknown_field(&e)
+            .filter(|f| crate::config::FLIGHT_SECTIONS.contains(f))
+            .map(str::to_owned);
+        let mut error = toml(path, text, e);
+        if let (Some(section), Error::Toml { message, .. }) = (section, &mut error) {
+            message.push_str(&format!(
+                "; in a scenario file the flight configuration's sections go under [flight]: [flight.{section}]"
+            ));
+        }
+        error
+    })
 }
 
 /// The parser's error on `text`, read from `path`, as one line naming the file.

@@ -261,6 +261,15 @@ fn missing_fields_take_defaults() {
 }
 
 #[test]
+fn a_flight_section_at_a_scenario_files_top_says_where_it_goes() {
+    let e = parse("[predictor]\nkind = \"extrapolation\"\n", Path::new("s.toml")).unwrap_err().to_string();
+    assert!(e.starts_with("s.toml:1:2: unknown field `predictor`"), "{e}");
+    assert!(e.ends_with("go under [flight]: [flight.predictor]") && !e.contains('\n'), "{e}");
+    let e = parse("[sensr]\n", Path::new("t.toml")).unwrap_err().to_string();
+    assert!(!e.contains("[flight"), "{e}");
+}
+
+#[test]
 fn unknown_fields_and_bad_types_name_line_and_field() {
     let e = parse("seed = 3\n[datalink]\ndrop_rat = 0.1\n", Path::new("typo.toml")).unwrap_err().to_string();
     assert!(e.starts_with("typo.toml:3:1: unknown field `drop_rat`"), "{e}");
