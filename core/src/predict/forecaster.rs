@@ -7,9 +7,10 @@ use crate::geometry::Vec2;
 use crate::map::FrameSum;
 use crate::map::{Forecast, Frame};
 
-/// What the map advances with ([`Predictor::forecaster`]). It is a [`Forecast`] itself; a
-/// caller that advances with the network often matches it, so that the advance is compiled for
-/// [`Model`] alone (through the enum, the M4F's advance tick took 51 k more instructions).
+/// What the map advances with ([`Predictor::forecaster`]). It is a [`Forecast`] itself, but
+/// the tracker matches it and advances with the [`Model`] directly, so that the network's
+/// advance is compiled for it alone (through the enum, the M4F's advance tick took 51 k more
+/// instructions).
 #[derive(Clone, Copy, Debug)]
 pub enum Forecaster<'a, const N: usize, const S: usize, const P: usize> {
     /// The flying network.
@@ -85,8 +86,7 @@ impl<const N: usize, const S: usize, const P: usize> Predictor<N, S, P> {
     /// What advances the map at `now_s` (call it after [`Predictor::step`] recorded that
     /// tick's snapshot): the flying network, or with `predictor.kind = extrapolation` the
     /// history's belief nearest one span before `now_s` (at least Δk/2 before it), filed in
-    /// the spatial hash for the forecast's nearest-point searches (1 024 points, a few
-    /// thousand instructions).
+    /// the spatial hash for the forecast's nearest-point searches.
     pub fn forecaster(&mut self, now_s: f32) -> Forecaster<'_, N, S, P> {
         if self.config.kind == PredictorKind::Network {
             return Forecaster::Network(&self.flying);

@@ -35,11 +35,14 @@
 //!   the history holds a span), every `predictor.retrain_every_s`, and adaptively when the
 //!   folds' smoothed disagreement between observed points and the predicted belief exceeds
 //!   `predictor.adaptive_threshold_m`.
+//! - **Kind.** With `predictor.kind = extrapolation` nothing is retrained, and the map
+//!   advances by last-displacement extrapolation of the history instead of the network
+//!   ([`Forecaster`], [`Predictor::forecaster`]).
 //!
 //! One tick of the tracker: fold observations into the map, then [`Predictor::step`] (records
 //! a snapshot every Δk — *before* the map is advanced, so that the snapshot still knows which
 //! points were observed — starts a due retraining and runs one slice), then
-//! [`Map::advance`](crate::map::Map::advance) with [`Predictor::flying`] every Δk.
+//! [`Map::advance`](crate::map::Map::advance) with [`Predictor::forecaster`] every Δk.
 //!
 //! # Memory
 //! `size_of::<Predictor<1024, 11, 1024>>()`: history 11 × 5136 bytes, pairs 1024 × 24, shuffle
