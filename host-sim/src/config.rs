@@ -48,9 +48,9 @@ impl std::error::Error for LoadError {}
 pub fn parse(text: &str, path: &Path) -> Result<Config, LoadError> {
     let config: Config = toml::from_str(text).map_err(|e| {
         let mut message = toml_error(path, text, &e);
-        if unknown_field(&e).is_some_and(|f| SCENARIO_FIELDS.contains(&f)) {
+        if crate::scenario::parse(text, path).is_ok() {
             message.push_str(
-                "; that is a scenario file's field, and this file is a flight configuration \
+                "; that is a scenario file, and this command takes a flight configuration \
                  (`firetrack config defaults` prints one): give its [flight] sections without `flight.`",
             );
         }
@@ -69,26 +69,11 @@ pub fn load(path: &Path) -> Result<Config, LoadError> {
     parse(&text, path)
 }
 
-/// A flight configuration's sections: under `[flight]` in a scenario file.
-pub const FLIGHT_SECTIONS: [&str; 8] =
-    ["uav", "camera", "map", "predictor", "reduce", "cost", "planner", "reflex"];
-
-/// A scenario file's own top-level fields, which a flight configuration does not have (its
-/// `[[uav]]` list shares the name of the flight configuration's `[uav]`).
-const SCENARIO_FIELDS: [&str; 12] = [
-    "name",
-    "seed",
-    "start_s",
-    "end_s",
-    "fire",
-    "mission_key_hex",
-    "sensor",
-    "datalink",
-    "faults",
-    "obstacles",
-    "geofences",
-    "flight",
-];
+/// Whether `name` is a section of the flight configuration (a field of [`Config`]; under
+/// `[flight]` in a scenario file).
+pub fn is_flight_section(name: &str) -> bool {
+    toml::Value::try_from(Config::default()).is_ok_and(|v| v.as_table().is_some_and(|t| t.contains_key(name)))
+}
 
 /// The field an "unknown field" error names, if that is the error.
 pub fn unknown_field(e: &toml::de::Error) -> Option<&str> {

@@ -632,7 +632,7 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// As [`Tracker::step`]; the tracker is then unchanged.
     pub fn step_unpredicted(&mut self, input: &TickInput<'_>) -> Result<(), Error> {
         let span_s = self.cfg.predictor.span_s as f32;
-        self.step_forecast(input, |_| Persistence { span_s })
+        self.step_forecast(input, Some(|_: &Map<POINTS>| Persistence { span_s }))
     }
 
     /// Steps 1–3 of [`Tracker::step`] with the tracker's own predictor: observations folded,
@@ -644,38 +644,26 @@ impl<const POINTS: usize, const TEAM: usize> Tracker<POINTS, TEAM> {
     /// # Errors
     /// As [`Tracker::step`]; the tracker is then unchanged.
     pub fn step_belief(&mut self, input: &TickInput<'_>) -> Result<(), Error> {
-        self.validate(input)?;
-        if let Some(front) = input.initial_front {
-            self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
-        }
-        let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
-        self.update_belief(
-            input,
-            &self.footprint.at(&input.state),
-            now_ms,
-            None::<fn(&Map<POINTS>) -> Persistence>,
-        );
-        Ok(())
+        self.step_forecast(input, None::<fn(&Map<POINTS>) -> Persistence>)
     }
 
-    /// Steps 1–3 of [`Tracker::step`] with a forecast of the caller's in the predictor's
-    /// place: observations folded, then every Δk the unobserved points advanced by the
-    /// forecast `build` makes from the folded map (called only then), and resampled; nothing
-    /// is planned or broadcast.
+    /// Steps 1–3 of [`Tracker::step`], nothing planned or broadcast: with `baseline`, the
+    /// forecast it builds from the folded map (called only at an advance) in the predictor's
+    /// place; without, the predictor.
     ///
     /// # Errors
     /// As [`Tracker::step`]; the tracker is then unchanged.
     fn step_forecast<F: Forecast>(
         &mut self,
         input: &TickInput<'_>,
-        build: impl FnOnce(&Map<POINTS>) -> F,
+        baseline: Option<impl FnOnce(&Map<POINTS>) -> F>,
     ) -> Result<(), Error> {
         self.validate(input)?;
         if let Some(front) = input.initial_front {
             self.map.load_front(input.now_s, front).map_err(Error::InitialFront)?;
         }
         let now_ms = (input.now_s.max(0.0) * 1000.0) as u32;
-        self.update_belief(input, &self.footprint.at(&input.state), now_ms, Some(build));
+        self.update_belief(input, &self.footprint.at(&input.state), now_ms, baseline);
         Ok(())
     }
 

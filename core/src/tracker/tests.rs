@@ -427,10 +427,13 @@ fn a_twin_builds_the_callers_forecast_once_an_advance_and_flies_it() {
             messages: &[],
             initial_front: (t == 300).then_some(&front[..]),
         };
-        tr.step_forecast(&input, |map| {
-            builds.push((t, map.len()));
-            East
-        })
+        tr.step_forecast(
+            &input,
+            Some(|map: &Map<64>| {
+                builds.push((t, map.len()));
+                East
+            }),
+        )
         .unwrap();
     }
     // Δk = 10 s: the first advance at the first tick with a belief, then every 10 s; the map

@@ -266,7 +266,7 @@ impl Extent {
 pub fn parse(text: &str, path: &Path) -> Result<ScenarioFile, Error> {
     toml::from_str(text).map_err(|e| {
         let section = crate::config::unknown_field(&e)
-            .filter(|f| crate::config::FLIGHT_SECTIONS.contains(f))
+            .filter(|f| crate::config::is_flight_section(f))
             .map(str::to_owned);
         let mut error = toml(path, text, e);
         if let (Some(section), Error::Toml { message, .. }) = (section, &mut error) {
